@@ -1,0 +1,1 @@
+"""Command-line interface (typer), with Hydra overrides as arguments."""
