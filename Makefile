@@ -1,0 +1,39 @@
+# objdis: `make help` lists the targets.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+export MUJOCO_GL ?= egl
+
+.PHONY: help setup test test-slow lint quickstart bench clean
+
+help: ## list the targets
+	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-12s\033[0m %s\n", $$1, $$2}'
+
+$(VENV)/.installed: pyproject.toml
+	python3 -m venv $(VENV)
+	$(PIP) install -q --upgrade pip
+	$(PIP) install -q "torch==2.13.0"
+	$(PIP) install -q -e ".[dev]"
+	touch $@
+
+setup: $(VENV)/.installed ## create .venv and install objdis with its dependencies (torch 2.13.0 CPU)
+
+test: setup ## run the test suite (fast layers; slow checks: make test-slow)
+	$(PY) -m pytest -q -p no:cacheprovider; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing"; exit 1; fi; exit $$rc
+
+test-slow: setup ## run the slow-marked checks too
+	$(PY) -m pytest -q -m "slow or not slow"
+
+lint: setup ## ruff lint
+	$(VENV)/bin/ruff check src tests
+
+quickstart: setup ## the main pipeline end to end on the tiny profile (scene, episode, video, picture)
+	$(VENV)/bin/objdis demo profile=tiny scene=12
+	$(VENV)/bin/objdis bench env profile=tiny
+
+bench: setup ## env speed benchmark at 224x224 and 128x128
+	$(VENV)/bin/objdis bench env
+
+clean: ## remove generated outputs (keeps data/ and .venv)
+	rm -rf outputs/demo outputs/bench-env

@@ -1,0 +1,25 @@
+# objdis root config. Every command composes this file with its overrides (objdis <command> key=value ...).
+defaults:
+  - env: default
+  - reward: original
+  - profile: default
+  - _self_
+
+seed: 0                 # seeds env sampling and rollouts
+scene: null             # kitchen id: 1-30 task kitchens (train 1-20, val 21-25, test 26-30), 1001-1120 segmentation kitchens
+source: null            # source category for demo (null = sampled), e.g. Apple
+destination: null       # destination category for demo (null = sampled), e.g. Pot
+out_dir: outputs        # run folders go here
+
+demo:
+  steps: 60             # episode steps to roll out
+  policy: random        # random (MoveAhead-biased random actions)
+  fps: 5                # video frame rate
+  strip_frames: 6       # frames in the PNG strip
+  view_height: 224      # height of each panel in the video / strip
+
+bench:
+  steps: 200            # env steps timed per measurement
+  processes: 2          # N for the multi-process measurement (one renderer per process)
+  resolutions: [224, 128]
+  physics_steps: 2000   # raw mj_step calls timed

@@ -1,0 +1,17 @@
+# The ObjDis-v0 env (objdis.task.env.EnvConfig). Facts from the original unless noted.
+width: 224              # head camera (the original's 224x224)
+height: 224
+sensors: [rgb, depth, segmentation]   # add rgb_gripper_free for predicted-mask models
+split: train            # kitchens sampled when no task is given
+kitchen_size: full      # full | tiny (small kitchens for fast tests)
+categories: [Apple, Bread, Tomato, Lettuce, Pot, Mug, Potato, Pan, Egg, Spatula, Cup, SoapBottle]
+horizon: 30.0           # camera pitch of sampled start poses (deg, down)
+max_steps: 200          # the original's episode length
+settle_seconds: 1.0     # physics after object placement, before the disturbance snapshot (the original's 1 s)
+motion:
+  base_speed: 0.5       # m/s: pushes happen at a LoCoBot's speed
+  turn_speed_deg: 90.0
+  arm_speed: 0.3
+  check_points: 4       # collision checks along each motion
+  settle_max_s: 0.5     # physics after a motion while objects still move
+  always_simulate: false  # true: run physics substeps even when nothing is near (slower, same result)

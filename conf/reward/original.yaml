@@ -1,0 +1,20 @@
+# The original m-VOLE reward (objdis.task.reward.RewardConfig); each term has a weight and a switch.
+step: -0.01
+failed_action: -0.03
+pickup: 5.0
+success: 10.0
+hand_to_source: 1.0
+source_to_destination: 1.0
+new_state: 0.1
+object_observed: 1.0
+use_step: true
+use_failed_action: true
+use_pickup: true
+use_success: true
+use_hand_to_source: true
+use_source_to_destination: true
+use_new_state: true
+use_object_observed: true
+shaping_max_distance: 2.0
+grid_size: 0.25
+observe_distance: 1.5

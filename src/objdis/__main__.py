@@ -1,0 +1,5 @@
+import sys
+
+from objdis.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,70 @@
+"""`objdis` command line. Every command takes Hydra overrides: `objdis demo scene=12 profile=tiny`."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+import typer
+
+from objdis.errors import UserError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Object Displacement (ObjDis) and m-VOLE on MuJoCo. Each command takes Hydra overrides "
+    "(key=value, group=option), composed from conf/config.yaml.",
+)
+bench_app = typer.Typer(no_args_is_help=True, help="Speed benchmarks (ratios measured in one run).")
+app.add_typer(bench_app, name="bench")
+
+OVERRIDES = typer.Argument(None, help="Hydra overrides, e.g. scene=12 profile=tiny env.width=128", show_default=False)
+
+
+@app.command(context_settings={"allow_extra_args": False})
+def demo(overrides: list[str] = OVERRIDES):
+    """Roll out one episode in a kitchen; write an mp4 and a PNG strip (egocentric RGB, depth,
+    segmentation, top-down) into outputs/demo/<time>/."""
+    from objdis.cli.demo import run_demo
+
+    run_demo(overrides or [])
+
+
+@bench_app.command("env")
+def bench_env(overrides: list[str] = OVERRIDES):
+    """Steps/s of raw mj_step, of the render passes alone and of the full env step, for each
+    resolution, in one process and in N processes (bench.processes)."""
+    from objdis.cli.bench import run_bench_env
+
+    run_bench_env(overrides or [])
+
+
+@app.command("config")
+def show_config(overrides: list[str] = OVERRIDES):
+    """Print the composed config (after overrides)."""
+    from objdis.config import load_config, to_yaml
+
+    typer.echo(to_yaml(load_config(overrides or [])))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code (0 ok, 2 bad input: one line on stderr, no traceback)."""
+    try:
+        result = app(args=argv, standalone_mode=False)
+    except UserError as e:
+        typer.echo(f"objdis: error: {e}", err=True)
+        return 2
+    except click.exceptions.Abort:
+        typer.echo("objdis: aborted", err=True)
+        return 130
+    except click.exceptions.ClickException as e:
+        typer.echo(f"objdis: error: {e.format_message()}", err=True)
+        return 2
+    except click.exceptions.Exit as e:
+        return e.exit_code
+    return result if isinstance(result, int) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

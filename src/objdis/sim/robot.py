@@ -1,0 +1,215 @@
+"""The robot's kinematics and the 11 actions of the original, independent of MuJoCo.
+
+Frames (documented once, used everywhere):
+
+- **world**: MuJoCo's, z up. The base pose is (x, y, yaw); yaw = 0 faces +x.
+- **agent frame** (ManipulaTHOR's convention, used by every observation vector): x right, y up,
+  z forward, origin on the floor under the base centre.
+- **arm-root frame**: the agent frame translated to the arm root (which rides the lift). The wrist
+  actions move the hand by 5 cm along its axes; the hand target is solved to joint angles by the
+  analytic IK below (shoulder yaw, then a planar 2-link shoulder/elbow solution, wrist kept level).
+
+Action order and step sizes are the original's (see shared/reference/original-implementation.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+ACTIONS: tuple[str, ...] = (
+    "MoveArmHeightP",
+    "MoveArmHeightM",
+    "MoveArmXP",
+    "MoveArmXM",
+    "MoveArmYP",
+    "MoveArmYM",
+    "MoveArmZP",
+    "MoveArmZM",
+    "MoveAhead",
+    "RotateRight",
+    "RotateLeft",
+)
+ACTION_INDEX = {name: i for i, name in enumerate(ACTIONS)}
+
+MOVE_AHEAD_M = 0.20  # MoveAhead step (m)
+ROTATE_DEG = 45.0  # RotateRight / RotateLeft step (deg)
+WRIST_STEP_M = 0.05  # wrist x/y/z step in the arm-root frame (m)
+HEIGHT_STEP = 0.05  # step of the normalised arm height h in [0, 1]
+LIFT_MIN_M = 0.451  # arm-root height at h = 0 (ManipulaTHOR's range)
+LIFT_MAX_M = 1.801  # arm-root height at h = 1
+
+# Geometry, matching assets/robot.xml.
+BASE_RADIUS_M = 0.22
+ARM_ROOT_FORWARD_M = -0.02  # arm root ahead of the base centre (lift at -0.06, root +0.04)
+UPPER_ARM_M = 0.33
+FOREARM_M = 0.33
+REACH_MIN_M = 0.08
+REACH_MAX_M = UPPER_ARM_M + FOREARM_M - 0.01
+HAND_MIN_FORWARD_M = -0.05  # the hand may not go behind the arm root (the mast is there)
+CAMERA_HEIGHT_M = 1.5
+CAMERA_FORWARD_M = 0.04  # head at -0.02, camera 0.06 ahead of it
+CAMERA_FOVY_DEG = 100.0
+
+# Joint limits (radians), matching robot.xml.
+SHOULDER_YAW_LIMIT = 2.6
+SHOULDER_PITCH_RANGE = (-2.2, 1.75)
+ELBOW_RANGE = (-0.05, 3.0)
+
+ARM_JOINTS = ("lift", "shoulder_yaw", "shoulder_pitch", "elbow", "wrist_pitch")
+BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+ROBOT_JOINTS = BASE_JOINTS + ("head_tilt",) + ARM_JOINTS
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Everything that fixes the robot's configuration.
+
+    x, y: base position (m, world); yaw: heading (rad, world, 0 = +x);
+    height: normalised arm height h in [0, 1]; hand: hand target in the arm-root frame
+    (x right, y up, z forward, m); horizon: camera pitch (deg, + = looking down).
+    """
+
+    x: float
+    y: float
+    yaw: float
+    height: float
+    hand: tuple[float, float, float]
+    horizon: float = 30.0
+
+    @property
+    def lift_m(self) -> float:
+        return LIFT_MIN_M + self.height * (LIFT_MAX_M - LIFT_MIN_M)
+
+
+# The arm's start pose: the hand 25 cm in front of the arm root at 1 m, low in the camera's view
+# (it occludes what lies behind it, as in ManipulaTHOR).
+ARM_START_HEIGHT = 0.4
+ARM_START_HAND = (0.0, 0.0, 0.25)
+
+
+def arm_ik(hand: tuple[float, float, float]) -> tuple[float, float, float, float] | None:
+    """Joint angles (shoulder_yaw, shoulder_pitch, elbow, wrist_pitch) putting the hand at `hand`.
+
+    `hand` is in the arm-root frame (x right, y up, z forward). Returns None when the target is out
+    of reach or outside the joint limits. Elbow-up solution; the wrist keeps the gripper level.
+    """
+    hx, hy, hz = (float(v) for v in hand)
+    dist = math.sqrt(hx * hx + hy * hy + hz * hz)
+    if not (REACH_MIN_M <= dist <= REACH_MAX_M) or hz < HAND_MIN_FORWARD_M:
+        return None
+    # Robot frame: forward = hz, left = -hx, up = hy.
+    fwd, left, up = hz, -hx, hy
+    r = math.hypot(fwd, left)
+    yaw = math.atan2(left, fwd) if r > 1e-9 else 0.0
+    if abs(yaw) > SHOULDER_YAW_LIMIT:
+        return None
+    l1, l2 = UPPER_ARM_M, FOREARM_M
+    cos_inner = (l1 * l1 + dist * dist - l2 * l2) / (2 * l1 * dist)
+    inner = math.acos(max(-1.0, min(1.0, cos_inner)))
+    elev1 = math.atan2(up, r) + inner  # upper-arm elevation above horizontal (elbow up)
+    ex, ez = l1 * math.cos(elev1), l1 * math.sin(elev1)
+    elev2 = math.atan2(up - ez, r - ex)  # forearm elevation
+    # Pitch joints rotate about +y: positive turns +x downwards, so joint = -elevation.
+    shoulder_pitch = -elev1
+    elbow = -(elev2 - elev1)
+    wrist = -(shoulder_pitch + elbow)
+    if not (SHOULDER_PITCH_RANGE[0] <= shoulder_pitch <= SHOULDER_PITCH_RANGE[1]):
+        return None
+    if not (ELBOW_RANGE[0] <= elbow <= ELBOW_RANGE[1]):
+        return None
+    return yaw, shoulder_pitch, elbow, wrist
+
+
+def arm_root_in_agent(state: RobotState) -> np.ndarray:
+    """Arm-root position in the agent frame (x right, y up, z forward)."""
+    return np.array([0.0, state.lift_m, ARM_ROOT_FORWARD_M])
+
+
+def hand_in_agent(state: RobotState) -> np.ndarray:
+    """Hand (gripper centre) position in the agent frame."""
+    return arm_root_in_agent(state) + np.asarray(state.hand, dtype=float)
+
+
+def agent_to_world(state: RobotState, p_agent: np.ndarray) -> np.ndarray:
+    """A point in the agent frame (x right, y up, z forward) to world coordinates."""
+    right, up, fwd = p_agent
+    c, s = math.cos(state.yaw), math.sin(state.yaw)
+    # forward = (c, s), left = (-s, c), right = (s, -c)
+    return np.array([state.x + fwd * c + right * s, state.y + fwd * s - right * c, up])
+
+
+def world_to_agent(x: float, y: float, yaw: float, p_world: np.ndarray) -> np.ndarray:
+    """A world point into the agent frame of a base at (x, y, yaw)."""
+    dx, dy = p_world[0] - x, p_world[1] - y
+    c, s = math.cos(yaw), math.sin(yaw)
+    fwd = dx * c + dy * s
+    left = -dx * s + dy * c
+    return np.array([-left, p_world[2], fwd])
+
+
+def hand_hits_own_body(state: RobotState) -> bool:
+    """The hand inside the base drum (self-collision, which MuJoCo is told not to compute)."""
+    p = hand_in_agent(state)
+    return p[1] < 0.40 and math.hypot(p[0], p[2]) < BASE_RADIUS_M + 0.05
+
+
+def apply_action(state: RobotState, action: int) -> RobotState | None:
+    """The state an action aims for, or None if it is refused before any collision check
+    (arm height outside [0, 1], hand out of reach or joint limits, hand into the robot's own body).
+    Base motions are always proposed; the world checks them for collisions.
+    """
+    name = ACTIONS[action]
+    if name == "MoveAhead":
+        return replace(
+            state,
+            x=state.x + MOVE_AHEAD_M * math.cos(state.yaw),
+            y=state.y + MOVE_AHEAD_M * math.sin(state.yaw),
+        )
+    if name in ("RotateRight", "RotateLeft"):
+        sign = -1.0 if name == "RotateRight" else 1.0  # right = clockwise seen from above
+        yaw = state.yaw + sign * math.radians(ROTATE_DEG)
+        return replace(state, yaw=math.atan2(math.sin(yaw), math.cos(yaw)))
+    if name.startswith("MoveArmHeight"):
+        h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), 6)
+        if not (0.0 <= h <= 1.0):
+            return None
+        new = replace(state, height=h)
+    else:
+        axis = "XYZ".index(name[len("MoveArm")])
+        delta = WRIST_STEP_M if name.endswith("P") else -WRIST_STEP_M
+        hand = list(state.hand)
+        hand[axis] = round(hand[axis] + delta, 6)
+        new = replace(state, hand=(hand[0], hand[1], hand[2]))
+        if arm_ik(new.hand) is None:
+            return None
+    if hand_hits_own_body(new):
+        return None
+    return new
+
+
+def joint_positions(state: RobotState) -> dict[str, float]:
+    """Joint values (MuJoCo qpos) for a state. The hand target must be reachable."""
+    ik = arm_ik(state.hand)
+    if ik is None:
+        raise ValueError(f"hand target {state.hand} is out of reach")
+    yaw_j, pitch, elbow, wrist = ik
+    return {
+        "base_x": state.x,
+        "base_y": state.y,
+        "base_yaw": state.yaw,
+        "head_tilt": math.radians(state.horizon),
+        "lift": state.lift_m,
+        "shoulder_yaw": yaw_j,
+        "shoulder_pitch": pitch,
+        "elbow": elbow,
+        "wrist_pitch": wrist,
+    }
+
+
+def camera_intrinsics(width: int, height: int, fovy_deg: float = CAMERA_FOVY_DEG) -> np.ndarray:
+    """Pinhole K (3x3) of the head camera: square pixels, principal point at the image centre."""
+    f = 0.5 * height / math.tan(math.radians(fovy_deg) / 2)
+    return np.array([[f, 0.0, width / 2.0], [0.0, f, height / 2.0], [0.0, 0.0, 1.0]])

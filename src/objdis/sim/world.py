@@ -1,0 +1,303 @@
+"""A compiled kitchen with the robot in it: carrying out actions with physics, pickup, disturbance.
+
+The robot is kinematic: every action is first *checked* (the target configuration and points along
+the way must not put the base, arm or held object into fixed structure) and, when it passes, carried
+out over physics substeps so loose objects in the way are pushed, tip over or fall. A refused action
+leaves the robot exactly where it started. When nothing loose is near the motion and every object is
+at rest, the substeps would change nothing but time, so the motion is applied in one go.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from objdis.sim import robot as rb
+from objdis.sim.mjcf_common import OBJECT_BIT, STRUCTURE_BIT
+
+HELD_CONTYPE = 8  # a held object stops colliding with the robot, keeps colliding with the rest
+PENETRATION_TOL_M = 2e-3  # contacts deeper than this count as a collision
+AWAKE_LIN_SPEED = 0.01  # m/s: an object moving faster is not at rest
+AWAKE_ANG_SPEED = 0.1  # rad/s
+DISTURBANCE_M = 0.02  # the original's 2 cm (SRwD)
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """How fast motions are carried out (so pushes are physical) and how they are checked."""
+
+    base_speed: float = 0.5  # m/s (a LoCoBot's top speed)
+    turn_speed_deg: float = 90.0  # deg/s
+    arm_speed: float = 0.3  # m/s for the wrist and lift
+    check_points: int = 4  # configurations checked along a motion (the target included)
+    settle_max_s: float = 0.5  # physics after a motion while objects are still moving
+    always_simulate: bool = False  # disable the at-rest shortcut (for checks of the shortcut)
+
+
+@dataclass
+class ActionResult:
+    success: bool
+    reason: str = ""  # "", "collision", "out_of_reach", "height_limit"
+    collided_with: list[str] = field(default_factory=list)
+    simulated: bool = False  # physics substeps were run
+    picked_up: bool = False
+
+
+class World:
+    """MuJoCo model + data of one kitchen, the robot's state and what it holds."""
+
+    def __init__(self, model: mujoco.MjModel, object_names: list[str], motion: MotionConfig | None = None):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.motion = motion or MotionConfig()
+        m = model
+        self._jq = {j: int(m.jnt_qposadr[m.joint(j).id]) for j in rb.ROBOT_JOINTS}
+        self._jd = {j: int(m.jnt_dofadr[m.joint(j).id]) for j in rb.ROBOT_JOINTS}
+        self._robot_qadr = np.array([self._jq[j] for j in rb.ROBOT_JOINTS])
+        self._robot_dadr = np.array([self._jd[j] for j in rb.ROBOT_JOINTS])
+        self.robot_root = m.body("robot_base").id
+        self.hand_body = m.body("hand").id
+        self.hand_site = m.site("hand_site").id
+        self.magnet_geom = m.geom("magnet").id
+        self.camera_id = m.camera("head_camera").id
+
+        self.object_names = list(object_names)
+        self.object_body = np.array([m.body(n).id for n in self.object_names], dtype=int)
+        jadr = [m.body_jntadr[b] for b in self.object_body]
+        self._obj_qadr = np.array([m.jnt_qposadr[j] for j in jadr], dtype=int)
+        self._obj_dadr = np.array([m.jnt_dofadr[j] for j in jadr], dtype=int)
+        self.object_index = {n: i for i, n in enumerate(self.object_names)}
+
+        # Role of every geom: -1 structure, -2 robot, -3 other (visual-only / untracked), i >= 0 object i.
+        body_obj = np.full(m.nbody, -3, dtype=int)
+        body_obj[0] = -1
+        body_obj[self.object_body] = np.arange(len(self.object_names))
+        body_obj[m.body_rootid == self.robot_root] = -2
+        self.geom_role = body_obj[m.geom_bodyid]
+        self.geom_role[(m.geom_contype == 0) & (m.geom_conaffinity == 0)] = -3
+        self._obj_geoms = [np.flatnonzero((self.geom_role == i)) for i in range(len(self.object_names))]
+        self._default_contype = m.geom_contype.copy()
+        self._default_conaffinity = m.geom_conaffinity.copy()
+
+        self.state: rb.RobotState | None = None
+        self.held: int | None = None  # index of the held object
+        self._held_rel: tuple[np.ndarray, np.ndarray] | None = None  # (pos, quat) in the hand frame
+        self.snapshot: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Back to the compiled model's initial state (objects at their default placements)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.model.geom_contype[:] = self._default_contype
+        self.model.geom_conaffinity[:] = self._default_conaffinity
+        self.held, self._held_rel, self.state, self.snapshot = None, None, None, None
+
+    def place_object(self, name: str, pos, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+        i = self.object_index[name]
+        a = self._obj_qadr[i]
+        self.data.qpos[a : a + 3] = pos
+        self.data.qpos[a + 3 : a + 7] = quat
+        self.data.qvel[self._obj_dadr[i] : self._obj_dadr[i] + 6] = 0.0
+
+    def object_positions(self) -> np.ndarray:
+        """(K, 3) world positions of every tracked object's body origin."""
+        return self.data.xpos[self.object_body].copy()
+
+    def object_position(self, name: str) -> np.ndarray:
+        return self.data.xpos[self.object_body[self.object_index[name]]].copy()
+
+    def hand_position(self) -> np.ndarray:
+        return self.data.site_xpos[self.hand_site].copy()
+
+    def take_snapshot(self) -> None:
+        """Object positions that later displacements are measured from (SRwD)."""
+        self.snapshot = self.object_positions()
+
+    def displacements(self) -> np.ndarray:
+        """(K,) max per-axis displacement of each object since the snapshot."""
+        return np.abs(self.object_positions() - self.snapshot).max(axis=1)
+
+    def moved_objects(self, threshold: float = DISTURBANCE_M) -> list[str]:
+        d = self.displacements()
+        return [n for n, v in zip(self.object_names, d) if v > threshold and self.object_index[n] != self.held]
+
+    # ------------------------------------------------------------------ robot configuration
+    def _robot_q(self, state: rb.RobotState) -> np.ndarray:
+        jp = rb.joint_positions(state)
+        return np.array([jp[j] for j in rb.ROBOT_JOINTS])
+
+    def _write_robot(self, q: np.ndarray, qvel: np.ndarray | None = None) -> None:
+        d = self.data
+        d.qpos[self._robot_qadr] = q
+        d.qvel[self._robot_dadr] = 0.0 if qvel is None else qvel
+        if self.held is not None:
+            mujoco.mj_kinematics(self.model, d)
+            self._write_held()
+
+    def _write_held(self) -> None:
+        d, i = self.data, self.held
+        rel_pos, rel_quat = self._held_rel
+        hpos, hquat = d.xpos[self.hand_body], d.xquat[self.hand_body]
+        pos = np.empty(3)
+        mujoco.mju_rotVecQuat(pos, rel_pos, hquat)
+        quat = np.empty(4)
+        mujoco.mju_mulQuat(quat, hquat, rel_quat)
+        a = self._obj_qadr[i]
+        d.qpos[a : a + 3] = hpos + pos
+        d.qpos[a + 3 : a + 7] = quat
+        d.qvel[self._obj_dadr[i] : self._obj_dadr[i] + 6] = 0.0
+
+    def set_robot(self, state: rb.RobotState) -> None:
+        """Teleport the robot to a configuration (no checks) and update kinematics."""
+        self.state = state
+        self._write_robot(self._robot_q(state))
+        mujoco.mj_forward(self.model, self.data)
+
+    def _contacts_at(self, q: np.ndarray) -> tuple[list[str], bool]:
+        """Structure hit by the robot / held object at configuration q, and whether a loose object is near."""
+        m, d = self.model, self.data
+        d.qpos[self._robot_qadr] = q
+        mujoco.mj_kinematics(m, d)
+        if self.held is not None:
+            self._write_held()
+            mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        n = d.ncon
+        if n == 0:
+            return [], False
+        g = d.contact.geom[:n]
+        dist = d.contact.dist[:n]
+        r1, r2 = self.geom_role[g[:, 0]], self.geom_role[g[:, 1]]
+        held = -4 if self.held is None else self.held
+        mover1 = (r1 == -2) | (r1 == held)
+        mover2 = (r2 == -2) | (r2 == held)
+        hit = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
+        hit &= dist < -PENETRATION_TOL_M
+        near = (mover1 & (r2 >= 0) & (r2 != held)) | (mover2 & (r1 >= 0) & (r1 != held))
+        names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
+        return names, bool(near.any())
+
+    def check_state(self, state: rb.RobotState) -> tuple[list[str], bool]:
+        """(structure hit, loose object near) for a configuration; the current state is restored."""
+        current = self.data.qpos[self._robot_qadr].copy()
+        result = self._contacts_at(self._robot_q(state))
+        self._write_robot(current)
+        mujoco.mj_kinematics(self.model, self.data)
+        return result
+
+    def camera_pose(self) -> np.ndarray:
+        """4x4 camera-to-world transform of the head camera (OpenGL axes: looks along -z, y up)."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.cam_xmat[self.camera_id].reshape(3, 3)
+        T[:3, 3] = self.data.cam_xpos[self.camera_id]
+        return T
+
+    def objects_awake(self) -> bool:
+        v = self.data.qvel
+        for a in self._obj_dadr:
+            if np.linalg.norm(v[a : a + 3]) > AWAKE_LIN_SPEED or np.linalg.norm(v[a + 3 : a + 6]) > AWAKE_ANG_SPEED:
+                return True
+        return False
+
+    # ------------------------------------------------------------------ actions
+    def _duration(self, old: rb.RobotState, new: rb.RobotState) -> float:
+        mc = self.motion
+        if (old.x, old.y) != (new.x, new.y):
+            return math.hypot(new.x - old.x, new.y - old.y) / mc.base_speed
+        if old.yaw != new.yaw:
+            dyaw = abs(math.atan2(math.sin(new.yaw - old.yaw), math.cos(new.yaw - old.yaw)))
+            return math.degrees(dyaw) / mc.turn_speed_deg
+        dist = float(np.linalg.norm(rb.hand_in_agent(new) - rb.hand_in_agent(old)))
+        return max(dist, 1e-3) / mc.arm_speed
+
+    def step_action(self, action: int) -> ActionResult:
+        """Carry out one of the 11 actions; on failure the robot is left where it started."""
+        old = self.state
+        new = rb.apply_action(old, action)
+        if new is None:
+            name = rb.ACTIONS[action]
+            reason = "height_limit" if name.startswith("MoveArmHeight") else "out_of_reach"
+            return ActionResult(False, reason)
+        q0, q1 = self._robot_q(old), self._robot_q(new)
+        dq = q1 - q0
+        yaw_i = rb.ROBOT_JOINTS.index("base_yaw")
+        dq[yaw_i] = math.atan2(math.sin(dq[yaw_i]), math.cos(dq[yaw_i]))
+        near_any = False
+        k = self.motion.check_points
+        for s in np.arange(1, k + 1) / k:
+            hits, near = self._contacts_at(q0 + s * dq)
+            near_any |= near
+            if hits:
+                self._write_robot(q0)
+                mujoco.mj_forward(self.model, self.data)
+                return ActionResult(False, "collision", collided_with=hits)
+        self.state = new
+        simulate = near_any or self.motion.always_simulate or self.objects_awake()
+        if simulate:
+            self._simulate_motion(q0, dq, self._duration(old, new))
+        else:
+            self._write_robot(q0 + dq)
+            mujoco.mj_forward(self.model, self.data)
+        return ActionResult(True, simulated=simulate)
+
+    def _simulate_motion(self, q0: np.ndarray, dq: np.ndarray, duration: float) -> None:
+        m, d = self.model, self.data
+        n = max(1, int(math.ceil(duration / m.opt.timestep)))
+        qvel = dq / (n * m.opt.timestep)
+        for i in range(1, n + 1):
+            self._write_robot(q0 + dq * (i / n), qvel)
+            mujoco.mj_step(m, d)
+        q1 = q0 + dq
+        self._write_robot(q1)
+        self.settle(self.motion.settle_max_s, until_rest=True)
+
+    def settle(self, seconds: float, until_rest: bool = False) -> None:
+        """Run physics with the robot held still (for `seconds`, or until objects rest)."""
+        m, d = self.model, self.data
+        q = d.qpos[self._robot_qadr].copy()
+        for i in range(int(round(seconds / m.opt.timestep))):
+            if until_rest and i % 10 == 0 and i > 0 and not self.objects_awake():
+                break
+            self._write_robot(q)
+            mujoco.mj_step(m, d)
+        self._write_robot(q)
+        mujoco.mj_forward(m, d)
+
+    # ------------------------------------------------------------------ pickup
+    def try_pickup(self, name: str) -> bool:
+        """Magnetic pickup: attach `name` if one of its geoms touches the magnet sphere."""
+        if self.held is not None:
+            return False
+        i = self.object_index[name]
+        for g in self._obj_geoms[i]:
+            if mujoco.mj_geomDistance(self.model, self.data, self.magnet_geom, int(g), 0.05, None) <= 0.0:
+                self._attach(i)
+                return True
+        return False
+
+    def _attach(self, i: int) -> None:
+        d = self.data
+        b = self.object_body[i]
+        hquat_inv = np.empty(4)
+        mujoco.mju_negQuat(hquat_inv, d.xquat[self.hand_body])
+        rel_pos = np.empty(3)
+        mujoco.mju_rotVecQuat(rel_pos, d.xpos[b] - d.xpos[self.hand_body], hquat_inv)
+        rel_quat = np.empty(4)
+        mujoco.mju_mulQuat(rel_quat, hquat_inv, d.xquat[b])
+        self.held, self._held_rel = i, (rel_pos, rel_quat)
+        for g in self._obj_geoms[i]:
+            self.model.geom_contype[g] = HELD_CONTYPE
+            self.model.geom_conaffinity[g] = STRUCTURE_BIT | OBJECT_BIT
+        self._write_robot(self.data.qpos[self._robot_qadr].copy())
+        mujoco.mj_forward(self.model, d)
+
+    @property
+    def held_name(self) -> str | None:
+        return None if self.held is None else self.object_names[self.held]
+
+    def warnings(self) -> list[str]:
+        """MuJoCo warnings raised so far (names of the warning kinds that fired)."""
+        return [mujoco.mjtWarning(i).name for i in range(len(self.data.warning)) if self.data.warning[i].number > 0]

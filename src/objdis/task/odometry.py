@@ -1,0 +1,45 @@
+"""The agent's belief of its own pose (what "relative agent location" observations report).
+
+m-VOLE moves the agent exactly and corrupts only the odometry. The env calls an odometry model
+after every successful base motion with the true motion in the agent's frame; the model returns the
+motion it *believes*. `ExactOdometry` is the default; noise models (LoCoBot, later) plug in here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+
+class Odometry(Protocol):
+    def __call__(self, forward_m: float, yaw_rad: float, rng: np.random.Generator) -> tuple[float, float, float]:
+        """(forward m, lateral-left m, yaw rad) the agent believes it moved, given the true motion."""
+
+
+class ExactOdometry:
+    def __call__(self, forward_m: float, yaw_rad: float, rng: np.random.Generator) -> tuple[float, float, float]:
+        return forward_m, 0.0, yaw_rad
+
+
+@dataclass
+class BeliefPose:
+    """Pose in the episode's start frame: x right, z forward (m), yaw (rad, + = turned left)."""
+
+    x: float = 0.0
+    z: float = 0.0
+    yaw: float = 0.0
+
+    def move(self, forward: float, left: float, dyaw: float) -> None:
+        # heading in the start frame: forward axis = (-sin yaw, cos yaw) in (x right, z forward)
+        s, c = math.sin(self.yaw), math.cos(self.yaw)
+        self.x += -s * forward - c * left
+        self.z += c * forward - s * left
+        self.yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
+
+    def as_observation(self) -> np.ndarray:
+        """6-d (x, y, z, Euler x, y, z in degrees) as the original's relative-location sensor.
+        Turning left is a negative rotation about the up axis (Unity's left-handed convention)."""
+        return np.array([self.x, 0.0, self.z, 0.0, -math.degrees(self.yaw), 0.0], dtype=np.float32)

@@ -1,0 +1,68 @@
+"""Shared fixtures: a hand-built test room (known geometry) for the physics and sensor checks."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from objdis.sim.mjcf_common import DEFAULTS_XML  # noqa: E402
+from objdis.sim.compile import compile_xml  # noqa: E402
+
+# A 6 x 4 m room: wall at x = 3 (inner face 2.95), a 0.9 m counter from x = 0.7 to 1.3 around y = 0,
+# an apple-sized sphere and a mug-sized cylinder on it, a box on the floor at y = -1.2.
+TEST_ROOM = f"""
+<mujoco model="test_room">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.005" integrator="implicitfast"/>
+  <include file="robot.xml"/>
+  <statistic extent="1" center="0 0 1"/>
+  <visual><global offwidth="256" offheight="256"/><quality shadowsize="0"/><map znear="0.01" zfar="20"/></visual>
+  {DEFAULTS_XML}
+  <worldbody>
+    <light name="sun" pos="0 0 3" dir="0 0 -1" castshadow="false"/>
+    <geom name="floor" class="structure" type="plane" size="5 5 0.1" rgba="0.6 0.6 0.6 1"/>
+    <geom name="wall_east" class="structure" pos="3 0 1.25" size="0.05 3 1.25" rgba="0.8 0.8 0.7 1"/>
+    <geom name="counter" class="structure" pos="1.0 0 0.45" size="0.3 0.6 0.45" rgba="0.5 0.4 0.3 1"/>
+    <body name="Apple" pos="0.80 0 0.94"><freejoint name="Apple_joint"/>
+      <geom name="Apple_g0" class="object" type="sphere" size="0.04" rgba="1 0 0 1" mass="0.2"/></body>
+    <body name="Mug" pos="0.80 0.35 0.95"><freejoint name="Mug_joint"/>
+      <geom name="Mug_g0" class="object" type="cylinder" size="0.04 0.05" rgba="0 0 1 1" mass="0.3"/></body>
+    <body name="Box" pos="0.6 -1.2 0.1"><freejoint name="Box_joint"/>
+      <geom name="Box_g0" class="object" type="box" size="0.1 0.1 0.1" rgba="0 1 0 1" mass="0.5"/></body>
+    <camera name="topdown" pos="0 0 6" fovy="60"/>
+  </worldbody>
+</mujoco>
+"""
+TEST_OBJECTS = ["Apple", "Mug", "Box"]
+
+
+@pytest.fixture
+def room_model() -> mujoco.MjModel:
+    return compile_xml(TEST_ROOM)
+
+
+@pytest.fixture
+def room_world(room_model):
+    from objdis.sim import robot as rb
+    from objdis.sim.world import World
+
+    w = World(room_model, TEST_OBJECTS)
+    w.reset()
+    w.set_robot(rb.RobotState(0.0, 0.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND, 30.0))
+    w.settle(0.5)
+    w.take_snapshot()
+    return w
+
+
+def geom_instance_table(model: mujoco.MjModel, names) -> np.ndarray:
+    table = np.zeros(model.ngeom, np.int32)
+    for i, n in enumerate(names):
+        table[model.geom_bodyid == model.body(n).id] = i + 1
+    root = model.body("robot_base").id
+    table[model.body_rootid[model.geom_bodyid] == root] = -1
+    return table
