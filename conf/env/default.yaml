@@ -15,3 +15,4 @@ motion:
   check_points: 4       # collision checks along each motion
   settle_max_s: 0.5     # physics after a motion while objects still move
   always_simulate: false  # true: run physics substeps even when nothing is near (slower, same result)
+  sleep: true           # MuJoCo island sleeping: objects at rest cost nothing until touched

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-import click
 import typer
+from typer.exceptions import TyperException
 
 from objdis.errors import UserError
 
@@ -55,13 +55,13 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as e:
         typer.echo(f"objdis: error: {e}", err=True)
         return 2
-    except click.exceptions.Abort:
+    except typer.Abort:
         typer.echo("objdis: aborted", err=True)
         return 130
-    except click.exceptions.ClickException as e:
+    except TyperException as e:  # usage errors: unknown option, missing argument
         typer.echo(f"objdis: error: {e.format_message()}", err=True)
         return 2
-    except click.exceptions.Exit as e:
+    except typer.Exit as e:
         return e.exit_code
     return result if isinstance(result, int) else 0
 

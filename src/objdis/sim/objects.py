@@ -3,30 +3,35 @@
 Objects are built from MuJoCo primitives and procedural meshes (:mod:`objdis.sim.meshes`) at
 real-world sizes. Nominal dimensions (scale 1; width x depth x height in cm) and masses:
 
-| category   | role  | shape                                         | size (cm)         | mass (kg) |
-|------------|-------|-----------------------------------------------|-------------------|-----------|
-| Apple      | train | 12-sided lathe, flat base, dimple, stem       | 8 x 8 x 7.5       | 0.20      |
-| Bread      | train | boxy loaf with a domed top                    | 25 x 12 x 10      | 0.45      |
-| Tomato     | train | oblate, 5 lobes, green calyx                  | 7 x 7 x 5.3       | 0.12      |
-| Lettuce    | train | lumpy head, flattened base                    | 16 x 16 x 13.5    | 0.55      |
-| Pot        | train | hollow vessel, rim lip, two loop handles      | 29 x 22 x 12      | 1.50      |
-| Mug        | train | hollow cylinder + D handle                    | 11 x 8 x 9.5      | 0.33      |
-| Potato     | novel | lumpy ellipsoid, flattened base               | 10 x 6 x 5.5      | 0.20      |
-| Pan        | novel | flared shallow dish + 18 cm handle            | 43 x 25 x 7       | 1.00      |
-| Egg        | novel | egg profile lying on its side                 | 6 x 4.5 x 4.4     | 0.06      |
-| Spatula    | novel | handle + neck + slotted blade, lying flat     | 30 x 7.4 x 1.6    | 0.08      |
-| Cup        | novel | tapered hollow cup                            | 7.5 x 7.5 x 10    | 0.15      |
-| SoapBottle | novel | round bottle + pump head with nozzle          | 7 x 7 x 18        | 0.35      |
-| Plate      | clutter | shallow dish with foot ring                 | 24 x 24 x 2.1     | 0.50      |
-| Bowl       | clutter | hollow bowl with foot                       | 15 x 15 x 6       | 0.35      |
-| Bottle     | clutter | bottle with shoulder, neck and cap          | 7 x 7 x 25        | 0.90      |
-| Box        | clutter | cereal box                                  | 19 x 7 x 28       | 0.45      |
+| category   | role    | shape                                         | size (cm)      | mass (kg) |
+|------------|---------|-----------------------------------------------|----------------|-----------|
+| Apple      | train   | 12-sided lathe, flat base, dimple, stem       | 8 x 8 x 8.3    | 0.20      |
+| Bread      | train   | boxy loaf with a domed top                    | 25 x 12 x 10   | 0.45      |
+| Tomato     | train   | oblate, 5 lobes, green calyx and stem         | 7 x 7 x 5.8    | 0.12      |
+| Lettuce    | train   | lumpy head + 5 outer leaves, flattened base   | 17 x 17 x 13.5 | 0.55      |
+| Pot        | train   | hollow vessel, rim lip, two loop handles      | 29 x 22 x 12   | 1.50      |
+| Mug        | train   | hollow cylinder + D handle                    | 11 x 8 x 9.5   | 0.33      |
+| Potato     | novel   | lumpy ellipsoid, flattened base               | 10 x 6 x 5.5   | 0.20      |
+| Pan        | novel   | flared shallow dish + 18 cm handle            | 43 x 25 x 7    | 1.00      |
+| Egg        | novel   | egg profile lying on its side                 | 6 x 4.5 x 4.4  | 0.06      |
+| Spatula    | novel   | handle + neck + slotted blade, lying flat     | 30 x 7.4 x 1.6 | 0.08      |
+| Cup        | novel   | tapered hollow cup                            | 7.5 x 7.5 x 10 | 0.15      |
+| SoapBottle | novel   | round bottle + pump head with nozzle          | 7 x 7 x 18     | 0.35      |
+| Plate      | clutter | shallow dish with foot ring                   | 24 x 24 x 2.1  | 0.50      |
+| Bowl       | clutter | hollow bowl with foot                         | 15 x 15 x 6    | 0.35      |
+| Bottle     | clutter | bottle with shoulder, neck and cap            | 7 x 7 x 25     | 0.90      |
+| Box        | clutter | cereal box                                    | 19 x 7 x 28    | 0.45      |
 
 Every category has ``N_INSTANCES`` instances, fully determined by (category, index) through a
 seeded ``numpy.random.default_rng``: an overall scale in [0.85, 1.15] with +-5 % per axis (mass
 scales with volume), a colour pair from a per-category palette, a builtin texture (speckle,
 gradient or checker) and, for organic shapes, the seeded surface noise. The body origin is the
 centre of the object's axis-aligned bounding box, in its natural upright resting pose.
+
+Collision: MuJoCo collides a mesh by its convex hull, so hollow vessels (pot, mug, cup, pan,
+plate, bowl) behave as solids of their outer shape; round shapes are low-poly lathes with a flat
+base, so their hull has a facet to rest on. Small details (stems, calyx, leaves, nozzle, blade
+slots) are visual only (class ``object_visual``).
 """
 
 from __future__ import annotations
@@ -209,7 +214,9 @@ def _pot(rng: np.random.Generator) -> list[_Part]:
     for sx in (-1, 1):
         kw = dict(rgba=_BLACK, weight=0.02)
         for sy in (-1, 1):
-            parts.append(_rod("capsule", (sx * 0.106, sy * 0.03, 0.1), (sx * 0.136, sy * 0.03, 0.1), 0.0055, **kw))
+            parts.append(
+                _rod("capsule", (sx * 0.106, sy * 0.03, 0.1), (sx * 0.136, sy * 0.03, 0.1), 0.0055, **kw)
+            )
         parts.append(_rod("capsule", (sx * 0.136, -0.03, 0.1), (sx * 0.136, 0.03, 0.1), 0.0055, **kw))
     return parts
 
@@ -377,7 +384,9 @@ def _seed(category: str, index: int) -> int:
 @functools.cache
 def _build(category: str, index: int) -> _Built:
     if category not in _SPECS:
-        raise ValueError(f"unknown object category {category!r}; valid categories: {', '.join(ALL_CATEGORIES)}")
+        raise ValueError(
+            f"unknown object category {category!r}; valid categories: {', '.join(ALL_CATEGORIES)}"
+        )
     if not isinstance(index, int | np.integer) or not 0 <= index < N_INSTANCES:
         raise ValueError(f"instance index must be an int in 0..{N_INSTANCES - 1}, got {index!r}")
     index = int(index)
@@ -454,7 +463,11 @@ def object_body(inst: ObjectInstance, name: str, pos, quat=(1, 0, 0, 0)) -> str:
     total = sum(p.weight for p in b.parts if p.collide)
     lines = [f'<body name="{name}" pos="{_v(pos)}" quat="{_v(quat)}">', f'  <freejoint name="{name}_joint"/>']
     for k, p in enumerate(b.parts):
-        attrs = [f'name="{name}_g{k}"', f'class="{"object" if p.collide else "object_visual"}"', f'type="{p.type}"']
+        attrs = [
+            f'name="{name}_g{k}"',
+            f'class="{"object" if p.collide else "object_visual"}"',
+            f'type="{p.type}"',
+        ]
         if p.type == "mesh":
             attrs.append(f'mesh="{inst.key}_m{k}"')
         elif p.type == "box":

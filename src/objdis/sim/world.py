@@ -35,6 +35,7 @@ class MotionConfig:
     check_points: int = 4  # configurations checked along a motion (the target included)
     settle_max_s: float = 0.5  # physics after a motion while objects are still moving
     always_simulate: bool = False  # disable the at-rest shortcut (for checks of the shortcut)
+    sleep: bool = True  # MuJoCo island sleeping: resting objects cost nothing until touched (10x faster physics)
 
 
 @dataclass
@@ -54,6 +55,10 @@ class World:
         self.data = mujoco.MjData(model)
         self.motion = motion or MotionConfig()
         m = model
+        if self.motion.sleep:
+            m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        else:
+            m.opt.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self._jq = {j: int(m.jnt_qposadr[m.joint(j).id]) for j in rb.ROBOT_JOINTS}
         self._jd = {j: int(m.jnt_dofadr[m.joint(j).id]) for j in rb.ROBOT_JOINTS}
         self._robot_qadr = np.array([self._jq[j] for j in rb.ROBOT_JOINTS])

@@ -98,9 +98,9 @@ class ObjDisEnv(gym.Env):
             obs["rgb_gripper_free"] = spaces.Box(0, 255, (h, w, 3), np.uint8)
         obs["source_mask"] = spaces.Box(0, 1, (h, w), np.uint8)
         obs["destination_mask"] = spaces.Box(0, 1, (h, w), np.uint8)
-        obs["relative_agent_pose"] = spaces.Box(-np.inf, np.inf, (6,), np.float32)
+        obs["relative_agent_pose"] = spaces.Box(-360.0, 360.0, (6,), np.float32)  # m (< room size) and deg
         obs["hand_position"] = spaces.Box(-5.0, 5.0, (3,), np.float32)
-        obs["arm_pointnav"] = spaces.Box(0.0, np.inf, (3,), np.float32)
+        obs["arm_pointnav"] = spaces.Box(0.0, 50.0, (3,), np.float32)
         obs["pickup"] = spaces.Box(0, 1, (1,), np.int8)
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Discrete(len(rb.ACTIONS))
@@ -259,7 +259,7 @@ class ObjDisEnv(gym.Env):
         hand = rb.world_to_agent(st.x, st.y, st.yaw, w.hand_position())
         target = rb.world_to_agent(st.x, st.y, st.yaw, self._target_position())
         obs["hand_position"] = np.clip(hand, -5.0, 5.0).astype(np.float32)
-        obs["arm_pointnav"] = np.abs(target - hand).astype(np.float32)
+        obs["arm_pointnav"] = np.clip(np.abs(target - hand), 0.0, 50.0).astype(np.float32)
         obs["pickup"] = np.array([int(self._picked_up)], dtype=np.int8)
         return obs
 
@@ -299,7 +299,7 @@ class ObjDisEnv(gym.Env):
             "hand_position": w.hand_position(),
             "source_position": w.object_position(self.task.source),
             "destination_position": w.object_position(self.task.destination),
-            "object_positions": w.object_positions(),
+            "object_positions": dict(zip(w.object_names, w.object_positions())),  # name -> (3,) world
             "camera_pose": w.camera_pose(),
             "held": w.held_name == self.task.source,
             "picked_up": self._picked_up,

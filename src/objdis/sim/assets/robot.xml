@@ -37,7 +37,7 @@
   </asset>
 
   <worldbody>
-    <body name="robot_base" childclass="robot">
+    <body name="robot_base" childclass="robot" sleep="never">
       <joint name="base_x" type="slide" axis="1 0 0"/>
       <joint name="base_y" type="slide" axis="0 1 0"/>
       <joint name="base_yaw" type="hinge" axis="0 0 1"/>

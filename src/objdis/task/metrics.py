@@ -1,0 +1,217 @@
+"""Per-episode ObjDis metrics and their aggregation over episodes.
+
+`EpisodeRecorder` consumes the `info` dicts of one episode (the one from `reset()`, then one per
+`step()`, see `ObjDisEnv._info`) and the step rewards; `result()` gives one flat row. It works on
+plain dicts and needs no simulator. `summarize` turns a table of such rows (a `pandas.DataFrame`)
+into means and 95 % confidence intervals, overall or per group (e.g. per `pair` or `scene`).
+
+Per-episode columns (`EpisodeRecorder.result()`):
+
+| column                         | paper name    | meaning                                                                 |
+|--------------------------------|---------------|-------------------------------------------------------------------------|
+| task_id, scene                 |               | copied from the reset info                                              |
+| source, destination            |               | object categories of the task                                           |
+| pair                           |               | category pair, `"<source>-><destination>"`, e.g. `"Apple->Pot"`         |
+| PU                             | PU            | 1.0 if the source was picked up at any time, else 0.0                   |
+| SR                             | SR            | 1.0 if the episode succeeded (after pickup, abs dx, dy, dz between      |
+|                                |               | source and destination each < 0.20 m; computed by the env), else 0.0    |
+| SRwD                           | SRwD          | 1.0 if SR and no object other than source / destination moved > 0.02 m |
+|                                |               | on any axis since the episode start (`moved_objects` empty at the end)  |
+| ep_length                      | EpLen         | number of steps of the episode                                          |
+| eplen_pickup                   | EpLen PU      | step index (`info["step"]`) of the first pickup; NaN if never picked up |
+| eplen_success                  | EpLen Success | step index at success; NaN if no success                                |
+| unwanted_moved                 |               | number of other objects moved > 0.02 m at the end of the episode        |
+| failed_actions                 |               | number of steps whose action failed (`action_success` False)            |
+| frames_source_visible          |               | number of step frames with the source visible (reset frame excluded)    |
+| frames_destination_visible     |               | the same for the destination                                            |
+| frac_source_visible            |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
+| frac_destination_visible       |               | frames_destination_visible / ep_length                                  |
+| percent_room_visited           |               | 100 * visited_cells (end) / free_cells of the room, in percent;         |
+|                                |               | NaN when the caller gives no `free_cells`                               |
+| return                         |               | sum of the step rewards                                                 |
+| return_<term>                  |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
+| count_<action>                 |               | number of steps taking <action> (all 11 actions, 0 when unused)         |
+| success_rate_<action>          |               | fraction of those steps whose action succeeded; NaN when count is 0     |
+
+Summary columns (`summarize`), one row per group (group keys as columns) or one row overall:
+
+| column                                   | meaning                                                         |
+|------------------------------------------|-----------------------------------------------------------------|
+| n                                        | number of episodes in the group                                 |
+| PU/SR/SRwD_mean                          | rate in PERCENT (0..100)                                        |
+| PU/SR/SRwD_ci95_low, _ci95_high          | 95 % Wilson score interval of the rate, in percent              |
+| <m>_mean                                 | mean of continuous metric <m> (NaNs ignored)                    |
+| <m>_ci95                                 | half-width 1.96 * std(ddof=1) / sqrt(k), k = number of non-NaN  |
+|                                          | values; NaN when k < 2                                          |
+
+Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
+frac_source_visible, frac_destination_visible, percent_room_visited, return. A metric missing from
+the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import pandas as pd
+
+from objdis.sim.robot import ACTIONS
+
+Z95 = 1.96  # two-sided 95 % normal quantile (as in the usual "1.96 * std / sqrt(n)")
+
+RATE_METRICS: tuple[str, ...] = ("PU", "SR", "SRwD")
+CONTINUOUS_METRICS: tuple[str, ...] = (
+    "ep_length",
+    "eplen_pickup",
+    "eplen_success",
+    "unwanted_moved",
+    "failed_actions",
+    "frac_source_visible",
+    "frac_destination_visible",
+    "percent_room_visited",
+    "return",
+)
+
+_REWARD_PREFIX = "reward_"
+
+
+class EpisodeRecorder:
+    """Accumulates one episode's infos and rewards into the per-episode metrics (see module doc)."""
+
+    def __init__(self, reset_info: Mapping, free_cells: int | None = None):
+        if free_cells is not None and not free_cells > 0:
+            raise ValueError(f"free_cells must be positive, got {free_cells!r}")
+        self.free_cells = free_cells
+        self.task_id = reset_info.get("task_id")
+        self.scene = reset_info.get("scene")
+        self.source = reset_info["source"]
+        self.destination = reset_info["destination"]
+        self._last = dict(reset_info)
+        self._steps = 0
+        self._return = 0.0
+        self._terms: dict[str, float] = {}
+        self._counts: dict[str, int] = {a: 0 for a in ACTIONS}
+        self._succeeded: dict[str, int] = {a: 0 for a in ACTIONS}
+        self._failed = 0
+        self._src_frames = 0
+        self._dst_frames = 0
+        self._eplen_pickup = float(reset_info.get("step", 0)) if reset_info.get("picked_up") else math.nan
+        self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
+
+    def add(self, reward: float, info: Mapping) -> None:
+        """Record one env step: its reward and the info `step()` returned."""
+        if self.task_id is not None and info.get("task_id", self.task_id) != self.task_id:
+            raise ValueError(
+                f"info of task {info.get('task_id')!r} added to the episode of task {self.task_id!r}"
+            )
+        self._steps += 1
+        step = float(info.get("step", self._steps))
+        self._return += float(reward)
+        for key, value in info.items():
+            if key.startswith(_REWARD_PREFIX):
+                term = key[len(_REWARD_PREFIX) :]
+                self._terms[term] = self._terms.get(term, 0.0) + float(value)
+        ok = bool(info.get("action_success", True))
+        action = info.get("action", "")
+        if action:
+            self._counts[action] = self._counts.get(action, 0) + 1
+            self._succeeded[action] = self._succeeded.get(action, 0) + int(ok)
+        self._failed += int(not ok)
+        self._src_frames += int(bool(info.get("source_visible", False)))
+        self._dst_frames += int(bool(info.get("destination_visible", False)))
+        if info.get("picked_up") and math.isnan(self._eplen_pickup):
+            self._eplen_pickup = step
+        if info.get("success") and math.isnan(self._eplen_success):
+            self._eplen_success = step
+        self._last = dict(info)
+
+    def result(self) -> dict:
+        """The episode's flat metrics row (column meanings in the module docstring)."""
+        last = self._last
+        success = not math.isnan(self._eplen_success)
+        picked = not math.isnan(self._eplen_pickup)
+        moved = tuple(last.get("moved_objects", ()))
+        n = self._steps
+        visited = last.get("visited_cells")
+        if self.free_cells is None or visited is None:
+            room = math.nan
+        else:
+            room = 100.0 * float(visited) / float(self.free_cells)
+        out = {
+            "task_id": self.task_id,
+            "scene": self.scene,
+            "source": self.source,
+            "destination": self.destination,
+            "pair": f"{self.source}->{self.destination}",
+            "PU": float(picked),
+            "SR": float(success),
+            "SRwD": float(success and len(moved) == 0),
+            "ep_length": n,
+            "eplen_pickup": self._eplen_pickup,
+            "eplen_success": self._eplen_success,
+            "unwanted_moved": len(moved),
+            "failed_actions": self._failed,
+            "frames_source_visible": self._src_frames,
+            "frames_destination_visible": self._dst_frames,
+            "frac_source_visible": self._src_frames / n if n else math.nan,
+            "frac_destination_visible": self._dst_frames / n if n else math.nan,
+            "percent_room_visited": room,
+            "return": self._return,
+        }
+        for term, total in self._terms.items():
+            out[f"return_{term}"] = total
+        for action, count in self._counts.items():
+            out[f"count_{action}"] = count
+        for action, count in self._counts.items():
+            out[f"success_rate_{action}"] = self._succeeded[action] / count if count else math.nan
+        return out
+
+
+def wilson_interval(successes: float, n: int, z: float = Z95) -> tuple[float, float]:
+    """The Wilson score interval (low, high) of a binomial proportion, as fractions; NaNs when n == 0."""
+    if n <= 0:
+        return math.nan, math.nan
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _summarize_group(df: pd.DataFrame) -> dict:
+    row: dict = {"n": len(df)}
+    for m in RATE_METRICS:
+        vals = pd.to_numeric(df[m], errors="coerce").dropna().to_numpy(float) if m in df else np.array([])
+        k = len(vals)
+        lo, hi = wilson_interval(float(vals.sum()), k)
+        row[f"{m}_mean"] = 100.0 * float(vals.mean()) if k else math.nan
+        row[f"{m}_ci95_low"] = 100.0 * lo
+        row[f"{m}_ci95_high"] = 100.0 * hi
+    for m in CONTINUOUS_METRICS:
+        vals = pd.to_numeric(df[m], errors="coerce").dropna().to_numpy(float) if m in df else np.array([])
+        k = len(vals)
+        row[f"{m}_mean"] = float(vals.mean()) if k else math.nan
+        row[f"{m}_ci95"] = Z95 * float(vals.std(ddof=1)) / math.sqrt(k) if k >= 2 else math.nan
+    return row
+
+
+def summarize(episodes: pd.DataFrame, by: str | list[str] | None = None) -> pd.DataFrame:
+    """Means and 95 % CIs of the episode metrics, one row overall or one row per group of `by`.
+
+    Rates (PU, SR, SRwD) in percent with Wilson intervals (`_mean`, `_ci95_low`, `_ci95_high`);
+    continuous metrics with the normal half-width (`_mean`, `_ci95`). Group keys come first.
+    """
+    if by is None:
+        return pd.DataFrame([_summarize_group(episodes)])
+    keys = [by] if isinstance(by, str) else list(by)
+    missing = [k for k in keys if k not in episodes.columns]
+    if missing:
+        raise KeyError(f"group columns not in the episode table: {missing}")
+    rows = []
+    for values, group in episodes.groupby(keys, sort=True, dropna=False):
+        values = values if isinstance(values, tuple) else (values,)
+        rows.append({**dict(zip(keys, values, strict=True)), **_summarize_group(group)})
+    columns = keys + list(_summarize_group(episodes.iloc[:0]).keys())
+    return pd.DataFrame(rows, columns=columns)

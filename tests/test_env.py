@@ -1,0 +1,145 @@
+"""Layer 1-3: the ObjDis-v0 contract (spaces, checker, determinism, vectorisation, reward terms)."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import objdis.task  # noqa: F401  (registers ObjDis-v0)
+from objdis.sim import robot as rb
+from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.spec import AgentPose, Task
+
+TINY = dict(kitchen_size="tiny", width=48, height=48)
+
+
+def tiny_env(**kw) -> ObjDisEnv:
+    return ObjDisEnv(EnvConfig(**{**TINY, **kw}))
+
+
+def rollout(env, seed, n, task=None):
+    obs, info = env.reset(seed=seed, options=None if task is None else {"task": task})
+    rng = np.random.default_rng(seed)
+    out = [(obs, 0.0, info)]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(int(rng.integers(11)))
+        out.append((obs, r, info))
+        if term or trunc:
+            break
+    return out
+
+
+def test_env_checker_passes_with_warnings_as_errors():
+    env = tiny_env(sensors=("rgb", "depth", "segmentation", "rgb_gripper_free"))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env, skip_render_check=True)
+    finally:
+        env.close()
+
+
+def test_registered_id_makes_the_env():
+    env = gym.make("ObjDis-v0", kitchen_size="tiny", width=32, height=32)
+    try:
+        obs, info = env.reset(seed=3)
+        assert env.spec.max_episode_steps == 200
+        assert env.observation_space.contains(obs)
+    finally:
+        env.close()
+
+
+def test_same_seed_same_episode():
+    a, b = tiny_env(), tiny_env()
+    try:
+        ra, rb_ = rollout(a, 11, 25), rollout(b, 11, 25)
+    finally:
+        a.close()
+        b.close()
+    assert len(ra) == len(rb_)
+    for (oa, ra_, ia), (ob, rb2, ib) in zip(ra, rb_):
+        assert ra_ == rb2
+        for k in oa:
+            np.testing.assert_array_equal(oa[k], ob[k], err_msg=k)
+        for k in ia:
+            if isinstance(ia[k], dict):
+                assert ia[k].keys() == ib[k].keys()
+                for n in ia[k]:
+                    np.testing.assert_array_equal(ia[k][n], ib[k][n], err_msg=f"{k}.{n}")
+            elif isinstance(ia[k], np.ndarray):
+                np.testing.assert_array_equal(ia[k], ib[k], err_msg=k)
+            else:
+                assert ia[k] == ib[k], k
+
+
+def test_reward_is_the_sum_of_its_terms_and_obs_are_fresh():
+    env = tiny_env()
+    try:
+        steps = rollout(env, 5, 40)
+    finally:
+        env.close()
+    for obs, r, info in steps[1:]:
+        terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+        assert len(terms) == 8
+        assert r == pytest.approx(sum(terms.values()), abs=1e-12)
+    assert not np.shares_memory(steps[1][0]["rgb"], steps[2][0]["rgb"])
+    assert all(np.isfinite(o["depth"]).all() for o, _, _ in steps)
+
+
+def test_task_options_place_agent_and_objects():
+    env = tiny_env()
+    try:
+        env.reset(seed=0)
+        layout = env.scene.layout
+        x, y, yaw = layout.agent_spawn
+        src = layout.object("Apple")
+        task = Task(env.scene.scene_id, "Apple", "Pot", agent=AgentPose(x, y, 90.0, 30.0))
+        obs, info = env.reset(seed=1, options={"task": task.to_dict()})
+        assert info["agent_pose"][:3] == pytest.approx([x, y, 90.0])
+        np.testing.assert_allclose(info["source_position"][:2], src.pos[:2], atol=0.02)
+        assert obs["pickup"][0] == 0 and obs["arm_pointnav"].shape == (3,)
+        assert obs["relative_agent_pose"] == pytest.approx(np.zeros(6))
+        # a MoveAhead shows up in the relative pose: 0.2 m forward (z) in the start frame
+        obs, *_ , info = env.step(rb.ACTION_INDEX["MoveAhead"])
+        if info["action_success"]:
+            assert obs["relative_agent_pose"][2] == pytest.approx(0.2, abs=1e-6)
+    finally:
+        env.close()
+
+
+def test_bad_task_is_a_clear_value_error():
+    with pytest.raises(ValueError, match="unknown source category"):
+        Task(3, "Banana", "Pot")
+    with pytest.raises(ValueError, match="scene"):
+        Task(31, "Apple", "Pot")
+    with pytest.raises(ValueError, match="sensor"):
+        EnvConfig(sensors=("rgb", "lidar"))
+
+
+def test_async_vector_env():
+    def make():
+        return ObjDisEnv(EnvConfig(**TINY))
+
+    venv = gym.vector.AsyncVectorEnv([make, make], context="spawn")
+    try:
+        obs, info = venv.reset(seed=[1, 2])
+        assert obs["rgb"].shape == (2, 48, 48, 3)
+        for _ in range(3):
+            obs, r, term, trunc, info = venv.step(np.array([8, 9]))
+        assert r.shape == (2,) and np.isfinite(r).all()
+    finally:
+        venv.close(terminate=True)
+
+
+def test_render_shows_ego_and_topdown():
+    env = ObjDisEnv(EnvConfig(**TINY), render_mode="rgb_array")
+    try:
+        env.reset(seed=4)
+        img = env.render()
+    finally:
+        env.close()
+    assert img.ndim == 3 and img.shape[1] > img.shape[0] and img.dtype == np.uint8
