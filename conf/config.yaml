@@ -2,6 +2,7 @@
 defaults:
   - env: default
   - reward: original
+  - dataset: tasks
   - profile: default
   - _self_
 

@@ -51,7 +51,7 @@ def test_wall_collision_far_side(room_world):
     w = room_world
     w.set_robot(rb.RobotState(2.1, 1.5, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND))
     results = [w.step_action(A["MoveAhead"]).success for _ in range(4)]
-    assert results == [True, True, False, False]  # the gripper (0.25 m ahead) would enter the wall at x = 2.7
+    assert results == [True, True, False, False]  # the gripper (0.37 m ahead) would enter the wall at x = 2.7
     assert w.state.x == pytest.approx(2.5)
 
 
@@ -66,7 +66,7 @@ def test_out_of_reach_fails(room_world):
 
 def test_pickup_attaches_and_object_follows(room_world):
     w = room_world
-    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.05, (0.0, 0.45, 0.40)))  # hand at (0.78, 0, 0.969), over the apple
+    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.05, (0.0, 0.45, 0.26)))  # hand at (0.78, 0, 0.969), over the apple
     assert not w.try_pickup("Mug")
     assert w.try_pickup("Apple") and w.held_name == "Apple"
 

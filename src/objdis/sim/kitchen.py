@@ -1,6 +1,10 @@
 """Procedural kitchens (pure Python + numpy): room, counters, sink, stove, fridge, shelves, table/island,
-chairs, receptacles, object placements, materials and lights. :mod:`objdis.sim.kitchen_mjcf` turns a
-:class:`KitchenLayout` into MJCF.
+chairs, receptacles, object placements, the walkway (occupancy grid, spawn) and a colour palette.
+:mod:`objdis.sim.kitchen_mjcf` turns a :class:`KitchenLayout` into MJCF (textures, lights, dressing).
+
+A layout is drawn from ``default_rng([scene_seed, 0 | 1])`` (full | tiny); a draw that fails a check
+(no room for a table, an unreachable counter, cut-off floor, objects that do not fit) is dropped and
+the next one drawn from the same stream, so a scene id always gives the same kitchen.
 
 Frames: world z up, floor top at z=0, room interior centred on the origin. Wall items (counters,
 fridge, shelves) are laid out along the room's wall segments in a segment frame (s along the wall,

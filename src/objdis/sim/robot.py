@@ -43,14 +43,14 @@ LIFT_MAX_M = 1.801  # arm-root height at h = 1
 
 # Geometry, matching assets/robot.xml.
 BASE_RADIUS_M = 0.22
-ARM_ROOT_FORWARD_M = -0.02  # arm root ahead of the base centre (lift at -0.06, root +0.04)
+ARM_ROOT_FORWARD_M = 0.12  # arm root ahead of the base centre (lift at 0.08, root +0.04)
 UPPER_ARM_M = 0.33
 FOREARM_M = 0.33
 REACH_MIN_M = 0.08
 REACH_MAX_M = UPPER_ARM_M + FOREARM_M - 0.01
 HAND_MIN_FORWARD_M = -0.05  # the hand may not go behind the arm root (the mast is there)
 CAMERA_HEIGHT_M = 1.5
-CAMERA_FORWARD_M = 0.04  # head at -0.02, camera 0.06 ahead of it
+CAMERA_FORWARD_M = 0.16  # head at 0.10, camera 0.06 ahead of it
 CAMERA_FOVY_DEG = 100.0
 
 # Joint limits (radians), matching robot.xml.
@@ -85,7 +85,7 @@ class RobotState:
 
 
 # The arm's start pose: the hand 25 cm in front of the arm root at 1 m, low in the camera's view
-# (it occludes what lies behind it, as in ManipulaTHOR).
+# (it occludes what lies behind it, as in ManipulaTHOR), 0.37 m ahead of the base centre.
 ARM_START_HEIGHT = 0.4
 ARM_START_HAND = (0.0, 0.0, 0.25)
 

@@ -88,6 +88,7 @@ class World:
         self._default_conaffinity = m.geom_conaffinity.copy()
 
         self.state: rb.RobotState | None = None
+        self.magnet_object: str | None = None  # the one object the magnet picks up (the task's source)
         self.held: int | None = None  # index of the held object
         self._held_rel: tuple[np.ndarray, np.ndarray] | None = None  # (pos, quat) in the hand frame
         self.snapshot: np.ndarray | None = None
@@ -99,6 +100,7 @@ class World:
         self.model.geom_contype[:] = self._default_contype
         self.model.geom_conaffinity[:] = self._default_conaffinity
         self.held, self._held_rel, self.state, self.snapshot = None, None, None, None
+        self.magnet_object = None
 
     def place_object(self, name: str, pos, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
         i = self.object_index[name]
@@ -161,8 +163,13 @@ class World:
         self._write_robot(self._robot_q(state))
         mujoco.mj_forward(self.model, self.data)
 
-    def _contacts_at(self, q: np.ndarray) -> tuple[list[str], bool]:
-        """Structure hit by the robot / held object at configuration q, and whether a loose object is near."""
+    def _contacts_at(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], bool]:
+        """Structure hit by the robot / held object at configuration q (contacts deeper than
+        allowed_depth + tolerance), and whether a loose object is near (within the robot's margin)."""
+        hits, near, _ = self._probe(q, allowed_depth)
+        return hits, near
+
+    def _probe(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], bool, float]:
         m, d = self.model, self.data
         d.qpos[self._robot_qadr] = q
         mujoco.mj_kinematics(m, d)
@@ -172,18 +179,19 @@ class World:
         mujoco.mj_collision(m, d)
         n = d.ncon
         if n == 0:
-            return [], False
+            return [], False, 0.0
         g = d.contact.geom[:n]
         dist = d.contact.dist[:n]
         r1, r2 = self.geom_role[g[:, 0]], self.geom_role[g[:, 1]]
         held = -4 if self.held is None else self.held
         mover1 = (r1 == -2) | (r1 == held)
         mover2 = (r2 == -2) | (r2 == held)
-        hit = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
-        hit &= dist < -PENETRATION_TOL_M
+        touching = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
+        depth = float(-dist[touching].min()) if touching.any() else 0.0
+        hit = touching & (dist < -(allowed_depth + PENETRATION_TOL_M))
         near = (mover1 & (r2 >= 0) & (r2 != held)) | (mover2 & (r1 >= 0) & (r1 != held))
         names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
-        return names, bool(near.any())
+        return names, bool(near.any()), max(depth, 0.0)
 
     def check_state(self, state: rb.RobotState) -> tuple[list[str], bool]:
         """(structure hit, loose object near) for a configuration; the current state is restored."""
@@ -231,9 +239,12 @@ class World:
         yaw_i = rb.ROBOT_JOINTS.index("base_yaw")
         dq[yaw_i] = math.atan2(math.sin(dq[yaw_i]), math.cos(dq[yaw_i]))
         near_any = False
+        # A configuration already in contact (e.g. an object caught by the magnet while pressed on
+        # a counter) may move as long as it does not go deeper: the robot can always back out.
+        _, _, start_depth = self._probe(q0)
         k = self.motion.check_points
         for s in np.arange(1, k + 1) / k:
-            hits, near = self._contacts_at(q0 + s * dq)
+            hits, near = self._contacts_at(q0 + s * dq, start_depth)
             near_any |= near
             if hits:
                 self._write_robot(q0)
@@ -241,23 +252,33 @@ class World:
                 return ActionResult(False, "collision", collided_with=hits)
         self.state = new
         simulate = near_any or self.motion.always_simulate or self.objects_awake()
+        picked = False
         if simulate:
-            self._simulate_motion(q0, dq, self._duration(old, new))
+            picked = self._simulate_motion(q0, dq, self._duration(old, new))
         else:
             self._write_robot(q0 + dq)
             mujoco.mj_forward(self.model, self.data)
-        return ActionResult(True, simulated=simulate)
+        if self.magnet_object is not None and self.held is None:
+            picked = self.try_pickup(self.magnet_object)
+        return ActionResult(True, simulated=simulate, picked_up=picked)
 
-    def _simulate_motion(self, q0: np.ndarray, dq: np.ndarray, duration: float) -> None:
+    def _simulate_motion(self, q0: np.ndarray, dq: np.ndarray, duration: float) -> bool:
+        """Physics substeps along the motion; the magnet catches its object the moment it touches
+        (before the gripper can push it away). Returns whether it did."""
         m, d = self.model, self.data
         n = max(1, int(math.ceil(duration / m.opt.timestep)))
         qvel = dq / (n * m.opt.timestep)
+        picked = False
         for i in range(1, n + 1):
             self._write_robot(q0 + dq * (i / n), qvel)
             mujoco.mj_step(m, d)
+            if self.magnet_object is not None and self.held is None:
+                mujoco.mj_kinematics(m, d)
+                picked = self.try_pickup(self.magnet_object)
         q1 = q0 + dq
         self._write_robot(q1)
         self.settle(self.motion.settle_max_s, until_rest=True)
+        return picked
 
     def settle(self, seconds: float, until_rest: bool = False) -> None:
         """Run physics with the robot held still (for `seconds`, or until objects rest)."""

@@ -182,6 +182,7 @@ class ObjDisEnv(gym.Env):
         w.set_robot(start)
         w.settle(self.cfg.settle_seconds)
         w.take_snapshot()
+        w.magnet_object = task.source  # only the source is picked up (the original)
         self.task = task
         self._steps = 0
         self._picked_up = False
@@ -214,7 +215,7 @@ class ObjDisEnv(gym.Env):
             dyaw = math.atan2(math.sin(w.state.yaw - before.yaw), math.cos(w.state.yaw - before.yaw))
             self._belief.move(*self.odometry(fwd, dyaw, self.np_random))
         picked_now = False
-        if not self._picked_up and w.try_pickup(self.task.source):
+        if not self._picked_up and (result.picked_up or w.held_name == self.task.source):
             self._picked_up = picked_now = True
         self._steps += 1
         frames = self._render_frames()

@@ -2,8 +2,9 @@
   The objdis mobile manipulator (a ManipulaTHOR-like agent), robot only. Included by every kitchen scene.
 
   Frames: the base moves on the floor through three joints (base_x, base_y, base_yaw); its forward axis is +x.
-  The head camera sits at 1.5 m and pitches down by the task's horizon (head_tilt, + = down).
-  The arm root slides on a vertical lift (0.451 .. 1.801 m above the floor, ManipulaTHOR's range), then a
+  The head camera sits at 1.5 m, 0.16 m ahead of the base centre, and pitches down by the task's
+  horizon (head_tilt, + = down). The arm root (0.12 m ahead of the base centre, on the front of the
+  mast) slides on a vertical lift (0.451 .. 1.801 m above the floor, ManipulaTHOR's range), then a
   shoulder yaw, shoulder pitch, elbow pitch and wrist pitch chain ends in a magnetic gripper sphere.
   Every joint is driven kinematically by objdis.sim.robot (positions are set, never actuated), so the
   robot pushes loose objects but is never pushed by them.
@@ -44,7 +45,7 @@
       <inertial pos="0 0 0.3" mass="40" diaginertia="2 2 1"/>
       <!-- collision: base drum and mast -->
       <geom name="base_collision" class="robot_collision" type="cylinder" size="0.22 0.15" pos="0 0 0.18"/>
-      <geom name="mast_collision" class="robot_collision" type="box" size="0.04 0.05 0.78" pos="-0.12 0 1.1"/>
+      <geom name="mast_collision" class="robot_collision" type="box" size="0.04 0.05 0.78" pos="0.0 0 1.1"/>
       <!-- visuals: drum, bumper, wheels, mast, head -->
       <geom name="base_visual" class="robot_body_visual" type="cylinder" size="0.22 0.14" pos="0 0 0.18"/>
       <geom name="bumper_visual" class="robot_body_visual" type="cylinder" size="0.225 0.02" pos="0 0 0.06"
@@ -53,8 +54,8 @@
             pos="0 0.17 0.05" euler="1.5708 0 0" material="robot_joint"/>
       <geom name="wheel_right_visual" class="robot_body_visual" type="cylinder" size="0.05 0.015"
             pos="0 -0.17 0.05" euler="1.5708 0 0" material="robot_joint"/>
-      <geom name="mast_visual" class="robot_body_visual" type="box" size="0.035 0.045 0.78" pos="-0.12 0 1.1"/>
-      <body name="head" pos="-0.02 0 1.5">
+      <geom name="mast_visual" class="robot_body_visual" type="box" size="0.035 0.045 0.78" pos="0.0 0 1.1"/>
+      <body name="head" pos="0.10 0 1.5">
         <joint name="head_tilt" type="hinge" axis="0 1 0" range="-1.0 1.2"/>
         <inertial pos="0 0 0" mass="0.5" diaginertia="0.001 0.001 0.001"/>
         <geom name="head_visual" class="robot_body_visual" type="box" size="0.05 0.09 0.04"/>
@@ -62,7 +63,7 @@
         <camera name="head_camera" pos="0.06 0 0" xyaxes="0 -1 0 0 0 1" fovy="100"/>
         <site name="head_camera_site" pos="0.06 0 0" size="0.01" group="3"/>
       </body>
-      <body name="arm_lift" pos="-0.06 0 0">
+      <body name="arm_lift" pos="0.08 0 0">
         <joint name="lift" type="slide" axis="0 0 1" range="0.451 1.801"/>
         <inertial pos="0 0 0" mass="1" diaginertia="0.01 0.01 0.01"/>
         <geom name="carriage_visual" class="robot_arm_visual" type="box" size="0.03 0.06 0.04" pos="0 0 0"

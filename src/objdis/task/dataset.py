@@ -1,0 +1,310 @@
+"""The task dataset on disk (APND-style): its format, the readers, the training-task sampler and the
+fixed val/test sets. :mod:`objdis.task.generate` computes and writes it.
+
+README section (the text to paste under "## Datasets"):
+
+    objdis gen-dataset dataset=tasks          # data/tasks/: ~7 min on 2 cores (30 kitchens, 400 placements each)
+    objdis gen-dataset dataset=tasks profile=tiny   # data/tasks-tiny/: 3 tiny kitchens, seconds
+
+    Like the original APND dataset, every task kitchen gets the agent poses it can stand in and, for
+    each of the 12 categories, a pool of placements of its object that are free of other objects,
+    stable under physics, visible from a reachable pose and graspable by the arm. Training tasks are
+    drawn on the fly (`TaskSampler(dir, "train").sample(rng)`): a kitchen, two categories, placements
+    more than 1 m apart, a start pose. Val and test are fixed sets (`load_tasks(dir, "test")`):
+    2 tasks per ordered category pair and kitchen, 1 where Egg or Spatula is involved, i.e.
+    5 x (90 x 2 + 42) = 1110 tasks each. Generation is seeded, byte-identical on any machine,
+    parallel over kitchens (dataset.workers) and resumable (an up-to-date kitchen file is kept).
+
+Folder layout (format "objdis-tasks", version 1):
+
+| file                | contents                                                                        |
+|---------------------|---------------------------------------------------------------------------------|
+| manifest.json       | format, version, settings (kitchen + task-set), kitchens (ids), files (relative |
+|                     | path -> sha256), counts (per kitchen: poses and pool sizes; val/test tasks)     |
+| kitchens/<id>.json  | one kitchen (format "objdis-tasks-kitchen"), fields below                       |
+| val.jsonl           | the fixed val set: one `Task.to_dict()` per line                                |
+| test.jsonl          | the fixed test set, same shape; ids `<split>-<kitchen:02d>-<k:04d>`               |
+
+A kitchen file (compact JSON, keys sorted, numbers rounded to 5 decimals):
+
+| key                                   | meaning                                                         |
+|---------------------------------------|-----------------------------------------------------------------|
+| format, version, scene, settings,     | header: what made it; a file with other settings or another     |
+| fingerprint                           | fingerprint (sha256 of kitchen MJCF + robot + generator) is     |
+|                                       | remade by the next run, an up-to-date one is kept               |
+| reachable_poses                       | [[x, y, yaw deg]]: every collision-free pose of the 0.25 m grid  |
+|                                       | (8 headings, arm in its start pose, horizon 30), in grid order  |
+| start_poses                           | [[x, y, yaw deg, horizon]]: ~130 of them, touching no object    |
+| pools.<Category>.object / .instance   | the body (named by the category) and its instance index         |
+| pools.<Category>.placements[]         | {position [x,y,z], quat [w,x,y,z], receptacle, visible_from     |
+|                                       | (index into reachable_poses), grasp [x, y, yaw deg, arm height, |
+|                                       | hand x, y, z in the arm-root frame]: a base pose and arm        |
+|                                       | configuration that puts the magnet on the object}               |
+
+Sampled and fixed tasks keep every other object at its kitchen placement; the start pose is at least
+``start_clearance`` (0.6 m) from both placements so the robot never starts inside a moved object.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from objdis.sim import scenes
+from objdis.sim.objects import CATEGORIES
+from objdis.task.spec import AgentPose, Placement, Task
+
+FORMAT = "objdis-tasks"
+KITCHEN_FORMAT = "objdis-tasks-kitchen"
+VERSION = 1
+COMMAND = "objdis gen-dataset dataset=tasks"
+FIXED_SPLITS = ("val", "test")
+RARE_CATEGORIES = ("Egg", "Spatula")  # pairs involving them get 1 fixed task instead of 2 (the original)
+
+
+def dumps(obj) -> str:
+    """The one JSON text of ``obj``: sorted keys, no spaces (stable bytes)."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def sha256_file(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def kitchen_path(root: str | Path, scene: int) -> Path:
+    return Path(root) / "kitchens" / f"{int(scene)}.json"
+
+
+def check_header(d: dict, path: Path, fmt: str, root: Path) -> None:
+    """ValueError unless ``d`` is of format ``fmt`` and this version."""
+    if not isinstance(d, dict) or d.get("format") != fmt:
+        got = d.get("format") if isinstance(d, dict) else type(d).__name__
+        raise ValueError(f"{path} is not an {fmt!r} file (format {got!r}): regenerate with {COMMAND}")
+    if d.get("version") != VERSION:
+        raise ValueError(f"dataset at {root} is version {d.get('version')}, this objdis reads {VERSION}: "
+                         f"regenerate with {COMMAND}")
+
+
+def _read_json(path: Path, root: Path) -> dict:
+    if not path.is_file():
+        raise ValueError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
+
+
+def read_manifest(root: str | Path) -> dict:
+    """The checked manifest of the dataset at ``root`` (ValueError when missing, foreign or outdated)."""
+    root = Path(root)
+    path = root / "manifest.json"
+    d = _read_json(path, root)
+    check_header(d, path, FORMAT, root)
+    return d
+
+
+def _verify(root: Path, manifest: dict, rel: str) -> Path:
+    path = root / rel
+    want = manifest.get("files", {}).get(rel)
+    if not path.is_file():
+        raise ValueError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
+    if want is not None and sha256_file(path) != want:
+        raise ValueError(f"{path} does not match the manifest's sha256 (modified or half-written): regenerate with {COMMAND}")
+    return path
+
+
+# --------------------------------------------------------------------------- kitchen data
+@dataclass(frozen=True)
+class PoolPlacement:
+    """One valid placement of a kitchen's object of some category."""
+
+    position: tuple[float, float, float]
+    quat: tuple[float, float, float, float]
+    receptacle: str
+    visible_from: int  # index into KitchenData.reachable_poses
+    grasp: tuple[float, ...]  # x, y, yaw deg, arm height, hand x, y, z (arm-root frame)
+
+    @property
+    def placement(self) -> Placement:
+        return Placement(self.position, self.quat)
+
+    @property
+    def grasp_base(self) -> tuple[float, float, float]:
+        """(x, y, yaw deg) of the base pose of the grasp hint."""
+        return self.grasp[0], self.grasp[1], self.grasp[2]
+
+
+@dataclass(frozen=True)
+class KitchenData:
+    """One kitchen of the dataset: its poses and placement pools."""
+
+    scene: int
+    settings: dict
+    reachable_poses: np.ndarray  # (n, 3) x, y, yaw deg
+    start_poses: np.ndarray  # (m, 4) x, y, yaw deg, horizon
+    instances: dict[str, int]  # category -> instance index of this kitchen's object
+    pools: dict[str, tuple[PoolPlacement, ...]]
+
+    @functools.cached_property
+    def _positions(self) -> dict[str, np.ndarray]:
+        return {c: np.array([p.position for p in ps], float).reshape(-1, 3) for c, ps in self.pools.items()}
+
+    def positions(self, category: str) -> np.ndarray:
+        """(k, 3) positions of the pool of ``category``."""
+        return self._positions[category]
+
+    def start_pose(self, k: int) -> AgentPose:
+        x, y, yaw, horizon = (float(v) for v in self.start_poses[k])
+        return AgentPose(x, y, yaw, horizon)
+
+    def reachable_pose(self, k: int) -> AgentPose:
+        x, y, yaw = (float(v) for v in self.reachable_poses[k])
+        return AgentPose(x, y, yaw, float(self.settings.get("horizon", 30.0)))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> KitchenData:
+        pools = {
+            cat: tuple(PoolPlacement(tuple(p["position"]), tuple(p["quat"]), p["receptacle"], int(p["visible_from"]),
+                                     tuple(p["grasp"])) for p in pool["placements"])
+            for cat, pool in d["pools"].items()
+        }
+        return cls(
+            scene=int(d["scene"]),
+            settings=d["settings"],
+            reachable_poses=np.array(d["reachable_poses"], float).reshape(-1, 3),
+            start_poses=np.array(d["start_poses"], float).reshape(-1, 4),
+            instances={cat: int(pool["instance"]) for cat, pool in d["pools"].items()},
+            pools=pools,
+        )
+
+
+def load_kitchen(root: str | Path, scene: int, manifest: dict | None = None) -> KitchenData:
+    """The data of kitchen ``scene`` (ValueError when it is not in the dataset or its file is bad)."""
+    root = Path(root)
+    manifest = manifest or read_manifest(root)
+    if int(scene) not in manifest["kitchens"]:
+        raise ValueError(f"kitchen {scene} is not in the dataset at {root} (kitchens {manifest['kitchens']}): "
+                         f"generate it with {COMMAND} dataset.kitchens=[...]")
+    rel = f"kitchens/{int(scene)}.json"
+    path = _verify(root, manifest, rel)
+    d = _read_json(path, root)
+    check_header(d, path, KITCHEN_FORMAT, root)
+    return KitchenData.from_dict(d)
+
+
+def load_tasks(root: str | Path, split: str) -> list[Task]:
+    """The fixed tasks of ``split`` ("val" or "test"), in their stable order."""
+    if split not in FIXED_SPLITS:
+        raise ValueError(f"split {split!r} has no fixed task set (val, test); training tasks are sampled: "
+                         "use TaskSampler(dir, 'train')")
+    root = Path(root)
+    manifest = read_manifest(root)
+    path = _verify(root, manifest, f"{split}.jsonl")
+    return [Task.from_dict(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
+
+
+# --------------------------------------------------------------------------- task drawing
+def draw_task(kd: KitchenData, source: str, destination: str, rng: np.random.Generator,
+              min_distance: float, start_clearance: float, task_id: str = "", attempts: int = 200) -> Task:
+    """A task in kitchen ``kd``: a source placement, a destination placement more than ``min_distance``
+    (horizontal) from it, a start pose at least ``start_clearance`` from both (ValueError if none)."""
+    src, dst = kd.positions(source), kd.positions(destination)
+    starts = kd.start_poses
+    if len(src) and len(dst) and len(starts):
+        for _ in range(attempts):
+            a = int(rng.integers(len(src)))
+            far = np.flatnonzero(np.hypot(dst[:, 0] - src[a, 0], dst[:, 1] - src[a, 1]) > min_distance)
+            if len(far) == 0:
+                continue
+            b = int(far[rng.integers(len(far))])
+            clear = np.flatnonzero(
+                (np.hypot(starts[:, 0] - src[a, 0], starts[:, 1] - src[a, 1]) >= start_clearance)
+                & (np.hypot(starts[:, 0] - dst[b, 0], starts[:, 1] - dst[b, 1]) >= start_clearance)
+            )
+            if len(clear) == 0:
+                continue
+            k = int(clear[rng.integers(len(clear))])
+            return Task(kd.scene, source, destination, kd.pools[source][a].placement,
+                        kd.pools[destination][b].placement, kd.start_pose(k), task_id)
+    raise ValueError(f"kitchen {kd.scene}: no {source} and {destination} placements more than {min_distance} m apart "
+                     f"with a start pose {start_clearance} m from both (pools {len(src)} / {len(dst)}); "
+                     f"generate more placements (dataset.placements_per_category)")
+
+
+def pair_count(source: str, destination: str, per_pair: int = 2, rare_per_pair: int = 1) -> int:
+    """Fixed tasks per ordered pair: 1 where Egg or Spatula is involved, else 2 (the original)."""
+    return rare_per_pair if (source in RARE_CATEGORIES or destination in RARE_CATEGORIES) else per_pair
+
+
+def fixed_tasks(kitchens: dict[int, KitchenData], split: str, seed: int, min_distance: float,
+                start_clearance: float, per_pair: int = 2, rare_per_pair: int = 1,
+                categories: tuple[str, ...] = CATEGORIES) -> list[Task]:
+    """The fixed set of ``split``: for each of its kitchens (ascending) and each ordered category pair
+    (source, destination in category order), ``pair_count`` tasks with ids ``<split>-<kk>-<nnnn>``.
+    Each pair draws from its own generator ([seed, 1000 + kitchen, source index, destination index])."""
+    out = []
+    for scene in sorted(k for k in kitchens if scenes.scene_split(k) == split):
+        kd, n = kitchens[scene], 0
+        for s in categories:
+            for d in categories:
+                if s == d:
+                    continue
+                rng = np.random.default_rng([seed, 1000 + scene, CATEGORIES.index(s), CATEGORIES.index(d)])
+                for _ in range(pair_count(s, d, per_pair, rare_per_pair)):
+                    out.append(draw_task(kd, s, d, rng, min_distance, start_clearance, f"{split}-{scene:02d}-{n:04d}"))
+                    n += 1
+    return out
+
+
+class TaskSampler:
+    """Training tasks drawn on the fly, like the original: a random kitchen of ``split``, two distinct
+    categories, a random source placement, a destination placement more than ``min_distance`` from it
+    and a random start pose. Kitchens are read on first use."""
+
+    def __init__(self, dataset_dir: str | Path, split: str = "train", categories: tuple[str, ...] | None = None,
+                 min_distance: float | None = None, start_clearance: float | None = None):
+        self.root = Path(dataset_dir)
+        self.manifest = read_manifest(self.root)
+        if split not in scenes.SPLITS:
+            raise ValueError(f"unknown split {split!r}; use train, val or test")
+        self.split = split
+        self.kitchens = [k for k in self.manifest["kitchens"] if scenes.scene_split(k) == split]
+        if not self.kitchens:
+            raise ValueError(f"the dataset at {self.root} has no {split} kitchens (kitchens {self.manifest['kitchens']}): "
+                             f"generate them with {COMMAND}")
+        self.categories = tuple(categories) if categories is not None else CATEGORIES
+        bad = [c for c in self.categories if c not in CATEGORIES]
+        if bad or len(set(self.categories)) < 2:
+            raise ValueError(f"categories must be >= 2 distinct task categories, got {list(self.categories)}; "
+                             f"valid: {', '.join(CATEGORIES)}")
+        ts = self.manifest["settings"]["tasks"]
+        self.min_distance = float(ts["min_distance"] if min_distance is None else min_distance)
+        self.start_clearance = float(ts["start_clearance"] if start_clearance is None else start_clearance)
+        self._data: dict[int, KitchenData] = {}
+
+    @property
+    def kitchen_size(self) -> str:
+        """"full" or "tiny": the env must load kitchens of this size."""
+        return str(self.manifest["settings"]["kitchen"]["kitchen_size"])
+
+    def kitchen(self, scene: int) -> KitchenData:
+        if scene not in self._data:
+            self._data[scene] = load_kitchen(self.root, scene, self.manifest)
+        return self._data[scene]
+
+    def sample(self, rng: np.random.Generator) -> Task:
+        last: ValueError | None = None
+        for _ in range(20):
+            scene = self.kitchens[int(rng.integers(len(self.kitchens)))]
+            a, b = rng.choice(len(self.categories), size=2, replace=False)
+            try:
+                return draw_task(self.kitchen(scene), self.categories[a], self.categories[b], rng,
+                                 self.min_distance, self.start_clearance, attempts=50)
+            except ValueError as e:  # a pair with no valid combination in that kitchen: draw again
+                last = e
+        raise ValueError(f"could not sample a {self.split} task in 20 draws: {last}")
