@@ -89,26 +89,23 @@ def test_reachable_and_start_poses_collision_free(kitchens):
 
 
 def test_every_placement_placeable_without_overlap_and_stable(kitchens):
+    """As an episode starts: the other objects at their kitchen placement, the object placed, 1 s of physics."""
     for k, kd in kitchens.items():
         w, scene = fresh_world(k)
         (x0, y0), _ = scene.layout.room_bounds
-        w.set_robot(start_state(x0 - 20, y0 - 20, 0))  # out of the way
-        w.settle(1.0)
-        rest = w.data.qpos.copy()
         for cat, pool in kd.pools.items():
             i = w.object_index[cat]
             inst = ob.instance(cat, kd.instances[cat])
             for p in pool:
-                w.data.qpos[:] = rest
-                w.data.qvel[:] = 0
+                w.reset()
+                w.set_robot(start_state(x0 - 20, y0 - 20, 0))  # out of the way
                 w.place_object(cat, p.position, p.quat)
                 mujoco.mj_forward(w.model, w.data)
                 d = w.data
                 for c in range(d.ncon):
-                    g1, g2 = d.contact.geom[c]
-                    r1, r2 = w.geom_role[g1], w.geom_role[g2]
+                    r1, r2 = w.geom_role[d.contact.geom[c]]
                     if i in (r1, r2):
-                        assert d.contact.dist[c] > -0.0015, (k, cat, p, r1, r2)
+                        assert d.contact.dist[c] > -0.0011, (k, cat, p, r1, r2)
                 w.settle(1.0)
                 now = w.object_position(cat)
                 assert np.linalg.norm(now - np.array(p.position)) < 0.01, (k, cat, p)

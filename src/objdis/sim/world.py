@@ -10,7 +10,7 @@ at rest, the substeps would change nothing but time, so the motion is applied in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
@@ -84,6 +84,8 @@ class World:
         self.geom_role = body_obj[m.geom_bodyid]
         self.geom_role[(m.geom_contype == 0) & (m.geom_conaffinity == 0)] = -3
         self._obj_geoms = [np.flatnonzero((self.geom_role == i)) for i in range(len(self.object_names))]
+        self._obj_tree = np.array([m.body_treeid[b] for b in self.object_body], dtype=int)
+        self._default_sleep_policy = m.tree_sleep_policy.copy()
         self._default_contype = m.geom_contype.copy()
         self._default_conaffinity = m.geom_conaffinity.copy()
 
@@ -99,6 +101,7 @@ class World:
         mujoco.mj_resetData(self.model, self.data)
         self.model.geom_contype[:] = self._default_contype
         self.model.geom_conaffinity[:] = self._default_conaffinity
+        self.model.tree_sleep_policy[:] = self._default_sleep_policy
         self.held, self._held_rel, self.state, self.snapshot = None, None, None, None
         self.magnet_object = None
 
@@ -254,7 +257,10 @@ class World:
         simulate = near_any or self.motion.always_simulate or self.objects_awake()
         picked = False
         if simulate:
-            picked = self._simulate_motion(q0, dq, self._duration(old, new))
+            frac = self._simulate_motion(q0, dq, self._duration(old, new))
+            picked = frac is not None
+            if picked and frac < 1.0:
+                self.state = self._state_from_q(old, q0 + frac * dq)
         else:
             self._write_robot(q0 + dq)
             mujoco.mj_forward(self.model, self.data)
@@ -262,23 +268,33 @@ class World:
             picked = self.try_pickup(self.magnet_object)
         return ActionResult(True, simulated=simulate, picked_up=picked)
 
-    def _simulate_motion(self, q0: np.ndarray, dq: np.ndarray, duration: float) -> bool:
-        """Physics substeps along the motion; the magnet catches its object the moment it touches
-        (before the gripper can push it away). Returns whether it did."""
+    def _simulate_motion(self, q0: np.ndarray, dq: np.ndarray, duration: float) -> float | None:
+        """Physics substeps along the motion. The magnet catches its object the moment it touches
+        (before the gripper can push it) and the motion stops there, as a hand stops when it grabs.
+        Returns the fraction of the motion done when the magnet caught, None if it did not."""
         m, d = self.model, self.data
         n = max(1, int(math.ceil(duration / m.opt.timestep)))
         qvel = dq / (n * m.opt.timestep)
-        picked = False
+        caught = None
         for i in range(1, n + 1):
             self._write_robot(q0 + dq * (i / n), qvel)
             mujoco.mj_step(m, d)
             if self.magnet_object is not None and self.held is None:
                 mujoco.mj_kinematics(m, d)
-                picked = self.try_pickup(self.magnet_object)
-        q1 = q0 + dq
-        self._write_robot(q1)
+                if self.try_pickup(self.magnet_object):
+                    caught = i / n
+                    break
+        self._write_robot(q0 + dq * (1.0 if caught is None else caught))
         self.settle(self.motion.settle_max_s, until_rest=True)
-        return picked
+        return caught
+
+    def _state_from_q(self, old: rb.RobotState, q: np.ndarray) -> rb.RobotState:
+        """The RobotState of an arm configuration reached part-way through a motion."""
+        j = dict(zip(rb.ROBOT_JOINTS, q))
+        height = (j["lift"] - rb.LIFT_MIN_M) / (rb.LIFT_MAX_M - rb.LIFT_MIN_M)
+        st = replace(old, x=float(j["base_x"]), y=float(j["base_y"]), yaw=float(j["base_yaw"]), height=float(height))
+        hand = rb.world_to_agent(st.x, st.y, st.yaw, self.data.site_xpos[self.hand_site]) - rb.arm_root_in_agent(st)
+        return replace(st, hand=(float(hand[0]), float(hand[1]), float(hand[2])))
 
     def settle(self, seconds: float, until_rest: bool = False) -> None:
         """Run physics with the robot held still (for `seconds`, or until objects rest)."""
@@ -314,6 +330,8 @@ class World:
         rel_quat = np.empty(4)
         mujoco.mju_mulQuat(rel_quat, hquat_inv, d.xquat[b])
         self.held, self._held_rel = i, (rel_pos, rel_quat)
+        # A sleeping tree's kinematics are not recomputed: the held object must stay awake.
+        self.model.tree_sleep_policy[self._obj_tree[i]] = mujoco.mjtSleepPolicy.mjSLEEP_NEVER
         for g in self._obj_geoms[i]:
             self.model.geom_contype[g] = HELD_CONTYPE
             self.model.geom_conaffinity[g] = STRUCTURE_BIT | OBJECT_BIT

@@ -34,9 +34,9 @@ BASE_ACTIONS = (A["MoveAhead"], A["RotateLeft"], A["RotateRight"])
 @dataclass(frozen=True)
 class ExpertConfig:
     grid: float = 0.05  # occupancy resolution (m)
-    base_clearance: float = 0.05  # extra margin around the base radius in the planner (m)
+    base_clearance: float = 0.02  # extra margin around the base radius in the planner (m)
     reach_min: float = 0.28  # horizontal arm-root -> object distance band of a good base pose (m)
-    reach_max: float = 0.56
+    reach_max: float = 0.60
     bearing_max_deg: float = 30.0  # the object within this angle of the heading
     tuck_hand: tuple[float, float, float] = (0.0, 0.0, 0.10)  # hand while driving: over the base edge
     clearance: float = 0.07  # hand above neighbouring objects' tops while moving over them (m)

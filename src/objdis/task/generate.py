@@ -223,9 +223,13 @@ class KitchenGenerator:
 
     # ------------------------------------------------------------------ checks
     def _prepare_rest(self) -> None:
-        """Robot parked far outside the room, every object settled at its kitchen placement."""
+        """Robot parked far outside the room; object poses at an episode's start (the kitchen's
+        placements, 2 mm above their surfaces) and at rest (after 1 s of physics)."""
         (x0, y0), _ = self.layout.room_bounds
+        w = self.world
+        self._obj_q = np.concatenate([np.arange(a, a + 7) for a in w._obj_qadr]) if len(w._obj_qadr) else np.zeros(0, int)
         self.world.reset()
+        self.start_qpos = self.world.data.qpos.copy()
         self.world.set_robot(rb.RobotState(x0 - 20.0, y0 - 20.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND, self.s.horizon))
         self.world.settle(1.0)
         self.rest_qpos = self.world.data.qpos.copy()
@@ -417,9 +421,15 @@ class KitchenGenerator:
             if c is None:
                 continue
             rec, pos, quat = c
+            # (a) against the others where an episode starts them (their kitchen placement, 2 mm up)
+            w.data.qpos[self._obj_q] = self.start_qpos[self._obj_q]
             w.place_object(category, pos, quat)
             mujoco.mj_forward(w.model, w.data)
-            if self._overlaps(i):
+            overlap = self._overlaps(i)
+            w.data.qpos[self._obj_q] = self.rest_qpos[self._obj_q]  # the other checks: everything at rest
+            w.place_object(category, pos, quat)
+            mujoco.mj_forward(w.model, w.data)
+            if overlap:
                 st["overlap"] += 1
                 continue
             p = np.array(pos)
