@@ -19,6 +19,12 @@ demo:
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip
 
+eval:
+  policy: random        # random | expert (trained models: later issues)
+  split: val            # val | test: the fixed task sets of the dataset (dataset.out)
+  episodes: null        # null = the whole split (~1,100); N = the first N tasks
+  workers: 2            # processes, one env each
+
 bench:
   steps: 200            # env steps timed per measurement
   processes: 2          # N for the multi-process measurement (one renderer per process)

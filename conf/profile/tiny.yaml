@@ -9,6 +9,9 @@ demo:
   steps: 12
   strip_frames: 4
   view_height: 128
+eval:
+  episodes: 4
+  workers: 1
 bench:
   steps: 20
   processes: 2

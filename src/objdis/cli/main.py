@@ -31,6 +31,33 @@ def demo(overrides: list[str] = OVERRIDES):
     run_demo(overrides or [])
 
 
+@app.command("gen-dataset")
+def gen_dataset(overrides: list[str] = OVERRIDES):
+    """Generate a dataset: dataset=tasks (reachable poses, placement pools, the fixed val/test task
+    sets -> data/tasks/) or dataset=queries (canonical query crops -> data/queries/). Resumable."""
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    run_gen_dataset(overrides or [])
+
+
+@app.command("eval")
+def evaluate(overrides: list[str] = OVERRIDES):
+    """Evaluate a policy (eval.policy=random|expert, or policy=... ) on the fixed val/test tasks;
+    writes episodes.csv, summary.csv and summary_by_pair.csv into outputs/eval-<policy>-<split>/<time>/."""
+    from objdis.cli.evaluate import run_eval
+
+    run_eval(_eval_shorthands(overrides or []))
+
+
+def _eval_shorthands(overrides: list[str]) -> list[str]:
+    """`policy=expert split=test` as short for eval.policy=expert eval.split=test."""
+    out = []
+    for o in overrides:
+        key = o.split("=", 1)[0]
+        out.append(f"eval.{o}" if key in ("policy", "split", "episodes", "workers") else o)
+    return out
+
+
 @bench_app.command("env")
 def bench_env(overrides: list[str] = OVERRIDES):
     """Steps/s of raw mj_step, of the render passes alone and of the full env step, for each

@@ -18,7 +18,7 @@ import numpy as np
 
 from objdis.sim import objects as ob
 from objdis.sim.kitchen import CH, Box, KitchenLayout, Paint, Structure
-from objdis.sim.mjcf_common import DEFAULTS_XML
+from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_COLLISION
 
 TOPDOWN_FOVY = 45.0
 TEX_SIZE = 256
@@ -204,6 +204,49 @@ def _geom(name: str, b: Box, look: _Look) -> str:
             f' material="{look.material(b)}"/>')
 
 
+_BOX_FACES = (  # (axis, sign): the 6 faces of a box
+    (0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1))
+
+
+def _box_triangles(b: Box) -> tuple[np.ndarray, np.ndarray]:
+    """24 vertices (4 per face, so faces shade flat) and 12 outward-facing triangles of box b."""
+    c, s = math.cos(b.yaw), math.sin(b.yaw)
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    h = np.asarray(b.half_size, float)
+    verts, faces = [], []
+    for axis, sign in _BOX_FACES:
+        u, v = [k for k in range(3) if k != axis]
+        if sign < 0:
+            u, v = v, u  # keep the winding counter-clockwise seen from outside
+        base = len(verts)
+        for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            p = np.zeros(3)
+            p[axis], p[u], p[v] = sign * h[axis], du * h[u], dv * h[v]
+            verts.append(rot @ p + np.asarray(b.center))
+        faces += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    return np.array(verts), np.array(faces)
+
+
+def _merged_meshes(entries: list[tuple[str, Box]], look: _Look) -> tuple[list[str], list[str]]:
+    """One mesh per untextured material for the boxes in `entries` (visual only): a kitchen's ~150
+    plain boxes become ~15 draw calls, which is what a CPU renderer pays for."""
+    by_mat: dict[str, list[Box]] = {}
+    for _, b in entries:
+        by_mat.setdefault(look.material(b), []).append(b)
+    assets, geoms = [], []
+    for k, (mat, boxes) in enumerate(sorted(by_mat.items())):
+        vs, fs = [], []
+        for b in boxes:
+            v, f = _box_triangles(b)
+            fs.append(f + sum(len(x) for x in vs))
+            vs.append(v)
+        v, f = np.concatenate(vs), np.concatenate(fs)
+        name = f"merged_{k}"
+        assets.append(f'<mesh name="{name}" vertex="{_v(v.ravel())}" face="{" ".join(map(str, f.ravel()))}" inertia="shell"/>')
+        geoms.append(f'<geom name="{name}_visual" class="decor" type="mesh" mesh="{name}" material="{mat}"/>')
+    return assets, geoms
+
+
 def _lights(layout: KitchenLayout, rng) -> list[str]:
     (x0, y0), (x1, y1) = layout.room_bounds
     n = 2 if layout.size == "tiny" else int(rng.integers(2, 4))
@@ -226,8 +269,10 @@ def _lights(layout: KitchenLayout, rng) -> list[str]:
     return out
 
 
-def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen: int = 640) -> str:
-    """The complete MJCF of ``layout``, with ``<include file=robot_file/>`` for the robot."""
+def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen: int = 640,
+                 merge_plain: bool = True) -> str:
+    """The complete MJCF of ``layout``, with ``<include file=robot_file/>`` for the robot.
+    merge_plain: draw untextured boxes as one mesh per material (same picture, far fewer draw calls)."""
     rng = np.random.default_rng([layout.seed, 2 if layout.size == "full" else 3])
     look = _Look(layout.palette, rng)
     lights = _lights(layout, rng)
@@ -238,9 +283,22 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
     cam_z = layout.wall_height + half / math.tan(math.radians(TOPDOWN_FOVY) / 2)
 
     body = [*lights, f'<camera name="topdown" pos="{_v((cx, cy, cam_z))}" fovy="{_f(TOPDOWN_FOVY)}"/>']
+    plain: list[tuple[str, Box]] = []
     for st in layout.structures:
         for k, b in enumerate(st.boxes + _dressing(st)):
-            body.append(_geom(f"{st.name}_{k}", b, look))
+            name = f"{st.name}_{k}"
+            look.material(b)  # registers the slot's texture, if it has one
+            slot = b.material or "frame"
+            merge = (merge_plain and b.shape == "box" and look.tex.get(slot) is None
+                     and layout.palette[slot].finish != "glass")  # transparent: keep MuJoCo's sorting
+            if merge:
+                plain.append((name, b))
+            if merge and b.collide:  # the collision box stays, drawn by the merged mesh instead
+                body.append(_geom(name, b, look).replace('class="structure"', f'class="structure" group="{GROUP_COLLISION}"'))
+            elif not merge:
+                body.append(_geom(name, b, look))
+    mesh_assets, mesh_geoms = _merged_meshes(plain, look)
+    body += mesh_geoms
     obj_assets: dict[str, str] = {}
     for o in layout.objects:
         inst = ob.instance(o.category, o.instance_index)
@@ -260,6 +318,6 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
     <headlight ambient="{_v([amb] * 3)}" diffuse="{_v([dif] * 3)}" specular="0.05 0.05 0.05"/>
   </visual>
 {DEFAULTS_XML}"""
-    assets = look.assets + [a.rstrip("\n") for a in obj_assets.values()]
+    assets = look.assets + mesh_assets + [a.rstrip("\n") for a in obj_assets.values()]
     return (head + "  <asset>\n    " + "\n    ".join(assets) + "\n  </asset>\n  <worldbody>\n    "
             + "\n    ".join(body) + "\n  </worldbody>\n</mujoco>\n")

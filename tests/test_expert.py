@@ -1,0 +1,63 @@
+"""Layer 4: the privileged expert solves fixed tasks of a tiny kitchen, through the 11 actions only."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from objdis.sim import robot as rb
+from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.expert import Expert
+from objdis.task.spec import AgentPose, Placement, Task
+
+
+def run(env, task, expert):
+    obs, info = env.reset(seed=0, options={"task": task})
+    expert.reset(env)
+    actions = []
+    while True:
+        a = expert.act(env)
+        assert a in range(len(rb.ACTIONS))
+        actions.append(a)
+        obs, r, term, trunc, info = env.step(a)
+        if term or trunc:
+            return info, actions
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",)))
+    yield e
+    e.close()
+
+
+@pytest.mark.parametrize("seed", [1000, 1004, 1008, 1011])
+def test_expert_solves_sampled_tasks_of_tiny_kitchens(env, seed):
+    env.reset(seed=seed)
+    task = env.task
+    info, actions = run(env, task, Expert())
+    assert info["success"], (task, info["step"])
+    assert info["picked_up"] and len(actions) < 200
+
+
+def test_expert_is_deterministic(env):
+    env.reset(seed=1004)
+    task = env.task
+    a1 = run(env, task, Expert())[1]
+    a2 = run(env, task, Expert())[1]
+    assert a1 == a2
+
+
+def test_expert_handles_a_moved_source(env):
+    """Placements from a task (not the kitchen's own) are what the expert plans for."""
+    env.reset(seed=1000)
+    layout = env.scene.layout
+    t = env.task
+    # swap the source into the destination's old place and vice versa
+    sp, dp = layout.object(t.source), layout.object(t.destination)
+    task = Task(t.scene, t.source, t.destination,
+                source_placement=Placement(tuple(np.add(dp.pos, (0, 0, 0.05))), dp.quat),
+                destination_placement=Placement(tuple(np.add(sp.pos, (0, 0, 0.05))), sp.quat),
+                agent=AgentPose(*t.agent.__dict__.values()))
+    info, _ = run(env, task, Expert())
+    assert info["picked_up"]
