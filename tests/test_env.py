@@ -143,3 +143,31 @@ def test_render_shows_ego_and_topdown():
     finally:
         env.close()
     assert img.ndim == 3 and img.shape[1] > img.shape[0] and img.dtype == np.uint8
+
+
+@pytest.fixture(scope="module")
+def tiny_data(tmp_path_factory):
+    """A tiny task dataset and query bank, generated once for this module (a few seconds)."""
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    root = tmp_path_factory.mktemp("data")
+    run_gen_dataset(["profile=tiny", f"dataset.out={root / 'tasks'}"])
+    run_gen_dataset(["profile=tiny", "dataset=queries", f"dataset.out={root / 'queries'}"])
+    return root
+
+
+def test_training_tasks_come_from_the_dataset_with_query_images(tiny_data):
+    from objdis.task.dataset import TaskSampler
+
+    env = ObjDisEnv(EnvConfig(**TINY, dataset_dir=str(tiny_data / "tasks"), queries_dir=str(tiny_data / "queries")))
+    try:
+        check_env(env, skip_render_check=True)
+        sampler = TaskSampler(tiny_data / "tasks", "train")
+        obs, info = env.reset(seed=7)
+        kd = sampler.kitchen(env.task.scene)
+        pool = kd.positions(env.task.source)
+        assert np.min(np.linalg.norm(pool - np.asarray(env.task.source_placement.position), axis=1)) < 1e-6
+        assert obs["query_source"].shape == (224, 224, 3) and obs["query_source"].std() > 5
+        assert not np.array_equal(obs["query_source"], obs["query_destination"])
+    finally:
+        env.close()

@@ -181,6 +181,7 @@ class World:
             mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         n = d.ncon
+        self._near_objects = set()
         if n == 0:
             return [], False, 0.0
         g = d.contact.geom[:n]
@@ -192,9 +193,11 @@ class World:
         touching = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
         depth = float(-dist[touching].min()) if touching.any() else 0.0
         hit = touching & (dist < -(allowed_depth + PENETRATION_TOL_M))
-        near = (mover1 & (r2 >= 0) & (r2 != held)) | (mover2 & (r1 >= 0) & (r1 != held))
+        near1 = mover1 & (r2 >= 0) & (r2 != held)
+        near2 = mover2 & (r1 >= 0) & (r1 != held)
+        self._near_objects = {int(i) for i in r2[near1]} | {int(i) for i in r1[near2]}
         names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
-        return names, bool(near.any()), max(depth, 0.0)
+        return names, bool(near1.any() or near2.any()), max(depth, 0.0)
 
     def check_state(self, state: rb.RobotState) -> tuple[list[str], bool]:
         """(structure hit, loose object near) for a configuration; the current state is restored."""
@@ -203,6 +206,15 @@ class World:
         self._write_robot(current)
         mujoco.mj_kinematics(self.model, self.data)
         return result
+
+    def near_objects(self, state: rb.RobotState) -> set[str]:
+        """Loose objects within the robot's 3 cm margin (or touching the held object) at a configuration."""
+        current = self.data.qpos[self._robot_qadr].copy()
+        self._probe(self._robot_q(state))
+        names = {self.object_names[i] for i in self._near_objects}
+        self._write_robot(current)
+        mujoco.mj_kinematics(self.model, self.data)
+        return names
 
     def camera_pose(self) -> np.ndarray:
         """4x4 camera-to-world transform of the head camera (OpenGL axes: looks along -z, y up)."""

@@ -60,6 +60,11 @@ class EnvConfig:
     horizon: float = 30.0  # camera pitch of sampled start poses (deg down)
     max_steps: int = MAX_STEPS
     settle_seconds: float = 1.0  # physics after placing objects, before the disturbance snapshot
+    dataset_dir: str | None = None  # task dataset (objdis gen-dataset dataset=tasks): sample training tasks
+    # from its placement pools like the original; None = the kitchens' own placements, random start poses
+    queries_dir: str | None = None  # query images (objdis gen-dataset dataset=queries): adds query_source /
+    # query_destination observations, one crop per role drawn per episode
+    query_size: int = 224
     motion: MotionConfig = field(default_factory=MotionConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -102,7 +107,13 @@ class ObjDisEnv(gym.Env):
         obs["hand_position"] = spaces.Box(-5.0, 5.0, (3,), np.float32)
         obs["arm_pointnav"] = spaces.Box(0.0, 50.0, (3,), np.float32)
         obs["pickup"] = spaces.Box(0, 1, (1,), np.int8)
+        if self.cfg.queries_dir is not None:
+            q = self.cfg.query_size
+            obs["query_source"] = spaces.Box(0, 255, (q, q, 3), np.uint8)
+            obs["query_destination"] = spaces.Box(0, 255, (q, q, 3), np.uint8)
         self.observation_space = spaces.Dict(obs)
+        self._sampler = None
+        self._queries = None
         self.action_space = spaces.Discrete(len(rb.ACTIONS))
         self.scene: Scene | None = None
         self.world: World | None = None
@@ -128,9 +139,19 @@ class ObjDisEnv(gym.Env):
         return self._renderer
 
     def sample_task(self) -> Task:
-        """A random task: kitchen of the configured split, two distinct categories, kitchen placements,
-        a random collision-free start pose."""
+        """A random task. With a dataset: the original's sampling from the placement pools of the
+        split's kitchens. Without: a kitchen of the split, two distinct categories, the kitchen's own
+        placements and (at reset) a random collision-free start pose."""
         rng = self.np_random
+        if self.cfg.dataset_dir is not None:
+            if self._sampler is None:
+                from objdis.task.dataset import TaskSampler
+
+                self._sampler = TaskSampler(self.cfg.dataset_dir, self.cfg.split, self.cfg.categories)
+                if self._sampler.kitchen_size != self.cfg.kitchen_size:
+                    raise ValueError(f"the dataset at {self.cfg.dataset_dir} has {self._sampler.kitchen_size} kitchens "
+                                     f"but the env loads {self.cfg.kitchen_size} ones: set env.kitchen_size")
+            return self._sampler.sample(rng)
         ids = scenes.scenes_in("task", self.cfg.split)
         scene_id = int(ids[rng.integers(len(ids))])
         src, dst = rng.choice(len(self.cfg.categories), size=2, replace=False)
@@ -138,8 +159,8 @@ class ObjDisEnv(gym.Env):
 
     def _sample_start(self) -> AgentPose:
         layout = self.scene.layout
-        grid, origin = layout.occupancy(resolution=0.05, inflate=rb.BASE_RADIUS_M + 0.05)
-        free = np.argwhere(~grid)
+        origin = layout.room_bounds[0]
+        free = np.argwhere(layout.free_region(resolution=0.05, inflate=rb.BASE_RADIUS_M + 0.05))
         rng = self.np_random
         for _ in range(200):
             iy, ix = free[rng.integers(len(free))]
@@ -192,6 +213,7 @@ class ObjDisEnv(gym.Env):
         self._dst_i = w.object_index[task.destination]
         if w.try_pickup(task.source):
             self._picked_up = True
+        self._query_images = self._draw_queries()
         frames = self._render_frames()
         facts = self._facts(frames, action_failed=False, picked_now=False)
         self._reward = RewardTracker(self.cfg.reward, facts)
@@ -262,7 +284,26 @@ class ObjDisEnv(gym.Env):
         obs["hand_position"] = np.clip(hand, -5.0, 5.0).astype(np.float32)
         obs["arm_pointnav"] = np.clip(np.abs(target - hand), 0.0, 50.0).astype(np.float32)
         obs["pickup"] = np.array([int(self._picked_up)], dtype=np.int8)
+        if self._query_images is not None:
+            obs["query_source"], obs["query_destination"] = (im.copy() for im in self._query_images)
         return obs
+
+    def _draw_queries(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.cfg.queries_dir is None:
+            return None
+        if self._queries is None:
+            from objdis.task.queries import QueryBank
+
+            self._queries = QueryBank(self.cfg.queries_dir)
+        out = []
+        for cat in (self.task.source, self.task.destination):
+            im = self._queries.sample(cat, self.np_random)
+            if im.shape[0] != self.cfg.query_size:
+                import cv2
+
+                im = cv2.resize(im, (self.cfg.query_size, self.cfg.query_size), interpolation=cv2.INTER_AREA)
+            out.append(im)
+        return out[0], out[1]
 
     def _visible(self, frames, index: int) -> int:
         return int(np.count_nonzero(frames["segmentation"] == index + 1))

@@ -174,6 +174,8 @@ class Expert:
             return float(np.linalg.norm((p - goal)[sel]))
 
         cur = cost(st)
+        task = self.env.task
+        allowed = {task.source, task.destination}
         options = []
         for a in ARM_ACTIONS:
             nxt = rb.apply_action(st, a)
@@ -186,16 +188,20 @@ class Expert:
             c = cost(nxt)
             if c < cur - 1e-4:
                 options.append((c, a, nxt))
+        grazing = None  # the best move that brushes another object: only if nothing else helps
         for c, a, nxt in sorted(options, key=lambda t: t[0]):
             key = ("arm", round(st.x, 3), round(st.y, 3), round(st.yaw, 3), st.height, st.hand, a)
             if key in self.blocked:
                 continue
-            hits, _ = w.check_state(nxt)
+            hits, near = w.check_state(nxt)
             if hits:
                 self.blocked.add(key)
                 continue
+            if near and w.near_objects(nxt) - allowed:
+                grazing = a if grazing is None else grazing
+                continue
             return a
-        return None
+        return grazing
 
     # ------------------------------------------------------------------ the policy
     def act(self, env=None) -> int:
@@ -293,8 +299,11 @@ class Expert:
         if self.phase == "carry_up":
             off = src - hand
             bottom = src[2] - self.half_h[task.source]
-            if bottom < c.carry_bottom:
-                a = self._arm_step(np.array([0, 0, c.carry_bottom + self.half_h[task.source] + 0.01]), "z", off)
+            # clear the counters, and anything standing near what the tucking arm sweeps over
+            tucked = rb.agent_to_world(replace(st, hand=c.tuck_hand), rb.hand_in_agent(replace(st, hand=c.tuck_hand)))
+            carry = max(c.carry_bottom, self._neighbour_top(src, tucked, (task.source,)) + 0.04)
+            if bottom < carry:
+                a = self._arm_step(np.array([0, 0, carry + self.half_h[task.source] + 0.01]), "z", off)
                 if a is not None:
                     return a
             self.phase = "carry_tuck"
@@ -330,8 +339,8 @@ class Expert:
         if self.phase == "place_down":
             off = src - hand
             hs, hd = self.half_h[task.source], self.half_h[task.destination]
-            goal = dst.copy()
-            goal[2] += min(hd + c.place_gap + hs, 0.15)
+            goal = dst.copy()  # only as low as the 0.20 m success box needs: less to brush against
+            goal[2] += min(max(hd + c.place_gap + hs, 0.12), 0.18)
             a = self._arm_step(goal, "xyz", off)
             if a is not None:
                 return a
