@@ -134,7 +134,9 @@ def test_model_naming_and_static_structure():
         assert model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and model.joint(j).name == f"{o.name}_joint"
     structure_geoms = [model.geom(i).name for i in range(model.ngeom) if model.geom_bodyid[i] == 0]
     prefixes = {s.name for s in layout.structures}
-    assert all(g.rsplit("_", 1)[0] in prefixes for g in structure_geoms)
+    # every structure geom is named after its structure, except the merged visual meshes of plain boxes
+    assert all(g.rsplit("_", 1)[0] in prefixes or g.startswith("merged_") for g in structure_geoms)
+    assert any(g.startswith("merged_") for g in structure_geoms)
     assert 2 <= model.nlight <= 3 and not model.light_castshadow.any()
     assert model.vis.global_.offwidth == 640 and model.vis.quality.shadowsize == 0
     assert model.opt.timestep == 0.005 and model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -215,9 +215,9 @@ def _box_triangles(b: Box) -> tuple[np.ndarray, np.ndarray]:
     h = np.asarray(b.half_size, float)
     verts, faces = [], []
     for axis, sign in _BOX_FACES:
-        u, v = [k for k in range(3) if k != axis]
+        u, v = (axis + 1) % 3, (axis + 2) % 3  # u x v = +axis: counter-clockwise seen from outside
         if sign < 0:
-            u, v = v, u  # keep the winding counter-clockwise seen from outside
+            u, v = v, u
         base = len(verts)
         for du, dv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
             p = np.zeros(3)
@@ -242,7 +242,7 @@ def _merged_meshes(entries: list[tuple[str, Box]], look: _Look) -> tuple[list[st
             vs.append(v)
         v, f = np.concatenate(vs), np.concatenate(fs)
         name = f"merged_{k}"
-        assets.append(f'<mesh name="{name}" vertex="{_v(v.ravel())}" face="{" ".join(map(str, f.ravel()))}" inertia="shell"/>')
+        assets.append(f'<mesh name="{name}" vertex="{_v(v.ravel())}" face="{" ".join(map(str, f.ravel()))}"/>')
         geoms.append(f'<geom name="{name}_visual" class="decor" type="mesh" mesh="{name}" material="{mat}"/>')
     return assets, geoms
 
