@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
-.PHONY: help setup test test-slow lint quickstart bench clean
+.PHONY: help setup test test-slow lint quickstart datasets expert-test bench clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-12s\033[0m %s\n", $$1, $$2}'
@@ -28,9 +28,19 @@ test-slow: setup ## run the slow-marked checks too
 lint: setup ## ruff lint
 	$(VENV)/bin/ruff check src tests
 
-quickstart: setup ## the main pipeline end to end on the tiny profile (scene, episode, video, picture)
+quickstart: setup ## the pipeline end to end on the tiny profile: datasets, an expert episode (video + picture), eval, bench
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
 	$(VENV)/bin/objdis demo profile=tiny scene=12
+	$(VENV)/bin/objdis eval profile=tiny policy=expert split=test
 	$(VENV)/bin/objdis bench env profile=tiny
+
+datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks) and the query images
+	$(VENV)/bin/objdis gen-dataset dataset=tasks
+	$(VENV)/bin/objdis gen-dataset dataset=queries
+
+expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solvability check)
+	$(VENV)/bin/objdis eval policy=expert split=test
 
 bench: setup ## env speed benchmark at 224x224 and 128x128
 	$(VENV)/bin/objdis bench env

@@ -1,10 +1,10 @@
 # objdis root config. Every command composes this file with its overrides (objdis <command> key=value ...).
 defaults:
+  - _self_              # this file first: the groups below, and the profile last of all, override it
   - env: default
   - reward: original
   - dataset: tasks
   - profile: default
-  - _self_
 
 seed: 0                 # seeds env sampling and rollouts
 scene: null             # kitchen id: 1-30 task kitchens (train 1-20, val 21-25, test 26-30), 1001-1120 segmentation kitchens
@@ -13,8 +13,8 @@ destination: null       # destination category for demo (null = sampled), e.g. P
 out_dir: outputs        # run folders go here
 
 demo:
-  steps: 60             # episode steps to roll out
-  policy: random        # random (MoveAhead-biased random actions)
+  steps: 200            # episode steps to roll out (the episode ends earlier on success)
+  policy: expert        # expert (the privileged planner) | random
   fps: 5                # video frame rate
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip

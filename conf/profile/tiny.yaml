@@ -6,7 +6,7 @@ env:
   height: 64
   kitchen_size: tiny
 demo:
-  steps: 12
+  steps: 200
   strip_frames: 4
   view_height: 128
 eval:

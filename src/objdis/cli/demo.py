@@ -52,6 +52,7 @@ def write_video(path, frames: list[np.ndarray], fps: int) -> None:
 
 def run_demo(overrides: list[str]) -> None:
     from objdis.task.make import make_env
+    from objdis.task.policies import make_policy
 
     cfg = load_config(overrides)
     sensors = list(dict.fromkeys(list(cfg.env.sensors) + ["rgb", "depth", "segmentation"]))
@@ -60,18 +61,19 @@ def run_demo(overrides: list[str]) -> None:
     try:
         task = demo_task(cfg, env)
         try:
-            env.reset(seed=int(cfg.seed), options={"task": task})
+            obs, info = env.reset(seed=int(cfg.seed), options={"task": task})
         except ValueError as e:
             raise UserError(str(e)) from None
         run = make_run_dir(cfg, "demo")
-        rng = np.random.default_rng(int(cfg.seed))
+        policy = make_policy(str(cfg.demo.policy), int(cfg.seed))
+        policy.reset(env, obs, info)
         h = int(cfg.demo.view_height)
         views, rewards = [], []
         frames = env._last_frames
         views.append(composite(env.world, env.renderer, frames, task.source, task.destination, h, "step 0"))
         for t in range(int(cfg.demo.steps)):
-            a = random_policy(rng)
-            _, r, term, trunc, info = env.step(a)
+            a = policy.act(obs, info)
+            obs, r, term, trunc, info = env.step(a)
             rewards.append(r)
             ok = "ok" if info["action_success"] else info["failure_reason"]
             views.append(composite(env.world, env.renderer, env._last_frames, task.source, task.destination, h,
@@ -84,8 +86,9 @@ def run_demo(overrides: list[str]) -> None:
         strip = np.concatenate([views[i] for i in idx], axis=0)
         ok, png = cv2.imencode(".png", strip[..., ::-1])
         atomic_write_bytes(run / "strip.png", png.tobytes())
-        typer.echo(f"scene {task.scene}: bring {task.source} to {task.destination}; {len(views) - 1} steps, "
-                   f"return {sum(rewards):.2f}, moved objects: {list(info['moved_objects']) if rewards else []}")
+        typer.echo(f"scene {task.scene}: bring {task.source} to {task.destination} ({cfg.demo.policy}); {len(views) - 1} steps, "
+                   f"{'success' if info['success'] else 'no success'}, return {sum(rewards):.2f}, "
+                   f"moved objects: {list(info['moved_objects'])}")
         typer.echo(f"wrote {run / 'episode.mp4'}")
         typer.echo(f"wrote {run / 'strip.png'}")
     finally:
