@@ -52,3 +52,25 @@ def test_demo_writes_video_and_strip(tmp_path):
     assert n == 7
     img = cv2.imread(str(strip))
     assert img is not None and img.shape[0] > 100 and img.std() > 10
+
+
+def test_eval_without_a_dataset_says_how_to_make_one(tmp_path):
+    r = objdis("eval", "profile=tiny", f"dataset.out={tmp_path / 'none'}", f"out_dir={tmp_path}")
+    assert r.returncode == 2 and "gen-dataset" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_gen_dataset_then_eval_writes_csvs(tmp_path):
+    data = tmp_path / "tasks"
+    r = objdis("gen-dataset", "profile=tiny", f"dataset.out={data}")
+    assert r.returncode == 0, r.stderr
+    r = objdis("eval", "profile=tiny", "policy=expert", "split=test", "episodes=2", f"dataset.out={data}",
+               f"out_dir={tmp_path}")
+    assert r.returncode == 0, r.stderr
+    run = next((tmp_path / "eval-expert-test").iterdir())
+    import pandas as pd
+
+    eps = pd.read_csv(run / "episodes.csv")
+    summary = pd.read_csv(run / "summary.csv")
+    assert len(eps) == 2 and set(eps.columns) >= {"PU", "SR", "SRwD", "ep_length", "percent_room_visited"}
+    assert summary.loc[0, "n"] == 2 and 0 <= summary.loc[0, "SR_mean"] <= 100
+    assert (run / "config.yaml").is_file()

@@ -16,6 +16,8 @@ grid: 0.25                      # m, lattice of reachable poses (the original's 
 horizon: 30.0                   # deg, camera pitch of start poses (the original's 30 down)
 view_distance: 2.5              # m, a placement must be visible from a reachable pose this close
 grasp_distance: 1.0             # m, radius of base positions searched for a pose that can grasp the object
+min_headroom: 0.6               # m free above an object's top on its receptacle: room to reach down and lift
+                                # (rules out shelf levels, which the privileged expert mostly failed on)
 settle_seconds: 1.0             # s of physics before the stability check (the original's 1 s after placing)
 max_move: 0.01                  # m, a stable placement moves less than this while settling
 max_tilt_deg: 15.0              # deg, ... and stays this upright

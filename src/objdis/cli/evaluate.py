@@ -5,6 +5,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import time
 
+import numpy as np
 import pandas as pd
 import typer
 from tqdm import tqdm
@@ -12,6 +13,16 @@ from tqdm import tqdm
 from objdis.config import load_config
 from objdis.errors import UserError
 from objdis.runs import atomic_write_text, make_run_dir
+
+
+def reachable_cells(layout, cell: float = 0.25, fine: float = 0.05) -> int:
+    """Cells of the reward's visited-state grid (round(x / 0.25), as RewardTracker) that hold some
+    reachable base position: the denominator of percent_room_visited."""
+    ii, jj = np.nonzero(layout.free_region(resolution=fine))
+    x0, y0 = layout.room_bounds[0]
+    xs, ys = x0 + (jj + 0.5) * fine, y0 + (ii + 0.5) * fine
+    cells = {(int(a), int(b)) for a, b in zip(np.round(xs / cell), np.round(ys / cell))}
+    return max(1, len(cells))
 
 
 def _episodes(args) -> list[dict]:
@@ -28,7 +39,7 @@ def _episodes(args) -> list[dict]:
     try:
         for k, task in tasks:
             obs, info = env.reset(seed=seed + k, options={"task": task})
-            free_cells = int(env.scene.layout.free_region(0.25).sum())
+            free_cells = reachable_cells(env.scene.layout)
             rec = EpisodeRecorder(info, free_cells=free_cells)
             policy.reset(env, obs, info)
             while True:

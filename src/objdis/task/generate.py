@@ -12,16 +12,24 @@ One kitchen, in order:
 2. **Placement pools.** For each of the 12 task categories, candidates for THAT kitchen's instance
    (the body named by the category): a receptacle drawn by category preference x area, a uniform
    point of its reachable front strip (as :func:`objdis.sim.kitchen.place_objects` draws them), a
-   uniform yaw, z = top + bottom_offset + 2 mm. A candidate is kept when it passes, cheapest first:
-   (a) no contact deeper than ``overlap_tol`` with another object (at its kitchen placement) or
-   with structure; (c) visible: its centre is inside the head camera's frustum of a reachable
-   pose within ``view_distance`` (not behind the arm's start pose) and ``mj_ray`` from the camera
-   to it first hits one of its geoms; (d) graspable: from a free-region base position within
-   ``grasp_distance`` and a heading k*45 deg, the hand reaches 3 cm above its top (arm height on the
-   0.05 lattice of the MoveArmHeight actions, 4 cm of reach to spare), and that arm configuration, the
-   same 6 cm higher and the retracted arm at that height are all clear of structure; (b) stable:
-   after ``settle_seconds`` of physics it moved < ``max_move``, tilts < ``max_tilt_deg``, is still
-   on that receptacle and pushed nothing else.
+   uniform yaw, z = top + bottom_offset + 2 mm. Only receptacles with ``min_headroom`` (0.6 m) free
+   above the object's top are used: room for the elbow-up arm to come down on it and to lift it.
+   That rules out shelf levels (in a sample of 111 test tasks the privileged expert failed 24 of the
+   38 with a shelf source or destination, 2 of the 73 without). A candidate is kept when it passes,
+   cheapest first:
+
+   (a) no contact deeper than ``overlap_tol`` with another object or structure, the others where an
+   episode starts them (their kitchen placement, 2 mm above the surface);
+   (c) visible: its centre is inside the head camera's frustum (horizon 30, 100 deg, margin 10 %, not
+   behind the arm's start pose) of a reachable pose within ``view_distance`` whose robot touches no
+   object, and ``mj_ray`` from the camera to it (robot groups excluded) first hits one of its geoms;
+   (d) graspable: from a free-region base position within ``grasp_distance``, a heading k*45 deg,
+   the object 0.28-0.56 m ahead of the arm root and within 30 deg of straight ahead, the magnet
+   touches it with the hand 2-3 cm above its top (arm height on the 0.05 lattice of the MoveArmHeight
+   actions, 4 cm of reach to spare), and that arm configuration, the same 6 cm higher and the
+   retracted arm at that height are all clear of structure;
+   (b) stable: after ``settle_seconds`` of physics it moved < ``max_move``, tilts < ``max_tilt_deg``,
+   is still on that receptacle and pushed nothing else.
 
 Every random draw comes from ``numpy.random.default_rng([seed, scene, size code, category])`` and
 every stored number is rounded (5 decimals) before it is checked, so the files are byte-identical
@@ -89,6 +97,7 @@ class KitchenSettings:
     overlap_tol: float = 0.001
     view_distance: float = 2.5
     grasp_distance: float = 1.0
+    min_headroom: float = 0.6
 
     @classmethod
     def from_dict(cls, d: dict) -> KitchenSettings:
@@ -376,7 +385,7 @@ class KitchenGenerator:
         prefs = category_receptacle_weights(inst.category)
         height = 2 * inst.half_extents[2]
         recs = [r for r in self.layout.receptacles
-                if prefs.get(r.kind, 0) > 0 and r.fronts and height + 0.03 <= r.headroom
+                if prefs.get(r.kind, 0) > 0 and r.fronts and r.headroom - height >= max(self.s.min_headroom, 0.03)
                 and min(r.half_size_xy) >= inst.radius + 0.02]
         w = np.array([prefs[r.kind] * math.sqrt(4 * r.half_size_xy[0] * r.half_size_xy[1]) for r in recs])
         return recs, w / w.sum() if len(w) else w
