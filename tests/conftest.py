@@ -10,8 +10,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from objdis.sim.mjcf_common import DEFAULTS_XML  # noqa: E402
 from objdis.sim.compile import compile_xml  # noqa: E402
+from objdis.sim.mjcf_common import DEFAULTS_XML  # noqa: E402
 
 # A 6 x 4 m room: wall at x = 3 (inner face 2.95), a 0.9 m counter from x = 0.7 to 1.3 around y = 0,
 # an apple-sized sphere and a mug-sized cylinder on it, a box on the floor at y = -1.2.

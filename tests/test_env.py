@@ -61,7 +61,7 @@ def test_same_seed_same_episode():
         a.close()
         b.close()
     assert len(ra) == len(rb_)
-    for (oa, ra_, ia), (ob, rb2, ib) in zip(ra, rb_):
+    for (oa, ra_, ia), (ob, rb2, ib) in zip(ra, rb_, strict=True):
         assert ra_ == rb2
         for k in oa:
             np.testing.assert_array_equal(oa[k], ob[k], err_msg=k)
@@ -82,7 +82,7 @@ def test_reward_is_the_sum_of_its_terms_and_obs_are_fresh():
         steps = rollout(env, 5, 40)
     finally:
         env.close()
-    for obs, r, info in steps[1:]:
+    for _, r, info in steps[1:]:
         terms = {k: v for k, v in info.items() if k.startswith("reward_")}
         assert len(terms) == 8
         assert r == pytest.approx(sum(terms.values()), abs=1e-12)

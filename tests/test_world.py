@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from tests.conftest import TEST_OBJECTS, geom_instance_table
 
 from objdis.sim import robot as rb
 from objdis.sim.renderer import Renderer
 from objdis.sim.world import MotionConfig, World
-from tests.conftest import TEST_OBJECTS, geom_instance_table
 
 A = rb.ACTION_INDEX
 

@@ -21,7 +21,7 @@ def reachable_cells(layout, cell: float = 0.25, fine: float = 0.05) -> int:
     ii, jj = np.nonzero(layout.free_region(resolution=fine))
     x0, y0 = layout.room_bounds[0]
     xs, ys = x0 + (jj + 0.5) * fine, y0 + (ii + 0.5) * fine
-    cells = {(int(a), int(b)) for a, b in zip(np.round(xs / cell), np.round(ys / cell))}
+    cells = {(int(a), int(b)) for a, b in zip(np.round(xs / cell), np.round(ys / cell), strict=True)}
     return max(1, len(cells))
 
 

@@ -83,7 +83,7 @@ class World:
         body_obj[m.body_rootid == self.robot_root] = -2
         self.geom_role = body_obj[m.geom_bodyid]
         self.geom_role[(m.geom_contype == 0) & (m.geom_conaffinity == 0)] = -3
-        self._obj_geoms = [np.flatnonzero((self.geom_role == i)) for i in range(len(self.object_names))]
+        self._obj_geoms = [np.flatnonzero(self.geom_role == i) for i in range(len(self.object_names))]
         self._obj_tree = np.array([m.body_treeid[b] for b in self.object_body], dtype=int)
         self._default_sleep_policy = m.tree_sleep_policy.copy()
         self._default_contype = m.geom_contype.copy()
@@ -132,7 +132,7 @@ class World:
 
     def moved_objects(self, threshold: float = DISTURBANCE_M) -> list[str]:
         d = self.displacements()
-        return [n for n, v in zip(self.object_names, d) if v > threshold and self.object_index[n] != self.held]
+        return [n for n, v in zip(self.object_names, d, strict=True) if v > threshold and self.object_index[n] != self.held]
 
     # ------------------------------------------------------------------ robot configuration
     def _robot_q(self, state: rb.RobotState) -> np.ndarray:
@@ -224,11 +224,11 @@ class World:
         return T
 
     def objects_awake(self) -> bool:
-        v = self.data.qvel
-        for a in self._obj_dadr:
-            if np.linalg.norm(v[a : a + 3]) > AWAKE_LIN_SPEED or np.linalg.norm(v[a + 3 : a + 6]) > AWAKE_ANG_SPEED:
-                return True
-        return False
+        """Is any loose object still moving (faster than the at-rest thresholds)?"""
+        v = self.data.qvel[self._obj_dadr[:, None] + np.arange(6)]  # (K, 6): linear then angular
+        lin = np.einsum("ij,ij->i", v[:, :3], v[:, :3])
+        ang = np.einsum("ij,ij->i", v[:, 3:], v[:, 3:])
+        return bool((lin > AWAKE_LIN_SPEED**2).any() or (ang > AWAKE_ANG_SPEED**2).any())
 
     # ------------------------------------------------------------------ actions
     def _duration(self, old: rb.RobotState, new: rb.RobotState) -> float:
@@ -302,7 +302,7 @@ class World:
 
     def _state_from_q(self, old: rb.RobotState, q: np.ndarray) -> rb.RobotState:
         """The RobotState of an arm configuration reached part-way through a motion."""
-        j = dict(zip(rb.ROBOT_JOINTS, q))
+        j = dict(zip(rb.ROBOT_JOINTS, q, strict=True))
         height = (j["lift"] - rb.LIFT_MIN_M) / (rb.LIFT_MAX_M - rb.LIFT_MIN_M)
         st = replace(old, x=float(j["base_x"]), y=float(j["base_y"]), yaw=float(j["base_yaw"]), height=float(height))
         hand = rb.world_to_agent(st.x, st.y, st.yaw, self.data.site_xpos[self.hand_site]) - rb.arm_root_in_agent(st)

@@ -341,7 +341,7 @@ class ObjDisEnv(gym.Env):
             "hand_position": w.hand_position(),
             "source_position": w.object_position(self.task.source),
             "destination_position": w.object_position(self.task.destination),
-            "object_positions": dict(zip(w.object_names, w.object_positions())),  # name -> (3,) world
+            "object_positions": dict(zip(w.object_names, w.object_positions(), strict=True)),  # name -> (3,) world
             "camera_pose": w.camera_pose(),
             "held": w.held_name == self.task.source,
             "picked_up": self._picked_up,

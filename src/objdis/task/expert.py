@@ -189,7 +189,7 @@ class Expert:
             if c < cur - 1e-4:
                 options.append((c, a, nxt))
         grazing = None  # the best move that brushes another object: only if nothing else helps
-        for c, a, nxt in sorted(options, key=lambda t: t[0]):
+        for _, a, nxt in sorted(options, key=lambda t: t[0]):
             key = ("arm", round(st.x, 3), round(st.y, 3), round(st.yaw, 3), st.height, st.hand, a)
             if key in self.blocked:
                 continue
