@@ -35,3 +35,13 @@ def test_overrides_apply():
 def test_bad_overrides_raise_user_error(bad):
     with pytest.raises(UserError):
         env_config(load_config(bad))
+
+
+@pytest.mark.parametrize("variant,off", [("no_exploration", ["use_new_state"]),
+                                         ("no_arm_control", ["use_hand_to_source", "use_source_to_destination"]),
+                                         ("no_visibility", ["use_object_observed"])])
+def test_reward_ablation_configs_switch_off_their_terms(variant, off):
+    r = env_config(load_config([f"reward={variant}"])).reward
+    for f in ("use_step", "use_failed_action", "use_pickup", "use_success", "use_hand_to_source",
+              "use_source_to_destination", "use_new_state", "use_object_observed"):
+        assert getattr(r, f) == (f not in off), f

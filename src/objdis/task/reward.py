@@ -114,13 +114,6 @@ class RewardTracker:
         t["source_to_destination"] = c.source_to_destination * self._shaping(
             self.prev_source_to_destination, f.source_to_destination
         )
-        # Exploration: paid while the current target has not been seen yet.
-        target_unseen = (not f.held and not self.source_observed) or (f.held and not self.destination_observed)
-        cell = self._cell(f.agent_xy)
-        if cell not in self.visited:
-            self.visited.add(cell)
-            if target_unseen:
-                t["new_state"] = c.new_state
         observed = 0.0
         if f.source_seen_near and not self.source_observed:
             self.source_observed = True
@@ -128,6 +121,13 @@ class RewardTracker:
         if f.destination_seen_near and not self.destination_observed:
             self.destination_observed = True
             observed += c.object_observed
+        # Exploration: paid while the current target has not been seen yet (this step included).
+        target_unseen = (not f.held and not self.source_observed) or (f.held and not self.destination_observed)
+        cell = self._cell(f.agent_xy)
+        if cell not in self.visited:
+            self.visited.add(cell)
+            if target_unseen:
+                t["new_state"] = c.new_state
         t["object_observed"] = observed
         self.prev_hand_to_source = f.hand_to_source
         self.prev_source_to_destination = f.source_to_destination

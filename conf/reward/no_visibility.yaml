@@ -1,0 +1,5 @@
+# Reward ablation (paper appendix): the original reward with one group of terms switched off.
+defaults:
+  - original
+
+use_object_observed: false  # row 'object visibility: no'
