@@ -61,3 +61,20 @@ def test_expert_handles_a_moved_source(env):
                 agent=AgentPose(*t.agent.__dict__.values()))
     info, _ = run(env, task, Expert())
     assert info["picked_up"]
+
+
+def test_env_gives_expert_labels_and_following_them_succeeds():
+    env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
+    try:
+        obs, info = env.reset(seed=1004)
+        rng = np.random.default_rng(0)
+        for t in range(200):
+            # DAgger-style: mostly the label, sometimes a random action the expert must recover from
+            a = info["expert_action"] if t >= 10 or rng.random() < 0.5 else int(rng.integers(11))
+            obs, r, term, trunc, info = env.step(a)
+            assert info["expert_action"] in range(11)
+            if term or trunc:
+                break
+        assert info["success"]
+    finally:
+        env.close()

@@ -65,6 +65,8 @@ class EnvConfig:
     queries_dir: str | None = None  # query images (objdis gen-dataset dataset=queries): adds query_source /
     # query_destination observations, one crop per role drawn per episode
     query_size: int = 224
+    expert_labels: bool = False  # info["expert_action"]: the privileged expert's action for the state
+    # (imitation / DAgger labels; the expert re-plans when the agent does something else)
     motion: MotionConfig = field(default_factory=MotionConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -114,6 +116,8 @@ class ObjDisEnv(gym.Env):
         self.observation_space = spaces.Dict(obs)
         self._sampler = None
         self._queries = None
+        self._expert = None
+        self._expert_label: int | None = None
         self.action_space = spaces.Discrete(len(rb.ACTIONS))
         self.scene: Scene | None = None
         self.world: World | None = None
@@ -220,6 +224,13 @@ class ObjDisEnv(gym.Env):
         self._visited_cells = {self._reward._cell(facts.agent_xy)}
         obs = self._observation(frames)
         info = self._info(frames, result=None, terms=None)
+        if self.cfg.expert_labels:
+            if self._expert is None:
+                from objdis.task.expert import Expert
+
+                self._expert = Expert()
+            self._expert.reset(self)
+            info["expert_action"] = self._expert_label = self._expert.act(self)
         return obs, info
 
     def step(self, action):
@@ -249,7 +260,12 @@ class ObjDisEnv(gym.Env):
         reward = float(sum(terms.values()))
         terminated = self._success
         truncated = (not terminated) and self._steps >= self.cfg.max_steps
-        return self._observation(frames), reward, terminated, truncated, self._info(frames, result, terms)
+        info = self._info(frames, result, terms)
+        if self._expert is not None and self.cfg.expert_labels:
+            if action != self._expert_label:
+                self._expert.resync()
+            info["expert_action"] = self._expert_label = self._expert.act(self)
+        return self._observation(frames), reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ observation
     def _render_frames(self) -> dict[str, np.ndarray]:

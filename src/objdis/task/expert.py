@@ -73,6 +73,13 @@ class Expert:
         self.plan_target: str | None = None
         self.phase = "tuck"
 
+    def resync(self) -> None:
+        """Someone else acted (DAgger): forget the plan and pick the phase from the state."""
+        self.plan = []
+        self.blocked.clear()
+        held = self.env.world.held_name == self.env.task.source
+        self.phase = "carry_up" if held else "tuck"
+
     # ------------------------------------------------------------------ geometry helpers
     def _cell(self, x: float, y: float) -> tuple[int, int]:
         return int((y - self.origin[1]) // self.cfg.grid), int((x - self.origin[0]) // self.cfg.grid)
