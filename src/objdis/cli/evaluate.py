@@ -72,16 +72,23 @@ def run_eval(overrides: list[str]) -> None:
     run = make_run_dir(cfg, f"eval-{e.policy}-{e.split}")
     indexed = list(enumerate(tasks))
     n = max(1, min(int(e.workers), len(indexed)))
-    chunks = [indexed[i::n] for i in range(n)]
+    # consecutive tasks share a kitchen: chunks of them keep each worker's kitchen loaded
+    size = max(1, min(25, len(indexed) // (4 * n) or 1))
+    chunks = [indexed[i : i + size] for i in range(0, len(indexed), size)]
     args = [(list(overrides), c, str(e.policy), int(cfg.seed), i) for i, c in enumerate(chunks)]
     t0 = time.time()
     rows: list[dict] = []
+    bar = tqdm(total=len(indexed), desc=f"eval {e.policy} on {e.split} ({n} workers)", unit="ep")
     if n == 1:
-        rows = _episodes(args[0])
+        for a in args:
+            rows += _episodes(a)
+            bar.update(len(a[1]))
     else:
         with mp.get_context("spawn").Pool(n) as pool:
-            for part in tqdm(pool.imap_unordered(_episodes, args), total=n, desc=f"eval {e.policy} ({n} workers)"):
+            for part in pool.imap_unordered(_episodes, args):
                 rows += part
+                bar.update(len(part))
+    bar.close()
     df = pd.DataFrame(rows).sort_values("task_id").reset_index(drop=True)
     atomic_write_text(run / "episodes.csv", df.to_csv(index=False))
     summary = summarize(df)
