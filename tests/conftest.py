@@ -21,7 +21,7 @@ TEST_ROOM = f"""
   <option timestep="0.005" integrator="implicitfast"/>
   <include file="robot.xml"/>
   <statistic extent="1" center="0 0 1"/>
-  <visual><global offwidth="256" offheight="256"/><quality shadowsize="0"/><map znear="0.01" zfar="20"/></visual>
+  <visual><global offwidth="256" offheight="256"/><quality shadowsize="0" offsamples="0"/><map znear="0.01" zfar="20"/></visual>
   {DEFAULTS_XML}
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" castshadow="false"/>

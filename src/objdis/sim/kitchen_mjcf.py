@@ -313,7 +313,7 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
   <statistic extent="1" center="{_v((cx, cy, 1.0))}"/>
   <visual>
     <global offwidth="{offscreen}" offheight="{offscreen}"/>
-    <quality shadowsize="0"/>
+    <quality shadowsize="0" offsamples="0"/>
     <map znear="0.01" zfar="20"/>
     <headlight ambient="{_v([amb] * 3)}" diffuse="{_v([dif] * 3)}" specular="0.05 0.05 0.05"/>
   </visual>

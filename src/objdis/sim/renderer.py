@@ -4,7 +4,8 @@ One `Renderer` per process, created lazily after any fork and closed explicitly 
 survive a fork). RGB and depth come out of ONE render pass (colour and depth buffers read together);
 instance segmentation is a second pass; the gripper-free RGB (for the segmenter, which must not see
 the arm) a third, only when asked for. Shadows, reflections and the skybox are off: on a CPU
-(llvmpipe) shadows cost ~10x.
+(llvmpipe) shadows cost ~10x. Scenes set `<quality offsamples="0"/>`: multisampling nearly doubles
+the cost on a CPU and would blend segmentation id colours at object edges into wrong ids.
 """
 
 from __future__ import annotations
