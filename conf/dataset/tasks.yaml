@@ -4,7 +4,7 @@ out: data/tasks                 # output folder (data/ is git-ignored); readers 
 kitchen_size: ${env.kitchen_size}  # full kitchens, tiny ones under profile=tiny (the env must load the same)
 kitchens: null                  # task kitchen ids (1-30); null = all 30: train 1-20, val 21-25, test 26-30
 kitchens_per_split: null        # or the first N kitchens of each split (profile=tiny: 1 -> kitchens 1, 21, 26)
-placements_per_category: 400    # pool size per category and kitchen: ~7 min for all 30 kitchens on 2 cores
+placements_per_category: 400    # pool size per category and kitchen (~9 min for all 30 kitchens on 2 cores)
 start_poses: 130                # start poses kept per kitchen (the original's ~130 per scene)
 workers: 2                      # processes, one kitchen at a time each (a 2-core machine)
 seed: 0                         # every draw of the generator and of the fixed sets derives from it

@@ -3,8 +3,9 @@ fixed val/test sets. :mod:`objdis.task.generate` computes and writes it.
 
 README section (the text to paste under "## Datasets"):
 
-    objdis gen-dataset dataset=tasks          # data/tasks/: ~7 min on 2 cores (30 kitchens, 400 placements each)
+    objdis gen-dataset dataset=tasks          # data/tasks/: ~9 min on 2 cores (30 kitchens, 400 placements each)
     objdis gen-dataset dataset=tasks profile=tiny   # data/tasks-tiny/: 3 tiny kitchens, seconds
+    objdis gen-dataset dataset=queries        # data/queries/: 8 query crops per category, ~15 s
 
     Like the original APND dataset, every task kitchen gets the agent poses it can stand in and, for
     each of the 12 categories, a pool of placements of its object that are free of other objects,
@@ -12,8 +13,12 @@ README section (the text to paste under "## Datasets"):
     drawn on the fly (`TaskSampler(dir, "train").sample(rng)`): a kitchen, two categories, placements
     more than 1 m apart, a start pose. Val and test are fixed sets (`load_tasks(dir, "test")`):
     2 tasks per ordered category pair and kitchen, 1 where Egg or Spatula is involved, i.e.
-    5 x (90 x 2 + 42) = 1110 tasks each. Generation is seeded, byte-identical on any machine,
-    parallel over kitchens (dataset.workers) and resumable (an up-to-date kitchen file is kept).
+    5 x (90 x 2 + 42) = 1110 tasks each. Placements need 0.6 m free above the object (room for the
+    arm to reach down and lift), so shelf levels are all but excluded. Generation is seeded,
+    byte-identical on any machine, parallel over kitchens (dataset.workers) and resumable (a kitchen
+    file made with the same settings, kitchen, robot and generator is kept). Query images
+    (`QueryBank("data/queries").sample(category, rng)`, objdis.task.queries) are crops of each
+    category's two query instances, which no task kitchen contains.
 
 Folder layout (format "objdis-tasks", version 1):
 

@@ -42,7 +42,8 @@ class ExpertConfig:
     clearance: float = 0.07  # hand above neighbouring objects' tops while moving over them (m)
     carry_bottom: float = 1.02  # held object's bottom while driving (m), above counters and tables
     place_gap: float = 0.02  # between the held object's bottom and the destination's top (m)
-    max_expansions: int = 30000
+    max_expansions: int = 12000  # A* budget; a failed search is not repeated for replan_wait steps
+    replan_wait: int = 4
     heuristic_weight: float = 1.5  # weighted A* (fast, near-optimal)
 
 
@@ -71,6 +72,7 @@ class Expert:
         self.bad_goals: set = set()
         self.plan: list[int] = []
         self.plan_target: str | None = None
+        self.wait = 0
         self.phase = "tuck"
 
     def resync(self) -> None:
@@ -251,12 +253,16 @@ class Expert:
                 self.plan = []
                 return None
             if not self.plan or self.plan_target != target_name:
+                if self.wait > 0:  # the last search failed: turn a little before searching again
+                    self.wait -= 1
+                    return A["RotateLeft"]
                 plan = self._plan_base(st, target)
-                if plan is None:
+                if plan is None and (self.blocked or self.bad_goals):
                     self.blocked.clear()
                     self.bad_goals.clear()
                     plan = self._plan_base(st, target)
                 if not plan:
+                    self.wait = c.replan_wait
                     return A["RotateLeft"]
                 self.plan, self.plan_target = plan, target_name
             a = self.plan.pop(0)
