@@ -97,6 +97,20 @@ class Receptacle:
             out.append((self.to_world(a), self.to_world(b)))
         return out
 
+    def strip(self, margin: float, front=None) -> tuple[list[float], list[float]]:
+        """Local (lo, hi) bounds of the surface shrunk by ``margin``; with a ``front`` (a world xy
+        direction from ``fronts``), only the ``reach_depth`` strip along that working edge."""
+        h = self.half_size_xy
+        lo, hi = [-h[0] + margin, -h[1] + margin], [h[0] - margin, h[1] - margin]
+        if front is not None:
+            axis, sign = self.local_front(front)
+            edge = h[axis] - min(self.reach_depth, 2 * h[axis])
+            if sign > 0:
+                lo[axis] = max(lo[axis], edge)
+            else:
+                hi[axis] = min(hi[axis], -edge)
+        return lo, hi
+
     def contains(self, world_xy, radius: float = 0.0, margin: float = 0.0) -> bool:
         lx, ly = self.to_local(world_xy)
         m = radius + margin
@@ -283,15 +297,8 @@ def place_objects(rng, receptacles, n_distractors: int, min_distractors: int = 0
         m = inst.radius + PLACE_GAP
         for _ in range(100):
             rec = cands[int(rng.choice(len(cands), p=w / w.sum()))]
-            h = rec.half_size_xy
-            lo, hi = [-h[0] + m, -h[1] + m], [h[0] - m, h[1] - m]
-            if front_only:
-                axis, sign = rec.local_front(rec.fronts[int(rng.integers(len(rec.fronts)))])
-                edge = h[axis] - min(rec.reach_depth, 2 * h[axis])
-                if sign > 0:
-                    lo[axis] = max(lo[axis], edge)
-                else:
-                    hi[axis] = min(hi[axis], -edge)
+            front = rec.fronts[int(rng.integers(len(rec.fronts)))] if front_only else None
+            lo, hi = rec.strip(m, front)
             if lo[0] > hi[0] or lo[1] > hi[1]:
                 continue
             xy = rec.to_world(rng.uniform(lo, hi))

@@ -393,14 +393,7 @@ class KitchenGenerator:
     def candidate(self, rng: np.random.Generator, recs, weights, inst) -> tuple[Receptacle, tuple, tuple] | None:
         """A random point of a receptacle's front strip (as kitchen.place_objects), a random yaw."""
         rec = recs[int(rng.choice(len(recs), p=weights))]
-        h, m = rec.half_size_xy, inst.radius + 0.02
-        lo, hi = [-h[0] + m, -h[1] + m], [h[0] - m, h[1] - m]
-        axis, sign = rec.local_front(rec.fronts[int(rng.integers(len(rec.fronts)))])
-        edge = h[axis] - min(rec.reach_depth, 2 * h[axis])
-        if sign > 0:
-            lo[axis] = max(lo[axis], edge)
-        else:
-            hi[axis] = min(hi[axis], -edge)
+        lo, hi = rec.strip(inst.radius + 0.02, rec.fronts[int(rng.integers(len(rec.fronts)))])
         u = rng.uniform(0.0, 1.0, size=2)
         yaw = float(rng.uniform(-math.pi, math.pi))
         if lo[0] > hi[0] or lo[1] > hi[1]:
