@@ -166,13 +166,10 @@ class World:
         self._write_robot(self._robot_q(state))
         mujoco.mj_forward(self.model, self.data)
 
-    def _contacts_at(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], bool]:
-        """Structure hit by the robot / held object at configuration q (contacts deeper than
-        allowed_depth + tolerance), and whether a loose object is near (within the robot's margin)."""
-        hits, near, _ = self._probe(q, allowed_depth)
-        return hits, near
-
-    def _probe(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], bool, float]:
+    def _probe(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], set[str], float]:
+        """At configuration q: the structure hit by the robot / held object (contacts deeper than
+        allowed_depth + tolerance), the loose objects near it (within the robot's 3 cm margin, or
+        touching the held object), and the deepest contact with structure."""
         m, d = self.model, self.data
         d.qpos[self._robot_qadr] = q
         mujoco.mj_kinematics(m, d)
@@ -181,9 +178,8 @@ class World:
             mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         n = d.ncon
-        self._near_objects = set()
         if n == 0:
-            return [], False, 0.0
+            return [], set(), 0.0
         g = d.contact.geom[:n]
         dist = d.contact.dist[:n]
         r1, r2 = self.geom_role[g[:, 0]], self.geom_role[g[:, 1]]
@@ -193,28 +189,17 @@ class World:
         touching = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
         depth = float(-dist[touching].min()) if touching.any() else 0.0
         hit = touching & (dist < -(allowed_depth + PENETRATION_TOL_M))
-        near1 = mover1 & (r2 >= 0) & (r2 != held)
-        near2 = mover2 & (r1 >= 0) & (r1 != held)
-        self._near_objects = {int(i) for i in r2[near1]} | {int(i) for i in r1[near2]}
+        near_idx = set(r2[mover1 & (r2 >= 0) & (r2 != held)].tolist()) | set(r1[mover2 & (r1 >= 0) & (r1 != held)].tolist())
         names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
-        return names, bool(near1.any() or near2.any()), max(depth, 0.0)
+        return names, {self.object_names[i] for i in near_idx}, max(depth, 0.0)
 
-    def check_state(self, state: rb.RobotState) -> tuple[list[str], bool]:
-        """(structure hit, loose object near) for a configuration; the current state is restored."""
+    def check_state(self, state: rb.RobotState) -> tuple[list[str], set[str]]:
+        """(structure hit, loose objects near) for a configuration; the current state is restored."""
         current = self.data.qpos[self._robot_qadr].copy()
-        result = self._contacts_at(self._robot_q(state))
+        hits, near, _ = self._probe(self._robot_q(state))
         self._write_robot(current)
         mujoco.mj_kinematics(self.model, self.data)
-        return result
-
-    def near_objects(self, state: rb.RobotState) -> set[str]:
-        """Loose objects within the robot's 3 cm margin (or touching the held object) at a configuration."""
-        current = self.data.qpos[self._robot_qadr].copy()
-        self._probe(self._robot_q(state))
-        names = {self.object_names[i] for i in self._near_objects}
-        self._write_robot(current)
-        mujoco.mj_kinematics(self.model, self.data)
-        return names
+        return hits, near
 
     def camera_pose(self) -> np.ndarray:
         """4x4 camera-to-world transform of the head camera (OpenGL axes: looks along -z, y up)."""
@@ -259,8 +244,8 @@ class World:
         _, _, start_depth = self._probe(q0)
         k = self.motion.check_points
         for s in np.arange(1, k + 1) / k:
-            hits, near = self._contacts_at(q0 + s * dq, start_depth)
-            near_any |= near
+            hits, near, _ = self._probe(q0 + s * dq, start_depth)
+            near_any = near_any or bool(near)
             if hits:
                 self._write_robot(q0)
                 mujoco.mj_forward(self.model, self.data)

@@ -206,7 +206,7 @@ class Expert:
             if hits:
                 self.blocked.add(key)
                 continue
-            if near and w.near_objects(nxt) - allowed:
+            if near - allowed:
                 grazing = a if grazing is None else grazing
                 continue
             return a

@@ -221,7 +221,7 @@ class KitchenGenerator:
                     hits, close = self.world.check_state(self._start_state(x, y, yaw))
                     if not hits:
                         poses.append((r5(x), r5(y), float(yaw)))
-                        near.append(close)
+                        near.append(bool(close))
         return np.array(poses, float).reshape(-1, 3), np.array(near, bool)
 
     def start_poses(self, poses: np.ndarray, near: np.ndarray) -> np.ndarray:
