@@ -221,7 +221,6 @@ class ObjDisEnv(gym.Env):
         frames = self._render_frames()
         facts = self._facts(frames, action_failed=False, picked_now=False)
         self._reward = RewardTracker(self.cfg.reward, facts)
-        self._visited_cells = {self._reward._cell(facts.agent_xy)}
         obs = self._observation(frames)
         info = self._info(frames, result=None, terms=None)
         if self.cfg.expert_labels:
@@ -256,7 +255,6 @@ class ObjDisEnv(gym.Env):
         self._success = self._picked_up and bool(np.all(np.abs(src - dst) < SUCCESS_DISTANCE_M))
         facts = self._facts(frames, action_failed=not result.success, picked_now=picked_now)
         terms = self._reward.step(facts)
-        self._visited_cells.add(self._reward._cell(facts.agent_xy))
         reward = float(sum(terms.values()))
         terminated = self._success
         truncated = (not terminated) and self._steps >= self.cfg.max_steps
@@ -275,6 +273,9 @@ class ObjDisEnv(gym.Env):
             rgb="rgb" in s, depth="depth" in s, segmentation=True, gripper_free="rgb_gripper_free" in s,
         )
         self._last_frames = frames
+        seg = frames["segmentation"]  # the targets' masks, computed once per step for obs, reward and info
+        self._masks = (seg == self._src_i + 1, seg == self._dst_i + 1)
+        self._pixels = tuple(int(np.count_nonzero(mk)) for mk in self._masks)
         return frames
 
     def _target_position(self) -> np.ndarray:
@@ -292,8 +293,8 @@ class ObjDisEnv(gym.Env):
             obs["segmentation"] = seg.copy()
         if "rgb_gripper_free" in frames:
             obs["rgb_gripper_free"] = frames["rgb_gripper_free"]
-        obs["source_mask"] = (seg == self._src_i + 1).astype(np.uint8)
-        obs["destination_mask"] = (seg == self._dst_i + 1).astype(np.uint8)
+        obs["source_mask"] = self._masks[0].astype(np.uint8)
+        obs["destination_mask"] = self._masks[1].astype(np.uint8)
         obs["relative_agent_pose"] = self._belief.as_observation()
         hand = rb.world_to_agent(st.x, st.y, st.yaw, w.hand_position())
         target = rb.world_to_agent(st.x, st.y, st.yaw, self._target_position())
@@ -321,9 +322,6 @@ class ObjDisEnv(gym.Env):
             out.append(im)
         return out[0], out[1]
 
-    def _visible(self, frames, index: int) -> int:
-        return int(np.count_nonzero(frames["segmentation"] == index + 1))
-
     def _facts(self, frames, action_failed: bool, picked_now: bool) -> StepFacts:
         w, st = self.world, self.world.state
         src, dst, hand = w.object_position(self.task.source), w.object_position(self.task.destination), w.hand_position()
@@ -338,8 +336,8 @@ class ObjDisEnv(gym.Env):
             source_to_destination=float(np.linalg.norm(src - dst)),
             agent_xy=(st.x, st.y),
             held=self._picked_up,
-            source_seen_near=near_src and self._visible(frames, self._src_i) > 0,
-            destination_seen_near=near_dst and self._visible(frames, self._dst_i) > 0,
+            source_seen_near=near_src and self._pixels[0] > 0,
+            destination_seen_near=near_dst and self._pixels[1] > 0,
         )
 
     def _info(self, frames, result, terms) -> dict:
@@ -362,10 +360,10 @@ class ObjDisEnv(gym.Env):
             "held": w.held_name == self.task.source,
             "picked_up": self._picked_up,
             "success": self._success,
-            "source_pixels": self._visible(frames, self._src_i),
-            "destination_pixels": self._visible(frames, self._dst_i),
-            "source_visible": self._visible(frames, self._src_i) > 0,
-            "destination_visible": self._visible(frames, self._dst_i) > 0,
+            "source_pixels": self._pixels[0],
+            "destination_pixels": self._pixels[1],
+            "source_visible": self._pixels[0] > 0,
+            "destination_visible": self._pixels[1] > 0,
             "action": "" if result is None else rb.ACTIONS[self._last_action],
             "action_success": True if result is None else result.success,
             "failure_reason": "" if result is None else result.reason,
@@ -373,7 +371,7 @@ class ObjDisEnv(gym.Env):
             "simulated": False if result is None else result.simulated,
             "moved_objects": tuple(moved),
             "disturbance": float(disp[others].max()) if others else 0.0,
-            "visited_cells": len(self._visited_cells),
+            "visited_cells": len(self._reward.visited),  # the reward's 0.25 m grid cells
         }
         if terms is not None:
             info.update(terms)
