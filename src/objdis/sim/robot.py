@@ -53,6 +53,13 @@ CAMERA_HEIGHT_M = 1.5
 CAMERA_FORWARD_M = 0.16  # head at 0.10, camera 0.06 ahead of it
 CAMERA_FOVY_DEG = 100.0
 
+# Tolerances of the reach and joint-limit checks: a configuration reached part-way through a motion is
+# read back from forward kinematics (float error ~1e-15) and rounded to LATTICE_DECIMALS; it must
+# stay valid for arm_ik exactly at the limits (0.65 + 2e-16 m is within reach).
+LIMIT_TOL_M = 1e-6
+LIMIT_TOL_RAD = 1e-4
+LATTICE_DECIMALS = 6
+
 # Joint limits (radians), matching robot.xml.
 SHOULDER_YAW_LIMIT = 2.6
 SHOULDER_PITCH_RANGE = (-2.2, 1.75)
@@ -98,13 +105,14 @@ def arm_ik(hand: tuple[float, float, float]) -> tuple[float, float, float, float
     """
     hx, hy, hz = (float(v) for v in hand)
     dist = math.sqrt(hx * hx + hy * hy + hz * hz)
-    if not (REACH_MIN_M <= dist <= REACH_MAX_M) or hz < HAND_MIN_FORWARD_M:
+    tol, atol = LIMIT_TOL_M, LIMIT_TOL_RAD
+    if not (REACH_MIN_M - tol <= dist <= REACH_MAX_M + tol) or hz < HAND_MIN_FORWARD_M - tol:
         return None
     # Robot frame: forward = hz, left = -hx, up = hy.
     fwd, left, up = hz, -hx, hy
     r = math.hypot(fwd, left)
     yaw = math.atan2(left, fwd) if r > 1e-9 else 0.0
-    if abs(yaw) > SHOULDER_YAW_LIMIT:
+    if abs(yaw) > SHOULDER_YAW_LIMIT + atol:
         return None
     l1, l2 = UPPER_ARM_M, FOREARM_M
     cos_inner = (l1 * l1 + dist * dist - l2 * l2) / (2 * l1 * dist)
@@ -116,11 +124,27 @@ def arm_ik(hand: tuple[float, float, float]) -> tuple[float, float, float, float
     shoulder_pitch = -elev1
     elbow = -(elev2 - elev1)
     wrist = -(shoulder_pitch + elbow)
-    if not (SHOULDER_PITCH_RANGE[0] <= shoulder_pitch <= SHOULDER_PITCH_RANGE[1]):
+    if not (SHOULDER_PITCH_RANGE[0] - atol <= shoulder_pitch <= SHOULDER_PITCH_RANGE[1] + atol):
         return None
-    if not (ELBOW_RANGE[0] <= elbow <= ELBOW_RANGE[1]):
+    if not (ELBOW_RANGE[0] - atol <= elbow <= ELBOW_RANGE[1] + atol):
         return None
     return yaw, shoulder_pitch, elbow, wrist
+
+
+def wrap_yaw(yaw: float) -> float:
+    """A heading in (-pi, pi]: one value per direction (atan2 gives -pi or +pi for the same one)."""
+    y = math.atan2(math.sin(yaw), math.cos(yaw))
+    return math.pi if y <= -math.pi + 1e-12 else y
+
+
+def reachable(state: RobotState) -> bool:
+    """Can the arm's joints put the hand at the state's hand target (reach and joint limits)?"""
+    return arm_ik(state.hand) is not None
+
+
+def snap_hand(hand) -> tuple[float, float, float]:
+    """A hand target read back from forward kinematics, rounded to the lattice's precision."""
+    return tuple(round(float(v), LATTICE_DECIMALS) for v in hand)
 
 
 def arm_root_in_agent(state: RobotState) -> np.ndarray:
@@ -170,10 +194,9 @@ def apply_action(state: RobotState, action: int) -> RobotState | None:
         )
     if name in ("RotateRight", "RotateLeft"):
         sign = -1.0 if name == "RotateRight" else 1.0  # right = clockwise seen from above
-        yaw = state.yaw + sign * math.radians(ROTATE_DEG)
-        return replace(state, yaw=math.atan2(math.sin(yaw), math.cos(yaw)))
+        return replace(state, yaw=wrap_yaw(state.yaw + sign * math.radians(ROTATE_DEG)))
     if name.startswith("MoveArmHeight"):
-        h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), 6)
+        h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), LATTICE_DECIMALS)
         if not (0.0 <= h <= 1.0):
             return None
         new = replace(state, height=h)
@@ -181,7 +204,7 @@ def apply_action(state: RobotState, action: int) -> RobotState | None:
         axis = "XYZ".index(name[len("MoveArm")])
         delta = WRIST_STEP_M if name.endswith("P") else -WRIST_STEP_M
         hand = list(state.hand)
-        hand[axis] = round(hand[axis] + delta, 6)
+        hand[axis] = round(hand[axis] + delta, LATTICE_DECIMALS)
         new = replace(state, hand=(hand[0], hand[1], hand[2]))
         if arm_ik(new.hand) is None:
             return None
@@ -191,7 +214,8 @@ def apply_action(state: RobotState, action: int) -> RobotState | None:
 
 
 def joint_positions(state: RobotState) -> dict[str, float]:
-    """Joint values (MuJoCo qpos) for a state. The hand target must be reachable."""
+    """Joint values (MuJoCo qpos) for a state. The hand target must be reachable (see `reachable`):
+    an unreachable one raises ValueError (callers that probe configurations check first)."""
     ik = arm_ik(state.hand)
     if ik is None:
         raise ValueError(f"hand target {state.hand} is out of reach")

@@ -23,6 +23,7 @@ PENETRATION_TOL_M = 2e-3  # contacts deeper than this count as a collision
 AWAKE_LIN_SPEED = 0.01  # m/s: an object moving faster is not at rest
 AWAKE_ANG_SPEED = 0.1  # rad/s
 DISTURBANCE_M = 0.02  # the original's 2 cm (SRwD)
+OUT_OF_REACH = "out_of_reach"  # check_state's refusal of a configuration the arm cannot reach
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,10 @@ class World:
         return [n for n, v in zip(self.object_names, d, strict=True) if v > threshold and self.object_index[n] != self.held]
 
     # ------------------------------------------------------------------ robot configuration
-    def _robot_q(self, state: rb.RobotState) -> np.ndarray:
+    def _robot_q(self, state: rb.RobotState) -> np.ndarray | None:
+        """Joint values of a configuration, None when the arm cannot reach its hand target."""
+        if not rb.reachable(state):
+            return None
         jp = rb.joint_positions(state)
         return np.array([jp[j] for j in rb.ROBOT_JOINTS])
 
@@ -161,9 +165,13 @@ class World:
         d.qvel[self._obj_dadr[i] : self._obj_dadr[i] + 6] = 0.0
 
     def set_robot(self, state: rb.RobotState) -> None:
-        """Teleport the robot to a configuration (no checks) and update kinematics."""
+        """Teleport the robot to a configuration (no collision checks) and update kinematics.
+        The configuration must be reachable (ValueError otherwise)."""
+        q = self._robot_q(state)
+        if q is None:
+            raise ValueError(f"hand target {state.hand} is out of the arm's reach: cannot set the robot there")
         self.state = state
-        self._write_robot(self._robot_q(state))
+        self._write_robot(q)
         mujoco.mj_forward(self.model, self.data)
 
     def _probe(self, q: np.ndarray, allowed_depth: float = 0.0) -> tuple[list[str], set[str], float]:
@@ -194,9 +202,13 @@ class World:
         return names, {self.object_names[i] for i in near_idx}, max(depth, 0.0)
 
     def check_state(self, state: rb.RobotState) -> tuple[list[str], set[str]]:
-        """(structure hit, loose objects near) for a configuration; the current state is restored."""
+        """(structure hit, loose objects near) for a configuration; the current state is restored.
+        A configuration the arm cannot reach is refused like a collision: hits == [OUT_OF_REACH]."""
+        q = self._robot_q(state)
+        if q is None:
+            return [OUT_OF_REACH], set()
         current = self.data.qpos[self._robot_qadr].copy()
-        hits, near, _ = self._probe(self._robot_q(state))
+        hits, near, _ = self._probe(q)
         self._write_robot(current)
         mujoco.mj_kinematics(self.model, self.data)
         return hits, near
@@ -235,6 +247,8 @@ class World:
             reason = "height_limit" if name.startswith("MoveArmHeight") else "out_of_reach"
             return ActionResult(False, reason)
         q0, q1 = self._robot_q(old), self._robot_q(new)
+        if q0 is None or q1 is None:  # cannot happen: every state the world sets is reachable
+            return ActionResult(False, "out_of_reach")
         dq = q1 - q0
         yaw_i = rb.ROBOT_JOINTS.index("base_yaw")
         dq[yaw_i] = math.atan2(math.sin(dq[yaw_i]), math.cos(dq[yaw_i]))
@@ -258,6 +272,8 @@ class World:
             picked = frac is not None
             if picked and frac < 1.0:
                 self.state = self._state_from_q(old, q0 + frac * dq)
+                self._write_robot(self._robot_q(self.state))  # joints exactly at the (rounded) state
+                mujoco.mj_forward(self.model, self.data)
         else:
             self._write_robot(q0 + dq)
             mujoco.mj_forward(self.model, self.data)
@@ -286,12 +302,21 @@ class World:
         return caught
 
     def _state_from_q(self, old: rb.RobotState, q: np.ndarray) -> rb.RobotState:
-        """The RobotState of an arm configuration reached part-way through a motion."""
+        """The RobotState of a configuration reached part-way through a motion (the magnet caught).
+
+        Read back from forward kinematics, so a hand that stayed at the reach limit comes back as
+        0.65 + 2e-16 m: the hand and height are rounded to the lattice's precision, which arm_ik's
+        tolerance accepts. The state is reachable, so every later action and probe can use it."""
         j = dict(zip(rb.ROBOT_JOINTS, q, strict=True))
-        height = (j["lift"] - rb.LIFT_MIN_M) / (rb.LIFT_MAX_M - rb.LIFT_MIN_M)
-        st = replace(old, x=float(j["base_x"]), y=float(j["base_y"]), yaw=float(j["base_yaw"]), height=float(height))
-        hand = rb.world_to_agent(st.x, st.y, st.yaw, self.data.site_xpos[self.hand_site]) - rb.arm_root_in_agent(st)
-        return replace(st, hand=(float(hand[0]), float(hand[1]), float(hand[2])))
+        height = round(float(j["lift"] - rb.LIFT_MIN_M) / (rb.LIFT_MAX_M - rb.LIFT_MIN_M), rb.LATTICE_DECIMALS)
+        st = replace(old, x=float(j["base_x"]), y=float(j["base_y"]), yaw=rb.wrap_yaw(float(j["base_yaw"])),
+                     height=min(1.0, max(0.0, height)))
+        hand = rb.snap_hand(rb.world_to_agent(st.x, st.y, st.yaw, self.data.site_xpos[self.hand_site])
+                            - rb.arm_root_in_agent(st))
+        for cand in (replace(st, hand=hand), replace(st, hand=old.hand), old):  # the first is reachable
+            if rb.reachable(cand):  # in practice; the others keep the guarantee
+                return cand
+        return old
 
     def settle(self, seconds: float, until_rest: bool = False) -> None:
         """Run physics with the robot held still (for `seconds`, or until objects rest)."""
