@@ -52,6 +52,19 @@ HAND_MIN_FORWARD_M = -0.05  # the hand may not go behind the arm root (the mast 
 CAMERA_HEIGHT_M = 1.5
 CAMERA_FORWARD_M = 0.16  # head at 0.10, camera 0.06 ahead of it
 CAMERA_FOVY_DEG = 100.0
+# The head (robot.xml's head box at 0.10 m ahead, 1.5 m up) and the camera ahead of it: no arm link
+# may enter this volume (the self-collision Unity refuses; MuJoCo is told not to compute it).
+HEAD_CENTER_AGENT = (0.0, CAMERA_HEIGHT_M, 0.10)  # x right, y up, z forward
+HEAD_HALF_SIZE = (0.09, 0.04, 0.05)  # half sizes along x right, y up, z forward
+CAMERA_CLEARANCE_M = 0.02  # no arm link surface closer than this to the camera's optical centre (the lens)
+SELF_MARGIN_M = 0.01
+# Arm link radii (robot.xml's collision / visual geoms): carriage box, shoulder, upper arm, elbow, forearm, gripper.
+CARRIAGE_FORWARD_M, CARRIAGE_HALF = 0.08, (0.06, 0.04, 0.03)
+SHOULDER_RADIUS_M = 0.035
+UPPER_ARM_RADIUS_M = 0.025
+ELBOW_RADIUS_M = 0.03
+FOREARM_RADIUS_M = 0.02
+GRIPPER_RADIUS_M = 0.035
 
 # Tolerances of the reach and joint-limit checks: a configuration reached part-way through a motion is
 # read back from forward kinematics (float error ~1e-15) and rounded to LATTICE_DECIMALS; it must
@@ -180,9 +193,82 @@ def hand_hits_own_body(state: RobotState) -> bool:
     return p[1] < 0.40 and math.hypot(p[0], p[2]) < BASE_RADIUS_M + 0.05
 
 
+def arm_points(state: RobotState) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(shoulder, elbow, hand) centres in the agent frame, None if the hand target is unreachable."""
+    ik = arm_ik(state.hand)
+    if ik is None:
+        return None
+    yaw, pitch, _, _ = ik
+    elev = -pitch
+    root = arm_root_in_agent(state)
+    # robot frame forward = z, left = -x, up = y
+    d = np.array([-math.cos(elev) * math.sin(yaw), math.sin(elev), math.cos(elev) * math.cos(yaw)])
+    return root, root + UPPER_ARM_M * d, root + np.asarray(state.hand, dtype=float)
+
+
+def _box_distance(points: np.ndarray, center, half) -> np.ndarray:
+    """Distances of points (N, 3) to an axis-aligned box (0 inside)."""
+    q = np.abs(points - np.asarray(center)) - np.asarray(half)
+    return np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+
+
+def _segment(a: np.ndarray, b: np.ndarray, n: int = 25) -> np.ndarray:
+    return a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+
+
+def arm_hits_head(state: RobotState) -> bool:
+    """Does any arm link (carriage, shoulder, upper arm, elbow, forearm, gripper) enter the head or
+    come within CAMERA_CLEARANCE_M of the camera? Refused like any self-collision."""
+    pts = arm_points(state)
+    if pts is None:
+        return False
+    shoulder, elbow, hand = pts
+    head_c, head_h, m = HEAD_CENTER_AGENT, HEAD_HALF_SIZE, SELF_MARGIN_M
+    camera = np.array([0.0, CAMERA_HEIGHT_M, CAMERA_FORWARD_M])
+    carriage_c = (0.0, state.lift_m, CARRIAGE_FORWARD_M)
+    # the carriage box against the head box: overlap of two axis-aligned boxes
+    if all(abs(c1 - c2) < h1 + h2 + m for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
+        return True
+    links = [
+        (shoulder[None], SHOULDER_RADIUS_M),
+        (_segment(shoulder, elbow), UPPER_ARM_RADIUS_M),
+        (elbow[None], ELBOW_RADIUS_M),
+        (_segment(elbow, hand), FOREARM_RADIUS_M),
+        (hand[None], GRIPPER_RADIUS_M),
+    ]
+    for pts_, r in links:
+        if (_box_distance(pts_, head_c, head_h) < r + m).any():
+            return True
+        if (np.linalg.norm(pts_ - camera, axis=-1) < r + CAMERA_CLEARANCE_M).any():
+            return True
+    return False
+
+
+def self_collision(state: RobotState) -> bool:
+    """The arm in the robot's own body: the hand in the base drum, or a link in the head / camera."""
+    return hand_hits_own_body(state) or arm_hits_head(state)
+
+
+def refusal_reason(state: RobotState, action: int) -> str:
+    """Why apply_action refused `action` from `state` ("" if it did not)."""
+    name = ACTIONS[action]
+    if apply_action(state, action) is not None:
+        return ""
+    if name.startswith("MoveArmHeight"):
+        h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), LATTICE_DECIMALS)
+        if not (0.0 <= h <= 1.0):
+            return "height_limit"
+        return "self_collision"
+    axis = "XYZ".index(name[len("MoveArm")])
+    hand = list(state.hand)
+    hand[axis] = round(hand[axis] + (WRIST_STEP_M if name.endswith("P") else -WRIST_STEP_M), LATTICE_DECIMALS)
+    return "out_of_reach" if arm_ik(tuple(hand)) is None else "self_collision"
+
+
 def apply_action(state: RobotState, action: int) -> RobotState | None:
     """The state an action aims for, or None if it is refused before any collision check
-    (arm height outside [0, 1], hand out of reach or joint limits, hand into the robot's own body).
+    (arm height outside [0, 1], hand out of reach or joint limits, the arm into the robot's own body
+    or head: `refusal_reason` says which).
     Base motions are always proposed; the world checks them for collisions.
     """
     name = ACTIONS[action]
@@ -208,7 +294,7 @@ def apply_action(state: RobotState, action: int) -> RobotState | None:
         new = replace(state, hand=(hand[0], hand[1], hand[2]))
         if arm_ik(new.hand) is None:
             return None
-    if hand_hits_own_body(new):
+    if self_collision(new):
         return None
     return new
 

@@ -24,6 +24,7 @@ AWAKE_LIN_SPEED = 0.01  # m/s: an object moving faster is not at rest
 AWAKE_ANG_SPEED = 0.1  # rad/s
 DISTURBANCE_M = 0.02  # the original's 2 cm (SRwD)
 OUT_OF_REACH = "out_of_reach"  # check_state's refusal of a configuration the arm cannot reach
+SELF_COLLISION = "self_collision"  # ... and of one with the arm in the robot's own body or head
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class MotionConfig:
 @dataclass
 class ActionResult:
     success: bool
-    reason: str = ""  # "", "collision", "out_of_reach", "height_limit"
+    reason: str = ""  # "", "collision", "out_of_reach", "height_limit", "self_collision"
     collided_with: list[str] = field(default_factory=list)
     simulated: bool = False  # physics substeps were run
     picked_up: bool = False
@@ -203,10 +204,13 @@ class World:
 
     def check_state(self, state: rb.RobotState) -> tuple[list[str], set[str]]:
         """(structure hit, loose objects near) for a configuration; the current state is restored.
-        A configuration the arm cannot reach is refused like a collision: hits == [OUT_OF_REACH]."""
+        A configuration the arm cannot reach is refused like a collision: hits == [OUT_OF_REACH]; one
+        with the arm in the robot's own body or head: hits == [SELF_COLLISION]."""
         q = self._robot_q(state)
         if q is None:
             return [OUT_OF_REACH], set()
+        if rb.self_collision(state):
+            return [SELF_COLLISION], set()
         current = self.data.qpos[self._robot_qadr].copy()
         hits, near, _ = self._probe(q)
         self._write_robot(current)
@@ -243,9 +247,7 @@ class World:
         old = self.state
         new = rb.apply_action(old, action)
         if new is None:
-            name = rb.ACTIONS[action]
-            reason = "height_limit" if name.startswith("MoveArmHeight") else "out_of_reach"
-            return ActionResult(False, reason)
+            return ActionResult(False, rb.refusal_reason(old, action))
         q0, q1 = self._robot_q(old), self._robot_q(new)
         if q0 is None or q1 is None:  # cannot happen: every state the world sets is reachable
             return ActionResult(False, "out_of_reach")

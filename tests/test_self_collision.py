@@ -1,0 +1,65 @@
+"""Issue 6.6: the arm never passes through the robot's own head camera (a self-collision is refused)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from objdis.sim import robot as rb
+
+ARM_GEOMS = ("shoulder_visual", "upper_arm_visual", "upper_arm_collision", "elbow_visual", "forearm_visual",
+             "forearm_collision", "gripper_visual", "carriage_visual")
+
+
+def camera_inside_arm(world) -> list[str]:
+    """Arm geoms (from the MJCF, independent of robot.py's model) whose surface contains the camera
+    or comes within 1 cm of it."""
+    m, d = world.model, world.data
+    cam = d.cam_xpos[world.camera_id]
+    inside = []
+    for name in ARM_GEOMS:
+        g = m.geom(name).id
+        pos, mat, size = d.geom_xpos[g], d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+        local = mat.T @ (cam - pos)
+        t = m.geom_type[g]
+        if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+            dist = np.linalg.norm(local) - size[0]
+        elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            z = np.clip(local[2], -size[1], size[1])
+            dist = np.linalg.norm(local - np.array([0, 0, z])) - size[0]
+        elif t == mujoco.mjtGeom.mjGEOM_BOX:
+            dist = np.linalg.norm(np.maximum(np.abs(local) - size, 0.0))
+        elif t == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            radial = max(np.hypot(local[0], local[1]) - size[0], 0.0)
+            dist = np.hypot(radial, max(abs(local[2]) - size[1], 0.0))
+        else:
+            continue
+        if dist < 0.01:
+            inside.append(name)
+    return inside
+
+
+def test_raising_the_arm_from_the_start_pose_stops_before_the_camera(room_world):
+    w = room_world
+    results = [w.step_action(rb.ACTION_INDEX["MoveArmHeightP"]) for _ in range(12)]
+    assert any(r.reason == "self_collision" for r in results)  # the audit's six raises went into the camera
+    assert not camera_inside_arm(w)
+
+
+def test_random_arm_motions_never_put_the_camera_inside_the_arm(room_world):
+    w = room_world
+    rng = np.random.default_rng(0)
+    refused = 0
+    for _ in range(400):
+        r = w.step_action(int(rng.integers(8)))  # the 8 arm actions
+        refused += r.reason == "self_collision"
+        assert not camera_inside_arm(w), w.state
+        assert not rb.self_collision(w.state)
+    assert refused > 0
+
+
+def test_check_state_refuses_a_self_collision(room_world):
+    w = room_world
+    st = rb.RobotState(w.state.x, w.state.y, w.state.yaw, 0.7, (0.0, 0.0, 0.25))
+    assert rb.arm_hits_head(st)
+    assert w.check_state(st)[0] == ["self_collision"]
