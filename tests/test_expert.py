@@ -7,16 +7,16 @@ import pytest
 
 from objdis.sim import robot as rb
 from objdis.task.env import EnvConfig, ObjDisEnv
-from objdis.task.expert import Expert
+from objdis.task.expert import Expert, ExpertView
 from objdis.task.spec import AgentPose, Placement, Task
 
 
 def run(env, task, expert):
     obs, info = env.reset(seed=0, options={"task": task})
-    expert.reset(env)
+    expert.reset(ExpertView(env.world, env.task, env.scene.layout))
     actions = []
     while True:
-        a = expert.act(env)
+        a = expert.act()
         assert a in range(len(rb.ACTIONS))
         actions.append(a)
         obs, r, term, trunc, info = env.step(a)

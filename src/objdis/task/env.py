@@ -228,8 +228,10 @@ class ObjDisEnv(gym.Env):
                 from objdis.task.expert import Expert
 
                 self._expert = Expert()
-            self._expert.reset(self)
-            info["expert_action"] = self._expert_label = self._expert.act(self)
+            from objdis.task.expert import ExpertView
+
+            self._expert.reset(ExpertView(self.world, self.task, self.scene.layout))
+            info["expert_action"] = self._expert_label = self._expert.act()
         return obs, info
 
     def step(self, action):
@@ -262,7 +264,7 @@ class ObjDisEnv(gym.Env):
         if self._expert is not None and self.cfg.expert_labels:
             if action != self._expert_label:
                 self._expert.resync()
-            info["expert_action"] = self._expert_label = self._expert.act(self)
+            info["expert_action"] = self._expert_label = self._expert.act()
         return self._observation(frames), reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ observation

@@ -12,7 +12,7 @@ import numpy as np
 
 from objdis.errors import UserError
 from objdis.sim.robot import ACTIONS
-from objdis.task.expert import Expert
+from objdis.task.expert import Expert, ExpertView
 
 
 class RandomPolicy:
@@ -32,11 +32,11 @@ class ExpertPolicy:
         self.env = None
 
     def reset(self, env, obs, info) -> None:
-        self.env = env.unwrapped
-        self.expert.reset(self.env)
+        e = env.unwrapped
+        self.expert.reset(ExpertView(e.world, e.task, e.scene.layout))
 
     def act(self, obs, info) -> int:
-        return self.expert.act(self.env)
+        return self.expert.act()
 
 
 POLICIES = {"random": RandomPolicy, "expert": ExpertPolicy}
