@@ -78,3 +78,13 @@ def test_env_gives_expert_labels_and_following_them_succeeds():
         assert info["success"]
     finally:
         env.close()
+
+
+def test_a_failed_reach_leads_elsewhere(env):
+    """Issue 6.6's livelock: Egg in a sink (tiny kitchen, seed 5). The reach fails at the first pose;
+    the retreat must drive to another pose (it went straight back to reaching: no pickup in 200 steps),
+    lift the wrist clear when it is stuck under the rim, and never repeat a refused turn."""
+    env.reset(seed=5)
+    assert (env.task.source, env.task.destination) == ("Egg", "Apple")
+    info, actions = run(env, env.task, Expert())
+    assert info["picked_up"] and info["success"], info["step"]

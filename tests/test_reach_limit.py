@@ -7,11 +7,10 @@ import math
 
 import pytest
 
+from conftest import TEST_OBJECTS, TEST_ROOM
 from objdis.sim import robot as rb
 from objdis.sim.compile import compile_xml
 from objdis.sim.world import OUT_OF_REACH, World
-
-from conftest import TEST_OBJECTS, TEST_ROOM
 
 
 def caught_at_reach_limit() -> World:

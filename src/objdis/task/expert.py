@@ -50,6 +50,7 @@ class ExpertConfig:
     max_expansions: int = 12000  # A* budget; a failed search is not repeated for replan_wait steps
     replan_wait: int = 4
     heuristic_weight: float = 1.5  # weighted A* (fast, near-optimal)
+    max_tuck_lifts: int = 4  # arm-height raises a stuck tuck may use to lift the wrist clear (~27 cm)
 
 
 @dataclass(frozen=True)
@@ -86,12 +87,14 @@ class Expert:
         self.plan: list[int] = []
         self.plan_target: str | None = None
         self.wait = 0
+        self.lifts = 0
         self.phase = "tuck"
 
     def resync(self) -> None:
         """Someone else acted (DAgger): forget the plan and pick the phase from the state."""
         self.plan = []
         self.blocked.clear()
+        self.lifts = 0
         self.phase = "carry_up" if self._held() else "tuck"
 
     def act(self, view: ExpertView | None = None) -> int:
@@ -199,7 +202,32 @@ class Expert:
         a = self._arm_toward_hand(self.cfg.tuck_hand)
         if a is not None:
             return a
+        # the wrist is stuck under something (a counter's edge, a sink's rim): lift it clear, then tuck
+        st = self.world.state
+        if self.lifts < self.cfg.max_tuck_lifts and float(np.abs(np.subtract(st.hand, self.cfg.tuck_hand)).max()) > 1e-3:
+            nxt = rb.apply_action(st, A["MoveArmHeightP"])
+            if nxt is not None and not self.world.check_state(nxt)[0]:
+                self.lifts += 1
+                return A["MoveArmHeightP"]
+        self.lifts = 0
         self.phase = "drive"
+        return None
+
+    def _free_base_action(self) -> int | None:
+        """A base action the world accepts from here (turning first), or None if every one is refused."""
+        st = self.world.state
+        for a in (A["RotateLeft"], A["RotateRight"], A["MoveAhead"]):
+            if not self.world.check_state(rb.apply_action(st, a))[0]:
+                return a
+        return None
+
+    def _stuck(self) -> int | None:
+        """No plan, or the plan's move was refused: turn or move if anything is free, else fold the arm."""
+        a = self._free_base_action()
+        if a is not None:
+            return a
+        self.phase = "tuck"
+        self.lifts = 0
         return None
 
     def _drive(self) -> int | None:
@@ -208,26 +236,28 @@ class Expert:
         src, dst, _ = self._positions()
         target_name = self.task.destination if held else self.task.source
         target = dst if held else src
-        if self.planner.in_reach(st, target):
+        # a pose where a reach or place already failed is not "in reach": drive elsewhere (no livelock)
+        if self.planner.in_reach(st, target) and self.planner.key(st) not in self.bad_goals:
             self.phase = "place_up" if held else "reach_up"
             self.plan = []
             return None
         if not self.plan or self.plan_target != target_name:
             if self.wait > 0:  # the last search failed: turn a little before searching again
                 self.wait -= 1
-                return A["RotateLeft"]
+                return self._stuck()
             plan = self.planner.plan(st, target, self.blocked, self.bad_goals)
-            if plan is None and (self.blocked or self.bad_goals):
+            if plan is None and self.blocked:  # refused moves first: they may have been transient
                 self.blocked.clear()
+                plan = self.planner.plan(st, target, self.blocked, self.bad_goals)
+            if plan is None and self.bad_goals:  # no other pose: try the failed ones again
                 self.bad_goals.clear()
                 plan = self.planner.plan(st, target, self.blocked, self.bad_goals)
             if not plan:
                 self.wait = c.replan_wait
-                return A["RotateLeft"]
+                return self._stuck()
             self.plan, self.plan_target = plan, target_name
         a = self.plan.pop(0)
-        nxt = rb.apply_action(st, a)
-        if a == A["MoveAhead"] and w.check_state(nxt)[0]:
+        if w.check_state(rb.apply_action(st, a))[0]:  # refused (e.g. the arm would sweep a counter)
             self.blocked.add((self.planner.key(st), a))
             self.plan = []
             return None
