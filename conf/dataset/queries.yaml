@@ -1,7 +1,7 @@
 # Query images: `objdis gen-dataset dataset=queries` (objdis.task.queries): canonical crops of each category's
 # query instances (never placed in task kitchens) rendered in the training segmentation kitchens.
 name: queries                   # which generator runs (tasks | queries)
-out: data/queries               # output folder: <Category>/<k>.png + manifest.json
+out: ${paths.queries}           # output folder: <Category>/<k>.png + manifest.json (paths.queries)
 kitchen_size: ${env.kitchen_size}  # full kitchens, tiny ones under profile=tiny
 kitchens: null                  # segmentation kitchen ids to draw from (train split 1001-1080); null = all, seeded order
 kitchens_per_split: null        # or only the first N of that seeded order (more are used if a crop cannot be made)

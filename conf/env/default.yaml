@@ -7,9 +7,9 @@ kitchen_size: full      # full | tiny (small kitchens for fast tests)
 categories: [Apple, Bread, Tomato, Lettuce, Pot, Mug, Potato, Pan, Egg, Spatula, Cup, SoapBottle]
 horizon: 30.0           # camera pitch of sampled start poses (deg, down)
 max_steps: 200          # the original's episode length
-dataset_dir: null       # e.g. data/tasks: sample training tasks from the dataset's pools (the original's way);
+dataset_dir: null       # e.g. ${paths.tasks}: sample training tasks from the dataset's pools (the original's way);
                         # null = the kitchens' own placements and random start poses
-queries_dir: null       # e.g. data/queries: adds query_source / query_destination images (224x224)
+queries_dir: null       # e.g. ${paths.queries}: adds query_source / query_destination images (224x224)
 query_size: 224         # px of the query images (the original's 224)
 settle_seconds: 1.0     # physics after object placement, before the disturbance snapshot (the original's 1 s)
 motion:

@@ -1,13 +1,42 @@
-"""One config loader for every command and test: Hydra's Compose API over the repo's conf/ folder."""
+"""One config path for every command and test: Hydra's Compose API over the repo's conf/ folder
+(:func:`load_config`), then one builder (:func:`build`) that turns a config node into its frozen
+dataclass, strictly: an unknown key, a value of the wrong type or out of its range is a UserError
+that names the key's full path (``env.motion.arm_speed: expected a number, got 'abc'``).
+
+What the builder accepts for a field annotated as
+
+| annotation              | accepted value                                                        |
+|-------------------------|-----------------------------------------------------------------------|
+| int                     | an integer (not a bool, not 64.5 nor 64.0)                            |
+| float                   | a finite integer or float                                             |
+| bool / str              | a bool / a string                                                     |
+| X \\| None              | null, or what X accepts                                               |
+| tuple[X, ...], tuple[X, Y] | a list or tuple (YAML lists become tuples), each item as X / Y     |
+| dict                    | a mapping                                                             |
+| a dataclass             | a mapping, built the same way (the path grows: ``env.motion``)         |
+
+Range checks live with the dataclasses (``__post_init__`` raising ValueError, ideally
+:class:`objdis.errors.FieldError`, which names the field); the builder reports them at the key's path.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
+import types
+import typing
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any, TypeVar
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from objdis.errors import UserError
+
+T = TypeVar("T")
+MISSING = "???"  # OmegaConf's "a user must give this" marker
 
 
 def conf_dir() -> Path:
@@ -28,7 +57,6 @@ def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = 
     """
     from hydra import compose, initialize_config_dir
     from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
 
     for o in overrides:
         if "=" not in o:
@@ -45,3 +73,146 @@ def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = 
 
 def to_yaml(cfg: DictConfig) -> str:
     return OmegaConf.to_yaml(cfg, resolve=True)
+
+
+# --------------------------------------------------------------------------- the builder
+def key_path(path: str, key: str | int) -> str:
+    """``env`` + ``width`` -> ``env.width``; ``bench.resolutions`` + 0 -> ``bench.resolutions[0]``."""
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else str(key)
+
+
+def plain(node: Any, path: str = "") -> Any:
+    """``node`` with interpolations resolved, as plain dicts / lists (UserError naming ``path`` when an
+    interpolation cannot be resolved)."""
+    if isinstance(node, DictConfig | ListConfig):
+        try:
+            return OmegaConf.to_container(node, resolve=True)
+        except OmegaConfBaseException as e:
+            msg = str(e).strip().splitlines()[0]
+            raise UserError(f"{path or 'config'}: {msg}") from None
+    return node
+
+
+def build(cls: type[T], node: Any, path: str = "") -> T:
+    """The dataclass ``cls`` from the config node ``node`` (a DictConfig, a mapping, or None for all
+    defaults). ``path`` is the node's key in the composed config (``env``, ``dataset``; "" for the
+    root), used in every message. Values that are already instances of a nested dataclass are kept."""
+    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        raise TypeError(f"build() needs a dataclass type, got {cls!r}")
+    return _coerce(cls, {} if node is None else node, path)
+
+
+def build_parts(node: Any, path: str, *classes: type) -> tuple:
+    """One flat node that feeds several dataclasses (``dataset`` -> the command's job, the kitchen
+    settings, the task-set settings): each class gets the keys it has (a key may feed several), and a
+    key none of them has is unknown."""
+    values = plain(node, path)
+    if not isinstance(values, Mapping):
+        raise UserError(f"{path}: expected a mapping of keys, got {values!r}")
+    names = [{f.name for f in dataclasses.fields(c)} for c in classes]
+    known = set().union(*names)
+    unknown = sorted(k for k in values if k not in known)
+    if unknown:
+        raise UserError(f"{key_path(path, unknown[0])}: unknown key; valid keys: {', '.join(sorted(known))}")
+    return tuple(build(c, {k: v for k, v in values.items() if k in n}, path) for c, n in zip(classes, names,
+                                                                                            strict=True))
+
+
+def _coerce(tp: Any, value: Any, path: str) -> Any:
+    value = plain(value, path)
+    if isinstance(value, str) and value == MISSING:
+        raise UserError(f"{path}: must be given (the config has ???)")
+    if tp is Any:
+        return value
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
+        if isinstance(value, tp):
+            return value
+        return _build_dataclass(tp, value, path)
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    if origin is typing.Union or origin is types.UnionType:
+        if value is None and type(None) in args:
+            return None
+        options = [a for a in args if a is not type(None)]
+        errors = []
+        for a in options:
+            try:
+                return _coerce(a, value, path)
+            except UserError as e:
+                errors.append(str(e))
+        if len(options) == 1:
+            raise UserError(errors[0])
+        raise UserError(f"{path}: expected {' or '.join(_kind(a) for a in args)}, got {value!r}")
+    if origin is typing.Literal:
+        if value in args:
+            return value
+        raise UserError(f"{path}: expected one of {', '.join(map(str, args))}, got {value!r}")
+    if origin in (tuple, list) or tp in (tuple, list):
+        if not isinstance(value, list | tuple):
+            raise UserError(f"{path}: expected a list, got {value!r}")
+        if origin is tuple and args and not (len(args) == 2 and args[1] is Ellipsis):
+            if len(value) != len(args):
+                raise UserError(f"{path}: expected a list of {len(args)} items, got {value!r}")
+            items = [_coerce(a, v, key_path(path, i)) for i, (a, v) in enumerate(zip(args, value, strict=True))]
+        else:
+            item = args[0] if args else Any
+            items = [_coerce(item, v, key_path(path, i)) for i, v in enumerate(value)]
+        return tuple(items) if (origin or tp) is tuple else items
+    if origin is dict or tp is dict:
+        if not isinstance(value, Mapping):
+            raise UserError(f"{path}: expected a mapping, got {value!r}")
+        if len(args) == 2:
+            return {k: _coerce(args[1], v, key_path(path, str(k))) for k, v in value.items()}
+        return dict(value)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        raise UserError(f"{path}: expected true or false, got {value!r}")
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        raise UserError(f"{path}: expected an integer, got {value!r}")
+    if tp is float:
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise UserError(f"{path}: expected a finite number, got {value!r}")
+            return float(value)
+        raise UserError(f"{path}: expected a number, got {value!r}")
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise UserError(f"{path}: expected a string, got {value!r}")
+    raise TypeError(f"{path}: the config builder does not handle fields of type {tp!r}")
+
+
+def _kind(tp: Any) -> str:
+    if typing.get_origin(tp) in (tuple, list) or tp in (tuple, list):
+        return "a list"
+    if typing.get_origin(tp) is dict or tp is dict or dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return {int: "an integer", float: "a number", bool: "true or false", str: "a string",
+            type(None): "null"}.get(tp, getattr(tp, "__name__", str(tp)))
+
+
+def _build_dataclass(cls: type[T], value: Any, path: str) -> T:
+    if not isinstance(value, Mapping):
+        raise UserError(f"{path or 'config'}: expected a mapping of {cls.__name__} keys, got {value!r}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(str(k) for k in value if k not in fields)
+    if unknown:
+        raise UserError(f"{key_path(path, unknown[0])}: unknown key; valid keys: {', '.join(sorted(fields))}")
+    kwargs = {}
+    for name, f in fields.items():
+        if name in value:
+            kwargs[name] = _coerce(hints[name], value[name], key_path(path, name))
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise UserError(f"{key_path(path, name)}: missing (required)")
+    try:
+        return cls(**kwargs)
+    except ValueError as e:  # the dataclass's own range checks (__post_init__)
+        field = getattr(e, "field", None)
+        if field is not None:
+            raise UserError(f"{key_path(path, field)}: {e.reason}") from None
+        raise UserError(f"{path or 'config'}: {e}") from None

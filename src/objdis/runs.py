@@ -1,15 +1,27 @@
-"""Run folders and atomic writes: nothing half-written is ever left behind."""
+"""Run folders and atomic writes: nothing half-written is ever left behind.
+
+A command's outputs go to ``<out_dir>/<command>/<YYYYmmdd-HHMMSS>[-k]/`` with the resolved config as
+``config.yaml``; ``<out_dir>/<command>/latest`` links to the newest run that finished. A run that
+fails before writing anything but its config leaves no folder behind.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import shutil
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from omegaconf import DictConfig
 
 from objdis.config import to_yaml
+from objdis.errors import UserError
+
+LATEST = "latest"
+CONFIG_FILE = "config.yaml"
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -38,14 +50,56 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
 
 
 def make_run_dir(cfg: DictConfig, command: str) -> Path:
-    """outputs/<command>/<YYYYmmdd-HHMMSS>[-k]/ with the resolved config saved as config.yaml."""
-    root = Path(cfg.out_dir) / command
+    """outputs/<command>/<YYYYmmdd-HHMMSS>[-k]/ with the resolved config saved as config.yaml.
+
+    Prefer :func:`run_folder`, which also removes the folder of a run that fails before its first
+    output and points ``latest`` at the run once it finishes."""
+    out = Path(cfg.out_dir)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"out_dir: {out} is a file, not a folder for run outputs")
+    root = out / command
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run = root / stamp
     k = 1
-    while run.exists():
-        run = root / f"{stamp}-{k}"
-        k += 1
-    run.mkdir(parents=True)
-    atomic_write_text(run / "config.yaml", to_yaml(cfg))
+    while True:
+        try:
+            run.mkdir(parents=True)  # exist_ok=False: two runs started in the same second get -1, -2, ...
+            break
+        except FileExistsError:
+            run = root / f"{stamp}-{k}"
+            k += 1
+    atomic_write_text(run / CONFIG_FILE, to_yaml(cfg))
     return run
+
+
+def point_latest(run: Path) -> Path:
+    """Make ``<run's parent>/latest`` a relative symlink to ``run``, replaced atomically."""
+    link = run.parent / LATEST
+    tmp = run.parent / f".{LATEST}.{os.getpid()}.tmp"
+    if tmp.is_symlink() or tmp.exists():
+        tmp.unlink()
+    os.symlink(run.name, tmp)
+    os.replace(tmp, link)
+    return link
+
+
+def discard_if_empty(run: Path) -> bool:
+    """Remove ``run`` when it holds nothing but its config.yaml; True when removed."""
+    if run.is_dir() and {p.name for p in run.iterdir()} <= {CONFIG_FILE}:
+        shutil.rmtree(run)
+        return True
+    return False
+
+
+@contextlib.contextmanager
+def run_folder(cfg: DictConfig, command: str) -> Iterator[Path]:
+    """A new run folder for the ``with`` block (see :func:`make_run_dir`). When the block raises
+    (a bug, Ctrl-C) before anything but config.yaml was written, the folder is removed; when it
+    finishes, ``<command>/latest`` points at it."""
+    run = make_run_dir(cfg, command)
+    try:
+        yield run
+    except BaseException:
+        discard_if_empty(run)
+        raise
+    point_latest(run)

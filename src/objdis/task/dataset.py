@@ -60,6 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
+from objdis.errors import DataError, UserError
 from objdis.sim import scenes
 from objdis.sim.objects import CATEGORIES
 from objdis.task.spec import AgentPose, Placement, Task
@@ -86,40 +87,91 @@ def kitchen_path(root: str | Path, scene: int) -> Path:
 
 
 def check_header(d: dict, path: Path, fmt: str, root: Path) -> None:
-    """ValueError unless ``d`` is of format ``fmt`` and this version."""
+    """DataError unless ``d`` is of format ``fmt`` and this version."""
     if not isinstance(d, dict) or d.get("format") != fmt:
         got = d.get("format") if isinstance(d, dict) else type(d).__name__
-        raise ValueError(f"{path} is not an {fmt!r} file (format {got!r}): regenerate with {COMMAND}")
+        raise DataError(f"{path} is not an {fmt!r} file (format {got!r}): regenerate with {COMMAND}")
     if d.get("version") != VERSION:
-        raise ValueError(f"dataset at {root} is version {d.get('version')}, this objdis reads {VERSION}: "
-                         f"regenerate with {COMMAND}")
+        raise DataError(f"dataset at {root} is version {d.get('version')}, this objdis reads {VERSION}: "
+                        f"regenerate with {COMMAND}")
 
 
 def _read_json(path: Path, root: Path) -> dict:
     if not path.is_file():
-        raise ValueError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
+        raise DataError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
     try:
         return json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DataError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
+
+
+def _field(d: dict, dotted: str, ok, want: str, path: Path):
+    """The value at ``dotted`` (``settings.kitchen.kitchen_size``) of ``d``, DataError naming the file
+    and the field unless ``ok(value)``."""
+    v = d
+    for part in dotted.split("."):
+        if not isinstance(v, dict) or part not in v:
+            raise DataError(f"{path}: field {dotted!r} is missing (hand-edited?): regenerate with {COMMAND}")
+        v = v[part]
+    if not ok(v):
+        raise DataError(f"{path}: field {dotted!r} must be {want}, got {v!r} (hand-edited?): regenerate with {COMMAND}")
+    return v
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and np.isfinite(v)
+
+
+def _is_count(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def _is_task_scene(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v in scenes.TASK_SCENES
+
+
+def check_manifest(d: dict, path: Path) -> None:
+    """DataError naming ``path`` and the field unless every field the readers use has its type."""
+    _field(d, "kitchens", lambda v: isinstance(v, list) and v and all(map(_is_task_scene, v))
+           and v == sorted(set(v)), "a sorted list of task kitchen ids (1-30)", path)
+    _field(d, "files", lambda v: isinstance(v, dict) and all(isinstance(k, str) and isinstance(h, str)
+                                                              for k, h in v.items()),
+           "a mapping of relative paths to sha256 digests", path)
+    _field(d, "settings.kitchen.kitchen_size", lambda v: v in ("full", "tiny"), "'full' or 'tiny'", path)
+    for key in ("min_distance", "start_clearance"):
+        _field(d, f"settings.tasks.{key}", _is_number, "a number", path)
+    _field(d, "counts.kitchens", lambda v: isinstance(v, dict), "a mapping of kitchens to counts", path)
+    for split in FIXED_SPLITS:
+        _field(d, f"counts.{split}", _is_count, "a count", path)
 
 
 def read_manifest(root: str | Path) -> dict:
-    """The checked manifest of the dataset at ``root`` (ValueError when missing, foreign or outdated)."""
+    """The checked manifest of the dataset at ``root`` (DataError when missing, foreign, outdated or
+    with a field of the wrong type)."""
     root = Path(root)
     path = root / "manifest.json"
     d = _read_json(path, root)
     check_header(d, path, FORMAT, root)
+    check_manifest(d, path)
     return d
+
+
+def dataset_kitchen_size(manifest: dict, root: str | Path) -> str:
+    """"full" or "tiny": the kitchens the dataset at ``root`` was made for (an env must load the same)."""
+    return _field(manifest, "settings.kitchen.kitchen_size", lambda v: v in ("full", "tiny"), "'full' or 'tiny'",
+                  Path(root) / "manifest.json")
 
 
 def _verify(root: Path, manifest: dict, rel: str) -> Path:
     path = root / rel
     want = manifest.get("files", {}).get(rel)
     if not path.is_file():
-        raise ValueError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
-    if want is not None and sha256_file(path) != want:
-        raise ValueError(f"{path} does not match the manifest's sha256 (modified or half-written): regenerate with {COMMAND}")
+        raise DataError(f"no task dataset at {root}: {path} is missing; create it with {COMMAND}")
+    if want is None:
+        raise DataError(f"{root / 'manifest.json'}: field 'files' has no entry for {rel} (hand-edited?): "
+                        f"regenerate with {COMMAND}")
+    if sha256_file(path) != want:
+        raise DataError(f"{path} does not match the manifest's sha256 (modified or half-written): regenerate with {COMMAND}")
     return path
 
 
@@ -137,11 +189,6 @@ class PoolPlacement:
     @property
     def placement(self) -> Placement:
         return Placement(self.position, self.quat)
-
-    @property
-    def grasp_base(self) -> tuple[float, float, float]:
-        """(x, y, yaw deg) of the base pose of the grasp hint."""
-        return self.grasp[0], self.grasp[1], self.grasp[2]
 
 
 @dataclass(frozen=True)
@@ -167,10 +214,6 @@ class KitchenData:
         x, y, yaw, horizon = (float(v) for v in self.start_poses[k])
         return AgentPose(x, y, yaw, horizon)
 
-    def reachable_pose(self, k: int) -> AgentPose:
-        x, y, yaw = (float(v) for v in self.reachable_poses[k])
-        return AgentPose(x, y, yaw, float(self.settings.get("horizon", 30.0)))
-
     @classmethod
     def from_dict(cls, d: dict) -> KitchenData:
         pools = {
@@ -189,17 +232,21 @@ class KitchenData:
 
 
 def load_kitchen(root: str | Path, scene: int, manifest: dict | None = None) -> KitchenData:
-    """The data of kitchen ``scene`` (ValueError when it is not in the dataset or its file is bad)."""
+    """The data of kitchen ``scene`` (DataError when it is not in the dataset or its file is bad)."""
     root = Path(root)
     manifest = manifest or read_manifest(root)
     if int(scene) not in manifest["kitchens"]:
-        raise ValueError(f"kitchen {scene} is not in the dataset at {root} (kitchens {manifest['kitchens']}): "
+        raise DataError(f"kitchen {scene} is not in the dataset at {root} (kitchens {manifest['kitchens']}): "
                          f"generate it with {COMMAND} dataset.kitchens=[...]")
     rel = f"kitchens/{int(scene)}.json"
     path = _verify(root, manifest, rel)
     d = _read_json(path, root)
     check_header(d, path, KITCHEN_FORMAT, root)
-    return KitchenData.from_dict(d)
+    try:
+        return KitchenData.from_dict(d)
+    except (KeyError, TypeError, ValueError) as e:  # a field missing or of the wrong shape
+        raise DataError(f"{path}: a kitchen file with a bad field ({type(e).__name__}: {e}): "
+                        f"regenerate with {COMMAND}") from None
 
 
 def load_tasks(root: str | Path, split: str) -> list[Task]:
@@ -210,14 +257,25 @@ def load_tasks(root: str | Path, split: str) -> list[Task]:
     root = Path(root)
     manifest = read_manifest(root)
     path = _verify(root, manifest, f"{split}.jsonl")
-    return [Task.from_dict(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
+    tasks = []
+    for n, line in enumerate(path.read_text().splitlines(), 1):
+        if line.strip():
+            try:
+                tasks.append(Task.from_dict(json.loads(line)))
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+                raise DataError(f"{path}:{n}: not a task ({type(e).__name__}: {e}): regenerate with {COMMAND}") from None
+    return tasks
 
 
 # --------------------------------------------------------------------------- task drawing
+class NoTaskError(ValueError):
+    """A kitchen's pools hold no source / destination / start combination that meets the distances."""
+
+
 def draw_task(kd: KitchenData, source: str, destination: str, rng: np.random.Generator,
               min_distance: float, start_clearance: float, task_id: str = "", attempts: int = 200) -> Task:
     """A task in kitchen ``kd``: a source placement, a destination placement more than ``min_distance``
-    (horizontal) from it, a start pose at least ``start_clearance`` from both (ValueError if none)."""
+    (horizontal) from it, a start pose at least ``start_clearance`` from both (NoTaskError if none)."""
     src, dst = kd.positions(source), kd.positions(destination)
     starts = kd.start_poses
     if len(src) and len(dst) and len(starts):
@@ -236,7 +294,7 @@ def draw_task(kd: KitchenData, source: str, destination: str, rng: np.random.Gen
             k = int(clear[rng.integers(len(clear))])
             return Task(kd.scene, source, destination, kd.pools[source][a].placement,
                         kd.pools[destination][b].placement, kd.start_pose(k), task_id)
-    raise ValueError(f"kitchen {kd.scene}: no {source} and {destination} placements more than {min_distance} m apart "
+    raise NoTaskError(f"kitchen {kd.scene}: no {source} and {destination} placements more than {min_distance} m apart "
                      f"with a start pose {start_clearance} m from both (pools {len(src)} / {len(dst)}); "
                      f"generate more placements (dataset.placements_per_category)")
 
@@ -261,7 +319,11 @@ def fixed_tasks(kitchens: dict[int, KitchenData], split: str, seed: int, min_dis
                     continue
                 rng = np.random.default_rng([seed, 1000 + scene, CATEGORIES.index(s), CATEGORIES.index(d)])
                 for _ in range(pair_count(s, d, per_pair, rare_per_pair)):
-                    out.append(draw_task(kd, s, d, rng, min_distance, start_clearance, f"{split}-{scene:02d}-{n:04d}"))
+                    try:
+                        task = draw_task(kd, s, d, rng, min_distance, start_clearance, f"{split}-{scene:02d}-{n:04d}")
+                    except NoTaskError as e:  # the settings leave too few placements: the user's to change
+                        raise UserError(f"the fixed {split} set: {e}") from None
+                    out.append(task)
                     n += 1
     return out
 
@@ -280,7 +342,7 @@ class TaskSampler:
         self.split = split
         self.kitchens = [k for k in self.manifest["kitchens"] if scenes.scene_split(k) == split]
         if not self.kitchens:
-            raise ValueError(f"the dataset at {self.root} has no {split} kitchens (kitchens {self.manifest['kitchens']}): "
+            raise DataError(f"the dataset at {self.root} has no {split} kitchens (kitchens {self.manifest['kitchens']}): "
                              f"generate them with {COMMAND}")
         self.categories = tuple(categories) if categories is not None else CATEGORIES
         bad = [c for c in self.categories if c not in CATEGORIES]
@@ -303,13 +365,13 @@ class TaskSampler:
         return self._data[scene]
 
     def sample(self, rng: np.random.Generator) -> Task:
-        last: ValueError | None = None
+        last: NoTaskError | None = None
         for _ in range(20):
             scene = self.kitchens[int(rng.integers(len(self.kitchens)))]
             a, b = rng.choice(len(self.categories), size=2, replace=False)
             try:
                 return draw_task(self.kitchen(scene), self.categories[a], self.categories[b], rng,
                                  self.min_distance, self.start_clearance, attempts=50)
-            except ValueError as e:  # a pair with no valid combination in that kitchen: draw again
+            except NoTaskError as e:  # a pair with no valid combination in that kitchen: draw again
                 last = e
-        raise ValueError(f"could not sample a {self.split} task in 20 draws: {last}")
+        raise DataError(f"could not sample a {self.split} task from the dataset at {self.root} in 20 draws: {last}")

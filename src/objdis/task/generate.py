@@ -43,13 +43,14 @@ import json
 import math
 import multiprocessing
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from objdis.errors import FieldError, at_least, one_of, positive
 from objdis.runs import atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
@@ -99,10 +100,13 @@ class KitchenSettings:
     grasp_distance: float = 1.0
     min_headroom: float = 0.6
 
-    @classmethod
-    def from_dict(cls, d: dict) -> KitchenSettings:
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in d.items() if k in names})
+    def __post_init__(self):
+        one_of(self, "kitchen_size", ("full", "tiny"))
+        at_least(self, 1, "placements_per_category", "start_poses", "max_tries_factor", "min_tries")
+        at_least(self, 0, "seed", "settle_seconds", "overlap_tol", "min_headroom")
+        positive(self, "grid", "max_move", "max_tilt_deg", "view_distance", "grasp_distance")
+        if not -90 <= self.horizon <= 90:
+            raise FieldError("horizon", f"must be within +-90 deg, got {self.horizon}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -485,6 +489,10 @@ class TaskSetSettings:
     start_clearance: float = 0.6
     per_pair: int = 2
     rare_per_pair: int = 1
+
+    def __post_init__(self):
+        at_least(self, 0, "seed", "min_distance", "start_clearance", "rare_per_pair")
+        at_least(self, 1, "per_pair")
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
+from objdis.errors import FieldError, at_least, one_of
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
@@ -59,17 +60,18 @@ class QuerySettings:
     coverage: float = 0.5
     tries: int = 40
 
-    @classmethod
-    def from_dict(cls, d: dict) -> QuerySettings:
-        names = {f.name for f in fields(cls)}
-        kw = {k: v for k, v in d.items() if k in names}
-        for k in ("distance", "elevation"):
-            if k in kw:
-                kw[k] = tuple(float(v) for v in kw[k])
-        s = cls(**kw)
-        if s.size > s.render:
-            raise ValueError(f"query size {s.size} exceeds the render size {s.render}")
-        return s
+    def __post_init__(self):
+        one_of(self, "kitchen_size", ("full", "tiny"))
+        at_least(self, 1, "per_category", "size", "render", "tries")
+        at_least(self, 0, "seed", "margin")
+        if self.size > self.render:
+            raise FieldError("size", f"the crop ({self.size} px) exceeds the render it is cut from ({self.render} px)")
+        if not 0 < self.distance[0] <= self.distance[1]:
+            raise FieldError("distance", f"must be [near, far] with 0 < near <= far, got {list(self.distance)}")
+        if not 0 <= self.elevation[0] <= self.elevation[1] <= 90:
+            raise FieldError("elevation", f"must be [low, high] with 0 <= low <= high <= 90, got {list(self.elevation)}")
+        if not 0 < self.coverage <= 1:
+            raise FieldError("coverage", f"must be in (0, 1], got {self.coverage}")
 
     def to_dict(self) -> dict:
         d = asdict(self)

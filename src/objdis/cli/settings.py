@@ -1,0 +1,132 @@
+"""The commands' own settings (the config's root keys and its demo / eval / bench nodes) as frozen
+dataclasses with their ranges, and one checked entry per command: every key a command reads is
+typed and range-checked up front, before any work starts (objdis.config.build does the typing).
+
+| node   | dataclass       | read by                    |
+|--------|-----------------|----------------------------|
+| (root) | RunSettings     | every command              |
+| demo   | DemoSettings    | `objdis demo`              |
+| eval   | EvalSettings    | `objdis eval`              |
+| bench  | BenchSettings   | `objdis bench env`         |
+| env    | EnvConfig       | objdis.task.make           |
+| dataset| objdis.task.dataset_jobs | `objdis gen-dataset` |
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from omegaconf import DictConfig
+
+from objdis.config import build
+from objdis.errors import FieldError, UserError, at_least, one_of
+from objdis.sim import scenes
+from objdis.sim.objects import CATEGORIES
+from objdis.task.make import MAX_IMAGE_SIDE, check_task_dataset, env_config
+from objdis.task.policies import POLICIES
+
+ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    seed: int = 0  # seeds env sampling and rollouts (numpy needs >= 0)
+    scene: int | None = None  # a kitchen id (demo)
+    source: str | None = None  # demo's source category
+    destination: str | None = None  # demo's destination category
+    out_dir: str = "outputs"  # run folders go here
+    profile_name: str = "default"
+
+    def __post_init__(self):
+        at_least(self, 0, "seed")
+        if self.scene is not None:
+            try:
+                scenes.check_scene_id(self.scene)
+            except ValueError as e:
+                raise FieldError("scene", str(e)) from None
+        for role in ("source", "destination"):
+            v = getattr(self, role)
+            if v is not None and v not in CATEGORIES:
+                raise FieldError(role, f"unknown category {v!r}; valid categories: {', '.join(CATEGORIES)}")
+        if self.source is not None and self.source == self.destination:
+            raise FieldError("destination", f"must differ from the source (both are {self.source!r})")
+
+
+@dataclass(frozen=True)
+class DemoSettings:
+    steps: int = 200  # episode steps (the episode ends earlier on success)
+    policy: str = "expert"
+    fps: int = 5
+    strip_frames: int = 6
+    view_height: int = 224  # px of each panel (the top-down view renders at this size)
+
+    def __post_init__(self):
+        one_of(self, "policy", tuple(POLICIES))
+        at_least(self, 1, "steps", "fps", "strip_frames")
+        if not 32 <= self.view_height <= MAX_IMAGE_SIDE:
+            raise FieldError("view_height", f"must be 32..{MAX_IMAGE_SIDE} px, got {self.view_height}")
+
+
+@dataclass(frozen=True)
+class EvalSettings:
+    policy: str = "random"
+    split: str = "val"
+    episodes: int | None = None  # None = the whole split
+    workers: int = 2
+    dataset_dir: str = "data/tasks"  # the task dataset whose fixed sets are run (conf: ${paths.tasks})
+
+    def __post_init__(self):
+        one_of(self, "policy", tuple(POLICIES))
+        one_of(self, "split", ("val", "test"))
+        at_least(self, 1, "episodes", "workers")
+
+
+@dataclass(frozen=True)
+class BenchSettings:
+    steps: int = 200
+    processes: int = 2
+    resolutions: tuple[int, ...] = (224, 128)
+    physics_steps: int = 2000
+
+    def __post_init__(self):
+        at_least(self, 1, "steps", "processes", "physics_steps")
+        if not self.resolutions:
+            raise FieldError("resolutions", "must list at least one resolution")
+        for i, r in enumerate(self.resolutions):
+            if not 1 <= r <= MAX_IMAGE_SIDE:
+                raise FieldError(f"resolutions[{i}]", f"must be 1..{MAX_IMAGE_SIDE} px, got {r}")
+
+
+def run_settings(cfg: DictConfig) -> RunSettings:
+    return build(RunSettings, {k: cfg[k] for k in ROOT_KEYS if k in cfg}, "")
+
+
+def demo_settings(cfg: DictConfig) -> tuple[RunSettings, DemoSettings]:
+    """The checked root and demo settings; the env's config and data folders are checked too."""
+    run = run_settings(cfg)
+    env_config(cfg)
+    return run, build(DemoSettings, cfg.get("demo"), "demo")
+
+
+def eval_settings(cfg: DictConfig) -> tuple[RunSettings, EvalSettings]:
+    """The checked root and eval settings; the dataset is checked against the env's kitchens (from its
+    manifest, before any episode), and a ``dataset.out`` that differs from what eval reads is refused
+    (it would be ignored)."""
+    run = run_settings(cfg)
+    ec = env_config(cfg)
+    ev = build(EvalSettings, cfg.get("eval"), "eval")
+    d = cfg.get("dataset")
+    if d is not None and d.get("name") == "tasks" and str(d.get("out")) != ev.dataset_dir:
+        raise UserError(f"dataset.out is gen-dataset's output; eval reads eval.dataset_dir ({ev.dataset_dir}): "
+                        f"set paths.tasks={d.get('out')} for both")
+    check_task_dataset(ev.dataset_dir, ec.kitchen_size, "eval.dataset_dir")
+    return run, ev
+
+
+def bench_settings(cfg: DictConfig) -> tuple[RunSettings, BenchSettings]:
+    """The checked root and bench settings and the env's config (whose width and height the bench
+    replaces by each of its resolutions, checked here too)."""
+    run = run_settings(cfg)
+    bench = build(BenchSettings, cfg.get("bench"), "bench")
+    env_config(cfg)
+    return run, bench
