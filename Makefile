@@ -45,5 +45,5 @@ expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solv
 bench: setup ## env speed benchmark at 224x224 and 128x128
 	$(VENV)/bin/objdis bench env
 
-clean: ## remove generated outputs (keeps data/ and .venv)
-	rm -rf outputs/demo outputs/bench-env
+clean: ## remove every command's run folders under outputs/ (demo, eval-*, bench-env, ...) and MuJoCo's log; keeps data/ and .venv
+	rm -rf $(wildcard outputs/*/) MUJOCO_LOG.TXT

@@ -45,3 +45,170 @@ def test_reward_ablation_configs_switch_off_their_terms(variant, off):
     for f in ("use_step", "use_failed_action", "use_pickup", "use_success", "use_hand_to_source",
               "use_source_to_destination", "use_new_state", "use_object_observed"):
         assert getattr(r, f) == (f not in off), f
+
+
+# --------------------------------------------------------------------------- the builder
+from dataclasses import dataclass, field  # noqa: E402
+
+from omegaconf import OmegaConf  # noqa: E402
+
+from objdis.config import build, build_parts  # noqa: E402
+from objdis.errors import FieldError  # noqa: E402
+
+
+@dataclass(frozen=True)
+class Inner:
+    speed: float = 1.0
+    steps: int = 3
+
+    def __post_init__(self):
+        if self.steps < 1:
+            raise FieldError("steps", f"must be >= 1, got {self.steps}")
+
+
+@dataclass(frozen=True)
+class Outer:
+    name: str = "x"
+    sizes: tuple[int, ...] = (1, 2)
+    pair: tuple[float, float] = (0.0, 1.0)
+    limit: int | None = None
+    flag: bool = False
+    inner: Inner = field(default_factory=Inner)
+
+
+def test_builder_types_nesting_and_tuples():
+    o = build(Outer, {"sizes": [4, 5], "pair": [1, 2.5], "limit": 7, "flag": True, "inner": {"speed": 2}}, "top")
+    assert o == Outer("x", (4, 5), (1.0, 2.5), 7, True, Inner(2.0, 3))
+    assert isinstance(o.sizes, tuple) and isinstance(o.pair[0], float)
+    assert build(Outer, None) == Outer()
+    assert build(Outer, OmegaConf.create({"limit": None, "inner": {"steps": 2}})) == Outer(inner=Inner(steps=2))
+
+
+@pytest.mark.parametrize("node,message", [
+    ({"bogus": 1}, "top.bogus: unknown key"),
+    ({"inner": {"bogus": 1}}, "top.inner.bogus: unknown key"),
+    ({"inner": {"speed": "abc"}}, "top.inner.speed: expected a number, got 'abc'"),
+    ({"inner": {"speed": float("nan")}}, "top.inner.speed: expected a finite number"),
+    ({"inner": {"steps": 2.5}}, "top.inner.steps: expected an integer, got 2.5"),
+    ({"inner": {"steps": True}}, "top.inner.steps: expected an integer, got True"),
+    ({"inner": {"steps": 0}}, "top.inner.steps: must be >= 1, got 0"),
+    ({"inner": 5}, "top.inner: expected a mapping"),
+    ({"sizes": 3}, "top.sizes: expected a list, got 3"),
+    ({"sizes": [1, "a"]}, "top.sizes[1]: expected an integer, got 'a'"),
+    ({"pair": [1.0]}, "top.pair: expected a list of 2 items"),
+    ({"limit": "abc"}, "top.limit: expected an integer, got 'abc'"),
+    ({"flag": "yes"}, "top.flag: expected true or false, got 'yes'"),
+    ({"name": 5}, "top.name: expected a string, got 5"),
+    ({"name": "???"}, "top.name: must be given"),
+])
+def test_builder_rejects_with_the_full_key_path(node, message):
+    with pytest.raises(UserError) as e:
+        build(Outer, node, "top")
+    assert str(e.value).startswith(message), str(e.value)
+
+
+def test_build_parts_splits_one_flat_node():
+    inner, outer = build_parts({"speed": 2.0, "name": "y"}, "d", Inner, Outer)
+    assert inner == Inner(2.0) and outer.name == "y"
+    with pytest.raises(UserError, match=r"^d\.nope: unknown key"):
+        build_parts({"speed": 2.0, "nope": 1}, "d", Inner, Outer)
+
+
+# one test per use of the builder: an unknown key is refused, with its path
+def _gen(*overrides):
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    return run_gen_dataset(["profile=tiny", *overrides], progress=False)
+
+
+def _settings(name):
+    def check(*overrides):
+        from objdis.cli import settings
+
+        return getattr(settings, name)(load_config(["profile=tiny", *overrides]))
+
+    return check
+
+
+@pytest.mark.parametrize("key,check", [
+    ("env.bogus", lambda *o: env_config(load_config(list(o)))),  # EnvConfig
+    ("env.motion.bogus", lambda *o: env_config(load_config(list(o)))),  # MotionConfig
+    ("reward.bogus", lambda *o: env_config(load_config(list(o)))),  # RewardConfig
+    ("dataset.bogus", _gen),  # TasksJob + KitchenSettings + TaskSetSettings
+    ("bogus", _settings("demo_settings")),  # RunSettings (the root)
+    ("paths.bogus", _settings("eval_settings")),  # PathsSettings
+    ("demo.bogus", _settings("demo_settings")),  # DemoSettings
+    ("eval.bogus", _settings("eval_settings")),  # EvalSettings
+    ("bench.bogus", _settings("bench_settings")),  # BenchSettings
+])
+def test_every_builder_use_rejects_an_unknown_key(key, check):
+    with pytest.raises(UserError, match=rf"^{key.replace('.', '[.]')}: unknown key"):
+        check(f"+{key}=1")
+
+
+def test_query_settings_builder_rejects_an_unknown_key(tmp_path):
+    with pytest.raises(UserError, match=r"^dataset\.bogus: unknown key"):
+        _gen("dataset=queries", "+dataset.bogus=1", f"dataset.out={tmp_path}")
+
+
+@pytest.mark.parametrize("cls_path", ["objdis.task.generate.KitchenSettings", "objdis.task.generate.TaskSetSettings",
+                                      "objdis.task.queries.QuerySettings", "objdis.task.dataset_jobs.TasksJob",
+                                      "objdis.task.dataset_jobs.QueriesJob"])
+def test_settings_dataclasses_reject_unknown_keys_alone(cls_path):
+    import importlib
+
+    module, name = cls_path.rsplit(".", 1)
+    cls = getattr(importlib.import_module(module), name)
+    assert build(cls, {}, "dataset") == cls()
+    with pytest.raises(UserError, match=r"^dataset\.bogus: unknown key"):
+        build(cls, {"bogus": 1}, "dataset")
+
+
+@pytest.mark.parametrize("overrides,message", [
+    (["dataset.placements_per_category=0"], "dataset.placements_per_category: must be >= 1, got 0"),
+    (["dataset.kitchen_size=huge"], "dataset.kitchen_size: must be one of full, tiny"),
+    (["dataset.min_distance=-1"], "dataset.min_distance: must be >= 0"),
+    (["dataset.per_pair=0"], "dataset.per_pair: must be >= 1"),
+    (["dataset.grid=abc"], "dataset.grid: expected a number, got 'abc'"),
+    (["dataset.kitchens_per_split=0"], "dataset.kitchens_per_split: must be >= 1"),
+    (["dataset=queries", "dataset.size=512"], "dataset.size: the crop (512 px) exceeds the render"),
+    (["dataset=queries", "dataset.distance=[0.9,0.5]"], "dataset.distance: must be [near, far]"),
+    (["dataset=queries", "dataset.coverage=0"], "dataset.coverage: must be in (0, 1]"),
+])
+def test_dataset_ranges_name_the_key(overrides, message, tmp_path):
+    with pytest.raises(UserError) as e:
+        _gen(*overrides, f"dataset.out={tmp_path / 'x'}")
+    assert str(e.value).startswith(message), str(e.value)
+    assert not (tmp_path / "x").exists()
+
+
+def test_each_path_is_defined_once():
+    cfg = load_config()
+    assert cfg.dataset.out == cfg.paths.tasks == cfg.eval.dataset_dir == "data/tasks"
+    assert load_config(["dataset=queries"]).dataset.out == cfg.paths.queries == "data/queries"
+    tiny = load_config(["profile=tiny"])
+    assert tiny.dataset.out == tiny.eval.dataset_dir == "data/tasks-tiny"
+    assert load_config(["profile=tiny", "dataset=queries"]).dataset.out == "data/queries-tiny"
+    moved = load_config(["paths.tasks=/somewhere"])
+    assert moved.dataset.out == moved.eval.dataset_dir == "/somewhere"
+    # the literal folder names appear once in conf/: in paths (and the tiny profile's variant)
+    texts = {p: p.read_text() for p in Path(conf_dir()).rglob("*.yaml")}
+    hits = [p.name for p, t in texts.items() for line in t.splitlines()
+            if "data/tasks" in line.split("#")[0] or "data/queries" in line.split("#")[0]]
+    assert hits == [], hits
+
+
+def test_tiny_dataset_sizes_apply_to_their_dataset_only():
+    tasks = load_config(["profile=tiny"]).dataset
+    queries = load_config(["profile=tiny", "dataset=queries"]).dataset
+    assert tasks.placements_per_category == 6 and "per_category" not in tasks
+    assert queries.per_category == 2 and queries.render == 256 and "placements_per_category" not in queries
+
+
+def test_max_image_side_is_the_kitchens_offscreen_buffer():
+    import inspect
+
+    from objdis.sim.scene import load_scene
+    from objdis.task.make import MAX_IMAGE_SIDE
+
+    assert inspect.signature(load_scene).parameters["offscreen"].default == MAX_IMAGE_SIDE

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from objdis.cli.gen_dataset import run_gen_dataset
-from objdis.errors import UserError
+from objdis.errors import DataError, UserError
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim.renderer import Renderer
@@ -318,3 +318,75 @@ def test_bad_input_is_a_user_error(tmp_path):
         generate(tmp_path / "x", "dataset.name=bogus")
     with pytest.raises(UserError):
         generate(tmp_path / "x", "dataset=nonexistent")
+
+
+# --------------------------------------------------------------------------- hand-edited or corrupt files
+def edited_copy(src, dst, edit):
+    shutil.copytree(src, dst)
+    m = json.loads((dst / "manifest.json").read_text())
+    edit(m)
+    (dst / "manifest.json").write_text(json.dumps(m))
+    return dst
+
+
+@pytest.mark.parametrize("field,edit", [
+    ("kitchens", lambda m: m.update(kitchens="1, 21, 26")),
+    ("kitchens", lambda m: m.update(kitchens=[26, 1])),
+    ("kitchens", lambda m: m.update(kitchens=[1, 1005])),
+    ("kitchens", lambda m: m.pop("kitchens")),
+    ("files", lambda m: m.update(files=["kitchens/1.json"])),
+    ("settings.kitchen.kitchen_size", lambda m: m["settings"]["kitchen"].update(kitchen_size="huge")),
+    ("settings.kitchen.kitchen_size", lambda m: m.pop("settings")),
+    ("settings.tasks.min_distance", lambda m: m["settings"]["tasks"].update(min_distance="far")),
+    ("counts.test", lambda m: m["counts"].update(test=-1)),
+])
+def test_a_hand_edited_manifest_names_the_file_and_the_field(tiny_dir, tmp_path, field, edit):
+    bad = edited_copy(tiny_dir, tmp_path / "bad", edit)
+    for read in (lambda: ds.read_manifest(bad), lambda: ds.load_tasks(bad, "test"), lambda: ds.TaskSampler(bad)):
+        with pytest.raises(DataError) as e:
+            read()
+        assert str(bad / "manifest.json") in str(e.value) and f"field {field!r}" in str(e.value), str(e.value)
+
+
+def test_data_errors_are_user_errors_and_value_errors():
+    assert issubclass(DataError, UserError) and issubclass(DataError, ValueError)
+
+
+def test_a_bad_task_line_or_kitchen_field_names_the_file(tiny_dir, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(tiny_dir, bad)
+    lines = (bad / "test.jsonl").read_text().splitlines()
+    task = json.loads(lines[1])
+    task["source"] = "Banana"
+    (bad / "test.jsonl").write_text("\n".join([lines[0], json.dumps(task), *lines[2:]]) + "\n")
+    k1 = json.loads((bad / "kitchens" / "1.json").read_text())
+    del k1["pools"]
+    (bad / "kitchens" / "1.json").write_text(json.dumps(k1))
+    m = json.loads((bad / "manifest.json").read_text())  # the edits pass the checksums: a careful hand-edit
+    m["files"]["test.jsonl"] = ds.sha256_file(bad / "test.jsonl")
+    m["files"]["kitchens/1.json"] = ds.sha256_file(bad / "kitchens" / "1.json")
+    (bad / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(DataError, match=re.escape(f"{bad / 'test.jsonl'}:2: not a task")):
+        ds.load_tasks(bad, "test")
+    with pytest.raises(DataError, match=re.escape(f"{bad / 'kitchens' / '1.json'}: a kitchen file with a bad field")):
+        ds.load_kitchen(bad, 1)
+    m["files"].pop("val.jsonl")
+    (bad / "manifest.json").write_text(json.dumps(m))
+    with pytest.raises(DataError, match="has no entry for val.jsonl"):
+        ds.load_tasks(bad, "val")
+
+
+def test_too_few_placements_for_the_fixed_sets_is_a_user_error(tmp_path):
+    with pytest.raises(UserError, match="the fixed val set: kitchen 21: no Apple and Bread placements"):
+        generate(tmp_path / "x", "dataset.min_distance=50")
+
+
+def test_env_refuses_a_dataset_of_other_kitchens(tiny_dir):
+    from objdis.config import load_config
+    from objdis.task.make import env_config
+
+    with pytest.raises(UserError, match="made for tiny kitchens but the env loads full ones"):
+        env_config(load_config([f"env.dataset_dir={tiny_dir}"]))
+    assert env_config(load_config(["profile=tiny", f"env.dataset_dir={tiny_dir}"])).dataset_dir == str(tiny_dir)
+    with pytest.raises(UserError, match="has no val kitchens"):
+        env_config(load_config(["profile=tiny", "env.split=val", f"env.dataset_dir={tmp_copy_without(tiny_dir, 21)}"]))

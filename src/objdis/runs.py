@@ -2,11 +2,14 @@
 
 A command's outputs go to ``<out_dir>/<command>/<YYYYmmdd-HHMMSS>[-k]/`` with the resolved config as
 ``config.yaml``; ``<out_dir>/<command>/latest`` links to the newest run that finished. A run that
-fails before writing anything but its config leaves no folder behind.
+fails before writing anything but its config leaves no folder behind: :func:`run_folder` removes it
+when its block raises, and any run folder of this process that still holds nothing but its config
+when the process exits is removed then (the net under commands that call :func:`make_run_dir`).
 """
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import shutil
@@ -22,6 +25,7 @@ from objdis.errors import UserError
 
 LATEST = "latest"
 CONFIG_FILE = "config.yaml"
+_STARTED: list[Path] = []  # run folders this process made (emptied ones are removed at exit)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -69,7 +73,15 @@ def make_run_dir(cfg: DictConfig, command: str) -> Path:
             run = root / f"{stamp}-{k}"
             k += 1
     atomic_write_text(run / CONFIG_FILE, to_yaml(cfg))
+    if not _STARTED:
+        atexit.register(_discard_started)
+    _STARTED.append(run)
     return run
+
+
+def _discard_started() -> None:
+    for run in _STARTED:
+        discard_if_empty(run)
 
 
 def point_latest(run: Path) -> Path:
@@ -84,9 +96,12 @@ def point_latest(run: Path) -> Path:
 
 
 def discard_if_empty(run: Path) -> bool:
-    """Remove ``run`` when it holds nothing but its config.yaml; True when removed."""
+    """Remove ``run`` when it holds nothing but its config.yaml (and its command's folder when that is
+    left empty); True when removed."""
     if run.is_dir() and {p.name for p in run.iterdir()} <= {CONFIG_FILE}:
         shutil.rmtree(run)
+        with contextlib.suppress(OSError):  # not empty: other runs of the command
+            run.parent.rmdir()
         return True
     return False
 

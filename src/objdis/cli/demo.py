@@ -51,19 +51,18 @@ def write_video(path, frames: list[np.ndarray], fps: int) -> None:
 
 
 def run_demo(overrides: list[str]) -> None:
+    from objdis.cli.settings import demo_settings
     from objdis.task.make import make_env
     from objdis.task.policies import make_policy
 
     cfg = load_config(overrides)
+    demo_settings(cfg)  # every key typed and range-checked, env.dataset_dir read, before any work
     sensors = list(dict.fromkeys(list(cfg.env.sensors) + ["rgb", "depth", "segmentation"]))
     cfg.env.sensors = sensors
     env = make_env(cfg)
     try:
         task = demo_task(cfg, env)
-        try:
-            obs, info = env.reset(seed=int(cfg.seed), options={"task": task})
-        except ValueError as e:
-            raise UserError(str(e)) from None
+        obs, info = env.reset(seed=int(cfg.seed), options={"task": task})
         run = make_run_dir(cfg, "demo")
         policy = make_policy(str(cfg.demo.policy), int(cfg.seed))
         policy.reset(env, obs, info)

@@ -42,8 +42,9 @@ def gen_dataset(overrides: list[str] = OVERRIDES):
 
 @app.command("eval")
 def evaluate(overrides: list[str] = OVERRIDES):
-    """Evaluate a policy (eval.policy=random|expert, or policy=... ) on the fixed val/test tasks;
-    writes episodes.csv, summary.csv and summary_by_pair.csv into outputs/eval-<policy>-<split>/<time>/."""
+    """Evaluate a policy (eval.policy=random|expert, or policy=... ) on the fixed val/test tasks of
+    paths.tasks; writes episodes.csv, summary.csv, summary_by_pair.csv and summary.png into
+    outputs/eval-<policy>-<split>/<time>/ (outputs/eval-<policy>-<split>/latest: the newest)."""
     from objdis.cli.evaluate import run_eval
 
     run_eval(_eval_shorthands(overrides or []))
@@ -63,7 +64,10 @@ def bench_env(overrides: list[str] = OVERRIDES):
     """Steps/s of raw mj_step, of the render passes alone and of the full env step, for each
     resolution, in one process and in N processes (bench.processes)."""
     from objdis.cli.bench import run_bench_env
+    from objdis.cli.settings import bench_settings
+    from objdis.config import load_config
 
+    bench_settings(load_config(overrides or []))  # every key checked before the run folder exists
     run_bench_env(overrides or [])
 
 
@@ -75,21 +79,29 @@ def show_config(overrides: list[str] = OVERRIDES):
     typer.echo(to_yaml(load_config(overrides or [])))
 
 
+ABORTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 2 bad input: one line on stderr, no traceback)."""
+    """Entry point; returns the exit code: 0 ok; 2 bad input (one line on stderr, no traceback);
+    130 Ctrl-C (one line, "objdis: aborted"); a bug keeps its traceback and exits 1."""
     try:
         result = app(args=argv, standalone_mode=False)
     except UserError as e:
         typer.echo(f"objdis: error: {e}", err=True)
         return 2
-    except typer.Abort:
-        typer.echo("objdis: aborted", err=True)
-        return 130
+    except (KeyboardInterrupt, typer.Abort):
+        result = ABORTED
     except TyperException as e:  # usage errors: unknown option, missing argument
-        typer.echo(f"objdis: error: {e.format_message()}", err=True)
+        message = e.format_message().strip()
+        if message:  # (no message: a bare `objdis` / `objdis bench`, whose usage was printed)
+            typer.echo(f"objdis: error: {message}", err=True)
         return 2
     except typer.Exit as e:
-        return e.exit_code
+        result = e.exit_code
+    if result == ABORTED:  # typer turns a KeyboardInterrupt inside a command into Exit(130)
+        typer.echo("objdis: aborted", err=True)
+        return ABORTED
     return result if isinstance(result, int) else 0
 
 

@@ -5,6 +5,7 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | node   | dataclass       | read by                    |
 |--------|-----------------|----------------------------|
 | (root) | RunSettings     | every command              |
+| paths  | PathsSettings   | (referred to by the others) |
 | demo   | DemoSettings    | `objdis demo`              |
 | eval   | EvalSettings    | `objdis eval`              |
 | bench  | BenchSettings   | `objdis bench env`         |
@@ -22,10 +23,21 @@ from objdis.config import build
 from objdis.errors import FieldError, UserError, at_least, one_of
 from objdis.sim import scenes
 from objdis.sim.objects import CATEGORIES
+from objdis.task.env import EnvConfig
 from objdis.task.make import MAX_IMAGE_SIDE, check_task_dataset, env_config
 from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
+NODES = ("paths", "env", "reward", "dataset", "demo", "eval", "bench")  # each read by its own builder
+
+
+@dataclass(frozen=True)
+class PathsSettings:
+    """Every data folder, defined once (conf/config.yaml's ``paths``); the other nodes refer to them."""
+
+    data: str = "data"
+    tasks: str = "data/tasks"
+    queries: str = "data/queries"
 
 
 @dataclass(frozen=True)
@@ -98,6 +110,11 @@ class BenchSettings:
 
 
 def run_settings(cfg: DictConfig) -> RunSettings:
+    """The checked root keys (a root key no builder reads is unknown) and ``paths``."""
+    unknown = sorted(k for k in cfg if k not in ROOT_KEYS + NODES)
+    if unknown:
+        raise UserError(f"{unknown[0]}: unknown key; valid keys: {', '.join(sorted(ROOT_KEYS + NODES))}")
+    build(PathsSettings, cfg.get("paths"), "paths")
     return build(RunSettings, {k: cfg[k] for k in ROOT_KEYS if k in cfg}, "")
 
 
@@ -108,8 +125,8 @@ def demo_settings(cfg: DictConfig) -> tuple[RunSettings, DemoSettings]:
     return run, build(DemoSettings, cfg.get("demo"), "demo")
 
 
-def eval_settings(cfg: DictConfig) -> tuple[RunSettings, EvalSettings]:
-    """The checked root and eval settings; the dataset is checked against the env's kitchens (from its
+def eval_settings(cfg: DictConfig) -> tuple[RunSettings, EvalSettings, EnvConfig]:
+    """The checked root, eval and env settings; the dataset is checked against the env's kitchens (from its
     manifest, before any episode), and a ``dataset.out`` that differs from what eval reads is refused
     (it would be ignored)."""
     run = run_settings(cfg)
@@ -120,7 +137,7 @@ def eval_settings(cfg: DictConfig) -> tuple[RunSettings, EvalSettings]:
         raise UserError(f"dataset.out is gen-dataset's output; eval reads eval.dataset_dir ({ev.dataset_dir}): "
                         f"set paths.tasks={d.get('out')} for both")
     check_task_dataset(ev.dataset_dir, ec.kitchen_size, "eval.dataset_dir")
-    return run, ev
+    return run, ev, ec
 
 
 def bench_settings(cfg: DictConfig) -> tuple[RunSettings, BenchSettings]:

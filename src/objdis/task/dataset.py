@@ -295,8 +295,9 @@ def draw_task(kd: KitchenData, source: str, destination: str, rng: np.random.Gen
             return Task(kd.scene, source, destination, kd.pools[source][a].placement,
                         kd.pools[destination][b].placement, kd.start_pose(k), task_id)
     raise NoTaskError(f"kitchen {kd.scene}: no {source} and {destination} placements more than {min_distance} m apart "
-                     f"with a start pose {start_clearance} m from both (pools {len(src)} / {len(dst)}); "
-                     f"generate more placements (dataset.placements_per_category)")
+                      f"with a start pose {start_clearance} m from both (pools {len(src)} / {len(dst)}); "
+                      f"generate more placements (dataset.placements_per_category) or relax dataset.min_distance / "
+                      f"dataset.start_clearance")
 
 
 def pair_count(source: str, destination: str, per_pair: int = 2, rare_per_pair: int = 1) -> int:

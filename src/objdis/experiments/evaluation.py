@@ -1,0 +1,70 @@
+"""A policy's evaluation on a fixed task set, written to a run folder: the episode loop
+(:mod:`objdis.train.evaluate`), then
+
+| file                 | contents                                                          |
+|----------------------|-------------------------------------------------------------------|
+| episodes.csv         | one row per episode (columns: objdis.task.metrics)                |
+| summary.csv          | one row: policy, split, the means and 95 % intervals              |
+| summary_by_pair.csv  | the same per source->destination pair                             |
+| summary.png          | the rates with their intervals and SR per pair (OpenCV drawing)   |
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from objdis import formats
+from objdis.experiments.summary_plot import encode_png, summary_plot
+from objdis.runs import atomic_write_bytes, atomic_write_text
+from objdis.task.env import EnvConfig
+from objdis.task.metrics import summarize
+from objdis.task.spec import Task
+from objdis.train.evaluate import evaluate_tasks
+
+FILES = ("episodes.csv", "summary.csv", "summary_by_pair.csv", "summary.png")
+
+
+@dataclass
+class EvalReport:
+    episodes: pd.DataFrame
+    summary: pd.Series  # the one overall row of summary.csv
+    files: list[Path]
+    seconds: float
+
+    def line(self) -> str:
+        """The console line: rates with 95 % intervals, episode length, time."""
+        s = self.summary
+        return (f"{s.policy} on {s.split}: {int(s.n)} episodes in {formats.seconds(self.seconds)} | "
+                f"PU {formats.percent(s.PU_mean)}  SR {formats.rate_ci(s.SR_mean, s.SR_ci95_low, s.SR_ci95_high)}  "
+                f"SRwD {formats.rate_ci(s.SRwD_mean, s.SRwD_ci95_low, s.SRwD_ci95_high)}  "
+                f"EpLen {formats.fixed(s.ep_length_mean, 1)}")
+
+
+def evaluate_policy(env_config: EnvConfig, policy: str, split: str, tasks: Sequence[Task], run: Path,
+                    seed: int = 0, workers: int = 1, progress: bool = True) -> EvalReport:
+    """Run ``policy`` on ``tasks`` (the fixed set of ``split``) and write FILES into ``run``."""
+    t0 = time.perf_counter()
+    n = max(1, min(int(workers), len(tasks)))
+    bar = tqdm(total=len(tasks), desc=f"eval {policy} on {split} ({n} workers)", unit="ep", disable=not progress)
+    try:
+        df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update)
+    finally:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    summary = summarize(df)
+    summary.insert(0, "policy", policy)
+    summary.insert(1, "split", split)
+    by_pair = summarize(df, by="pair")
+    row = summary.iloc[0]
+    files = [atomic_write_text(run / "episodes.csv", df.to_csv(index=False)),
+             atomic_write_text(run / "summary.csv", summary.to_csv(index=False)),
+             atomic_write_text(run / "summary_by_pair.csv", by_pair.to_csv(index=False))]
+    title = f"{policy} on {split}: {len(df)} episodes"
+    files.append(atomic_write_bytes(run / "summary.png", encode_png(summary_plot(row, df, title))))
+    return EvalReport(df, row, files, seconds)

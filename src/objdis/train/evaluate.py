@@ -1,0 +1,92 @@
+"""The episode loop: a policy on a list of tasks, one metrics row per episode
+(:class:`objdis.task.metrics.EpisodeRecorder`), in this process or spread over spawned workers.
+
+`objdis eval` runs it on the dataset's fixed val/test sets; the trainer's periodic evaluation will
+run the same loop. Episode ``k`` of the list is reset with seed ``seed + k`` and worker ``i``'s policy
+is seeded ``seed + i``, so a run is reproducible for a given number of workers (the expert is
+deterministic whatever the workers).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from objdis.parallel import spawn_pool
+from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.metrics import EpisodeRecorder
+from objdis.task.spec import Task
+
+FREE_CELL_RESOLUTION_M = 0.05  # fine grid the room's free floor is sampled on for the coverage denominator
+MAX_CHUNK = 25  # tasks per job at most: consecutive tasks share a kitchen, chunks keep it loaded
+
+
+def reachable_cells(layout, cell: float, fine: float = FREE_CELL_RESOLUTION_M) -> int:
+    """Cells of the reward's visited-state grid (``round(x / cell)``, cell = RewardConfig.grid_size, as
+    RewardTracker counts them) that hold some reachable base position: the denominator of
+    percent_room_visited."""
+    ii, jj = np.nonzero(layout.free_region(resolution=fine))
+    x0, y0 = layout.room_bounds[0]
+    xs, ys = x0 + (jj + 0.5) * fine, y0 + (ii + 0.5) * fine
+    cells = {(int(a), int(b)) for a, b in zip(np.round(xs / cell), np.round(ys / cell), strict=True)}
+    return max(1, len(cells))
+
+
+def run_episode(env: ObjDisEnv, policy, task: Task, seed: int) -> dict:
+    """One episode of ``policy`` on ``task``: its metrics row."""
+    obs, info = env.reset(seed=seed, options={"task": task})
+    rec = EpisodeRecorder(info, free_cells=reachable_cells(env.scene.layout, env.cfg.reward.grid_size))
+    policy.reset(env, obs, info)
+    while True:
+        obs, r, term, trunc, info = env.step(policy.act(obs, info))
+        rec.add(r, info)
+        if term or trunc:
+            return rec.result()
+
+
+def run_chunk(args: tuple) -> list[tuple[int, dict]]:
+    """A chunk of (index, task) pairs in one process (one env, one renderer, one policy): (index, row)
+    pairs."""
+    from objdis.task.policies import make_policy
+
+    env_config, policy_name, chunk, seed, worker = args
+    env = ObjDisEnv(env_config)
+    policy = make_policy(policy_name, seed + worker)
+    try:
+        return [(k, run_episode(env, policy, task, seed + k)) for k, task in chunk]
+    finally:
+        env.close()
+
+
+def chunks(tasks: Sequence[Task], workers: int) -> list[list[tuple[int, Task]]]:
+    """The tasks as (index, task) chunks of consecutive tasks (about 4 per worker, <= MAX_CHUNK)."""
+    indexed = list(enumerate(tasks))
+    size = max(1, min(MAX_CHUNK, len(indexed) // (4 * workers) or 1))
+    return [indexed[i : i + size] for i in range(0, len(indexed), size)]
+
+
+def evaluate_tasks(env_config: EnvConfig, policy_name: str, tasks: Sequence[Task], seed: int = 0,
+                   workers: int = 1, on_episodes: Callable[[int], None] | None = None) -> pd.DataFrame:
+    """Run ``policy_name`` on every task; one row per episode, in task order. ``workers`` > 1 spreads
+    chunks over spawned processes (which leave Ctrl-C to this one); ``on_episodes(n)`` is called as
+    every n episodes finish (a progress bar)."""
+    if not tasks:
+        raise ValueError("evaluate_tasks needs at least one task")
+    workers = max(1, min(int(workers), len(tasks)))
+    jobs = [(env_config, policy_name, c, int(seed), i) for i, c in enumerate(chunks(tasks, workers))]
+    rows: list[tuple[int, dict]] = []
+    if workers == 1:
+        for job in jobs:
+            part = run_chunk(job)
+            rows += part
+            if on_episodes:
+                on_episodes(len(part))
+    else:
+        with spawn_pool(workers) as pool:
+            for part in pool.imap_unordered(run_chunk, jobs):
+                rows += part
+                if on_episodes:
+                    on_episodes(len(part))
+    return pd.DataFrame([row for _, row in sorted(rows, key=lambda kr: kr[0])])
