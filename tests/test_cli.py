@@ -230,3 +230,26 @@ def test_gen_dataset_then_eval_writes_csvs_plot_and_latest(tmp_path):
     latest = tmp_path / "out" / "eval-expert-test" / "latest"
     assert latest.is_symlink() and latest.resolve() == run.resolve()
     assert f"SR {summary.loc[0, 'SR_mean']:.1f}%" in r.stdout
+
+
+def test_run_folders_get_latest_and_failed_ones_are_removed(tmp_path):
+    from omegaconf import OmegaConf
+
+    from objdis import runs
+
+    cfg = OmegaConf.create({"out_dir": str(tmp_path)})
+    with runs.run_folder(cfg, "cmd") as first:
+        runs.atomic_write_text(first / "result.txt", "1")
+    assert (tmp_path / "cmd" / "latest").resolve() == first.resolve()
+    with pytest.raises(RuntimeError), runs.run_folder(cfg, "cmd") as failed:
+        raise RuntimeError("a bug before the first output")
+    assert not failed.exists() and (tmp_path / "cmd" / "latest").resolve() == first.resolve()
+    # a command that makes its folder with make_run_dir is finished by the entry point
+    second = runs.make_run_dir(cfg, "cmd")
+    runs.atomic_write_text(second / "result.txt", "2")
+    empty = runs.make_run_dir(cfg, "other")
+    runs.finish_open_runs(succeeded=True)
+    assert (tmp_path / "cmd" / "latest").resolve() == second.resolve()
+    assert not empty.exists() and not (tmp_path / "other").exists()
+    assert second != first and sorted(p.name for p in (tmp_path / "cmd").iterdir()) == sorted(
+        [first.name, second.name, "latest"])

@@ -212,3 +212,19 @@ def test_max_image_side_is_the_kitchens_offscreen_buffer():
     from objdis.task.make import MAX_IMAGE_SIDE
 
     assert inspect.signature(load_scene).parameters["offscreen"].default == MAX_IMAGE_SIDE
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("dataset", ["tasks", "queries"])
+def test_every_profile_and_dataset_passes_every_builder(profile, dataset):
+    from objdis.cli.settings import check_config
+
+    check_config(load_config([f"profile={profile}", f"dataset={dataset}"]))
+
+
+def test_config_command_checks_what_it_prints(capsys):
+    from objdis.cli.main import main
+
+    assert main(["config", "profile=tiny"]) == 0 and "kitchen_size: tiny" in capsys.readouterr().out
+    assert main(["config", "env.motion.arm_speed=abc"]) == 2
+    assert capsys.readouterr().err.strip() == "objdis: error: env.motion.arm_speed: expected a number, got 'abc'"

@@ -3,8 +3,9 @@
 A command's outputs go to ``<out_dir>/<command>/<YYYYmmdd-HHMMSS>[-k]/`` with the resolved config as
 ``config.yaml``; ``<out_dir>/<command>/latest`` links to the newest run that finished. A run that
 fails before writing anything but its config leaves no folder behind: :func:`run_folder` removes it
-when its block raises, and any run folder of this process that still holds nothing but its config
-when the process exits is removed then (the net under commands that call :func:`make_run_dir`).
+when its block raises. Commands that call :func:`make_run_dir` directly are finished by the CLI's
+entry point (:func:`finish_open_runs`: ``latest`` on success, removal when empty), and any folder
+still holding nothing but its config when the process exits is removed then.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from objdis.errors import UserError
 
 LATEST = "latest"
 CONFIG_FILE = "config.yaml"
-_STARTED: list[Path] = []  # run folders this process made (emptied ones are removed at exit)
+_OPEN: list[Path] = []  # run folders of this process not finished yet (by run_folder or finish_open_runs)
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
@@ -73,15 +74,20 @@ def make_run_dir(cfg: DictConfig, command: str) -> Path:
             run = root / f"{stamp}-{k}"
             k += 1
     atomic_write_text(run / CONFIG_FILE, to_yaml(cfg))
-    if not _STARTED:
-        atexit.register(_discard_started)
-    _STARTED.append(run)
+    _OPEN.append(run)
     return run
 
 
-def _discard_started() -> None:
-    for run in _STARTED:
-        discard_if_empty(run)
+def finish_open_runs(succeeded: bool) -> None:
+    """Finish the run folders made by :func:`make_run_dir` that no :func:`run_folder` finished: point
+    ``latest`` at each when the command ``succeeded``, and remove any that holds nothing but its config."""
+    while _OPEN:
+        run = _OPEN.pop()
+        if not discard_if_empty(run) and succeeded:
+            point_latest(run)
+
+
+atexit.register(finish_open_runs, False)  # the net under library use: only removes empty folders
 
 
 def point_latest(run: Path) -> Path:
@@ -117,4 +123,7 @@ def run_folder(cfg: DictConfig, command: str) -> Iterator[Path]:
     except BaseException:
         discard_if_empty(run)
         raise
+    finally:
+        if run in _OPEN:
+            _OPEN.remove(run)
     point_latest(run)

@@ -73,10 +73,11 @@ def bench_env(overrides: list[str] = OVERRIDES):
 
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
-    """Print the composed config (after overrides)."""
+    """Print the composed config (after overrides), every key checked."""
+    from objdis.cli.settings import check_config
     from objdis.config import load_config, to_yaml
 
-    typer.echo(to_yaml(load_config(overrides or [])))
+    typer.echo(to_yaml(check_config(load_config(overrides or []))))
 
 
 ABORTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
@@ -85,8 +86,12 @@ ABORTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code: 0 ok; 2 bad input (one line on stderr, no traceback);
     130 Ctrl-C (one line, "objdis: aborted"); a bug keeps its traceback and exits 1."""
+    from objdis.runs import finish_open_runs
+
+    result, ok = None, False
     try:
         result = app(args=argv, standalone_mode=False)
+        ok = result in (None, 0)
     except UserError as e:
         typer.echo(f"objdis: error: {e}", err=True)
         return 2
@@ -99,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except typer.Exit as e:
         result = e.exit_code
+        ok = result == 0
+    finally:  # run folders of commands that made theirs with make_run_dir: latest, or removed when empty
+        finish_open_runs(succeeded=ok)
     if result == ABORTED:  # typer turns a KeyboardInterrupt inside a command into Exit(130)
         typer.echo("objdis: aborted", err=True)
         return ABORTED

@@ -147,3 +147,31 @@ def bench_settings(cfg: DictConfig) -> tuple[RunSettings, BenchSettings]:
     bench = build(BenchSettings, cfg.get("bench"), "bench")
     env_config(cfg)
     return run, bench
+
+
+def dataset_settings(cfg: DictConfig) -> tuple:
+    """The checked ``dataset`` node: (TasksJob, KitchenSettings, TaskSetSettings) for dataset=tasks,
+    (QueriesJob, QuerySettings) for dataset=queries."""
+    from objdis.config import build_parts
+    from objdis.task import dataset_jobs as jobs
+
+    name = cfg.dataset.get("name") if "dataset" in cfg else None
+    if name == "tasks":
+        from objdis.task.generate import KitchenSettings, TaskSetSettings
+
+        return build_parts(cfg.dataset, "dataset", jobs.TasksJob, KitchenSettings, TaskSetSettings)
+    if name == "queries":
+        from objdis.task.queries import QuerySettings
+
+        return build_parts(cfg.dataset, "dataset", jobs.QueriesJob, QuerySettings)
+    raise UserError(f"unknown dataset {name!r}; use dataset=tasks or dataset=queries")
+
+
+def check_config(cfg: DictConfig) -> DictConfig:
+    """Every node of the composed config through its builder (what `objdis config` prints is valid)."""
+    run_settings(cfg)
+    env_config(cfg)
+    dataset_settings(cfg)
+    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings)):
+        build(cls, cfg.get(node), node)
+    return cfg
