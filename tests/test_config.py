@@ -159,9 +159,21 @@ def test_settings_dataclasses_reject_unknown_keys_alone(cls_path):
 
     module, name = cls_path.rsplit(".", 1)
     cls = getattr(importlib.import_module(module), name)
-    assert build(cls, {}, "dataset") == cls()
+    given = {"out": "somewhere"} if name.endswith("Job") else {}
+    assert build(cls, given, "dataset") == cls(**given)
     with pytest.raises(UserError, match=r"^dataset\.bogus: unknown key"):
-        build(cls, {"bogus": 1}, "dataset")
+        build(cls, {**given, "bogus": 1}, "dataset")
+
+
+
+def test_folders_have_no_defaults_in_code():
+    from objdis.cli.settings import EvalSettings, PathsSettings
+    from objdis.task.dataset_jobs import QueriesJob, TasksJob
+
+    for cls, node, key in ((TasksJob, "dataset", "out"), (QueriesJob, "dataset", "out"),
+                           (EvalSettings, "eval", "dataset_dir"), (PathsSettings, "paths", "data")):
+        with pytest.raises(UserError, match=rf"^{node}\.{key}: missing \(required\)"):
+            build(cls, {}, node)
 
 
 @pytest.mark.parametrize("overrides,message", [

@@ -33,11 +33,12 @@ NODES = ("paths", "env", "reward", "dataset", "demo", "eval", "bench")  # each r
 
 @dataclass(frozen=True)
 class PathsSettings:
-    """Every data folder, defined once (conf/config.yaml's ``paths``); the other nodes refer to them."""
+    """Every data folder, defined once (conf/config.yaml's ``paths``, so no defaults here); the other
+    nodes refer to them."""
 
-    data: str = "data"
-    tasks: str = "data/tasks"
-    queries: str = "data/queries"
+    data: str
+    tasks: str
+    queries: str
 
 
 @dataclass(frozen=True)
@@ -81,11 +82,11 @@ class DemoSettings:
 
 @dataclass(frozen=True)
 class EvalSettings:
+    dataset_dir: str  # the task dataset whose fixed sets are run (conf: ${paths.tasks})
     policy: str = "random"
     split: str = "val"
     episodes: int | None = None  # None = the whole split
     workers: int = 2
-    dataset_dir: str = "data/tasks"  # the task dataset whose fixed sets are run (conf: ${paths.tasks})
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))

@@ -52,8 +52,8 @@ def _id_list(kitchens: int | tuple[int, ...] | None) -> list[int] | None:
 class TasksJob:
     """The job keys of ``dataset=tasks``."""
 
+    out: str  # the dataset folder (conf: ${paths.tasks})
     name: str = "tasks"
-    out: str = "data/tasks"
     kitchens: int | tuple[int, ...] | None = None  # task kitchen ids; None = all 30
     kitchens_per_split: int | None = None  # or the first N of each split
     workers: int = 2
@@ -75,8 +75,8 @@ class TasksJob:
 class QueriesJob:
     """The job keys of ``dataset=queries``."""
 
+    out: str  # the query image folder (conf: ${paths.queries})
     name: str = "queries"
-    out: str = "data/queries"
     kitchens: int | tuple[int, ...] | None = None  # training segmentation kitchens; None = all, seeded order
     kitchens_per_split: int | None = None  # crops come from the first N of that order (more if needed)
 
