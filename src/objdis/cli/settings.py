@@ -2,15 +2,15 @@
 dataclasses with their ranges, and one checked entry per command: every key a command reads is
 typed and range-checked up front, before any work starts (objdis.config.build does the typing).
 
-| node   | dataclass       | read by                    |
-|--------|-----------------|----------------------------|
-| (root) | RunSettings     | every command              |
-| paths  | PathsSettings   | (referred to by the others) |
-| demo   | DemoSettings    | `objdis demo`              |
-| eval   | EvalSettings    | `objdis eval`              |
-| bench  | BenchSettings   | `objdis bench env`         |
-| env    | EnvConfig       | objdis.task.make           |
-| dataset| objdis.task.dataset_jobs | `objdis gen-dataset` |
+| node    | dataclass                          | read by                              |
+|---------|------------------------------------|--------------------------------------|
+| (root)  | RunSettings                        | every command                        |
+| paths   | PathsSettings                      | (the other nodes refer to it)        |
+| demo    | DemoSettings                       | `objdis demo`                        |
+| eval    | EvalSettings                       | `objdis eval`                        |
+| bench   | BenchSettings                      | `objdis bench env`                   |
+| env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
+| dataset | TasksJob / QueriesJob + settings   | `objdis gen-dataset` (dataset_jobs)  |
 """
 
 from __future__ import annotations
