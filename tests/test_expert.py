@@ -8,15 +8,17 @@ import pytest
 from objdis.sim import robot as rb
 from objdis.task.env import EnvConfig, ObjDisEnv
 from objdis.task.expert import Expert
+from objdis.task.factory import create_env
 from objdis.task.spec import AgentPose, Placement, Task
 
 
 def run(env, task, expert):
     obs, info = env.reset(seed=0, options={"task": task})
-    expert.reset(env)
+    view = env.expert_view()
+    expert.reset(view)
     actions = []
     while True:
-        a = expert.act(env)
+        a = expert.act(view)
         assert a in range(len(rb.ACTIONS))
         actions.append(a)
         obs, r, term, trunc, info = env.step(a)
@@ -64,7 +66,7 @@ def test_expert_handles_a_moved_source(env):
 
 
 def test_env_gives_expert_labels_and_following_them_succeeds():
-    env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
+    env = create_env(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
     try:
         obs, info = env.reset(seed=1004)
         rng = np.random.default_rng(0)

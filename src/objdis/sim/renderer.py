@@ -1,15 +1,21 @@
 """Headless rendering of the head camera (and demo views) with MuJoCo's OpenGL renderer.
 
-One `Renderer` per process, created lazily after any fork and closed explicitly (EGL contexts do not
-survive a fork). RGB and depth come out of ONE render pass (colour and depth buffers read together);
+One OpenGL context per process, shared by every `Renderer` (each kitchen model gets its own
+`MjrContext` on it: creating a GL context costs ~0.1 s on llvmpipe, a new MjrContext on a warm one
+~0.01 s). RGB and depth come out of ONE render pass (colour and depth buffers read together);
 instance segmentation is a second pass; the gripper-free RGB (for the segmenter, which must not see
 the arm) a third, only when asked for. Shadows, reflections and the skybox are off: on a CPU
 (llvmpipe) shadows cost ~10x. Scenes set `<quality offsamples="0"/>`: multisampling nearly doubles
 the cost on a CPU and would blend segmentation id colours at object edges into wrong ids.
+
+Forks: a process forked from one that has created a GL context deadlocks for good in
+`mjr_makeContext` (llvmpipe's state is copied mid-use). Such a child gets a RuntimeError instead;
+start render workers with the "spawn" context (`objdis.task.factory.vector_env` does).
 """
 
 from __future__ import annotations
 
+import atexit
 import os
 
 import mujoco
@@ -18,6 +24,42 @@ import numpy as np
 from objdis.sim.mjcf_common import GROUP_COLLISION, GROUP_ROBOT_ARM, GROUP_ROBOT_BODY, GROUP_WORLD
 
 ROBOT_SEG_ID = -1  # segmentation value of the robot's arm; 0 = background / structure; i+1 = object i
+
+FORKED_GL_MESSAGE = (
+    "cannot create an OpenGL context in process {pid}: it was forked from process {owner}, which has "
+    "created one, and MuJoCo's context creation deadlocks in such a child. Create rendering envs in "
+    "spawned processes: objdis.task.factory.vector_env(...), gymnasium.vector.AsyncVectorEnv(..., "
+    "context='spawn') or multiprocessing.get_context('spawn')"
+)
+
+
+class _SharedGL:
+    """The process's one GL context, created on first use, freed at exit by the process that made it."""
+
+    owner_pid: int | None = None  # the process that created a GL context (inherited by forked children)
+    context = None
+
+    @classmethod
+    def get(cls, width: int, height: int):
+        pid = os.getpid()
+        if cls.owner_pid is not None and cls.owner_pid != pid:
+            raise RuntimeError(FORKED_GL_MESSAGE.format(pid=pid, owner=cls.owner_pid))
+        if cls.context is None:
+            cls.owner_pid = pid
+            cls.context = _gl_context(width, height)
+            atexit.register(cls.free)
+        return cls.context
+
+    @classmethod
+    def free(cls) -> None:
+        if cls.context is not None and cls.owner_pid == os.getpid():
+            cls.context.free()
+            cls.context = None
+
+
+def gl_owner_pid() -> int | None:
+    """The pid of the process that created this process's GL context (None: none was created)."""
+    return _SharedGL.owner_pid
 
 
 def _gl_context(width: int, height: int):
@@ -32,10 +74,21 @@ def _gl_context(width: int, height: int):
     return GLContext(width, height)
 
 
-class Renderer:
-    """Offscreen renderer for one MuJoCo model.
+def instance_table(model: mujoco.MjModel, object_names) -> np.ndarray:
+    """(ngeom,) segmentation value of every geom: i+1 for the geoms of object i (by body name),
+    ROBOT_SEG_ID for the robot's, 0 for the rest."""
+    body_value = np.zeros(model.nbody, dtype=np.int32)
+    for i, n in enumerate(object_names):
+        body_value[model.body(n).id] = i + 1
+    body_value[model.body_rootid == model.body("robot_base").id] = ROBOT_SEG_ID
+    return body_value[model.geom_bodyid]
 
-    `geom_instance` maps each model geom id to the value its pixels take in the segmentation image.
+
+class Renderer:
+    """Offscreen renderer for one MuJoCo model, on the process's shared GL context.
+
+    `geom_instance` maps each model geom id to the value its pixels take in the segmentation image
+    (`instance_table`). Close it when done (its MjrContext holds ~8 MB of buffers and textures).
     """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, geom_instance: np.ndarray):
@@ -44,7 +97,8 @@ class Renderer:
         buf_w, buf_h = model.vis.global_.offwidth, model.vis.global_.offheight
         if self.width > buf_w or self.height > buf_h:
             raise ValueError(f"render size {self.width}x{self.height} exceeds the model's offscreen buffer {buf_w}x{buf_h}")
-        self._gl = _gl_context(buf_w, buf_h)
+        self._pid = os.getpid()
+        self._gl = _SharedGL.get(buf_w, buf_h)
         self._gl.make_current()
         self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
@@ -94,6 +148,16 @@ class Renderer:
             cam.fixedcamid = int(camera)
         mujoco.mjv_updateScene(self.model, data, opt, None, cam, mujoco.mjtCatBit.mjCAT_ALL, self._scene)
 
+    def _activate(self) -> None:
+        """Make the shared GL context current with this renderer's buffers bound (several renderers
+        share the context, so every render call binds its own)."""
+        if self.closed:
+            raise RuntimeError("the renderer is closed")
+        if os.getpid() != self._pid:
+            raise RuntimeError(FORKED_GL_MESSAGE.format(pid=os.getpid(), owner=self._pid))
+        self._gl.make_current()
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+
     def _rect(self, w: int, h: int) -> mujoco.MjrRect:
         return mujoco.MjrRect(0, 0, w, h)
 
@@ -106,19 +170,20 @@ class Renderer:
     def render_ego(
         self,
         data: mujoco.MjData,
-        camera_id: int,
+        camera: int | mujoco.MjvCamera,
         rgb: bool = True,
         depth: bool = True,
         segmentation: bool = True,
         gripper_free: bool = False,
     ) -> dict[str, np.ndarray]:
-        """The head camera's images: rgb (H,W,3) uint8, depth (H,W) float32 m, segmentation (H,W) int32,
-        rgb_gripper_free (H,W,3) uint8. Each returned array is a fresh copy."""
+        """What a camera sees with the robot's body hidden (the head camera's id, or a free MjvCamera):
+        rgb (H,W,3) uint8, depth (H,W) float32 m, segmentation (H,W) int32, rgb_gripper_free (H,W,3)
+        uint8. Each returned array is a fresh copy."""
         out: dict[str, np.ndarray] = {}
         rect = self._rect(self.width, self.height)
-        self._gl.make_current()
+        self._activate()
         if rgb or depth:
-            self._update(data, camera_id, self._opt_ego)
+            self._update(data, camera, self._opt_ego)
             self._set_flags(segment=False)
             mujoco.mjr_render(rect, self._scene, self._ctx)
             mujoco.mjr_readPixels(self._rgb if rgb else None, self._depth if depth else None, rect, self._ctx)
@@ -128,13 +193,13 @@ class Renderer:
                 out["depth"] = self._linear_depth(np.flipud(self._depth))
         if segmentation:
             if not (rgb or depth):
-                self._update(data, camera_id, self._opt_ego)
+                self._update(data, camera, self._opt_ego)
             self._set_flags(segment=True)
             mujoco.mjr_render(rect, self._scene, self._ctx)
             mujoco.mjr_readPixels(self._rgb, None, rect, self._ctx)
             out["segmentation"] = self._decode_segmentation(np.flipud(self._rgb))
         if gripper_free:
-            self._update(data, camera_id, self._opt_free)
+            self._update(data, camera, self._opt_free)
             self._set_flags(segment=False)
             mujoco.mjr_render(rect, self._scene, self._ctx)
             mujoco.mjr_readPixels(self._rgb, None, rect, self._ctx)
@@ -160,7 +225,7 @@ class Renderer:
         """A demo picture (robot body visible) from a fixed camera id or a free MjvCamera."""
         w = min(int(width), self.model.vis.global_.offwidth)
         h = min(int(height), self.model.vis.global_.offheight)
-        self._gl.make_current()
+        self._activate()
         self._update(data, camera, self._opt_demo)
         self._set_flags(segment=False)
         rect = self._rect(w, h)
@@ -170,16 +235,15 @@ class Renderer:
         return np.flipud(buf).copy()
 
     def close(self) -> None:
+        """Free this renderer's MjrContext (the shared GL context stays for the next renderer). In a
+        forked child the inherited buffers belong to the parent: they are dropped, not freed."""
         if self.closed:
             return
         self.closed = True
-        try:
-            self._gl.make_current()
-            self._ctx.free()
-        finally:
-            self._gl.free()
-            self._ctx = None
-            self._gl = None
+        ctx, self._ctx, self._gl = self._ctx, None, None
+        if os.getpid() == self._pid and _SharedGL.context is not None:
+            _SharedGL.context.make_current()
+            ctx.free()
 
     def __del__(self):
         # Closing explicitly is the contract; this is a safety net for interactive use.

@@ -10,6 +10,7 @@ at rest, the substeps would change nothing but time, so the motion is applied in
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -94,6 +95,7 @@ class World:
         self.held: int | None = None  # index of the held object
         self._held_rel: tuple[np.ndarray, np.ndarray] | None = None  # (pos, quat) in the hand frame
         self.snapshot: np.ndarray | None = None
+        self.exempt: frozenset[str] = frozenset()  # objects whose displacement is no disturbance
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -103,6 +105,7 @@ class World:
         self.model.geom_conaffinity[:] = self._default_conaffinity
         self.model.tree_sleep_policy[:] = self._default_sleep_policy
         self.held, self._held_rel, self.state, self.snapshot = None, None, None, None
+        self.exempt = frozenset()
         self.magnet_object = None
 
     def place_object(self, name: str, pos, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
@@ -122,17 +125,29 @@ class World:
     def hand_position(self) -> np.ndarray:
         return self.data.site_xpos[self.hand_site].copy()
 
-    def take_snapshot(self) -> None:
-        """Object positions that later displacements are measured from (SRwD)."""
+    def take_snapshot(self, exempt: Collection[str] = ()) -> None:
+        """Object positions that later displacements are measured from (SRwD). The `exempt` objects (a
+        task's source and destination) are moved on purpose: they never count as a disturbance."""
         self.snapshot = self.object_positions()
+        self.exempt = frozenset(exempt)
 
     def displacements(self) -> np.ndarray:
         """(K,) max per-axis displacement of each object since the snapshot."""
         return np.abs(self.object_positions() - self.snapshot).max(axis=1)
 
-    def moved_objects(self, threshold: float = DISTURBANCE_M) -> list[str]:
-        d = self.displacements()
-        return [n for n, v in zip(self.object_names, d, strict=True) if v > threshold and self.object_index[n] != self.held]
+    def _counted(self) -> np.ndarray:
+        """(K,) bool: the objects whose displacement counts (not exempt, not held: it moves with the hand)."""
+        return np.array([n not in self.exempt and i != self.held for i, n in enumerate(self.object_names)], bool)
+
+    def moved_objects(self) -> list[str]:
+        """The objects that count, displaced more than DISTURBANCE_M on any axis since the snapshot (SRwD)."""
+        moved = self._counted() & (self.displacements() > DISTURBANCE_M)
+        return [self.object_names[i] for i in np.flatnonzero(moved)]
+
+    def disturbance(self) -> float:
+        """The largest displacement (m) of an object that counts; 0.0 when none counts."""
+        counted = self._counted()
+        return float(self.displacements()[counted].max()) if counted.any() else 0.0
 
     # ------------------------------------------------------------------ robot configuration
     def _robot_q(self, state: rb.RobotState) -> np.ndarray:

@@ -25,6 +25,7 @@ import numpy as np
 from objdis.sim import robot as rb
 from objdis.sim.kitchen import occupancy_grid
 from objdis.sim.objects import instance
+from objdis.task.views import ExpertView
 
 A = rb.ACTION_INDEX
 ARM_ACTIONS = [A[n] for n in rb.ACTIONS if n.startswith("MoveArm")]
@@ -48,16 +49,16 @@ class ExpertConfig:
 
 
 class Expert:
-    """`reset(env)` at the start of an episode, then `act(env) -> action` every step."""
+    """`reset(view)` at the start of an episode, then `act(view) -> action` every step; `resync(view)`
+    when someone else acted. `view` is the env's `expert_view()` (objdis.task.views.ExpertView)."""
 
     def __init__(self, cfg: ExpertConfig | None = None):
         self.cfg = cfg or ExpertConfig()
 
     # ------------------------------------------------------------------ episode
-    def reset(self, env) -> None:
-        env = env.unwrapped
-        self.env = env
-        layout = env.scene.layout
+    def reset(self, view: ExpertView) -> None:
+        self.view = view
+        layout = view.layout
         c = self.cfg
         self.origin = np.array(layout.room_bounds[0])
         grid, _ = layout.occupancy(resolution=c.grid, inflate=rb.BASE_RADIUS_M + c.base_clearance)
@@ -75,11 +76,12 @@ class Expert:
         self.wait = 0
         self.phase = "tuck"
 
-    def resync(self) -> None:
+    def resync(self, view: ExpertView | None = None) -> None:
         """Someone else acted (DAgger): forget the plan and pick the phase from the state."""
+        self.view = self.view if view is None else view
         self.plan = []
         self.blocked.clear()
-        held = self.env.world.held_name == self.env.task.source
+        held = self.view.world.held_name == self.view.task.source
         self.phase = "carry_up" if held else "tuck"
 
     # ------------------------------------------------------------------ geometry helpers
@@ -156,7 +158,7 @@ class Expert:
     # ------------------------------------------------------------------ arm control
     def _neighbour_top(self, a: np.ndarray, b: np.ndarray, exclude: tuple[str, ...]) -> float:
         """Highest object top within 0.25 m of the horizontal segment a-b (objects not excluded)."""
-        w = self.env.world
+        w = self.view.world
         pos = w.object_positions()
         top = 0.0
         ab = b[:2] - a[:2]
@@ -173,7 +175,7 @@ class Expert:
         """The arm action that best moves the controlled point towards `goal`, along `axes`
         ("z": height only, "xy": horizontal only, "xyz"); None when no action improves it.
         The controlled point is the hand, or the hand + point_offset (the held object)."""
-        w = self.env.world
+        w = self.view.world
         st = w.state
         off = np.zeros(3) if point_offset is None else point_offset
         sel = {"z": [2], "xy": [0, 1], "xyz": [0, 1, 2]}[axes]
@@ -183,7 +185,7 @@ class Expert:
             return float(np.linalg.norm((p - goal)[sel]))
 
         cur = cost(st)
-        task = self.env.task
+        task = self.view.task
         allowed = {task.source, task.destination}
         options = []
         for a in ARM_ACTIONS:
@@ -213,8 +215,8 @@ class Expert:
         return grazing
 
     # ------------------------------------------------------------------ the policy
-    def act(self, env=None) -> int:
-        env = self.env if env is None else env.unwrapped
+    def act(self, view: ExpertView | None = None) -> int:
+        self.view = self.view if view is None else view
         for _ in range(12):  # phases may hand over to the next one within a step
             a = self._act_phase()
             if a is not None:
@@ -224,16 +226,16 @@ class Expert:
 
     def _retreat(self) -> int | None:
         """After a failure at a goal pose, drive elsewhere."""
-        st = self.env.world.state
+        st = self.view.world.state
         self.bad_goals.add((round(st.x / self.cfg.grid), round(st.y / self.cfg.grid),
                             round(math.degrees(st.yaw) / 45.0) % 8))
         self.plan = []
         return None
 
     def _act_phase(self) -> int | None:
-        env, w, c = self.env, self.env.world, self.cfg
+        view, w, c = self.view, self.view.world, self.cfg
         st = w.state
-        task = env.task
+        task = view.task
         held = w.held_name == task.source
         src, dst = w.object_position(task.source), w.object_position(task.destination)
         hand = w.hand_position()
@@ -364,7 +366,7 @@ class Expert:
     def _arm_toward_hand(self, hand_target: tuple[float, float, float], keep_height: bool = False) -> int | None:
         """Wrist actions moving the hand offset (arm-root frame) towards hand_target (x and z only
         when keep_height), checked against the simulator."""
-        w = self.env.world
+        w = self.view.world
         st = w.state
         goal = np.array(hand_target, float)
         sel = [0, 2] if keep_height else [0, 1, 2]

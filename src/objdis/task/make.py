@@ -8,7 +8,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from objdis.errors import UserError
 from objdis.sim.world import MotionConfig
-from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.env import EnvConfig
+from objdis.task.factory import create_env
 from objdis.task.reward import RewardConfig
 
 
@@ -35,5 +36,6 @@ def env_config(cfg: DictConfig) -> EnvConfig:
         raise UserError(str(err)) from None
 
 
-def make_env(cfg: DictConfig, render_mode: str | None = None) -> ObjDisEnv:
-    return ObjDisEnv(env_config(cfg), render_mode=render_mode)
+def make_env(cfg: DictConfig, render_mode: str | None = None):
+    """The env of a composed config: an ObjDisEnv, wrapped in ExpertLabels when env.expert_labels is set."""
+    return create_env(env_config(cfg), render_mode=render_mode)
