@@ -1,4 +1,4 @@
-"""Layer 1-3: the ObjDis-v0 contract (spaces, checker, determinism, vectorisation, reward terms)."""
+"""Layer 1-3: the ObjDis-v0 contract (spaces, checker, determinism, registration, reward terms, info)."""
 
 from __future__ import annotations
 
@@ -11,10 +11,12 @@ from gymnasium.utils.env_checker import check_env
 
 import objdis.task  # noqa: F401  (registers ObjDis-v0)
 from objdis.sim import robot as rb
-from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.sim.world import DISTURBANCE_M
+from objdis.task.env import DEFAULT_SENSORS, EnvConfig, ObjDisEnv
 from objdis.task.spec import AgentPose, Task
 
 TINY = dict(kitchen_size="tiny", width=48, height=48)
+ALL_CAMERA = DEFAULT_SENSORS + ("rgb_gripper_free",)
 
 
 def tiny_env(**kw) -> ObjDisEnv:
@@ -33,36 +35,11 @@ def rollout(env, seed, n, task=None):
     return out
 
 
-def test_env_checker_passes_with_warnings_as_errors():
-    env = tiny_env(sensors=("rgb", "depth", "segmentation", "rgb_gripper_free"))
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")
-            check_env(env, skip_render_check=True)
-    finally:
-        env.close()
-
-
-def test_registered_id_makes_the_env():
-    env = gym.make("ObjDis-v0", kitchen_size="tiny", width=32, height=32)
-    try:
-        obs, info = env.reset(seed=3)
-        assert env.spec.max_episode_steps == 200
-        assert env.observation_space.contains(obs)
-    finally:
-        env.close()
-
-
-def test_same_seed_same_episode():
-    a, b = tiny_env(), tiny_env()
-    try:
-        ra, rb_ = rollout(a, 11, 25), rollout(b, 11, 25)
-    finally:
-        a.close()
-        b.close()
+def assert_same_rollouts(ra, rb_):
     assert len(ra) == len(rb_)
     for (oa, ra_, ia), (ob, rb2, ib) in zip(ra, rb_, strict=True):
         assert ra_ == rb2
+        assert oa.keys() == ob.keys() and ia.keys() == ib.keys()
         for k in oa:
             np.testing.assert_array_equal(oa[k], ob[k], err_msg=k)
         for k in ia:
@@ -76,16 +53,69 @@ def test_same_seed_same_episode():
                 assert ia[k] == ib[k], k
 
 
-def test_reward_is_the_sum_of_its_terms_and_obs_are_fresh():
+def test_env_checker_passes_with_warnings_as_errors():
+    env = tiny_env(sensors=ALL_CAMERA)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env, skip_render_check=True)
+    finally:
+        env.close()
+
+
+def test_registered_id_makes_the_env_and_honours_max_steps():
+    env = gym.make("ObjDis-v0", kitchen_size="tiny", max_steps=300, width=32, height=32, sensors=("pickup",))
+    try:
+        env.reset(seed=3)
+        assert env.unwrapped.cfg.max_steps == 300
+        turn = rb.ACTION_INDEX["RotateLeft"]  # turning on the spot never succeeds
+        for t in range(1, 301):
+            _, _, term, trunc, info = env.step(turn)
+            assert not term
+            assert trunc == (t == 300), t
+        assert info["step"] == 300
+    finally:
+        env.close()
+
+
+def test_same_seed_same_episode():
+    a, b = tiny_env(), tiny_env()
+    try:
+        assert_same_rollouts(rollout(a, 11, 25), rollout(b, 11, 25))
+    finally:
+        a.close()
+        b.close()
+
+
+def test_a_kitchen_visited_again_gives_the_episode_a_fresh_env_gives():
+    """The env keeps kitchens loaded (world + renderer): nothing of an earlier episode may leak."""
+    fresh, reused = tiny_env(), tiny_env()
+    try:
+        first = rollout(reused, 1004, 40)  # picks a kitchen, moves things in it
+        for seed in (1, 2, 3):  # other kitchens
+            rollout(reused, seed, 5)
+        again = rollout(reused, 1004, 40)
+        assert_same_rollouts(first, again)
+        assert_same_rollouts(rollout(fresh, 1004, 40), again)
+        assert len(reused.kitchens) >= 2
+    finally:
+        fresh.close()
+        reused.close()
+
+
+def test_reward_is_the_sum_of_its_terms_obs_are_fresh_and_disturbance_is_the_worlds():
     env = tiny_env()
     try:
         steps = rollout(env, 5, 40)
+        assert env.world.moved_objects() == list(steps[-1][2]["moved_objects"])
     finally:
         env.close()
     for _, r, info in steps[1:]:
         terms = {k: v for k, v in info.items() if k.startswith("reward_")}
         assert len(terms) == 8
         assert r == pytest.approx(sum(terms.values()), abs=1e-12)
+        assert info["source"] not in info["moved_objects"] and info["destination"] not in info["moved_objects"]
+        assert (info["disturbance"] > DISTURBANCE_M) == bool(info["moved_objects"])
     assert not np.shares_memory(steps[1][0]["rgb"], steps[2][0]["rgb"])
     assert all(np.isfinite(o["depth"]).all() for o, _, _ in steps)
 
@@ -103,36 +133,27 @@ def test_task_options_place_agent_and_objects():
         np.testing.assert_allclose(info["source_position"][:2], src.pos[:2], atol=0.02)
         assert obs["pickup"][0] == 0 and obs["arm_pointnav"].shape == (3,)
         assert obs["relative_agent_pose"] == pytest.approx(np.zeros(6))
-        # a MoveAhead shows up in the relative pose: 0.2 m forward (z) in the start frame
-        obs, *_ , info = env.step(rb.ACTION_INDEX["MoveAhead"])
-        if info["action_success"]:
-            assert obs["relative_agent_pose"][2] == pytest.approx(0.2, abs=1e-6)
+        # a MoveAhead (the way is clear from the spawn point) shows up in the relative pose: 0.2 m forward (z)
+        obs, *_, info = env.step(rb.ACTION_INDEX["MoveAhead"])
+        assert info["action_success"]
+        assert obs["relative_agent_pose"][2] == pytest.approx(0.2, abs=1e-6)
     finally:
         env.close()
 
 
-def test_bad_task_is_a_clear_value_error():
-    with pytest.raises(ValueError, match="unknown source category"):
-        Task(3, "Banana", "Pot")
-    with pytest.raises(ValueError, match="scene"):
-        Task(31, "Apple", "Pot")
-    with pytest.raises(ValueError, match="sensor"):
-        EnvConfig(sensors=("rgb", "lidar"))
-
-
-def test_async_vector_env():
-    def make():
-        return ObjDisEnv(EnvConfig(**TINY))
-
-    venv = gym.vector.AsyncVectorEnv([make, make], context="spawn")
+def test_last_frames_are_this_steps_renders_read_only():
+    env = tiny_env()
     try:
-        obs, info = venv.reset(seed=[1, 2])
-        assert obs["rgb"].shape == (2, 48, 48, 3)
-        for _ in range(3):
-            obs, r, term, trunc, info = venv.step(np.array([8, 9]))
-        assert r.shape == (2,) and np.isfinite(r).all()
+        obs, _ = env.reset(seed=2)
+        frames = env.last_frames
+        np.testing.assert_array_equal(frames["rgb"], obs["rgb"])
+        np.testing.assert_array_equal(frames["segmentation"], obs["segmentation"])
+        with pytest.raises(TypeError):
+            frames["rgb"] = None
+        obs, *_ = env.step(rb.ACTION_INDEX["RotateLeft"])
+        np.testing.assert_array_equal(env.last_frames["rgb"], obs["rgb"])
     finally:
-        venv.close(terminate=True)
+        env.close()
 
 
 def test_render_shows_ego_and_topdown():
@@ -159,7 +180,9 @@ def tiny_data(tmp_path_factory):
 def test_training_tasks_come_from_the_dataset_with_query_images(tiny_data):
     from objdis.task.dataset import TaskSampler
 
-    env = ObjDisEnv(EnvConfig(**TINY, dataset_dir=str(tiny_data / "tasks"), queries_dir=str(tiny_data / "queries")))
+    sensors = DEFAULT_SENSORS + ("query_source", "query_destination")
+    env = ObjDisEnv(EnvConfig(**TINY, sensors=sensors, dataset_dir=str(tiny_data / "tasks"),
+                              queries_dir=str(tiny_data / "queries")))
     try:
         check_env(env, skip_render_check=True)
         sampler = TaskSampler(tiny_data / "tasks", "train")

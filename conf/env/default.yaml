@@ -1,7 +1,9 @@
 # The ObjDis-v0 env (objdis.task.env.EnvConfig). Facts from the original unless noted.
 width: 224              # head camera (the original's 224x224)
 height: 224
-sensors: [rgb, depth, segmentation]   # add rgb_gripper_free for predicted-mask models
+sensors: [rgb, depth, segmentation, source_mask, destination_mask, relative_agent_pose, hand_position, arm_pointnav, pickup]
+                        # the observations built (objdis.task.sensors); add rgb_gripper_free for predicted-mask
+                        # models, query_source + query_destination with queries_dir
 split: train            # kitchens sampled when no task is given
 kitchen_size: full      # full | tiny (small kitchens for fast tests)
 categories: [Apple, Bread, Tomato, Lettuce, Pot, Mug, Potato, Pan, Egg, Spatula, Cup, SoapBottle]
@@ -9,7 +11,7 @@ horizon: 30.0           # camera pitch of sampled start poses (deg, down)
 max_steps: 200          # the original's episode length
 dataset_dir: null       # e.g. data/tasks: sample training tasks from the dataset's pools (the original's way);
                         # null = the kitchens' own placements and random start poses
-queries_dir: null       # e.g. data/queries: adds query_source / query_destination images (224x224)
+queries_dir: null       # e.g. data/queries: the images the query_source / query_destination sensors draw
 query_size: 224         # px of the query images (the original's 224)
 settle_seconds: 1.0     # physics after object placement, before the disturbance snapshot (the original's 1 s)
 motion:
