@@ -121,6 +121,8 @@ def test_task_objects_take_tuples_lists_and_numpy_numbers():
 def test_unknown_reset_options_are_refused(env):
     with pytest.raises(ValueError, match=r"unknown reset option\(s\) \['tsak'\]"):
         env.reset(seed=0, options={"tsak": good_task()})
+    with pytest.raises(TypeError, match="reset options must be a dict"):
+        env.reset(seed=0, options=["task"])
 
 
 # ------------------------------------------------------------------ the episode's state after a failure

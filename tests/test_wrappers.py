@@ -47,6 +47,22 @@ def test_gymnasium_make_and_the_bare_env_agree_on_the_switch():
         ObjDisEnv(EnvConfig(**TINY, expert_labels=True))
 
 
+def test_the_config_switch_wraps_through_make_env():
+    from objdis.config import load_config
+    from objdis.task.make import make_env
+
+    env = make_env(load_config(["profile=tiny", "env.expert_labels=true", "env.width=32", "env.height=32"]))
+    try:
+        assert isinstance(env, ExpertLabels)
+        _, info = env.reset(seed=0)
+        assert info["expert_action"] in range(len(rb.ACTIONS))
+    finally:
+        env.close()
+    plain = make_env(load_config(["profile=tiny"]))
+    assert isinstance(plain, ObjDisEnv)
+    plain.close()
+
+
 def test_the_policy_view_is_depth_rgb_and_the_current_targets_mask():
     env = ObjDisEnv(EnvConfig(**TINY))
     view8 = PolicyView(env)

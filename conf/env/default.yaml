@@ -13,7 +13,9 @@ dataset_dir: null       # e.g. data/tasks: sample training tasks from the datase
                         # null = the kitchens' own placements and random start poses
 queries_dir: null       # e.g. data/queries: the images the query_source / query_destination sensors draw
 query_size: 224         # px of the query images (the original's 224)
+expert_labels: false    # true: info["expert_action"], the privileged expert's action (imitation / DAgger labels)
 settle_seconds: 1.0     # physics after object placement, before the disturbance snapshot (the original's 1 s)
+kitchens_kept: 20       # kitchens kept loaded per env (~12 MB each): a reset in one costs ~0.02 s, not ~0.1 s
 motion:
   base_speed: 0.5       # m/s: pushes happen at a LoCoBot's speed
   turn_speed_deg: 90.0

@@ -2,13 +2,16 @@
 
 For each resolution: raw `mj_step` calls/s; the render passes one env step needs (RGB+depth in one
 pass, segmentation in a second) alone; the full `env.step` (action checks, physics when something
-is near, rendering, observation, reward). Then the full step in N processes at once, one renderer
-each, created after the spawn.
+is near, rendering, observation, reward) under two action mixes: "expert-like" (driving-heavy, as
+the expert's episodes) and "uniform" (random over the 11 actions: 73% arm moves, the paper's random
+floor). Then the full step in N processes at once, one renderer each, created after the spawn. Then
+resets, in a fresh spawned process: a kitchen's first load vs a revisit (medians).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import statistics
 import time
 
 import mujoco
@@ -17,18 +20,41 @@ import pandas as pd
 import typer
 
 from objdis.config import load_config
+from objdis.errors import UserError
 from objdis.runs import atomic_write_text, make_run_dir
 
+MIXES = ("expert-like", "uniform")
+GOAL_RATIO = 1.30  # env step / render passes: the env adds at most 30% to what rendering costs
+GOAL_STEPS_PER_S = 100.0  # one process, at GOAL_WIDTH
+GOAL_WIDTH = 224  # the paper's resolution: the steps/s goal is set there
+GOAL_RESET_S = 0.05  # a reset in a kitchen the process has loaded before (median)
+RESET_KITCHENS = 3  # kitchens cycled through by the reset measurement
+RESET_ROUNDS = 3  # the first round loads them, the others revisit
 
-def _measure(overrides: list[str], width: int, steps: int, physics_steps: int, seed: int) -> dict:
-    from objdis.cli.demo import random_policy
+EXPLAIN = """\
+columns: env_step_over_render = render_passes_per_s / env_steps_per_s (how much an env step costs beyond
+  its render passes; each step is timed right after its passes alone, so both see the same load;
+  resets excluded); share_of_steps_with_physics = the share of env steps that ran
+  physics substeps (something loose near the motion, or still moving) - the others apply the motion
+  kinematically in one go, so this share is what makes a mix's steps dearer; share_of_arm_moves = the
+  share of MoveArm* actions in the mix (uniform: 8 of 11 = 73%)."""
+
+
+def _policy(mix: str, seed: int):
+    from objdis.task.policies import DRIVING_MIX, RandomPolicy
+
+    return RandomPolicy(seed, DRIVING_MIX if mix == "expert-like" else None)
+
+
+def _measure(overrides: list[str], width: int, steps: int, physics_steps: int, seed: int, mix: str) -> dict:
+    from objdis.sim.robot import ACTIONS
     from objdis.task.make import make_env
 
     cfg = load_config(overrides + [f"env.width={width}", f"env.height={width}"])
-    env = make_env(cfg)
+    env = make_env(cfg).unwrapped
     try:
         env.reset(seed=seed)
-        rng = np.random.default_rng(seed)
+        policy = _policy(mix, seed)
         w = env.world
         # raw physics (on a copy of the state, so the episode is not disturbed)
         data = mujoco.MjData(w.model)
@@ -37,28 +63,28 @@ def _measure(overrides: list[str], width: int, steps: int, physics_steps: int, s
         for _ in range(physics_steps):
             mujoco.mj_step(w.model, data)
         physics = physics_steps / (time.perf_counter() - t0)
-        # render passes alone
-        s = env.cfg.sensors
-        t0 = time.perf_counter()
-        for _ in range(steps):
+        # full env steps, each right after the same render passes alone on the step's state, so that both
+        # see the same machine load (resets excluded from the timing)
+        s = set(env.last_frames)  # the passes a step renders
+        render_t, step_t, n, simulated, arm = 0.0, 0.0, 0, 0, 0
+        while n < steps:
+            a = policy.act()
+            t0 = time.perf_counter()
             env.renderer.render_ego(w.data, w.camera_id, rgb="rgb" in s, depth="depth" in s, segmentation=True,
                                     gripper_free="rgb_gripper_free" in s)
-        render = steps / (time.perf_counter() - t0)
-        # full env steps (resets excluded from the timing)
-        elapsed, n, simulated = 0.0, 0, 0
-        while n < steps:
-            a = random_policy(rng)
-            t0 = time.perf_counter()
+            t1 = time.perf_counter()
             _, _, term, trunc, info = env.step(a)
-            elapsed += time.perf_counter() - t0
+            step_t += time.perf_counter() - t1
+            render_t += t1 - t0
             n += 1
             simulated += int(info["simulated"])
+            arm += int(ACTIONS[a].startswith("MoveArm"))
             if term or trunc:
                 env.reset()
-        step = n / elapsed
-        return {"width": width, "physics_steps_per_s": physics, "render_passes_per_s": render,
-                "env_steps_per_s": step, "env_step_over_render": render / step,
-                "share_of_steps_with_physics": simulated / n}
+                w = env.world
+        return {"width": width, "actions": mix, "physics_steps_per_s": physics, "render_passes_per_s": n / render_t,
+                "env_steps_per_s": n / step_t, "env_step_over_render": step_t / render_t,
+                "share_of_steps_with_physics": simulated / n, "share_of_arm_moves": arm / n}
     finally:
         env.close()
 
@@ -67,28 +93,104 @@ def _worker(args) -> dict:
     return _measure(*args)
 
 
+def _reset_times(overrides: list[str], width: int, seed: int, kitchens: list[int] | None) -> tuple[list, list, list]:
+    """(first-round, later-round reset times, the kitchens): RESET_ROUNDS rounds over the kitchens."""
+    from objdis.sim import scenes
+    from objdis.task.make import make_env
+    from objdis.task.spec import Task
+
+    cfg = load_config(overrides + [f"env.width={width}", f"env.height={width}"])
+    env = make_env(cfg).unwrapped
+    try:
+        env.reset(seed=seed)  # warm the process (GL context, imports) in a kitchen not measured
+        if kitchens is None:
+            kitchens = [k for k in scenes.scenes_in("task", env.cfg.split) if k != env.task.scene][:RESET_KITCHENS]
+        rng = np.random.default_rng(seed)
+        first, again = [], []
+        for r in range(RESET_ROUNDS):
+            for k in kitchens:
+                a, b = rng.choice(len(env.cfg.categories), size=2, replace=False)
+                task = Task(k, env.cfg.categories[a], env.cfg.categories[b])
+                t0 = time.perf_counter()
+                env.reset(seed=seed + r, options={"task": task})
+                (first if r == 0 else again).append(time.perf_counter() - t0)
+        return first, again, kitchens
+    finally:
+        env.close()
+
+
+def _measure_resets(args) -> dict:
+    """Reset times in this (fresh) process: first loads and revisits of RESET_KITCHENS kitchens, then the
+    same kitchens with only one kept loaded (each reset loads its kitchen again from the process's cache)."""
+    overrides, width, seed = args
+    first, again, kitchens = _reset_times(overrides, width, seed, None)
+    _, reloaded, _ = _reset_times(overrides + ["env.kitchens_kept=1"], width, seed, kitchens)
+    return {"width": width, "kitchens": len(kitchens), "reset_first_load_s": statistics.median(first),
+            "reset_revisited_s": statistics.median(again), "reset_reloaded_s": statistics.median(reloaded),
+            "revisits": len(again)}
+
+
+def _check(b) -> tuple[list[int], int, int, int]:
+    def positive(key, value):
+        try:
+            v = int(value)
+        except (TypeError, ValueError):
+            raise UserError(f"bench.{key} must be a positive integer, got {value!r}") from None
+        if v < 1 or v != value:
+            raise UserError(f"bench.{key} must be a positive integer, got {value!r}")
+        return v
+
+    widths = [positive("resolutions", r) for r in b.resolutions]
+    return widths, positive("steps", b.steps), positive("physics_steps", b.physics_steps), positive("processes", b.processes)
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "FAIL"
+
+
 def run_bench_env(overrides: list[str]) -> None:
     cfg = load_config(overrides)
-    b = cfg.bench
+    widths, steps, physics_steps, n = _check(cfg.bench)
+    seed = int(cfg.seed)
     run = make_run_dir(cfg, "bench-env")
-    rows = []
+    rows, resets = [], []
     ctx = mp.get_context("spawn")
-    for width in b.resolutions:
-        args = (list(overrides), int(width), int(b.steps), int(b.physics_steps), int(cfg.seed))
-        single = _measure(*args)
-        rows.append({"processes": 1, **single})
-        n = int(b.processes)
+    for width in widths:
+        for mix in MIXES:
+            rows.append({"processes": 1, **_measure(list(overrides), width, steps, physics_steps, seed, mix)})
         if n > 1:
+            args = [(list(overrides), width, steps, physics_steps, seed + k, MIXES[0]) for k in range(n)]
             with ctx.Pool(n) as pool:
-                multi = pool.map(_worker, [args[:4] + (int(cfg.seed) + k,) for k in range(n)])
-            row = {k: float(np.mean([m[k] for m in multi])) for k in multi[0]}
-            row["width"] = int(width)
+                multi = pool.map(_worker, args)
+            row = {k: float(np.mean([m[k] for m in multi])) for k in multi[0] if k != "actions"}
+            row.update(width=width, actions=MIXES[0])
             rows.append({"processes": n, **row, "aggregate_env_steps_per_s": sum(m["env_steps_per_s"] for m in multi)})
-    df = pd.DataFrame(rows)
+        with ctx.Pool(1) as pool:
+            resets.append(pool.apply(_measure_resets, ((list(overrides), width, seed),)))
+    df, rf = pd.DataFrame(rows), pd.DataFrame(resets)
     atomic_write_text(run / "bench_env.csv", df.to_csv(index=False))
-    pd.set_option("display.width", 200)
-    typer.echo(f"scene kind: {cfg.env.kitchen_size} kitchens, sensors {list(cfg.env.sensors)}; per-process numbers "
-               "(multi-process rows: mean over processes)")
-    typer.echo(df.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
-    typer.echo("goal: env_step_over_render <= 1.30 and env_steps_per_s >= 100 at 224x224 (one process)")
-    typer.echo(f"wrote {run / 'bench_env.csv'}")
+    atomic_write_text(run / "bench_resets.csv", rf.to_csv(index=False))
+    pd.set_option("display.width", 220)
+    fmt = lambda v: f"{v:.3f}"  # noqa: E731
+    typer.echo(f"{cfg.env.kitchen_size} kitchens, sensors {list(cfg.env.sensors)}; multi-process rows: means over "
+               "processes")
+    typer.echo(df.to_string(index=False, float_format=fmt))
+    typer.echo(EXPLAIN)
+    typer.echo("resets (medians, in a fresh process): first load = generate + compile + world + renderer; revisited = "
+               "a kitchen the env keeps loaded (env.kitchens_kept); reloaded = one it dropped (compiled model cached "
+               "per process: a new world + renderer)")
+    typer.echo(rf.to_string(index=False, float_format=fmt))
+    typer.echo("goals:")
+    for r in df[df.processes == 1].itertuples():
+        ratio = f"  {r.width}x{r.width} {r.actions:<11}: env_step_over_render {r.env_step_over_render:.2f} <= " \
+                f"{GOAL_RATIO:.2f} {_verdict(r.env_step_over_render <= GOAL_RATIO)}"
+        if r.width == GOAL_WIDTH:
+            ratio += f"; env_steps_per_s {r.env_steps_per_s:.0f} >= {GOAL_STEPS_PER_S:.0f} " \
+                     f"{_verdict(r.env_steps_per_s >= GOAL_STEPS_PER_S)}"
+        else:
+            ratio += f"; no steps/s goal at {r.width}x{r.width} (set at {GOAL_WIDTH}x{GOAL_WIDTH})"
+        typer.echo(ratio)
+    for r in rf.itertuples():
+        typer.echo(f"  {r.width}x{r.width} reset, revisited kitchen: {r.reset_revisited_s:.3f} s <= {GOAL_RESET_S:.2f} s "
+                   f"{_verdict(r.reset_revisited_s <= GOAL_RESET_S)}")
+    typer.echo(f"wrote {run / 'bench_env.csv'}, {run / 'bench_resets.csv'}")

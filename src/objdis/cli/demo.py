@@ -69,14 +69,14 @@ def run_demo(overrides: list[str]) -> None:
         policy.reset(env, obs, info)
         h = int(cfg.demo.view_height)
         views, rewards = [], []
-        frames = env._last_frames
+        frames = env.last_frames
         views.append(composite(env.world, env.renderer, frames, task.source, task.destination, h, "step 0"))
         for t in range(int(cfg.demo.steps)):
             a = policy.act(obs, info)
             obs, r, term, trunc, info = env.step(a)
             rewards.append(r)
             ok = "ok" if info["action_success"] else info["failure_reason"]
-            views.append(composite(env.world, env.renderer, env._last_frames, task.source, task.destination, h,
+            views.append(composite(env.world, env.renderer, env.last_frames, task.source, task.destination, h,
                                    f"step {t + 1} {rb.ACTIONS[a]} {ok}"))
             if term or trunc:
                 break

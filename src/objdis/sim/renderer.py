@@ -57,11 +57,6 @@ class _SharedGL:
             cls.context = None
 
 
-def gl_owner_pid() -> int | None:
-    """The pid of the process that created this process's GL context (None: none was created)."""
-    return _SharedGL.owner_pid
-
-
 def _gl_context(width: int, height: int):
     """An offscreen GL context of the backend MUJOCO_GL names (egl by default), whatever was imported first."""
     backend = os.environ.get("MUJOCO_GL", "egl").lower()

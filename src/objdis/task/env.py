@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
@@ -60,7 +61,6 @@ SUCCESS_DISTANCE_M = 0.20  # per axis, source to destination (the original)
 MAX_STEPS = 200
 DEFAULT_SENSORS = ("rgb", "depth", "segmentation", "source_mask", "destination_mask",
                    "relative_agent_pose", "hand_position", "arm_pointnav", "pickup")
-KITCHENS_KEPT = 8  # worlds + renderers kept loaded per env (~12 MB each): revisits cost ~0.03 s, not ~0.1 s
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,8 @@ class EnvConfig:
     expert_labels: bool = False  # info["expert_action"]: the privileged expert's action for the state
     # (imitation / DAgger labels; the expert re-plans when the agent does something else). Applied by
     # the ExpertLabels wrapper: objdis.task.factory.create_env / gymnasium.make wrap when it is set
+    kitchens_kept: int = 20  # kitchens kept loaded (a world + renderer, ~12 MB each; 20 = the train split): a
+    # reset in one costs ~0.02 s, in a kitchen dropped and loaded again ~0.05 s, in a new one ~0.1 s
     motion: MotionConfig = field(default_factory=MotionConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -92,7 +94,7 @@ class EnvConfig:
         for c in self.categories:
             if c not in CATEGORIES:
                 raise ValueError(f"unknown category {c!r}; valid categories: {', '.join(CATEGORIES)}")
-        for key in ("width", "height", "query_size", "max_steps"):
+        for key in ("width", "height", "query_size", "max_steps", "kitchens_kept"):
             v = getattr(self, key)
             if not isinstance(v, numbers.Integral) or isinstance(v, bool) or v < 1:
                 raise ValueError(f"{key} must be a positive integer, got {v!r}")
@@ -143,7 +145,7 @@ class ObjDisEnv(gym.Env):
         self._passes = dict(rgb="rgb" in needs, depth="depth" in needs, segmentation=True,
                             gripper_free="rgb_gripper_free" in needs)
         self.kitchens = LoadedKitchens(self.cfg.kitchen_size, self.cfg.motion, self.cfg.width, self.cfg.height,
-                                       keep=KITCHENS_KEPT)
+                                       keep=self.cfg.kitchens_kept)
         self._kitchen: LoadedKitchen | None = None
         self._episode: Episode | None = None
         self._sampler = None
@@ -221,6 +223,8 @@ class ObjDisEnv(gym.Env):
         super().reset(seed=seed)
         self._episode = None  # until this reset succeeds, step() asks for a reset
         options = {} if options is None else options
+        if not isinstance(options, Mapping):
+            raise TypeError(f"reset options must be a dict (e.g. {{'task': ...}}), got {type(options).__name__}")
         unknown = set(options) - {"task"}
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown, key=str)}; valid: ['task']")
