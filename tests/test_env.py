@@ -184,7 +184,9 @@ def test_training_tasks_come_from_the_dataset_with_query_images(tiny_data):
     env = ObjDisEnv(EnvConfig(**TINY, sensors=sensors, dataset_dir=str(tiny_data / "tasks"),
                               queries_dir=str(tiny_data / "queries")))
     try:
-        check_env(env, skip_render_check=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env, skip_render_check=True)
         sampler = TaskSampler(tiny_data / "tasks", "train")
         obs, info = env.reset(seed=7)
         kd = sampler.kitchen(env.task.scene)

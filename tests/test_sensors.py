@@ -12,6 +12,7 @@ from gymnasium import spaces
 from gymnasium.utils.env_checker import check_env
 
 import objdis.task.env as env_module
+from objdis.sim import robot as rb
 from objdis.task.env import DEFAULT_SENSORS, EnvConfig, ObjDisEnv
 from objdis.task.sensors import SENSORS, Sensor, StepView, register
 
@@ -102,3 +103,28 @@ def test_the_registry_refuses_a_second_sensor_of_a_name_and_unknown_renders():
             name = "test_lidar"
             renders = frozenset({"lidar"})
     assert "test_lidar" not in SENSORS
+
+
+def test_sensor_values_are_the_documented_functions_of_the_step():
+    env = ObjDisEnv(EnvConfig(**TINY))
+    try:
+        obs, info = env.reset(seed=1004)
+        rng = np.random.default_rng(0)
+        for _ in range(15):
+            w, task = env.world, env.task
+            st = w.state
+            i_src, i_dst = w.object_index[task.source], w.object_index[task.destination]
+            np.testing.assert_array_equal(obs["source_mask"], (obs["segmentation"] == i_src + 1).astype(np.uint8))
+            np.testing.assert_array_equal(obs["destination_mask"], (obs["segmentation"] == i_dst + 1).astype(np.uint8))
+            np.testing.assert_array_equal(obs["depth"][..., 0], np.clip(env.last_frames["depth"], 0, env.zfar))
+            hand = rb.world_to_agent(st.x, st.y, st.yaw, info["hand_position"])
+            target = info["destination_position"] if info["picked_up"] else info["source_position"]
+            gps = np.abs(rb.world_to_agent(st.x, st.y, st.yaw, target) - hand)
+            np.testing.assert_allclose(obs["hand_position"], hand, atol=1e-6)
+            np.testing.assert_allclose(obs["arm_pointnav"], gps, atol=1e-6)
+            assert obs["pickup"][0] == int(info["picked_up"])
+            obs, _, term, trunc, info = env.step(int(rng.integers(11)))
+            if term or trunc:
+                break
+    finally:
+        env.close()

@@ -39,7 +39,7 @@ class Depth(Sensor):
         return spaces.Box(0.0, DEPTH_MAX_M, (self.cfg.height, self.cfg.width, 1), np.float32)
 
     def read(self, view: StepView) -> np.ndarray:
-        return np.clip(view.frames["depth"], 0.0, view.zfar)[..., None]
+        return np.clip(view.frames["depth"], 0.0, min(view.zfar, DEPTH_MAX_M))[..., None]
 
 
 @register
