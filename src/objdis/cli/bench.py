@@ -32,12 +32,17 @@ RESET_KITCHENS = 3  # kitchens cycled through by the reset measurement
 RESET_ROUNDS = 3  # the first round loads them, the others revisit
 
 EXPLAIN = """\
-columns: env_step_over_render = render_passes_per_s / env_steps_per_s (how much an env step costs beyond
-  its render passes; each step is timed right after its passes alone, so both see the same load;
-  resets excluded); share_of_steps_with_physics = the share of env steps that ran
-  physics substeps (something loose near the motion, or still moving) - the others apply the motion
-  kinematically in one go, so this share is what makes a mix's steps dearer; share_of_arm_moves = the
-  share of MoveArm* actions in the mix (uniform: 8 of 11 = 73%)."""
+columns:
+  env_step_over_render = render_passes_per_s / env_steps_per_s: what an env step costs beyond its render
+    passes (each step is timed right after its passes alone, so both see the same load; resets excluded)
+  share_of_steps_with_physics = the share of env steps that ran physics substeps (something loose near
+    the motion, or still moving); the others apply the motion kinematically in one go, so this share is
+    what makes a mix's steps dearer
+  share_of_arm_moves = the share of MoveArm* actions taken (uniform: 8 of 11 = 73%)
+resets (medians, in a fresh process):
+  first load = generate + compile the kitchen, a world, a renderer
+  revisited = a kitchen the env keeps loaded (env.kitchens_kept)
+  reloaded = a kitchen it dropped: the compiled model is cached per process, a new world + renderer"""
 
 
 def _policy(mix: str, seed: int):
@@ -175,11 +180,8 @@ def run_bench_env(overrides: list[str]) -> None:
     typer.echo(f"{cfg.env.kitchen_size} kitchens, sensors {list(cfg.env.sensors)}; multi-process rows: means over "
                "processes")
     typer.echo(df.to_string(index=False, float_format=fmt))
-    typer.echo(EXPLAIN)
-    typer.echo("resets (medians, in a fresh process): first load = generate + compile + world + renderer; revisited = "
-               "a kitchen the env keeps loaded (env.kitchens_kept); reloaded = one it dropped (compiled model cached "
-               "per process: a new world + renderer)")
     typer.echo(rf.to_string(index=False, float_format=fmt))
+    typer.echo(EXPLAIN)
     typer.echo("goals:")
     for r in df[df.processes == 1].itertuples():
         ratio = f"  {r.width}x{r.width} {r.actions:<11}: env_step_over_render {r.env_step_over_render:.2f} <= " \
