@@ -41,6 +41,36 @@ def test_the_project_vector_env_runs_in_spawned_processes():
         venv.close(terminate=True)
 
 
+def test_envs_sharing_the_process_gl_context_render_what_they_would_alone():
+    """Renderers share one GL context (one MjrContext each): interleaved renders must not mix buffers."""
+    def episode(env, seed):
+        obs, _ = env.reset(seed=seed)
+        out = [obs]
+        for a in (8, 9, 0, 2):
+            out.append(env.step(a)[0])
+        return out
+
+    alone = []
+    for seed in (1, 2):
+        e = ObjDisEnv(EnvConfig(**TINY))
+        alone.append(episode(e, seed))
+        e.close()
+    a, b = ObjDisEnv(EnvConfig(**TINY)), ObjDisEnv(EnvConfig(**TINY))
+    try:
+        oa, ob = [a.reset(seed=1)[0]], [b.reset(seed=2)[0]]
+        assert a.task.scene != b.task.scene
+        for act in (8, 9, 0, 2):
+            oa.append(a.step(act)[0])
+            ob.append(b.step(act)[0])
+    finally:
+        a.close()
+        b.close()
+    for got, ref in ((oa, alone[0]), (ob, alone[1])):
+        for x, y in zip(got, ref, strict=True):
+            for k in ("rgb", "depth", "segmentation"):
+                np.testing.assert_array_equal(x[k], y[k], err_msg=k)
+
+
 def test_vector_env_refuses_fork():
     with pytest.raises(ValueError, match="spawn"):
         vector_env(EnvConfig(**TINY), num_envs=1, context="fork")
