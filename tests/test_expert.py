@@ -7,13 +7,14 @@ import pytest
 
 from objdis.sim import robot as rb
 from objdis.task.env import EnvConfig, ObjDisEnv
-from objdis.task.expert import Expert, ExpertView
+from objdis.task.factory import create_env
+from objdis.task.expert import Expert
 from objdis.task.spec import AgentPose, Placement, Task
 
 
 def run(env, task, expert):
     obs, info = env.reset(seed=0, options={"task": task})
-    expert.reset(ExpertView(env.world, env.task, env.scene.layout))
+    expert.reset(env.expert_view())
     actions = []
     while True:
         a = expert.act()
@@ -64,7 +65,7 @@ def test_expert_handles_a_moved_source(env):
 
 
 def test_env_gives_expert_labels_and_following_them_succeeds():
-    env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
+    env = create_env(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
     try:
         obs, info = env.reset(seed=1004)
         rng = np.random.default_rng(0)

@@ -11,14 +11,15 @@ import numpy as np
 import pytest
 
 from objdis.sim import robot as rb
-from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.env import EnvConfig
+from objdis.task.factory import create_env
 
 N_ACTIONS = len(rb.ACTIONS)
 
 
 def drive(n_episodes: int, p_expert: float, seed: int) -> dict:
     """Run episodes; every label must be a valid action. Returns counts (episodes, steps, successes)."""
-    env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
+    env = create_env(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",), expert_labels=True))
     rng = np.random.default_rng(seed)
     steps = successes = 0
     try:

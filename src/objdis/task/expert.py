@@ -32,6 +32,7 @@ import numpy as np
 from objdis.sim import robot as rb
 from objdis.sim.objects import instance
 from objdis.task.expert_planner import A, BasePlanner
+from objdis.task.views import ExpertView
 
 ARM_ACTIONS = [A[n] for n in rb.ACTIONS if n.startswith("MoveArm")]
 
@@ -51,15 +52,6 @@ class ExpertConfig:
     replan_wait: int = 4
     heuristic_weight: float = 1.5  # weighted A* (fast, near-optimal)
     max_tuck_lifts: int = 4  # arm-height raises a stuck tuck may use to lift the wrist clear (~27 cm)
-
-
-@dataclass(frozen=True)
-class ExpertView:
-    """What the expert may read: the world (poses; `check_state` probes), the task, the kitchen layout."""
-
-    world: object  # objdis.sim.world.World
-    task: object  # objdis.task.spec.Task
-    layout: object  # objdis.sim.kitchen.KitchenLayout
 
 
 class Expert:
@@ -90,8 +82,10 @@ class Expert:
         self.lifts = 0
         self.phase = "tuck"
 
-    def resync(self) -> None:
+    def resync(self, view: ExpertView | None = None) -> None:
         """Someone else acted (DAgger): forget the plan and pick the phase from the state."""
+        if view is not None:
+            self.view, self.world, self.task = view, view.world, view.task
         self.plan = []
         self.blocked.clear()
         self.lifts = 0

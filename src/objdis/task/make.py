@@ -11,7 +11,8 @@ from omegaconf import DictConfig
 
 from objdis.config import build
 from objdis.errors import UserError
-from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.env import EnvConfig
+from objdis.task.factory import create_env
 from objdis.task.reward import RewardConfig
 
 # px: the kitchens' offscreen render buffer (objdis.sim.scene.load_scene's `offscreen`)
@@ -92,5 +93,6 @@ def env_config(cfg: DictConfig) -> EnvConfig:
     return check_env_config(replace(ec, reward=reward))
 
 
-def make_env(cfg: DictConfig, render_mode: str | None = None) -> ObjDisEnv:
-    return ObjDisEnv(env_config(cfg), render_mode=render_mode)
+def make_env(cfg: DictConfig, render_mode: str | None = None):
+    """The env of a composed config: an ObjDisEnv, wrapped in ExpertLabels when env.expert_labels is set."""
+    return create_env(env_config(cfg), render_mode=render_mode)
