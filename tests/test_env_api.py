@@ -155,7 +155,7 @@ def test_bad_env_configs_are_value_errors():
     with pytest.raises(ValueError, match="no query sensor is listed"):
         EnvConfig(queries_dir="data/queries")
     for bad in (0, -5, 64.5, "abc", True):
-        with pytest.raises(ValueError, match="width must be a positive integer"):
+        with pytest.raises(ValueError, match="width: must be a positive integer"):
             EnvConfig(width=bad)
     with pytest.raises(ValueError, match="max_steps"):
         EnvConfig(max_steps=0)
