@@ -269,7 +269,8 @@ _TASK_PREF = {  # receptacle-kind weights per task category
 _DISTRACTOR_PREF = {"countertop": 2, "table": 1.5, "shelf": 2, "sink": 0.5, "stove": 0.3}
 
 
-def _pref(category: str) -> dict[str, float]:
+def receptacle_weights(category: str) -> dict[str, float]:
+    """Receptacle kind -> weight (times the surface's sqrt area) for placing a task object of ``category``."""
     if category in ("Mug", "Cup"):
         return _TASK_PREF["Mug"]
     return _TASK_PREF.get(category, _TASK_PREF["food"])
@@ -313,7 +314,7 @@ def place_objects(rng, receptacles, n_distractors: int, min_distractors: int = 0
 
     insts = [ob.instance(cat, int(rng.choice(ob.SCENE_INSTANCES))) for cat in ob.CATEGORIES]
     for inst in sorted(insts, key=lambda i: -i.radius):  # big ones first: they have the fewest spots
-        if not try_place(inst.category, inst, _pref(inst.category), True):
+        if not try_place(inst.category, inst, receptacle_weights(inst.category), True):
             raise Retry(f"cannot place {inst.category}")
     counts: dict[str, int] = {}
     for _ in range(3 * n_distractors):

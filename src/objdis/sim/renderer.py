@@ -169,6 +169,17 @@ class Renderer:
         mujoco.mjr_readPixels(buf, None, rect, self._ctx)
         return np.flipud(buf).copy()
 
+    def render_segmentation(self, data: mujoco.MjData, camera: int | mujoco.MjvCamera) -> np.ndarray:
+        """Instance segmentation (H, W) int32 from a fixed camera id or a free MjvCamera: the same pass
+        (arm shown, robot body hidden) as render_ego's."""
+        rect = self._rect(self.width, self.height)
+        self._gl.make_current()
+        self._update(data, camera, self._opt_ego)
+        self._set_flags(segment=True)
+        mujoco.mjr_render(rect, self._scene, self._ctx)
+        mujoco.mjr_readPixels(self._rgb, None, rect, self._ctx)
+        return self._decode_segmentation(np.flipud(self._rgb))
+
     def close(self) -> None:
         if self.closed:
             return

@@ -13,7 +13,7 @@ from objdis.sim import scenes
 from objdis.sim.compile import ROBOT_FILE, compile_xml
 from objdis.sim.kitchen import KitchenLayout, generate_kitchen
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
-from objdis.sim.renderer import ROBOT_SEG_ID
+from objdis.sim.segmentation import segmentation_ids
 
 
 @dataclass(frozen=True)
@@ -43,9 +43,4 @@ def load_scene(scene_id: int, size: str = "full", offscreen: int = 640) -> Scene
     xml = kitchen_mjcf(layout, robot_file=ROBOT_FILE, offscreen=offscreen)
     model = compile_xml(xml)
     names = tuple(o.name for o in layout.objects)
-    body_value = np.zeros(model.nbody, dtype=np.int32)
-    for i, n in enumerate(names):
-        body_value[model.body(n).id] = i + 1
-    robot_root = model.body("robot_base").id
-    body_value[model.body_rootid == robot_root] = ROBOT_SEG_ID
-    return Scene(scene_id, size, layout, xml, model, names, body_value[model.geom_bodyid])
+    return Scene(scene_id, size, layout, xml, model, names, segmentation_ids(model, names))

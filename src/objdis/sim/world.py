@@ -122,6 +122,10 @@ class World:
     def hand_position(self) -> np.ndarray:
         return self.data.site_xpos[self.hand_site].copy()
 
+    def object_qpos_indices(self) -> np.ndarray:
+        """(K, 7) indices into ``data.qpos`` of each object's free joint: position (3), then quaternion (4)."""
+        return self._obj_qadr[:, None] + np.arange(7)
+
     def take_snapshot(self) -> None:
         """Object positions that later displacements are measured from (SRwD)."""
         self.snapshot = self.object_positions()
@@ -306,15 +310,30 @@ class World:
         mujoco.mj_forward(m, d)
 
     # ------------------------------------------------------------------ pickup
+    def magnet_touches(self, i: int, state: rb.RobotState | None = None) -> bool:
+        """Does one of object i's geoms touch the magnet sphere: at the current configuration, or with
+        the robot in ``state`` (kinematics only; the current configuration is restored)?"""
+        m, d = self.model, self.data
+        saved = None
+        if state is not None:
+            saved = d.qpos[self._robot_qadr].copy()
+            d.qpos[self._robot_qadr] = self._robot_q(state)
+            mujoco.mj_kinematics(m, d)
+        touch = any(mujoco.mj_geomDistance(m, d, self.magnet_geom, int(g), 0.05, None) <= 0.0
+                    for g in self._obj_geoms[i])
+        if saved is not None:
+            d.qpos[self._robot_qadr] = saved
+            mujoco.mj_kinematics(m, d)
+        return touch
+
     def try_pickup(self, name: str) -> bool:
         """Magnetic pickup: attach `name` if one of its geoms touches the magnet sphere."""
         if self.held is not None:
             return False
         i = self.object_index[name]
-        for g in self._obj_geoms[i]:
-            if mujoco.mj_geomDistance(self.model, self.data, self.magnet_geom, int(g), 0.05, None) <= 0.0:
-                self._attach(i)
-                return True
+        if self.magnet_touches(i):
+            self._attach(i)
+            return True
         return False
 
     def _attach(self, i: int) -> None:

@@ -54,8 +54,15 @@ from objdis.runs import atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim.compile import ROBOT_FILE, robot_xml
-from objdis.sim.kitchen import DROP, ROBOT_RADIUS, KitchenLayout, Receptacle, generate_kitchen, yaw_quat
-from objdis.sim.kitchen import _pref as category_receptacle_weights
+from objdis.sim.kitchen import (
+    DROP,
+    ROBOT_RADIUS,
+    KitchenLayout,
+    Receptacle,
+    generate_kitchen,
+    receptacle_weights,
+    yaw_quat,
+)
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
 from objdis.sim.mjcf_common import GROUP_ROBOT_ARM, GROUP_WORLD
 from objdis.sim.scene import load_scene
@@ -235,8 +242,7 @@ class KitchenGenerator:
         """Robot parked far outside the room; object poses at an episode's start (the kitchen's
         placements, 2 mm above their surfaces) and at rest (after 1 s of physics)."""
         (x0, y0), _ = self.layout.room_bounds
-        w = self.world
-        self._obj_q = np.concatenate([np.arange(a, a + 7) for a in w._obj_qadr]) if len(w._obj_qadr) else np.zeros(0, int)
+        self._obj_q = self.world.object_qpos_indices().ravel()
         self.world.reset()
         self.start_qpos = self.world.data.qpos.copy()
         self.world.set_robot(rb.RobotState(x0 - 20.0, y0 - 20.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND, self.s.horizon))
@@ -292,18 +298,6 @@ class KitchenGenerator:
                 return int(k)
         return None
 
-    def _magnet_touches(self, i: int, state: rb.RobotState) -> bool:
-        """Would the magnet sphere touch object i with the robot in ``state`` (as World.try_pickup)?"""
-        w = self.world
-        m, d = w.model, w.data
-        saved = d.qpos[w._robot_qadr].copy()
-        d.qpos[w._robot_qadr] = w._robot_q(state)
-        mujoco.mj_kinematics(m, d)
-        touch = any(mujoco.mj_geomDistance(m, d, w.magnet_geom, int(g), 0.05, None) <= 0.0 for g in w._obj_geoms[i])
-        d.qpos[w._robot_qadr] = saved
-        mujoco.mj_kinematics(m, d)
-        return touch
-
     def grasp_hint(self, i: int, p: np.ndarray, top: float) -> list[float] | None:
         """[x, y, yaw deg, arm height, hand x, y, z (arm-root frame)] of a base pose and arm configuration
         that puts the magnet on object i, its hand 2-3 cm above the object's top."""
@@ -358,7 +352,7 @@ class KitchenGenerator:
                         continue
                     if any(w.check_state(st)[0] for st in states):
                         continue
-                    if self._magnet_touches(i, states[0]):
+                    if w.magnet_touches(i, states[0]):
                         return [x, y, yaw, h, *hand]
         return None
 
@@ -382,7 +376,7 @@ class KitchenGenerator:
 
     # ------------------------------------------------------------------ pools
     def receptacles_for(self, inst: ob.ObjectInstance) -> tuple[list[Receptacle], np.ndarray]:
-        prefs = category_receptacle_weights(inst.category)
+        prefs = receptacle_weights(inst.category)
         height = 2 * inst.half_extents[2]
         recs = [r for r in self.layout.receptacles
                 if prefs.get(r.kind, 0) > 0 and r.fronts and r.headroom - height >= max(self.s.min_headroom, 0.03)
@@ -448,8 +442,8 @@ class KitchenGenerator:
                 continue
             out.append({"position": list(pos), "quat": list(quat), "receptacle": rec.name, "visible_from": vis,
                         "grasp": grasp})
-        w.place_object(category, self.rest_qpos[w._obj_qadr[i]: w._obj_qadr[i] + 3],
-                       self.rest_qpos[w._obj_qadr[i] + 3: w._obj_qadr[i] + 7])
+        q = w.object_qpos_indices()[i]
+        w.place_object(category, self.rest_qpos[q[:3]], self.rest_qpos[q[3:]])
         mujoco.mj_forward(w.model, w.data)
         if stats is not None:
             stats[category] = st

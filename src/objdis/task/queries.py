@@ -37,7 +37,8 @@ from objdis.sim.compile import ROBOT_FILE, compile_xml
 from objdis.sim.kitchen import KitchenLayout, generate_kitchen
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
 from objdis.sim.mjcf_common import GROUP_WORLD
-from objdis.sim.renderer import ROBOT_SEG_ID, Renderer
+from objdis.sim.renderer import Renderer
+from objdis.sim.segmentation import segmentation_ids
 from objdis.sim.world import World
 
 FORMAT = "objdis-queries"
@@ -137,24 +138,8 @@ def _build_scene(scene_id: int, instance_index: int, s: QuerySettings) -> _Query
     (x0, y0), _ = layout.room_bounds
     world.set_robot(rb.RobotState(x0 - 20.0, y0 - 20.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND))
     world.settle(1.0)
-    table = np.zeros(model.nbody, np.int32)
-    for i, n in enumerate(names):
-        table[model.body(n).id] = i + 1
-    table[model.body_rootid == model.body("robot_base").id] = ROBOT_SEG_ID
-    renderer = Renderer(model, s.render, s.render, table[model.geom_bodyid])
+    renderer = Renderer(model, s.render, s.render, segmentation_ids(model, names))
     return _QueryScene(layout, world, renderer, names)
-
-
-def _segmentation(renderer: Renderer, data: mujoco.MjData, cam: mujoco.MjvCamera) -> np.ndarray:
-    """Instance segmentation from a free camera: the same pass as Renderer.render_ego's."""
-    rect = mujoco.MjrRect(0, 0, renderer.width, renderer.height)
-    renderer._gl.make_current()
-    renderer._update(data, cam, renderer._opt_ego)
-    renderer._set_flags(segment=True)
-    mujoco.mjr_render(rect, renderer._scene, renderer._ctx)
-    buf = np.empty((renderer.height, renderer.width, 3), np.uint8)
-    mujoco.mjr_readPixels(buf, None, rect, renderer._ctx)
-    return renderer._decode_segmentation(np.flipud(buf))
 
 
 def _clear_view(world: World, i: int, cam_pos: np.ndarray, centre: np.ndarray, quat: np.ndarray,
@@ -229,7 +214,7 @@ def _try_crop(qs: _QueryScene, category: str, rng: np.random.Generator, s: Query
             continue
         m = w.model
         m.vis.global_.fovy = info["fovy"]
-        seg = _segmentation(qs.renderer, w.data, cam)
+        seg = qs.renderer.render_segmentation(w.data, cam)
         mask = seg == i + 1
         box = square_crop_box(mask, s.margin)
         if box is None or mask.sum() < 200:
