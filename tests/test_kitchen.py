@@ -20,7 +20,8 @@ import pytest
 
 from objdis.sim import objects as ob
 from objdis.sim import scenes
-from objdis.sim.kitchen import CH, KitchenLayout, generate_kitchen
+from objdis.sim.kitchen import KitchenLayout, generate_kitchen
+from objdis.sim.kitchen.draft import CH
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
 
 # The real robot lives in assets/robot.xml; these tests use a stand-in with the same three base joints.

@@ -17,7 +17,8 @@ import math
 import numpy as np
 
 from objdis.sim import objects as ob
-from objdis.sim.kitchen import CH, Box, KitchenLayout, Paint, Structure
+from objdis.sim.kitchen.draft import CH
+from objdis.sim.kitchen.layout import Box, KitchenLayout, Paint, Structure
 from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_COLLISION
 
 TOPDOWN_FOVY = 45.0

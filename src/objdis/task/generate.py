@@ -54,12 +54,13 @@ from objdis.runs import atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim.compile import ROBOT_FILE, robot_xml
-from objdis.sim.kitchen import (
+from objdis.sim.kitchen import KitchenLayout, Receptacle, generate_kitchen
+from objdis.sim.kitchen.floorplan import ROBOT_RADIUS
+from objdis.sim.kitchen.placement import (
     DROP,
-    ROBOT_RADIUS,
-    KitchenLayout,
-    Receptacle,
-    generate_kitchen,
+    MIN_HEADROOM,
+    draw_spot,
+    receptacle_choices,
     receptacle_weights,
     yaw_quat,
 )
@@ -376,23 +377,14 @@ class KitchenGenerator:
 
     # ------------------------------------------------------------------ pools
     def receptacles_for(self, inst: ob.ObjectInstance) -> tuple[list[Receptacle], np.ndarray]:
-        prefs = receptacle_weights(inst.category)
-        height = 2 * inst.half_extents[2]
-        recs = [r for r in self.layout.receptacles
-                if prefs.get(r.kind, 0) > 0 and r.fronts and r.headroom - height >= max(self.s.min_headroom, 0.03)
-                and min(r.half_size_xy) >= inst.radius + 0.02]
-        w = np.array([prefs[r.kind] * math.sqrt(4 * r.half_size_xy[0] * r.half_size_xy[1]) for r in recs])
-        return recs, w / w.sum() if len(w) else w
+        """The receptacles with a reachable front a candidate may be drawn on, and their probabilities."""
+        return receptacle_choices(self.layout.receptacles, inst, receptacle_weights(inst.category), True,
+                                  max(self.s.min_headroom, MIN_HEADROOM))
 
-    def candidate(self, rng: np.random.Generator, recs, weights, inst) -> tuple[Receptacle, tuple, tuple] | None:
-        """A random point of a receptacle's front strip (as kitchen.place_objects), a random yaw."""
-        rec = recs[int(rng.choice(len(recs), p=weights))]
-        lo, hi = rec.strip(inst.radius + 0.02, rec.fronts[int(rng.integers(len(rec.fronts)))])
-        u = rng.uniform(0.0, 1.0, size=2)
+    def candidate(self, rng: np.random.Generator, recs, weights, inst) -> tuple[Receptacle, tuple, tuple]:
+        """A random point of a receptacle's front strip (as the kitchen places objects), a random yaw."""
+        rec, xy = draw_spot(rng, recs, weights, inst, front_only=True)
         yaw = float(rng.uniform(-math.pi, math.pi))
-        if lo[0] > hi[0] or lo[1] > hi[1]:
-            return None
-        xy = rec.to_world((lo[0] + u[0] * (hi[0] - lo[0]), lo[1] + u[1] * (hi[1] - lo[1])))
         pos = (r5(xy[0]), r5(xy[1]), r5(rec.center[2] + inst.bottom_offset + DROP))
         quat = tuple(r5(q) for q in yaw_quat(yaw))
         return rec, pos, quat
@@ -412,11 +404,8 @@ class KitchenGenerator:
         for _ in range(tries):
             if len(out) >= s.placements_per_category:
                 break
-            c = self.candidate(rng, recs, weights, inst)
+            rec, pos, quat = self.candidate(rng, recs, weights, inst)
             st["tried"] += 1
-            if c is None:
-                continue
-            rec, pos, quat = c
             # (a) against the others where an episode starts them (their kitchen placement, 2 mm up)
             w.data.qpos[self._obj_q] = self.start_qpos[self._obj_q]
             w.place_object(category, pos, quat)
