@@ -19,7 +19,7 @@ import numpy as np
 from objdis.sim import objects as ob
 from objdis.sim.kitchen.draft import CH
 from objdis.sim.kitchen.layout import Box, KitchenLayout, Paint, Structure
-from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_COLLISION
+from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_COLLISION, num, vec
 
 TOPDOWN_FOVY = 45.0
 TEX_SIZE = 256
@@ -27,15 +27,6 @@ TEX_SIZE = 256
 # metres covered by one texture repeat (a checker texture holds 2 x 2 cells), per finish
 _REPEAT_M = {"wood": (0.3, 2.4), "butcher": (0.12, 0.9), "tile": (0.6, 0.6), "stone": (1.0, 1.0), "plaster": (1.5, 1.5),
              "granite": (0.6, 0.6)}
-
-
-def _f(v: float) -> str:
-    v = float(v)
-    return "0" if abs(v) < 5e-7 else f"{v:.6g}"
-
-
-def _v(vs) -> str:
-    return " ".join(_f(v) for v in vs)
 
 
 class _Look:
@@ -56,12 +47,12 @@ class _Look:
         p, name = self.palette[slot], f"tex_{slot}"
         dark = tuple(c * 0.8 for c in p.rgb1)
         spec = {
-            "wood": f'builtin="checker" rgb1="{_v(p.rgb1)}" rgb2="{_v(p.rgb2)}" mark="random" random="0.03" markrgb="{_v(dark)}"',
-            "tile": f'builtin="checker" rgb1="{_v(p.rgb1)}" rgb2="{_v(p.rgb2)}" mark="edge" markrgb="{_v(tuple(c * 0.55 for c in p.rgb2))}"',
-            "stone": f'builtin="flat" rgb1="{_v(p.rgb1)}" mark="random" random="0.12" markrgb="{_v(dark)}"',
-            "plaster": f'builtin="flat" rgb1="{_v(p.rgb1)}" mark="random" random="0.02" markrgb="{_v(tuple(c * 0.93 for c in p.rgb1))}"',
-            "granite": f'builtin="flat" rgb1="{_v(p.rgb1)}" mark="random" random="0.25" markrgb="{_v(p.rgb2)}"',
-            "gradient": f'builtin="gradient" rgb1="{_v(p.rgb1)}" rgb2="{_v(p.rgb2)}"',
+            "wood": f'builtin="checker" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}" mark="random" random="0.03" markrgb="{vec(dark)}"',
+            "tile": f'builtin="checker" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}" mark="edge" markrgb="{vec(tuple(c * 0.55 for c in p.rgb2))}"',
+            "stone": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.12" markrgb="{vec(dark)}"',
+            "plaster": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.02" markrgb="{vec(tuple(c * 0.93 for c in p.rgb1))}"',
+            "granite": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.25" markrgb="{vec(p.rgb2)}"',
+            "gradient": f'builtin="gradient" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}"',
         }.get("wood" if p.finish == "butcher" else p.finish)
         if spec is None:
             self.tex[slot] = None
@@ -92,9 +83,9 @@ class _Look:
             spec, shine = 0.4, 0.5
         if slot == "glass":
             emit = 0.6
-        attrs = f'texture="{tex}" texrepeat="{_v(rep)}"' if tex else f'rgba="{_v(p.rgba)}"'
-        self.assets.append(f'<material name="{name}" {attrs} specular="{_f(spec)}" shininess="{_f(shine)}"'
-                           + (f' emission="{_f(emit)}"' if emit else "") + "/>")
+        attrs = f'texture="{tex}" texrepeat="{vec(rep)}"' if tex else f'rgba="{vec(p.rgba)}"'
+        self.assets.append(f'<material name="{name}" {attrs} specular="{num(spec)}" shininess="{num(shine)}"'
+                           + (f' emission="{num(emit)}"' if emit else "") + "/>")
         self.mats[key] = name
         return name
 
@@ -197,11 +188,11 @@ def _dressing(st: Structure) -> list[Box]:
 def _geom(name: str, b: Box, look: _Look) -> str:
     cls = "structure" if b.collide else "decor"
     if b.shape == "cylinder":
-        size = _v((b.half_size[0], b.half_size[2]))
+        size = vec((b.half_size[0], b.half_size[2]))
     else:
-        size = _v(b.half_size)
-    yaw = f' euler="0 0 {_f(b.yaw)}"' if abs(b.yaw) > 1e-9 else ""
-    return (f'<geom name="{name}" class="{cls}" type="{b.shape}" pos="{_v(b.center)}" size="{size}"{yaw}'
+        size = vec(b.half_size)
+    yaw = f' euler="0 0 {num(b.yaw)}"' if abs(b.yaw) > 1e-9 else ""
+    return (f'<geom name="{name}" class="{cls}" type="{b.shape}" pos="{vec(b.center)}" size="{size}"{yaw}'
             f' material="{look.material(b)}"/>')
 
 
@@ -243,7 +234,7 @@ def _merged_meshes(entries: list[tuple[str, Box]], look: _Look) -> tuple[list[st
             vs.append(v)
         v, f = np.concatenate(vs), np.concatenate(fs)
         name = f"merged_{k}"
-        assets.append(f'<mesh name="{name}" vertex="{_v(v.ravel())}" face="{" ".join(map(str, f.ravel()))}"/>')
+        assets.append(f'<mesh name="{name}" vertex="{vec(v.ravel())}" face="{" ".join(map(str, f.ravel()))}"/>')
         geoms.append(f'<geom name="{name}_visual" class="decor" type="mesh" mesh="{name}" material="{mat}"/>')
     return assets, geoms
 
@@ -264,9 +255,9 @@ def _lights(layout: KitchenLayout, rng) -> list[str]:
             pos = (rng.uniform(x0 + 0.3 * (x1 - x0), x1 - 0.3 * (x1 - x0)), y0 + frac * (y1 - y0), rng.uniform(2.2, 2.45))
         d = np.array([rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35), -1.0])
         d /= np.linalg.norm(d)
-        out.append(f'<light name="light_{k}" type="spot" pos="{_v(pos)}" dir="{_v(d)}" diffuse="{_v(colour * inten)}"'
-                   f' specular="{_v([rng.uniform(0.08, 0.2)] * 3)}" cutoff="{_f(rng.uniform(65, 88))}"'
-                   f' exponent="{_f(rng.uniform(0.5, 2.5))}" castshadow="false"/>')
+        out.append(f'<light name="light_{k}" type="spot" pos="{vec(pos)}" dir="{vec(d)}" diffuse="{vec(colour * inten)}"'
+                   f' specular="{vec([rng.uniform(0.08, 0.2)] * 3)}" cutoff="{num(rng.uniform(65, 88))}"'
+                   f' exponent="{num(rng.uniform(0.5, 2.5))}" castshadow="false"/>')
     return out
 
 
@@ -283,7 +274,7 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
     half = max(x1 - x0, y1 - y0) / 2 + 0.15  # the wall tops, nearer the camera, must fit too
     cam_z = layout.wall_height + half / math.tan(math.radians(TOPDOWN_FOVY) / 2)
 
-    body = [*lights, f'<camera name="topdown" pos="{_v((cx, cy, cam_z))}" fovy="{_f(TOPDOWN_FOVY)}"/>']
+    body = [*lights, f'<camera name="topdown" pos="{vec((cx, cy, cam_z))}" fovy="{num(TOPDOWN_FOVY)}"/>']
     plain: list[tuple[str, Box]] = []
     for st in layout.structures:
         for k, b in enumerate(st.boxes + _dressing(st)):
@@ -311,12 +302,12 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.005" integrator="implicitfast"/>
   <include file="{robot_file}"/>
-  <statistic extent="1" center="{_v((cx, cy, 1.0))}"/>
+  <statistic extent="1" center="{vec((cx, cy, 1.0))}"/>
   <visual>
     <global offwidth="{offscreen}" offheight="{offscreen}"/>
     <quality shadowsize="0" offsamples="0"/>
     <map znear="0.01" zfar="20"/>
-    <headlight ambient="{_v([amb] * 3)}" diffuse="{_v([dif] * 3)}" specular="0.05 0.05 0.05"/>
+    <headlight ambient="{vec([amb] * 3)}" diffuse="{vec([dif] * 3)}" specular="0.05 0.05 0.05"/>
   </visual>
 {DEFAULTS_XML}"""
     assets = look.assets + mesh_assets + [a.rstrip("\n") for a in obj_assets.values()]

@@ -20,6 +20,20 @@ Geom groups (what each render pass shows):
 | 3     | collision-only geoms                   | no             | no               | no           | no         |
 """
 
+SNAP_ZERO = 5e-7  # numbers written smaller than this are written as 0 (the 1e-17 noise of trigonometry)
+
+
+def num(v: float, snap: float = SNAP_ZERO) -> str:
+    """A number as MJCF text: 6 significant digits, |v| < ``snap`` written as 0."""
+    v = float(v)
+    return "0" if abs(v) < snap else f"{v:.6g}"
+
+
+def vec(vs, snap: float = SNAP_ZERO) -> str:
+    """Numbers as one MJCF attribute value ("x y z")."""
+    return " ".join(num(v, snap) for v in vs)
+
+
 STRUCTURE_BIT = 1
 OBJECT_BIT = 2
 ROBOT_BIT = 4
