@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from objdis.cli.gen_dataset import run_gen_dataset
+from objdis.data.head_camera import HeadCamera
 from objdis.errors import UserError
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
@@ -20,7 +21,6 @@ from objdis.sim.renderer import Renderer
 from objdis.sim.scene import load_scene
 from objdis.sim.world import World
 from objdis.task import dataset as ds
-from objdis.task.generate import HeadCamera
 
 TINY = ["profile=tiny"]
 KITCHENS = [1, 21, 26]

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 from objdis.cli.gen_dataset import run_gen_dataset
+from objdis.data.queries import query_layout, square_crop_box
 from objdis.errors import UserError
 from objdis.sim import objects as ob
 from objdis.sim import scenes
 from objdis.sim.kitchen import generate_kitchen
-from objdis.task.queries import QueryBank, query_layout, square_crop_box
+from objdis.task.queries import QueryBank
 
 
 @pytest.fixture(scope="module")

@@ -60,7 +60,7 @@ def _positive(cfg: DictConfig, *keys: str) -> None:
 
 
 def run_tasks(cfg: DictConfig, progress: bool = True):
-    from objdis.task.generate import KitchenSettings, TaskSetSettings, generate_task_dataset
+    from objdis.data.tasks import KitchenSettings, TaskSetSettings, generate_task_dataset
 
     d = cfg.dataset
     _positive(cfg, "placements_per_category", "start_poses", "workers")
@@ -87,7 +87,7 @@ def query_kitchens(cfg: DictConfig) -> list[int]:
 
 
 def run_queries(cfg: DictConfig, progress: bool = True):
-    from objdis.task.queries import QuerySettings, generate_queries
+    from objdis.data.queries import QuerySettings, generate_queries
 
     d = cfg.dataset
     _positive(cfg, "per_category", "size", "render")
