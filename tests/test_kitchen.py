@@ -23,6 +23,7 @@ from objdis.sim import scenes
 from objdis.sim.kitchen import KitchenLayout, generate_kitchen
 from objdis.sim.kitchen.draft import CH
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
+from objdis.sim.world import mujoco_warnings
 
 # The real robot lives in assets/robot.xml; these tests use a stand-in with the same three base joints.
 STAND_IN_ROBOT = b"""<mujoco><worldbody>
@@ -105,8 +106,7 @@ def test_compiles_steps_and_objects_stay_put(scene_id, size):
         mujoco.mj_step(model, data)
         if half is None and data.time >= 0.5 - 1e-9:
             half = data.xpos[bodies].copy()
-    assert all(data.warning[i].number == 0 for i in range(len(data.warning))), [
-        (mujoco.mjtWarning(i).name, data.warning[i].number) for i in range(len(data.warning)) if data.warning[i].number]
+    assert mujoco_warnings(data) == []
     end = data.xpos[bodies]
     late = np.linalg.norm(end - half, axis=1)
     total = np.linalg.norm(end - start, axis=1)

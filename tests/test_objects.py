@@ -13,6 +13,7 @@ import pytest
 
 from objdis.sim import objects as O
 from objdis.sim.mjcf_common import DEFAULTS_XML, OBJECT_BIT, ROBOT_BIT, STRUCTURE_BIT
+from objdis.sim.world import mujoco_warnings
 
 ALL = O.CATEGORIES + O.DISTRACTOR_CATEGORIES
 
@@ -81,7 +82,7 @@ def test_instances_rest_stably(category):
         start = data.qpos[:3].copy()
         for _ in range(round(1.5 / model.opt.timestep)):
             mujoco.mj_step(model, data)
-        assert all(w.number == 0 for w in data.warning), inst.key
+        assert mujoco_warnings(data) == [], inst.key
         speed = np.linalg.norm(data.qvel[:3])
         drift = np.linalg.norm(data.qpos[:2] - start[:2])
         tilt = np.degrees(np.arccos(np.clip(data.xmat[1].reshape(3, 3)[2, 2], -1, 1)))

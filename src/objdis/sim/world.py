@@ -25,6 +25,11 @@ AWAKE_ANG_SPEED = 0.1  # rad/s
 DISTURBANCE_M = 0.02  # the original's 2 cm (SRwD)
 
 
+def mujoco_warnings(data: mujoco.MjData) -> list[str]:
+    """The MuJoCo warnings raised so far in ``data``: the names of the warning kinds that fired."""
+    return [mujoco.mjtWarning(i).name for i in range(len(data.warning)) if data.warning[i].number > 0]
+
+
 @dataclass(frozen=True)
 class MotionConfig:
     """How fast motions are carried out (so pushes are physical) and how they are checked."""
@@ -357,7 +362,3 @@ class World:
     @property
     def held_name(self) -> str | None:
         return None if self.held is None else self.object_names[self.held]
-
-    def warnings(self) -> list[str]:
-        """MuJoCo warnings raised so far (names of the warning kinds that fired)."""
-        return [mujoco.mjtWarning(i).name for i in range(len(self.data.warning)) if self.data.warning[i].number > 0]

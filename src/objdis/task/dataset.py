@@ -138,11 +138,6 @@ class PoolPlacement:
     def placement(self) -> Placement:
         return Placement(self.position, self.quat)
 
-    @property
-    def grasp_base(self) -> tuple[float, float, float]:
-        """(x, y, yaw deg) of the base pose of the grasp hint."""
-        return self.grasp[0], self.grasp[1], self.grasp[2]
-
 
 @dataclass(frozen=True)
 class KitchenData:
@@ -166,10 +161,6 @@ class KitchenData:
     def start_pose(self, k: int) -> AgentPose:
         x, y, yaw, horizon = (float(v) for v in self.start_poses[k])
         return AgentPose(x, y, yaw, horizon)
-
-    def reachable_pose(self, k: int) -> AgentPose:
-        x, y, yaw = (float(v) for v in self.reachable_poses[k])
-        return AgentPose(x, y, yaw, float(self.settings.get("horizon", 30.0)))
 
     @classmethod
     def from_dict(cls, d: dict) -> KitchenData:
