@@ -66,14 +66,16 @@ def test_manifest_and_counts(tiny_dir, kitchens):
         assert set(kd.pools) == set(ob.CATEGORIES)
         assert all(len(p) == 6 for p in kd.pools.values())  # tiny kitchens fill their pools
         assert all(kd.instances[c] in ob.SCENE_INSTANCES for c in ob.CATEGORIES)
-        assert kd.instances == {c: load_scene(k, "tiny").layout.object(c).instance_index for c in ob.CATEGORIES}
+        layout = load_scene(k, "tiny").layout
+        assert kd.instances == {c: layout.object(c).instance_index for c in ob.CATEGORIES}
 
 
 def test_reachable_and_start_poses_collision_free(kitchens):
     for k, kd in kitchens.items():
         w, scene = fresh_world(k)
         grid = kd.reachable_poses
-        assert np.allclose(grid[:, :2] / 0.25, np.round(grid[:, :2] / 0.25)) and set(grid[:, 2]) <= set(range(0, 360, 45))
+        assert np.allclose(grid[:, :2] / 0.25, np.round(grid[:, :2] / 0.25))
+        assert set(grid[:, 2]) <= set(range(0, 360, 45))
         free = scene.layout.free_region()
         origin = scene.layout.room_bounds[0]
         for x, y, _ in grid:
@@ -89,7 +91,8 @@ def test_reachable_and_start_poses_collision_free(kitchens):
 
 
 def test_every_placement_placeable_without_overlap_and_stable(kitchens):
-    """As an episode starts: the other objects at their kitchen placement, the object placed, 1 s of physics."""
+    """As an episode starts: the other objects at their kitchen placement, the object placed, 1 s of
+    physics."""
     for k, kd in kitchens.items():
         w, scene = fresh_world(k)
         (x0, y0), _ = scene.layout.room_bounds

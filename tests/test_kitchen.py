@@ -31,7 +31,8 @@ STAND_IN_ROBOT = b"""<mujoco><worldbody>
     <joint name="base_x" type="slide" axis="1 0 0"/>
     <joint name="base_y" type="slide" axis="0 1 0"/>
     <joint name="base_yaw" type="hinge" axis="0 0 1"/>
-    <geom name="robot_base_geom" type="cylinder" size="0.22 0.15" pos="0 0 0.17" contype="4" conaffinity="3" mass="30"/>
+    <geom name="robot_base_geom" type="cylinder" size="0.22 0.15" pos="0 0 0.17" contype="4" conaffinity="3"
+          mass="30"/>
   </body>
 </worldbody></mujoco>"""
 ROBOT_RADIUS = 0.22
@@ -57,7 +58,8 @@ def test_splits_are_the_papers():
     assert scenes.scenes_in("seg", "train") == list(range(1001, 1081))
     assert scenes.scenes_in("seg", "val") == list(range(1081, 1101))
     assert scenes.scenes_in("seg", "test") == list(range(1101, 1121))
-    assert [scenes.scene_split(i) for i in (1, 20, 21, 25, 26, 30)] == ["train", "train", "val", "val", "test", "test"]
+    splits = [scenes.scene_split(i) for i in (1, 20, 21, 25, 26, 30)]
+    assert splits == ["train", "train", "val", "val", "test", "test"]
     assert [scenes.scene_kind(i) for i in (1, 30, 1001, 1120)] == ["task", "task", "seg", "seg"]
     assert len(scenes.TASK_SCENES) == 30 and len(scenes.SEG_SCENES) == 120
 
@@ -66,7 +68,8 @@ def test_seeds_fixed_and_disjoint():
     seeds = [scenes.scene_seed(i) for i in ALL_IDS]
     assert len(set(seeds)) == len(seeds)
     assert scenes.scene_seed(1) == 7_000_001 and scenes.scene_seed(1001) == 8_001_001
-    held_out = {scenes.scene_seed(i) for i in ALL_IDS if scenes.scene_kind(i) == "task" and scenes.scene_split(i) != "train"}
+    held_out = {scenes.scene_seed(i) for i in ALL_IDS
+                if scenes.scene_kind(i) == "task" and scenes.scene_split(i) != "train"}
     assert not held_out & {scenes.scene_seed(i) for i in scenes.SEG_SCENES}
 
 
@@ -112,7 +115,8 @@ def test_compiles_steps_and_objects_stay_put(scene_id, size):
     total = np.linalg.norm(end - start, axis=1)
     names = [o.name for o in layout.objects]
     assert late.max() < 0.02, [(n, round(float(d), 3)) for n, d in zip(names, late, strict=True) if d >= 0.02]
-    assert total.max() < 0.03, [(n, round(float(d), 3)) for n, d in zip(names, total, strict=True) if d >= 0.03]
+    assert total.max() < 0.03, [(n, round(float(d), 3)) for n, d in zip(names, total, strict=True)
+                                if d >= 0.03]
     # robot did not start inside anything: it has no contact with structure
     robot = model.body("robot_base").id
     for c in data.contact[: data.ncon]:
@@ -122,9 +126,10 @@ def test_compiles_steps_and_objects_stay_put(scene_id, size):
 def test_model_naming_and_static_structure():
     layout = layout_of(3)
     model = compile_layout(layout)
-    for kind, n in (("geom", model.ngeom), ("body", model.nbody), ("joint", model.njnt), ("light", model.nlight),
-                    ("camera", model.ncam)):
-        names = [mujoco.mj_id2name(model, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper()}"), i) for i in range(n)]
+    for kind, n in (("geom", model.ngeom), ("body", model.nbody), ("joint", model.njnt),
+                    ("light", model.nlight), ("camera", model.ncam)):
+        obj = getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper()}")
+        names = [mujoco.mj_id2name(model, obj, i) for i in range(n)]
         assert all(names[1 if kind == "body" else 0:]), f"unnamed {kind}"
     robot = model.body("robot_base").id
     objects = {model.body(o.name).id for o in layout.objects}
@@ -165,8 +170,9 @@ def test_topdown_camera_sees_the_whole_room():
 def test_same_id_same_xml_everywhere():
     xml = kitchen_mjcf(generate_kitchen(4))
     assert xml == kitchen_mjcf(generate_kitchen(4))
-    code = ("import hashlib; from objdis.sim.kitchen import generate_kitchen; from objdis.sim.kitchen_mjcf import "
-            "kitchen_mjcf; print(hashlib.sha256(kitchen_mjcf(generate_kitchen(4)).encode()).hexdigest())")
+    code = ("import hashlib; from objdis.sim.kitchen import generate_kitchen; "
+            "from objdis.sim.kitchen_mjcf import kitchen_mjcf; "
+            "print(hashlib.sha256(kitchen_mjcf(generate_kitchen(4)).encode()).hexdigest())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, "PYTHONHASHSEED": "12345"}).stdout.strip()
     assert out == hashlib.sha256(xml.encode()).hexdigest()
@@ -227,7 +233,8 @@ def _check_layout(layout: KitchenLayout):
             top = max(b.center[2] + b.half_size[2] for b in s.boxes)
             assert abs(top - CH) < 1e-6
     recs = {r.name: r for r in layout.receptacles}
-    assert {r.kind for r in recs.values()} >= {"countertop", "sink", "stove", "table"} | (set() if tiny else {"shelf"})
+    wanted = {"countertop", "sink", "stove", "table"} | (set() if tiny else {"shelf"})
+    assert {r.kind for r in recs.values()} >= wanted
     for r in recs.values():
         if r.kind in ("countertop", "stove"):
             assert abs(r.center[2] - CH) < 1e-6
@@ -242,7 +249,8 @@ def _check_layout(layout: KitchenLayout):
     assert sorted(o.name for o in task) == sorted(ob.CATEGORIES)
     assert all(o.name == o.category and o.instance_index in ob.SCENE_INSTANCES for o in task)
     distractors = [o for o in layout.objects if o.category not in ob.CATEGORIES]
-    assert all(o.category in ob.DISTRACTOR_CATEGORIES and o.name.startswith(o.category + "_") for o in distractors)
+    assert all(o.category in ob.DISTRACTOR_CATEGORIES and o.name.startswith(o.category + "_")
+               for o in distractors)
     assert (2 <= len(distractors) <= 5) if tiny else (8 <= len(distractors) <= 20)
     info = []
     for o in layout.objects:

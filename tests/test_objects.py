@@ -121,7 +121,8 @@ def test_determinism():
     digest = hashlib.sha256("".join(s for pair in before for s in pair).encode()).hexdigest()
     code = (
         "import hashlib; from objdis.sim import objects as O\n"
-        "xs = [O.instance(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES for i in range(O.N_INSTANCES)]\n"
+        "xs = [O.instance(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES\n"
+        "      for i in range(O.N_INSTANCES)]\n"
         "print(hashlib.sha256(''.join(O.object_assets(x) + O.object_body(x, 'b', (0.1, 0.2, 0.3))"
         " for x in xs).encode()).hexdigest())"
     )
@@ -137,8 +138,9 @@ def test_instances_coexist_in_one_model():
         O.instance("Pot", 2),
         O.instance("Mug", 3),
     )
-    placements = [(a0, "apple_a", (0, 0, 0.1)), (a0, "apple_b", (0.3, 0, 0.1)), (a1, "apple_c", (0.6, 0, 0.1)),
-                  (pot, "pot", (1.0, 0, 0.2)), (mug, "mug", (1.5, 0, 0.1))]  # fmt: skip
+    placements = [(a0, "apple_a", (0, 0, 0.1)), (a0, "apple_b", (0.3, 0, 0.1)),
+                  (a1, "apple_c", (0.6, 0, 0.1)), (pot, "pot", (1.0, 0, 0.2)),
+                  (mug, "mug", (1.5, 0, 0.1))]  # fmt: skip
     model = mujoco.MjModel.from_xml_string(scene_xml(placements))
     for _, name, _ in placements:
         body = model.body(name)

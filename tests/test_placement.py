@@ -38,7 +38,8 @@ def test_spots_lie_in_a_front_strip_with_room_for_the_object(scene_id, size):
         weights = receptacle_weights(category)
         recs, p = receptacle_choices(layout.receptacles, inst, weights, True, 0.6)
         assert recs and p.sum() == pytest.approx(1.0)
-        area = np.array([weights[r.kind] * math.sqrt(4 * r.half_size_xy[0] * r.half_size_xy[1]) for r in recs])
+        area = np.array([weights[r.kind] * math.sqrt(4 * r.half_size_xy[0] * r.half_size_xy[1])
+                         for r in recs])
         np.testing.assert_allclose(p, area / area.sum())
         for r in recs:  # headroom for the object plus 0.6 m, a reachable edge, room to the edges
             assert r.fronts and 2 * inst.half_extents[2] + 0.6 <= r.headroom

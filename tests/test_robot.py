@@ -16,8 +16,8 @@ ROBOT_ONLY = """<mujoco><compiler angle="radian" autolimits="true"/><include fil
 
 
 def test_action_order_is_the_originals():
-    assert rb.ACTIONS == ("MoveArmHeightP", "MoveArmHeightM", "MoveArmXP", "MoveArmXM", "MoveArmYP", "MoveArmYM",
-                          "MoveArmZP", "MoveArmZM", "MoveAhead", "RotateRight", "RotateLeft")
+    assert rb.ACTIONS == ("MoveArmHeightP", "MoveArmHeightM", "MoveArmXP", "MoveArmXM", "MoveArmYP",
+                          "MoveArmYM", "MoveArmZP", "MoveArmZM", "MoveAhead", "RotateRight", "RotateLeft")
 
 
 @pytest.mark.parametrize("hand", [(0.0, 0.0, 0.25), (0.2, -0.3, 0.35), (-0.15, 0.2, 0.4), (0.0, -0.55, 0.2),
@@ -48,8 +48,8 @@ def test_step_sizes():
     assert math.degrees(r.yaw - st.yaw) == pytest.approx(-45.0)
     left = rb.apply_action(st, rb.ACTION_INDEX["RotateLeft"])
     assert math.degrees(left.yaw - st.yaw) == pytest.approx(45.0)
-    for name, axis, sign in [("MoveArmXP", 0, 1), ("MoveArmXM", 0, -1), ("MoveArmYP", 1, 1), ("MoveArmYM", 1, -1),
-                             ("MoveArmZP", 2, 1), ("MoveArmZM", 2, -1)]:
+    for name, axis, sign in [("MoveArmXP", 0, 1), ("MoveArmXM", 0, -1), ("MoveArmYP", 1, 1),
+                             ("MoveArmYM", 1, -1), ("MoveArmZP", 2, 1), ("MoveArmZM", 2, -1)]:
         n = rb.apply_action(st, rb.ACTION_INDEX[name])
         delta = np.subtract(n.hand, st.hand)
         assert delta[axis] == pytest.approx(0.05 * sign) and np.count_nonzero(np.round(delta, 9)) == 1

@@ -32,20 +32,21 @@ def test_move_ahead_and_rotate(room_world):
     assert math.degrees(w.state.yaw) == pytest.approx(45.0)
     hand0 = w.hand_position()
     assert w.step_action(A["MoveArmZP"]).success  # 5 cm forward, along the heading
-    np.testing.assert_allclose(w.hand_position() - hand0, 0.05 * np.array([math.cos(math.pi / 4), math.sin(math.pi / 4), 0]),
-                               atol=1e-9)
+    along = np.array([math.cos(math.pi / 4), math.sin(math.pi / 4), 0])
+    np.testing.assert_allclose(w.hand_position() - hand0, 0.05 * along, atol=1e-9)
 
 
 def test_move_into_structure_fails_and_leaves_pose(room_world):
     w = room_world
-    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND))  # base front at 0.62, counter at 0.7
+    # base front at 0.62, counter at 0.7
+    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND))
     before, qpos = pose(w), w.data.qpos.copy()
     r = w.step_action(A["MoveAhead"])
     assert not r.success and r.reason == "collision" and "counter" in r.collided_with
     assert pose(w) == before
     np.testing.assert_allclose(w.data.qpos, qpos)
     # the hand lowered onto the counter top is refused as well, and stays above the top
-    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.5, (0.0, 0.0, 0.45)))  # hand at (0.97, 0, 1.13), over the counter
+    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.5, (0.0, 0.0, 0.45)))  # hand (0.97, 0, 1.13): over the counter
     results = [w.step_action(A["MoveArmHeightM"]) for _ in range(4)]
     assert [r.success for r in results] == [True, True, False, False]
     assert results[2].reason == "collision" and "counter" in results[2].collided_with
@@ -71,7 +72,7 @@ def test_out_of_reach_fails(room_world):
 
 def test_pickup_attaches_and_object_follows(room_world):
     w = room_world
-    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.05, (0.0, 0.45, 0.26)))  # hand at (0.78, 0, 0.969), over the apple
+    w.set_robot(rb.RobotState(0.4, 0.0, 0.0, 0.05, (0.0, 0.45, 0.26)))  # hand at (0.78, 0, 0.969): the apple
     assert not w.try_pickup("Mug")
     assert w.try_pickup("Apple") and w.held_name == "Apple"
 
@@ -80,7 +81,9 @@ def test_pickup_attaches_and_object_follows(room_world):
         return R.T @ (w.object_position("Apple") - w.data.xpos[w.hand_body])
 
     offset = in_hand_frame()
-    for name in ["MoveArmHeightP", "MoveArmHeightP", "MoveArmZM", "RotateLeft", "MoveArmZM", "RotateLeft", "MoveAhead"]:
+    moves = ["MoveArmHeightP", "MoveArmHeightP", "MoveArmZM", "RotateLeft", "MoveArmZM", "RotateLeft",
+             "MoveAhead"]
+    for name in moves:
         r = w.step_action(A[name])
         assert r.success, name
         np.testing.assert_allclose(in_hand_frame(), offset, atol=1e-6)
@@ -190,4 +193,5 @@ def test_segmentation_ids_name_the_right_objects(room_model):
     # the apple is red and the mug blue in the RGB image where the segmentation says so
     assert rgb[apple][:, 0].mean() > 2 * rgb[apple][:, 2].mean()
     assert rgb[mug][:, 2].mean() > 2 * rgb[mug][:, 0].mean()
-    assert above[48, 48] == TEST_OBJECTS.index("Apple") + 1 and (above == TEST_OBJECTS.index("Apple") + 1).sum() > 50
+    apple_id = TEST_OBJECTS.index("Apple") + 1
+    assert above[48, 48] == apple_id and (above == apple_id).sum() > 50

@@ -76,7 +76,8 @@ def grasp_hint(world: World, free_xy: np.ndarray, i: int, p: np.ndarray, top: fl
     return None
 
 
-def _arm_ok(world: World, i: int, x: float, y: float, yaw: float, h: float, hand: tuple, horizon: float) -> bool:
+def _arm_ok(world: World, i: int, x: float, y: float, yaw: float, h: float, hand: tuple,
+            horizon: float) -> bool:
     """Do the grasp configuration, its approach and the retracted arm at that height all pass the robot's
     checks, and does the magnet touch object i in the first?"""
     high = (hand[0], hand[1] + APPROACH_ABOVE, hand[2])
@@ -84,7 +85,8 @@ def _arm_ok(world: World, i: int, x: float, y: float, yaw: float, h: float, hand
         return False
     if rb.arm_ik(hand) is None or rb.arm_ik(high) is None:
         return False
-    states = [rb.RobotState(x, y, math.radians(yaw), h, hd, horizon) for hd in (hand, high, rb.ARM_START_HAND)]
+    yaw_rad = math.radians(yaw)
+    states = [rb.RobotState(x, y, yaw_rad, h, hd, horizon) for hd in (hand, high, rb.ARM_START_HAND)]
     if any(rb.hand_hits_own_body(st) for st in states):
         return False
     if any(world.check_state(st)[0] for st in states):

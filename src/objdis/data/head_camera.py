@@ -73,7 +73,8 @@ class HeadCamera:
                     ys.append((c[1] + sy * (r + ARM_MARGIN)) / depth / tan_half)
         box = (min(xs), min(ys), max(xs), max(ys)) if xs else (0.0, 0.0, 0.0, 0.0)
         body = [g for g in robot if m.geom_contype[g]]
-        reach = max(float(np.hypot(*p[:2])) + r for g in body for pts, r in [geom_points(m, d, g)] for p in pts)
+        covers = [geom_points(m, d, g) for g in body]
+        reach = max(float(np.hypot(*p[:2])) + r for pts, r in covers for p in pts)
         world.reset()
         return cls(pos, rot, box, reach)
 
@@ -83,7 +84,8 @@ class HeadCamera:
         yaw = np.radians(poses[:, 2])
         c, s = np.cos(yaw), np.sin(yaw)
         zero, one = np.zeros_like(c), np.ones_like(c)
-        R = np.stack([np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1)], 1)
+        rows = (np.stack([c, -s, zero], -1), np.stack([s, c, zero], -1), np.stack([zero, zero, one], -1))
+        R = np.stack(rows, 1)
         base = np.stack([poses[:, 0], poses[:, 1], zero], 1)
         pos = base + R @ self.pos
         right, up, back = (R @ self.rot[:, k] for k in range(3))

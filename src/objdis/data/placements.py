@@ -115,7 +115,8 @@ class KitchenGenerator:
         return np.random.default_rng([self.s.seed, self.scene_id, SIZE_CODE[self.s.kitchen_size], stream])
 
     def _start_state(self, x: float, y: float, yaw_deg: float) -> rb.RobotState:
-        return rb.RobotState(x, y, math.radians(yaw_deg), rb.ARM_START_HEIGHT, rb.ARM_START_HAND, self.s.horizon)
+        yaw = math.radians(yaw_deg)
+        return rb.RobotState(x, y, yaw, rb.ARM_START_HEIGHT, rb.ARM_START_HAND, self.s.horizon)
 
     # ------------------------------------------------------------------ poses
     def reachable_poses(self) -> tuple[np.ndarray, np.ndarray]:
@@ -142,8 +143,9 @@ class KitchenGenerator:
         """Indices into ``poses`` of the start poses: a seeded subset of those with no object near."""
         ok = np.flatnonzero(~near)
         n = min(self.s.start_poses, len(ok))
-        pick = np.sort(self.rng(START_STREAM).choice(len(ok), size=n, replace=False)) if n else np.zeros(0, int)
-        return ok[pick]
+        if not n:
+            return ok[np.zeros(0, int)]
+        return ok[np.sort(self.rng(START_STREAM).choice(len(ok), size=n, replace=False))]
 
     # ------------------------------------------------------------------ checks
     def _prepare_rest(self) -> None:
@@ -154,8 +156,7 @@ class KitchenGenerator:
         self._obj_q = w.object_qpos_indices().ravel()
         w.reset()
         self.start_qpos = w.data.qpos.copy()
-        w.set_robot(rb.RobotState(x0 - PARK_OFFSET, y0 - PARK_OFFSET, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND,
-                                  self.s.horizon))
+        w.set_robot(self._start_state(x0 - PARK_OFFSET, y0 - PARK_OFFSET, 0.0))
         w.settle(1.0)
         self.rest_qpos = w.data.qpos.copy()
         self.rest_xpos = w.object_positions()
@@ -189,7 +190,7 @@ class KitchenGenerator:
         p1 = xpos[i]
         zaxis = w.data.xmat[w.object_body[i]].reshape(3, 3)[:, 2]
         others = np.delete(np.arange(len(xpos)), i)
-        pushed = bool(np.abs(xpos[others] - self.rest_xpos[others]).max() > PUSH_TOL) if len(others) else False
+        pushed = len(others) > 0 and bool(np.abs(xpos[others] - self.rest_xpos[others]).max() > PUSH_TOL)
         if pushed:
             self._restore()
         return (
@@ -214,7 +215,8 @@ class KitchenGenerator:
         quat = tuple(r5(q) for q in yaw_quat(yaw))
         return rec, pos, quat
 
-    def pool(self, category: str, poses: np.ndarray, near: np.ndarray, cams, stats: dict | None = None) -> list[dict]:
+    def pool(self, category: str, poses: np.ndarray, near: np.ndarray, cams,
+             stats: dict | None = None) -> list[dict]:
         """The placement pool of ``category``; ``stats`` gets how many candidates each check rejected."""
         s, w = self.s, self.world
         obj = self.layout.object(category)
@@ -257,8 +259,8 @@ class KitchenGenerator:
             if not self._stable(i, rec, p, inst.bottom_offset):
                 st["stable"] += 1
                 continue
-            out.append({"position": list(pos), "quat": list(quat), "receptacle": rec.name, "visible_from": vis,
-                        "grasp": grasp})
+            out.append({"position": list(pos), "quat": list(quat), "receptacle": rec.name,
+                        "visible_from": vis, "grasp": grasp})
         q = w.object_qpos_indices()[i]
         w.place_object(category, self.rest_qpos[q[:3]], self.rest_qpos[q[3:]])
         mujoco.mj_forward(w.model, w.data)

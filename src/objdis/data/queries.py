@@ -179,7 +179,8 @@ def _camera(rng: np.random.Generator, s: QuerySettings, centre: np.ndarray, fron
     cam.distance = dist
     cam.azimuth = math.degrees(az) + 180.0  # MuJoCo: the direction the camera looks along
     cam.elevation = -elev
-    info = {"distance": round(dist, 4), "elevation": round(elev, 3), "azimuth": round(math.degrees(az) % 360, 3),
+    info = {"distance": round(dist, 4), "elevation": round(elev, 3),
+            "azimuth": round(math.degrees(az) % 360, 3),
             "fovy": round(fovy, 3)}
     return cam, centre + offset, info
 
@@ -259,7 +260,8 @@ def generate_queries(out: str | Path, kitchens: list[int], settings: QuerySettin
     images: list[dict] = []
     used: list[int] = []
     bar = tqdm(total=s.per_category * len(categories), desc="query crops", unit="crop", disable=not progress)
-    per_kitchen = 1 if first is None else max(1, math.ceil(s.per_category / first))  # crops of a category per kitchen
+    # crops of a category per kitchen
+    per_kitchen = 1 if first is None else max(1, math.ceil(s.per_category / first))
     for rank, scene_id in enumerate(kitchens):
         todo = [c for c in categories if need[c] > 0]
         if not todo:
@@ -270,7 +272,8 @@ def generate_queries(out: str | Path, kitchens: list[int], settings: QuerySettin
             made = False
             for c in todo:
                 for _ in range(min(per_kitchen, need[c])):
-                    rng = np.random.default_rng([s.seed, scene_id, ob.CATEGORIES.index(c), s.per_category - need[c]])
+                    k = s.per_category - need[c]
+                    rng = np.random.default_rng([s.seed, scene_id, ob.CATEGORIES.index(c), k])
                     got = _try_crop(qs, c, rng, s)
                     if got is None:
                         break

@@ -54,8 +54,9 @@ def scene_fingerprint(scene_id: int, kitchen_size: str) -> str:
 def kitchen_document(scene_id: int, settings: KitchenSettings) -> str:
     """The text of kitchens/<scene_id>.json."""
     body = KitchenGenerator(scene_id, settings).run()
-    doc = {"format": ds.KITCHEN_FORMAT, "version": ds.VERSION, "scene": int(scene_id), "settings": settings.to_dict(),
-           "fingerprint": scene_fingerprint(scene_id, settings.kitchen_size), **body}
+    fingerprint = scene_fingerprint(scene_id, settings.kitchen_size)
+    doc = {"format": ds.KITCHEN_FORMAT, "version": ds.VERSION, "scene": int(scene_id),
+           "settings": settings.to_dict(), "fingerprint": fingerprint, **body}
     return ds.dumps(doc) + "\n"
 
 
@@ -110,7 +111,8 @@ def _write_kitchens(out: Path, todo: list[int], skipped: list[int], settings: Ki
 
 
 def generate_task_dataset(out: str | Path, kitchens: list[int], settings: KitchenSettings,
-                          task_settings: TaskSetSettings, workers: int = 2, progress: bool = True) -> GenerationReport:
+                          task_settings: TaskSetSettings, workers: int = 2,
+                          progress: bool = True) -> GenerationReport:
     """Write (or bring up to date) the dataset at ``out``: kitchen files in parallel over ``workers``
     processes (spawned; an up-to-date file is kept), then val/test and the manifest."""
     t0 = time.perf_counter()
@@ -135,7 +137,8 @@ def generate_task_dataset(out: str | Path, kitchens: list[int], settings: Kitche
         }
     ts = task_settings
     for split in ds.FIXED_SPLITS:
-        tasks = ds.fixed_tasks(data, split, ts.seed, ts.min_distance, ts.start_clearance, ts.per_pair, ts.rare_per_pair)
+        tasks = ds.fixed_tasks(data, split, ts.seed, ts.min_distance, ts.start_clearance, ts.per_pair,
+                               ts.rare_per_pair)
         text = "".join(ds.dumps(t.to_dict()) + "\n" for t in tasks)
         atomic_write_text(out / f"{split}.jsonl", text)
         files[f"{split}.jsonl"] = ds.sha256_file(out / f"{split}.jsonl")

@@ -25,8 +25,8 @@ TOPDOWN_FOVY = 45.0
 TEX_SIZE = 256
 
 # metres covered by one texture repeat (a checker texture holds 2 x 2 cells), per finish
-_REPEAT_M = {"wood": (0.3, 2.4), "butcher": (0.12, 0.9), "tile": (0.6, 0.6), "stone": (1.0, 1.0), "plaster": (1.5, 1.5),
-             "granite": (0.6, 0.6)}
+_REPEAT_M = {"wood": (0.3, 2.4), "butcher": (0.12, 0.9), "tile": (0.6, 0.6), "stone": (1.0, 1.0),
+             "plaster": (1.5, 1.5), "granite": (0.6, 0.6)}
 
 
 class _Look:
@@ -45,19 +45,22 @@ class _Look:
         if slot in self.tex:
             return self.tex[slot]
         p, name = self.palette[slot], f"tex_{slot}"
-        dark = tuple(c * 0.8 for c in p.rgb1)
+        rgb1, rgb2, dark = vec(p.rgb1), vec(p.rgb2), vec(tuple(c * 0.8 for c in p.rgb1))
+        grout, shade = vec(tuple(c * 0.55 for c in p.rgb2)), vec(tuple(c * 0.93 for c in p.rgb1))
         spec = {
-            "wood": f'builtin="checker" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}" mark="random" random="0.03" markrgb="{vec(dark)}"',
-            "tile": f'builtin="checker" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}" mark="edge" markrgb="{vec(tuple(c * 0.55 for c in p.rgb2))}"',
-            "stone": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.12" markrgb="{vec(dark)}"',
-            "plaster": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.02" markrgb="{vec(tuple(c * 0.93 for c in p.rgb1))}"',
-            "granite": f'builtin="flat" rgb1="{vec(p.rgb1)}" mark="random" random="0.25" markrgb="{vec(p.rgb2)}"',
-            "gradient": f'builtin="gradient" rgb1="{vec(p.rgb1)}" rgb2="{vec(p.rgb2)}"',
+            "wood": f'builtin="checker" rgb1="{rgb1}" rgb2="{rgb2}" mark="random" random="0.03" '
+                    f'markrgb="{dark}"',
+            "tile": f'builtin="checker" rgb1="{rgb1}" rgb2="{rgb2}" mark="edge" markrgb="{grout}"',
+            "stone": f'builtin="flat" rgb1="{rgb1}" mark="random" random="0.12" markrgb="{dark}"',
+            "plaster": f'builtin="flat" rgb1="{rgb1}" mark="random" random="0.02" markrgb="{shade}"',
+            "granite": f'builtin="flat" rgb1="{rgb1}" mark="random" random="0.25" markrgb="{rgb2}"',
+            "gradient": f'builtin="gradient" rgb1="{rgb1}" rgb2="{rgb2}"',
         }.get("wood" if p.finish == "butcher" else p.finish)
         if spec is None:
             self.tex[slot] = None
             return None
-        self.assets.append(f'<texture name="{name}" type="2d" {spec} width="{TEX_SIZE}" height="{TEX_SIZE}"/>')
+        self.assets.append(f'<texture name="{name}" type="2d" {spec} width="{TEX_SIZE}" '
+                           f'height="{TEX_SIZE}"/>')
         self.tex[slot] = name
         return name
 
@@ -76,7 +79,8 @@ class _Look:
         key = (slot, rep)
         if key in self.mats:
             return self.mats[key]
-        name = f"mat_{slot}" if len([k for k in self.mats if k[0] == slot]) == 0 else f"mat_{slot}_{len(self.mats)}"
+        first = not any(k[0] == slot for k in self.mats)
+        name = f"mat_{slot}" if first else f"mat_{slot}_{len(self.mats)}"
         finish = p.finish
         spec, shine, emit = {"metal": (0.8, 0.8, 0.0), "glass": (0.9, 0.9, 0.0)}.get(finish, (0.15, 0.2, 0.0))
         if finish in ("tile", "granite"):
@@ -162,8 +166,10 @@ def _dressing(st: Structure) -> list[Box]:
                 xy[bb] = top.center[bb] + su * top.half_size[bb] * 0.5
                 xy[f.a] = top.center[f.a] + sd * top.half_size[f.a] * 0.45
                 r = 0.09 if (i + j) % 2 == 0 else 0.07
-                out.append(Box((xy[0], xy[1], zt + 0.002), (r, r, 0.002), 0.0, (0.2, 0.2, 0.2, 1), "burner", False, "cylinder"))
-                out.append(Box((xy[0], xy[1], zt + 0.005), (r * 0.4, r * 0.4, 0.001), 0.0, (0.5, 0.5, 0.5, 1), "handle", False, "cylinder"))
+                out.append(Box((xy[0], xy[1], zt + 0.002), (r, r, 0.002), 0.0, (0.2, 0.2, 0.2, 1), "burner",
+                               False, "cylinder"))
+                out.append(Box((xy[0], xy[1], zt + 0.005), (r * 0.4, r * 0.4, 0.001), 0.0, (0.5, 0.5, 0.5, 1),
+                               "handle", False, "cylinder"))
     elif st.kind == "fridge":
         b = st.boxes[0]
         f = _Face(b, st.front)
@@ -174,9 +180,10 @@ def _dressing(st: Structure) -> list[Box]:
     elif st.kind == "sink":
         bottom = st.boxes[0]
         fx, fy = st.front
-        back = (bottom.center[0] - fx * (bottom.half_size[0] * abs(fx) + bottom.half_size[1] * abs(fy) + 0.045),
-                bottom.center[1] - fy * (bottom.half_size[0] * abs(fx) + bottom.half_size[1] * abs(fy) + 0.045))
-        out.append(Box((back[0], back[1], CH + 0.13), (0.018, 0.018, 0.13), 0.0, (0.7, 0.7, 0.7, 1), "steel", False, "cylinder"))
+        behind = bottom.half_size[0] * abs(fx) + bottom.half_size[1] * abs(fy) + 0.045  # the faucet's base
+        back = (bottom.center[0] - fx * behind, bottom.center[1] - fy * behind)
+        out.append(Box((back[0], back[1], CH + 0.13), (0.018, 0.018, 0.13), 0.0, (0.7, 0.7, 0.7, 1), "steel",
+                       False, "cylinder"))
         end = (back[0] + fx * 0.2, back[1] + fy * 0.2)
         lo = (min(back[0], end[0]) - 0.014, min(back[1], end[1]) - 0.014, CH + 0.23)
         hi = (max(back[0], end[0]) + 0.014, max(back[1], end[1]) + 0.014, CH + 0.26)
@@ -234,7 +241,8 @@ def _merged_meshes(entries: list[tuple[str, Box]], look: _Look) -> tuple[list[st
             vs.append(v)
         v, f = np.concatenate(vs), np.concatenate(fs)
         name = f"merged_{k}"
-        assets.append(f'<mesh name="{name}" vertex="{vec(v.ravel())}" face="{" ".join(map(str, f.ravel()))}"/>')
+        faces = " ".join(map(str, f.ravel()))
+        assets.append(f'<mesh name="{name}" vertex="{vec(v.ravel())}" face="{faces}"/>')
         geoms.append(f'<geom name="{name}_visual" class="decor" type="mesh" mesh="{name}" material="{mat}"/>')
     return assets, geoms
 
@@ -250,12 +258,15 @@ def _lights(layout: KitchenLayout, rng) -> list[str]:
         inten = rng.uniform(0.28, 0.5) * (1.0 if n == 2 else 0.8)
         frac = (k + rng.uniform(0.25, 0.75)) / n  # lamps spread along the room's long axis
         if x1 - x0 >= y1 - y0:
-            pos = (x0 + frac * (x1 - x0), rng.uniform(y0 + 0.3 * (y1 - y0), y1 - 0.3 * (y1 - y0)), rng.uniform(2.2, 2.45))
+            y = rng.uniform(y0 + 0.3 * (y1 - y0), y1 - 0.3 * (y1 - y0))
+            pos = (x0 + frac * (x1 - x0), y, rng.uniform(2.2, 2.45))
         else:
-            pos = (rng.uniform(x0 + 0.3 * (x1 - x0), x1 - 0.3 * (x1 - x0)), y0 + frac * (y1 - y0), rng.uniform(2.2, 2.45))
+            x = rng.uniform(x0 + 0.3 * (x1 - x0), x1 - 0.3 * (x1 - x0))
+            pos = (x, y0 + frac * (y1 - y0), rng.uniform(2.2, 2.45))
         d = np.array([rng.uniform(-0.35, 0.35), rng.uniform(-0.35, 0.35), -1.0])
         d /= np.linalg.norm(d)
-        out.append(f'<light name="light_{k}" type="spot" pos="{vec(pos)}" dir="{vec(d)}" diffuse="{vec(colour * inten)}"'
+        out.append(f'<light name="light_{k}" type="spot" pos="{vec(pos)}" dir="{vec(d)}"'
+                   f' diffuse="{vec(colour * inten)}"'
                    f' specular="{vec([rng.uniform(0.08, 0.2)] * 3)}" cutoff="{num(rng.uniform(65, 88))}"'
                    f' exponent="{num(rng.uniform(0.5, 2.5))}" castshadow="false"/>')
     return out
@@ -286,7 +297,8 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
             if merge:
                 plain.append((name, b))
             if merge and b.collide:  # the collision box stays, drawn by the merged mesh instead
-                body.append(_geom(name, b, look).replace('class="structure"', f'class="structure" group="{GROUP_COLLISION}"'))
+                hidden = f'class="structure" group="{GROUP_COLLISION}"'
+                body.append(_geom(name, b, look).replace('class="structure"', hidden))
             elif not merge:
                 body.append(_geom(name, b, look))
     mesh_assets, mesh_geoms = _merged_meshes(plain, look)

@@ -12,12 +12,12 @@ So the robot never collides with itself, structure never with structure, everyth
 
 Geom groups (what each render pass shows):
 
-| group | what                                   | egocentric RGB | gripper-free RGB | segmentation | demo views |
-|-------|----------------------------------------|----------------|------------------|--------------|------------|
-| 0     | structure and objects (visual+collide) | yes            | yes              | yes          | yes        |
-| 1     | robot body visuals (base, mast, head)  | no             | no               | no           | yes        |
-| 2     | robot arm and gripper visuals          | yes            | no               | yes          | yes        |
-| 3     | collision-only geoms                   | no             | no               | no           | no         |
+| group | what                                   | ego RGB | gripper-free RGB | segmentation | demo views |
+|-------|----------------------------------------|---------|------------------|--------------|------------|
+| 0     | structure and objects (visual+collide) | yes     | yes              | yes          | yes        |
+| 1     | robot body visuals (base, mast, head)  | no      | no               | no           | yes        |
+| 2     | robot arm and gripper visuals          | yes     | no               | yes          | yes        |
+| 3     | collision-only geoms                   | no      | no               | no           | no         |
 """
 
 SNAP_ZERO = 5e-7  # numbers written smaller than this are written as 0 (the 1e-17 noise of trigonometry)

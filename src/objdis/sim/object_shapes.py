@@ -217,7 +217,8 @@ def soap_bottle(rng: np.random.Generator) -> list[Part]:
             _rod("cylinder", (0, 0, 0.138), (0, 0, 0.15), 0.015, rgba=pump, weight=0.05),
             _rod("cylinder", (0, 0, 0.15), (0, 0, 0.168), 0.0045, rgba=pump, weight=0.02),
             _box((0.012, 0.009, 0.006), (0.004, 0, 0.173), rgba=pump, weight=0.03),
-            _rod("capsule", (0.014, 0, 0.175), (0.03, 0, 0.172), 0.0035, collide=False, rgba=pump)]  # fmt: skip
+            _rod("capsule", (0.014, 0, 0.175), (0.03, 0, 0.172), 0.0035, collide=False,
+                 rgba=pump)]  # fmt: skip
 
 
 def plate(rng: np.random.Generator) -> list[Part]:

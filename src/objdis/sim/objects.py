@@ -1,7 +1,8 @@
 """Catalog of displaceable object categories: deterministic instances and their MJCF.
 
 Objects are built from MuJoCo primitives and procedural meshes (their shapes:
-:mod:`objdis.sim.object_shapes`) at real-world sizes. Nominal dimensions (scale 1; width x depth x height in cm) and masses:
+:mod:`objdis.sim.object_shapes`) at real-world sizes. Nominal dimensions (scale 1; width x depth x
+height in cm) and masses:
 
 | category   | role    | shape                                         | size (cm)      | mass (kg) |
 |------------|---------|-----------------------------------------------|----------------|-----------|
@@ -90,43 +91,61 @@ class _Spec:
 
 
 _SPECS: dict[str, _Spec] = {
-    "Apple": _Spec(sh.apple, 0.2, (("b3121d", "f0c040"), ("7fbf2a", "d8e060"), ("e8c832", "c8d048"),
-                                  ("8c0f1a", "d04030"), ("c83c22", "f4d060"), ("5ea02a", "b8d048")),
+    "Apple": _Spec(sh.apple, 0.2,
+                   (("b3121d", "f0c040"), ("7fbf2a", "d8e060"), ("e8c832", "c8d048"), ("8c0f1a", "d04030"),
+                    ("c83c22", "f4d060"), ("5ea02a", "b8d048")),
                    ("speckle", "gradient"), 0.5, 0.5),
-    "Bread": _Spec(sh.bread, 0.45, (("c08040", "f0dcb0"), ("a86430", "e8c890"), ("d8a060", "f4e4c4"),
-                                   ("8a5028", "c89060")), ("speckle", "gradient"), 0.1, 0.1),
-    "Tomato": _Spec(sh.tomato, 0.12, (("d42a1c", "f06040"), ("e84a20", "f8a040"), ("b01a18", "e04030"),
-                                     ("f07a18", "f8c040")), ("speckle", "gradient"), 0.6, 0.6),
-    "Lettuce": _Spec(sh.lettuce, 0.55, (("7cbf3a", "d8f0a0"), ("5a9e2c", "b8e080"), ("98c850", "e8f8c0"),
-                                       ("4a8a30", "a0d070")), ("speckle", "gradient"), 0.2, 0.2),
-    "Pot": _Spec(sh.pot, 1.5, (("b8bcc0", "d8dce0"), ("2a2a2e", "505058"), ("b02424", "d05050"),
-                              ("2a4a8a", "5070b0"), ("d0d4d8", "a0a4a8")), ("speckle", "gradient"), 0.8, 0.7),
-    "Mug": _Spec(sh.mug, 0.33, (("f0eee8", "3060a0"), ("2050a0", "f0f0f0"), ("c02828", "f0e0d0"),
-                               ("f0c020", "303030"), ("30a060", "f0f0e0"), ("303030", "c0c0c0")),
+    "Bread": _Spec(sh.bread, 0.45,
+                   (("c08040", "f0dcb0"), ("a86430", "e8c890"), ("d8a060", "f4e4c4"), ("8a5028", "c89060")),
+                   ("speckle", "gradient"), 0.1, 0.1),
+    "Tomato": _Spec(sh.tomato, 0.12,
+                    (("d42a1c", "f06040"), ("e84a20", "f8a040"), ("b01a18", "e04030"), ("f07a18", "f8c040")),
+                    ("speckle", "gradient"), 0.6, 0.6),
+    "Lettuce": _Spec(sh.lettuce, 0.55,
+                     (("7cbf3a", "d8f0a0"), ("5a9e2c", "b8e080"), ("98c850", "e8f8c0"), ("4a8a30", "a0d070")),
+                     ("speckle", "gradient"), 0.2, 0.2),
+    "Pot": _Spec(sh.pot, 1.5,
+                 (("b8bcc0", "d8dce0"), ("2a2a2e", "505058"), ("b02424", "d05050"), ("2a4a8a", "5070b0"),
+                  ("d0d4d8", "a0a4a8")),
+                 ("speckle", "gradient"), 0.8, 0.7),
+    "Mug": _Spec(sh.mug, 0.33,
+                 (("f0eee8", "3060a0"), ("2050a0", "f0f0f0"), ("c02828", "f0e0d0"), ("f0c020", "303030"),
+                  ("30a060", "f0f0e0"), ("303030", "c0c0c0")),
                  ("checker", "gradient", "speckle"), 0.6, 0.6),
-    "Potato": _Spec(sh.potato, 0.2, (("a0784a", "604020"), ("c8a060", "806030"), ("8a3a30", "502018"),
-                                    ("d0b070", "907040")), ("speckle",), 0.1, 0.1),
-    "Pan": _Spec(sh.pan, 1.0, (("303034", "58585e"), ("1c1c1e", "404044"), ("b8bcc0", "e0e4e8"),
-                              ("8a3020", "b05040")), ("speckle", "gradient"), 0.7, 0.6),
-    "Egg": _Spec(sh.egg, 0.06, (("f4efe4", "ece4d8"), ("c89060", "b07850"), ("e8d0b0", "dcc0a0"),
-                               ("d8a878", "c89468")), ("speckle", "gradient"), 0.3, 0.4),
-    "Spatula": _Spec(sh.spatula, 0.08, (("202022", "404044"), ("c02020", "e05050"), ("808488", "b0b4b8"),
-                                       ("2060b0", "4080d0"), ("c89058", "a07040")), ("speckle", "gradient")),
-    "Cup": _Spec(sh.cup, 0.15, (("f4f4f0", "d04040"), ("e8c080", "f8f0e0"), ("4080c0", "f0f0f0"),
-                               ("60b070", "f0f0f0"), ("e06060", "f8e0e0")), ("checker", "gradient", "speckle"),
-                 0.6, 0.6),
-    "SoapBottle": _Spec(sh.soap_bottle, 0.35, (("f08cb0", "ffd0e0"), ("60a0e0", "c0e0ff"),
-                                             ("80c878", "d0f0c8"), ("e8b040", "f8e0a0"), ("b080d0", "e8d0f8"),
-                                             ("f0f0f0", "c0c0c0")), ("gradient", "speckle"), 0.7, 0.7),
-    "Plate": _Spec(sh.plate, 0.5, (("f6f6f2", "3060a0"), ("e8e0d0", "b08050"), ("4070a0", "f0f0f0"),
-                                  ("f0f0f0", "d0d0d0")), ("checker", "gradient", "speckle"), 0.6, 0.6),
-    "Bowl": _Spec(sh.bowl, 0.35, (("f4f4f0", "4070b0"), ("d08040", "f0d0a0"), ("305080", "80a0d0"),
-                                 ("c03030", "f0f0f0")), ("checker", "gradient", "speckle"), 0.6, 0.6),
-    "Bottle": _Spec(sh.bottle, 0.9, (("1e5a2a", "3c8a48"), ("6a3a10", "a06020"), ("a8c8d8", "e0f0f8"),
-                                    ("2a60c0", "80b0f0")), ("gradient", "speckle"), 0.8, 0.8),
-    "Box": _Spec(sh.cereal_box, 0.45, (("e8c030", "d03020"), ("3070c0", "f0f0f0"), ("d04020", "f0d040"),
-                                      ("40a050", "f0f0a0"), ("f0f0e8", "2050a0")), ("checker", "gradient"),
-                 0.2, 0.2),
+    "Potato": _Spec(sh.potato, 0.2,
+                    (("a0784a", "604020"), ("c8a060", "806030"), ("8a3a30", "502018"), ("d0b070", "907040")),
+                    ("speckle",), 0.1, 0.1),
+    "Pan": _Spec(sh.pan, 1.0,
+                 (("303034", "58585e"), ("1c1c1e", "404044"), ("b8bcc0", "e0e4e8"), ("8a3020", "b05040")),
+                 ("speckle", "gradient"), 0.7, 0.6),
+    "Egg": _Spec(sh.egg, 0.06,
+                 (("f4efe4", "ece4d8"), ("c89060", "b07850"), ("e8d0b0", "dcc0a0"), ("d8a878", "c89468")),
+                 ("speckle", "gradient"), 0.3, 0.4),
+    "Spatula": _Spec(sh.spatula, 0.08,
+                     (("202022", "404044"), ("c02020", "e05050"), ("808488", "b0b4b8"), ("2060b0", "4080d0"),
+                      ("c89058", "a07040")),
+                     ("speckle", "gradient")),
+    "Cup": _Spec(sh.cup, 0.15,
+                 (("f4f4f0", "d04040"), ("e8c080", "f8f0e0"), ("4080c0", "f0f0f0"), ("60b070", "f0f0f0"),
+                  ("e06060", "f8e0e0")),
+                 ("checker", "gradient", "speckle"), 0.6, 0.6),
+    "SoapBottle": _Spec(sh.soap_bottle, 0.35,
+                        (("f08cb0", "ffd0e0"), ("60a0e0", "c0e0ff"), ("80c878", "d0f0c8"),
+                         ("e8b040", "f8e0a0"), ("b080d0", "e8d0f8"), ("f0f0f0", "c0c0c0")),
+                        ("gradient", "speckle"), 0.7, 0.7),
+    "Plate": _Spec(sh.plate, 0.5,
+                   (("f6f6f2", "3060a0"), ("e8e0d0", "b08050"), ("4070a0", "f0f0f0"), ("f0f0f0", "d0d0d0")),
+                   ("checker", "gradient", "speckle"), 0.6, 0.6),
+    "Bowl": _Spec(sh.bowl, 0.35,
+                  (("f4f4f0", "4070b0"), ("d08040", "f0d0a0"), ("305080", "80a0d0"), ("c03030", "f0f0f0")),
+                  ("checker", "gradient", "speckle"), 0.6, 0.6),
+    "Bottle": _Spec(sh.bottle, 0.9,
+                    (("1e5a2a", "3c8a48"), ("6a3a10", "a06020"), ("a8c8d8", "e0f0f8"), ("2a60c0", "80b0f0")),
+                    ("gradient", "speckle"), 0.8, 0.8),
+    "Box": _Spec(sh.cereal_box, 0.45,
+                 (("e8c030", "d03020"), ("3070c0", "f0f0f0"), ("d04020", "f0d040"), ("40a050", "f0f0a0"),
+                  ("f0f0e8", "2050a0")),
+                 ("checker", "gradient"), 0.2, 0.2),
 }  # fmt: skip
 
 
@@ -205,6 +224,7 @@ def object_assets(inst: ObjectInstance) -> str:
     spec = _SPECS[inst.category]
     key = inst.key
     rgb1, rgb2 = (vec(c, SNAP) for c in b.colours)
+    repeat = "3 3" if b.texture == "checker" else "1 1"
     tex = {
         "speckle": f'builtin="flat" rgb1="{rgb1}" rgb2="{rgb1}" mark="random" markrgb="{rgb2}" random="0.04"',
         "gradient": f'builtin="gradient" rgb1="{rgb1}" rgb2="{rgb2}"',
@@ -212,7 +232,7 @@ def object_assets(inst: ObjectInstance) -> str:
     }[b.texture]
     lines = [
         f'<texture name="{key}_tex" type="2d" {tex} width="64" height="64"/>',
-        f'<material name="{key}_mat" texture="{key}_tex" texrepeat="{"3 3" if b.texture == "checker" else "1 1"}"'
+        f'<material name="{key}_mat" texture="{key}_tex" texrepeat="{repeat}"'
         f' specular="{num(spec.specular, SNAP)}" shininess="{num(spec.shininess, SNAP)}"/>',
     ]
     lines += [meshes.mesh_xml(f"{key}_m{k}", *p.mesh) for k, p in enumerate(b.parts) if p.type == "mesh"]
@@ -220,14 +240,16 @@ def object_assets(inst: ObjectInstance) -> str:
 
 
 def object_body(inst: ObjectInstance, name: str, pos, quat=(1, 0, 0, 0)) -> str:
-    """One free ``<body>`` of the instance: geoms ``{name}_g0..``, joint ``{name}_joint``, site ``{name}_center``.
+    """One free ``<body>`` of the instance: geoms ``{name}_g0..``, joint ``{name}_joint``, site
+    ``{name}_center``.
 
     Colliding geoms use class ``object`` with explicit masses summing to ``inst.mass``; visual
     details use class ``object_visual``. Needs :func:`object_assets` of the same instance.
     """
     b = _build(inst.category, inst.index)
     total = sum(p.weight for p in b.parts if p.collide)
-    lines = [f'<body name="{name}" pos="{vec(pos, SNAP)}" quat="{vec(quat, SNAP)}">', f'  <freejoint name="{name}_joint"/>']
+    lines = [f'<body name="{name}" pos="{vec(pos, SNAP)}" quat="{vec(quat, SNAP)}">',
+             f'  <freejoint name="{name}_joint"/>']
     for k, p in enumerate(b.parts):
         attrs = [
             f'name="{name}_g{k}"',
@@ -237,7 +259,8 @@ def object_body(inst: ObjectInstance, name: str, pos, quat=(1, 0, 0, 0)) -> str:
         if p.type == "mesh":
             attrs.append(f'mesh="{inst.key}_m{k}"')
         elif p.type == "box":
-            attrs += [f'size="{vec(p.size, SNAP)}"', f'pos="{vec(p.pos, SNAP)}"', f'quat="{vec(p.quat, SNAP)}"']
+            attrs += [f'size="{vec(p.size, SNAP)}"', f'pos="{vec(p.pos, SNAP)}"',
+                      f'quat="{vec(p.quat, SNAP)}"']
         else:
             attrs += [f'size="{num(p.size[0], SNAP)}"', f'fromto="{vec(p.fromto.ravel(), SNAP)}"']
         attrs.append(f'material="{inst.key}_mat"' if p.rgba is None else f'rgba="{vec(p.rgba, SNAP)}"')

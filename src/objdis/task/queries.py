@@ -28,7 +28,8 @@ class QueryBank:
         self.root = Path(root)
         path = self.root / "manifest.json"
         if not path.is_file():
-            raise ValueError(f"no query images at {self.root} ({path} is missing): create them with {COMMAND}")
+            raise ValueError(f"no query images at {self.root} ({path} is missing): "
+                             f"create them with {COMMAND}")
         try:
             m = json.loads(path.read_text())
         except json.JSONDecodeError as e:
@@ -49,19 +50,24 @@ class QueryBank:
         self.categories = tuple(c for c in ob.CATEGORIES if c in self.files)
         self._cache: dict[tuple[str, int], np.ndarray] = {}
 
+    def _check(self, category: str) -> None:
+        if category not in self.files:
+            raise ValueError(f"no query images of {category!r} at {self.root}; "
+                             f"categories: {', '.join(self.categories)}")
+
     def image(self, category: str, k: int) -> np.ndarray:
         """Crop ``k`` of ``category`` (a fresh copy)."""
-        if category not in self.files:
-            raise ValueError(f"no query images of {category!r} at {self.root}; categories: {', '.join(self.categories)}")
+        self._check(category)
         key = (category, int(k))
         if key not in self._cache:
             bgr = cv2.imread(str(self.root / self.files[category][k]), cv2.IMREAD_COLOR)
             if bgr is None:
-                raise ValueError(f"cannot read {self.root / self.files[category][k]}: regenerate with {COMMAND}")
+                path = self.root / self.files[category][k]
+                raise ValueError(f"cannot read {path}: regenerate with {COMMAND}")
             self._cache[key] = np.ascontiguousarray(bgr[..., ::-1])
         return self._cache[key].copy()
 
     def sample(self, category: str, rng: np.random.Generator) -> np.ndarray:
-        if category not in self.files:
-            raise ValueError(f"no query images of {category!r} at {self.root}; categories: {', '.join(self.categories)}")
+        """One crop of ``category`` drawn uniformly with ``rng``."""
+        self._check(category)
         return self.image(category, int(rng.integers(len(self.files[category]))))
