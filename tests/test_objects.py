@@ -112,23 +112,23 @@ def test_sizes_realistic_and_instances_differ(category):
 
 def test_determinism():
     a = [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
+    assert a == [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
     before = [(O.object_assets(x), O.object_body(x, "b", (0.1, 0.2, 0.3))) for x in a]
-    O._build.cache_clear()  # rebuild from scratch: nothing may depend on call order or state
-    b = [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
-    after = [(O.object_assets(x), O.object_body(x, "b", (0.1, 0.2, 0.3))) for x in b]
-    assert a == b and before == after
-    # ... nor on the process (hash seed, import order).
     digest = hashlib.sha256("".join(s for pair in before for s in pair).encode()).hexdigest()
-    code = (
-        "import hashlib; from objdis.sim import objects as O\n"
-        "xs = [O.instance(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES\n"
-        "      for i in range(O.N_INSTANCES)]\n"
-        "print(hashlib.sha256(''.join(O.object_assets(x) + O.object_body(x, 'b', (0.1, 0.2, 0.3))"
-        " for x in xs).encode()).hexdigest())"
-    )
-    env = dict(os.environ, PYTHONHASHSEED="12345")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == digest
+    # built from scratch in other processes, in either order: nothing may depend on call order, the
+    # process's state or its hash seed
+    for order in ("xs", "xs[::-1]"):
+        code = (
+            "import hashlib; from objdis.sim import objects as O\n"
+            "xs = [(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES for i in range(O.N_INSTANCES)]\n"
+            f"built = {{k: O.instance(*k) for k in {order}}}\n"
+            "text = ''.join(O.object_assets(built[k]) + O.object_body(built[k], 'b', (0.1, 0.2, 0.3)) for k in xs)\n"
+            "print(hashlib.sha256(text.encode()).hexdigest())"
+        )
+        env = dict(os.environ, PYTHONHASHSEED="12345")
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                             check=True)
+        assert out.stdout.strip() == digest, order
 
 
 def test_instances_coexist_in_one_model():
