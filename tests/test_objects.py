@@ -122,7 +122,8 @@ def test_determinism():
             "import hashlib; from objdis.sim import objects as O\n"
             "xs = [(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES for i in range(O.N_INSTANCES)]\n"
             f"built = {{k: O.instance(*k) for k in {order}}}\n"
-            "text = ''.join(O.object_assets(built[k]) + O.object_body(built[k], 'b', (0.1, 0.2, 0.3)) for k in xs)\n"
+            "body = lambda x: O.object_assets(x) + O.object_body(x, 'b', (0.1, 0.2, 0.3))\n"
+            "text = ''.join(body(built[k]) for k in xs)\n"
             "print(hashlib.sha256(text.encode()).hexdigest())"
         )
         env = dict(os.environ, PYTHONHASHSEED="12345")
