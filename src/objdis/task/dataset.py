@@ -1,5 +1,5 @@
 """The task dataset on disk (APND-style): its format, the readers, the training-task sampler and the
-fixed val/test sets. :mod:`objdis.task.generate` computes and writes it.
+fixed val/test sets. :mod:`objdis.data.tasks` computes and writes it.
 
 README section (the text to paste under "## Datasets"):
 
