@@ -7,7 +7,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from objdis.sim.compile import compile_xml  # noqa: E402
@@ -57,12 +56,3 @@ def room_world(room_model):
     w.settle(0.5)
     w.take_snapshot()
     return w
-
-
-def geom_instance_table(model: mujoco.MjModel, names) -> np.ndarray:
-    table = np.zeros(model.ngeom, np.int32)
-    for i, n in enumerate(names):
-        table[model.geom_bodyid == model.body(n).id] = i + 1
-    root = model.body("robot_base").id
-    table[model.body_rootid[model.geom_bodyid] == root] = -1
-    return table
