@@ -6,11 +6,12 @@ from __future__ import annotations
 import json
 import shutil
 
+import cv2
 import numpy as np
 import pytest
 
 from objdis.cli.gen_dataset import run_gen_dataset
-from objdis.data.queries import query_layout, square_crop_box
+from objdis.data.queries import query_instance, query_layout, square_crop_box
 from objdis.errors import UserError
 from objdis.sim import objects as ob
 from objdis.sim import scenes
@@ -50,6 +51,18 @@ def test_crops_are_whole_centred_objects(query_dir):
     a = bank.sample("Apple", rng)
     a[:] = 0
     assert bank.sample("Apple", np.random.default_rng(0)).any()  # samples are copies
+
+
+def test_a_categorys_crops_show_both_query_instances(query_dir):
+    """The tiny set's two crops per category: crop k shows query instance QUERY_INSTANCES[k % 2]."""
+    m = json.loads((query_dir / "manifest.json").read_text())
+    for c in ob.CATEGORIES:
+        ims = sorted((im for im in m["images"] if im["category"] == c), key=lambda im: im["file"])
+        assert [im["file"] for im in ims] == [f"{c}/0.png", f"{c}/1.png"]
+        assert [im["instance"] for im in ims] == list(ob.QUERY_INSTANCES), c
+        a, b = (cv2.imread(str(query_dir / im["file"])) for im in ims)
+        assert a.shape == b.shape and np.abs(a.astype(int) - b).mean() > 5, c  # two different pictures
+    assert [query_instance(k) for k in range(4)] == [4, 5, 4, 5]
 
 
 def test_bank_errors(query_dir, tmp_path):

@@ -2,8 +2,9 @@
 (``objects.QUERY_INSTANCES``, never placed in task kitchens) in the training segmentation kitchens.
 :class:`objdis.task.queries.QueryBank` reads them.
 
-A crop: one kitchen of the seeded order gets, for every task category, the query instance
-``QUERY_INSTANCES[i % 2]`` (i = the kitchen's rank) at its object's placement; after 1 s of physics
+Crop k of a category shows its query instance ``QUERY_INSTANCES[k % 2]`` (:func:`query_instance`), so
+a category's crops show both instances, half each. A crop: a kitchen of the seeded order gets, for
+every task category, that query instance at its object's placement; after 1 s of physics
 (the robot parked outside the room) a free ``MjvCamera`` looks at the object from ``distance``
 (0.5-0.9 m) at ``elevation`` (20-45 deg), from the room side of its receptacle (+-60 deg about the
 edge the robot works at), its fov set so the object spans ``coverage`` of the render. A view counts
@@ -100,6 +101,11 @@ def crop(image: np.ndarray, box: tuple[int, int, int, int], size: int) -> np.nda
 
 
 # --------------------------------------------------------------------------- scenes
+def query_instance(k: int) -> int:
+    """The query instance crop ``k`` of a category shows: they take turns."""
+    return ob.QUERY_INSTANCES[k % len(ob.QUERY_INSTANCES)]
+
+
 def query_layout(layout: KitchenLayout, instance_index: int) -> KitchenLayout:
     """The layout with every task category's object swapped for its instance ``instance_index`` (same
     place and yaw, z kept on the same surface)."""
@@ -262,23 +268,24 @@ def generate_queries(out: str | Path, kitchens: list[int], settings: QuerySettin
     bar = tqdm(total=s.per_category * len(categories), desc="query crops", unit="crop", disable=not progress)
     # crops of a category per kitchen
     per_kitchen = 1 if first is None else max(1, math.ceil(s.per_category / first))
-    for rank, scene_id in enumerate(kitchens):
+    for scene_id in kitchens:
         todo = [c for c in categories if need[c] > 0]
         if not todo:
             break
-        qi = ob.QUERY_INSTANCES[rank % len(ob.QUERY_INSTANCES)]
-        qs = _build_scene(scene_id, qi, s)
+        built: dict[int, _QueryScene] = {}  # the kitchen with each query instance its crops need
         try:
             made = False
             for c in todo:
                 for _ in range(min(per_kitchen, need[c])):
                     k = s.per_category - need[c]
+                    qi = query_instance(k)
+                    if qi not in built:
+                        built[qi] = _build_scene(scene_id, qi, s)
                     rng = np.random.default_rng([s.seed, scene_id, ob.CATEGORIES.index(c), k])
-                    got = _try_crop(qs, c, rng, s)
+                    got = _try_crop(built[qi], c, rng, s)
                     if got is None:
                         break
                     image, info = got
-                    k = s.per_category - need[c]
                     rel = f"{c}/{k}.png"
                     ok, png = cv2.imencode(".png", np.ascontiguousarray(image[..., ::-1]))
                     if not ok:
@@ -291,7 +298,8 @@ def generate_queries(out: str | Path, kitchens: list[int], settings: QuerySettin
             if made:
                 used.append(scene_id)
         finally:
-            qs.renderer.close()
+            for qs in built.values():
+                qs.renderer.close()
     bar.close()
     short = {c: n for c, n in need.items() if n > 0}
     if short:
