@@ -148,8 +148,8 @@ sys.exit(main(sys.argv[1:]))
 
 
 @pytest.mark.parametrize("target,args", [
-    ("objdis.task.generate.generate_task_dataset", ["gen-dataset", "paths.tasks={tmp}/data"]),
-    ("objdis.task.queries.generate_queries", ["gen-dataset", "dataset=queries", "paths.queries={tmp}/data"]),
+    ("objdis.data.tasks.generate_task_dataset", ["gen-dataset", "paths.tasks={tmp}/data"]),
+    ("objdis.data.queries.generate_queries", ["gen-dataset", "dataset=queries", "paths.queries={tmp}/data"]),
     ("objdis.train.evaluate.run_episode", ["eval", "paths.tasks={tiny}"]),
     ("objdis.task.policies.make_policy", ["demo", "scene=12"]),
 ])

@@ -151,9 +151,9 @@ def test_query_settings_builder_rejects_an_unknown_key(tmp_path):
         _gen("dataset=queries", "+dataset.bogus=1", f"dataset.out={tmp_path}")
 
 
-@pytest.mark.parametrize("cls_path", ["objdis.task.generate.KitchenSettings", "objdis.task.generate.TaskSetSettings",
-                                      "objdis.task.queries.QuerySettings", "objdis.task.dataset_jobs.TasksJob",
-                                      "objdis.task.dataset_jobs.QueriesJob"])
+@pytest.mark.parametrize("cls_path", ["objdis.data.placements.KitchenSettings", "objdis.data.tasks.TaskSetSettings",
+                                      "objdis.data.queries.QuerySettings", "objdis.data.jobs.TasksJob",
+                                      "objdis.data.jobs.QueriesJob"])
 def test_settings_dataclasses_reject_unknown_keys_alone(cls_path):
     import importlib
 
@@ -168,7 +168,7 @@ def test_settings_dataclasses_reject_unknown_keys_alone(cls_path):
 
 def test_folders_have_no_defaults_in_code():
     from objdis.cli.settings import EvalSettings, PathsSettings
-    from objdis.task.dataset_jobs import QueriesJob, TasksJob
+    from objdis.data.jobs import QueriesJob, TasksJob
 
     for cls, node, key in ((TasksJob, "dataset", "out"), (QueriesJob, "dataset", "out"),
                            (EvalSettings, "eval", "dataset_dir"), (PathsSettings, "paths", "data")):

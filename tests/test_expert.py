@@ -7,8 +7,8 @@ import pytest
 
 from objdis.sim import robot as rb
 from objdis.task.env import EnvConfig, ObjDisEnv
-from objdis.task.factory import create_env
 from objdis.task.expert import Expert
+from objdis.task.factory import create_env
 from objdis.task.spec import AgentPose, Placement, Task
 
 

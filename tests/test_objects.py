@@ -13,6 +13,7 @@ import pytest
 
 from objdis.sim import objects as O
 from objdis.sim.mjcf_common import DEFAULTS_XML, OBJECT_BIT, ROBOT_BIT, STRUCTURE_BIT
+from objdis.sim.world import mujoco_warnings
 
 ALL = O.CATEGORIES + O.DISTRACTOR_CATEGORIES
 
@@ -81,7 +82,7 @@ def test_instances_rest_stably(category):
         start = data.qpos[:3].copy()
         for _ in range(round(1.5 / model.opt.timestep)):
             mujoco.mj_step(model, data)
-        assert all(w.number == 0 for w in data.warning), inst.key
+        assert mujoco_warnings(data) == [], inst.key
         speed = np.linalg.norm(data.qvel[:3])
         drift = np.linalg.norm(data.qpos[:2] - start[:2])
         tilt = np.degrees(np.arccos(np.clip(data.xmat[1].reshape(3, 3)[2, 2], -1, 1)))
@@ -111,22 +112,24 @@ def test_sizes_realistic_and_instances_differ(category):
 
 def test_determinism():
     a = [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
+    assert a == [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
     before = [(O.object_assets(x), O.object_body(x, "b", (0.1, 0.2, 0.3))) for x in a]
-    O._build.cache_clear()  # rebuild from scratch: nothing may depend on call order or state
-    b = [O.instance(c, i) for c in ALL for i in range(O.N_INSTANCES)]
-    after = [(O.object_assets(x), O.object_body(x, "b", (0.1, 0.2, 0.3))) for x in b]
-    assert a == b and before == after
-    # ... nor on the process (hash seed, import order).
     digest = hashlib.sha256("".join(s for pair in before for s in pair).encode()).hexdigest()
-    code = (
-        "import hashlib; from objdis.sim import objects as O\n"
-        "xs = [O.instance(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES for i in range(O.N_INSTANCES)]\n"
-        "print(hashlib.sha256(''.join(O.object_assets(x) + O.object_body(x, 'b', (0.1, 0.2, 0.3))"
-        " for x in xs).encode()).hexdigest())"
-    )
-    env = dict(os.environ, PYTHONHASHSEED="12345")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == digest
+    # built from scratch in other processes, in either order: nothing may depend on call order, the
+    # process's state or its hash seed
+    for order in ("xs", "xs[::-1]"):
+        code = (
+            "import hashlib; from objdis.sim import objects as O\n"
+            "xs = [(c, i) for c in O.CATEGORIES + O.DISTRACTOR_CATEGORIES for i in range(O.N_INSTANCES)]\n"
+            f"built = {{k: O.instance(*k) for k in {order}}}\n"
+            "body = lambda x: O.object_assets(x) + O.object_body(x, 'b', (0.1, 0.2, 0.3))\n"
+            "text = ''.join(body(built[k]) for k in xs)\n"
+            "print(hashlib.sha256(text.encode()).hexdigest())"
+        )
+        env = dict(os.environ, PYTHONHASHSEED="12345")
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                             check=True)
+        assert out.stdout.strip() == digest, order
 
 
 def test_instances_coexist_in_one_model():
@@ -136,8 +139,9 @@ def test_instances_coexist_in_one_model():
         O.instance("Pot", 2),
         O.instance("Mug", 3),
     )
-    placements = [(a0, "apple_a", (0, 0, 0.1)), (a0, "apple_b", (0.3, 0, 0.1)), (a1, "apple_c", (0.6, 0, 0.1)),
-                  (pot, "pot", (1.0, 0, 0.2)), (mug, "mug", (1.5, 0, 0.1))]  # fmt: skip
+    placements = [(a0, "apple_a", (0, 0, 0.1)), (a0, "apple_b", (0.3, 0, 0.1)),
+                  (a1, "apple_c", (0.6, 0, 0.1)), (pot, "pot", (1.0, 0, 0.2)),
+                  (mug, "mug", (1.5, 0, 0.1))]  # fmt: skip
     model = mujoco.MjModel.from_xml_string(scene_xml(placements))
     for _, name, _ in placements:
         body = model.body(name)

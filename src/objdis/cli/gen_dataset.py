@@ -11,7 +11,7 @@ from objdis.config import load_config
 def run_gen_dataset(overrides: list[str], progress: bool = True) -> object:
     """Compose the config, generate ``cfg.dataset.name`` ("tasks" | "queries"), print counts and time."""
     from objdis.cli.settings import dataset_settings, run_settings
-    from objdis.task import dataset_jobs as jobs
+    from objdis.data import jobs
 
     t0 = time.perf_counter()
     cfg = load_config(overrides)

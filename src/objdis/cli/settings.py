@@ -10,7 +10,7 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | eval    | EvalSettings                       | `objdis eval`                        |
 | bench   | BenchSettings                      | `objdis bench env`                   |
 | env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
-| dataset | TasksJob / QueriesJob + settings   | `objdis gen-dataset` (dataset_jobs)  |
+| dataset | TasksJob / QueriesJob + settings   | `objdis gen-dataset` (objdis.data.jobs)  |
 """
 
 from __future__ import annotations
@@ -154,15 +154,16 @@ def dataset_settings(cfg: DictConfig) -> tuple:
     """The checked ``dataset`` node: (TasksJob, KitchenSettings, TaskSetSettings) for dataset=tasks,
     (QueriesJob, QuerySettings) for dataset=queries."""
     from objdis.config import build_parts
-    from objdis.task import dataset_jobs as jobs
+    from objdis.data import jobs
 
     name = cfg.dataset.get("name") if "dataset" in cfg else None
     if name == "tasks":
-        from objdis.task.generate import KitchenSettings, TaskSetSettings
+        from objdis.data.placements import KitchenSettings
+        from objdis.data.tasks import TaskSetSettings
 
         return build_parts(cfg.dataset, "dataset", jobs.TasksJob, KitchenSettings, TaskSetSettings)
     if name == "queries":
-        from objdis.task.queries import QuerySettings
+        from objdis.data.queries import QuerySettings
 
         return build_parts(cfg.dataset, "dataset", jobs.QueriesJob, QuerySettings)
     raise UserError(f"unknown dataset {name!r}; use dataset=tasks or dataset=queries")

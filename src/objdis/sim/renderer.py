@@ -69,21 +69,11 @@ def _gl_context(width: int, height: int):
     return GLContext(width, height)
 
 
-def instance_table(model: mujoco.MjModel, object_names) -> np.ndarray:
-    """(ngeom,) segmentation value of every geom: i+1 for the geoms of object i (by body name),
-    ROBOT_SEG_ID for the robot's, 0 for the rest."""
-    body_value = np.zeros(model.nbody, dtype=np.int32)
-    for i, n in enumerate(object_names):
-        body_value[model.body(n).id] = i + 1
-    body_value[model.body_rootid == model.body("robot_base").id] = ROBOT_SEG_ID
-    return body_value[model.geom_bodyid]
-
-
 class Renderer:
     """Offscreen renderer for one MuJoCo model, on the process's shared GL context.
 
     `geom_instance` maps each model geom id to the value its pixels take in the segmentation image
-    (`instance_table`). Close it when done (its MjrContext holds ~8 MB of buffers and textures).
+    (`objdis.sim.segmentation.segmentation_ids`). Close it when done (its MjrContext holds ~8 MB of buffers and textures).
     """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, geom_instance: np.ndarray):
@@ -228,6 +218,11 @@ class Renderer:
         buf = np.empty((h, w, 3), np.uint8)
         mujoco.mjr_readPixels(buf, None, rect, self._ctx)
         return np.flipud(buf).copy()
+
+    def render_segmentation(self, data: mujoco.MjData, camera: int | mujoco.MjvCamera) -> np.ndarray:
+        """Instance segmentation (H, W) int32 from a fixed camera id or a free MjvCamera: the same pass
+        (arm shown, robot body hidden) as render_ego's."""
+        return self.render_ego(data, camera, rgb=False, depth=False, segmentation=True)["segmentation"]
 
     def close(self) -> None:
         """Free this renderer's MjrContext (the shared GL context stays for the next renderer). In a

@@ -21,7 +21,8 @@ from objdis.sim import scenes
 from objdis.sim.compile import ROBOT_FILE, compile_xml
 from objdis.sim.kitchen import KitchenLayout, generate_kitchen
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
-from objdis.sim.renderer import Renderer, instance_table
+from objdis.sim.renderer import Renderer
+from objdis.sim.segmentation import segmentation_ids
 from objdis.sim.world import MotionConfig, World
 
 SCENES_CACHED = 32  # compiled kitchens kept per process (~5 MB each): all 30 task kitchens fit
@@ -54,7 +55,7 @@ def load_scene(scene_id: int, size: str = "full", offscreen: int = 640) -> Scene
     xml = kitchen_mjcf(layout, robot_file=ROBOT_FILE, offscreen=offscreen)
     model = compile_xml(xml)
     names = tuple(o.name for o in layout.objects)
-    return Scene(scene_id, size, layout, xml, model, names, instance_table(model, names))
+    return Scene(scene_id, size, layout, xml, model, names, segmentation_ids(model, names))
 
 
 @dataclass

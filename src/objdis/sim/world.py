@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
 from objdis.sim import robot as rb
 from objdis.sim.mjcf_common import OBJECT_BIT, STRUCTURE_BIT
+from objdis.sim.motion import ActionResult, MotionConfig, motion_duration
 
 HELD_CONTYPE = 8  # a held object stops colliding with the robot, keeps colliding with the rest
 PENETRATION_TOL_M = 2e-3  # contacts deeper than this count as a collision
@@ -28,26 +29,9 @@ OUT_OF_REACH = "out_of_reach"  # check_state's refusal of a configuration the ar
 SELF_COLLISION = "self_collision"  # ... and of one with the arm in the robot's own body or head
 
 
-@dataclass(frozen=True)
-class MotionConfig:
-    """How fast motions are carried out (so pushes are physical) and how they are checked."""
-
-    base_speed: float = 0.5  # m/s (a LoCoBot's top speed)
-    turn_speed_deg: float = 90.0  # deg/s
-    arm_speed: float = 0.3  # m/s for the wrist and lift
-    check_points: int = 4  # configurations checked along a motion (the target included)
-    settle_max_s: float = 0.5  # physics after a motion while objects are still moving
-    always_simulate: bool = False  # disable the at-rest shortcut (for checks of the shortcut)
-    sleep: bool = True  # MuJoCo island sleeping: resting objects cost nothing until touched (10x faster physics)
-
-
-@dataclass
-class ActionResult:
-    success: bool
-    reason: str = ""  # "", "collision", "out_of_reach", "height_limit", "self_collision"
-    collided_with: list[str] = field(default_factory=list)
-    simulated: bool = False  # physics substeps were run
-    picked_up: bool = False
+def mujoco_warnings(data: mujoco.MjData) -> list[str]:
+    """The MuJoCo warnings raised so far in ``data``: the names of the warning kinds that fired."""
+    return [mujoco.mjtWarning(i).name for i in range(len(data.warning)) if data.warning[i].number > 0]
 
 
 class World:
@@ -126,6 +110,10 @@ class World:
 
     def hand_position(self) -> np.ndarray:
         return self.data.site_xpos[self.hand_site].copy()
+
+    def object_qpos_indices(self) -> np.ndarray:
+        """(K, 7) indices into ``data.qpos`` of each object's free joint: position (3), then quaternion (4)."""
+        return self._obj_qadr[:, None] + np.arange(7)
 
     def take_snapshot(self, exempt: Collection[str] = ()) -> None:
         """Object positions that later displacements are measured from (SRwD). The `exempt` objects (a
@@ -247,16 +235,6 @@ class World:
         return bool((lin > AWAKE_LIN_SPEED**2).any() or (ang > AWAKE_ANG_SPEED**2).any())
 
     # ------------------------------------------------------------------ actions
-    def _duration(self, old: rb.RobotState, new: rb.RobotState) -> float:
-        mc = self.motion
-        if (old.x, old.y) != (new.x, new.y):
-            return math.hypot(new.x - old.x, new.y - old.y) / mc.base_speed
-        if old.yaw != new.yaw:
-            dyaw = abs(math.atan2(math.sin(new.yaw - old.yaw), math.cos(new.yaw - old.yaw)))
-            return math.degrees(dyaw) / mc.turn_speed_deg
-        dist = float(np.linalg.norm(rb.hand_in_agent(new) - rb.hand_in_agent(old)))
-        return max(dist, 1e-3) / mc.arm_speed
-
     def step_action(self, action: int) -> ActionResult:
         """Carry out one of the 11 actions; on failure the robot is left where it started."""
         old = self.state
@@ -285,7 +263,7 @@ class World:
         simulate = near_any or self.motion.always_simulate or self.objects_awake()
         picked = False
         if simulate:
-            frac = self._simulate_motion(q0, dq, self._duration(old, new))
+            frac = self._simulate_motion(q0, dq, motion_duration(self.motion, old, new))
             picked = frac is not None
             if picked and frac < 1.0:
                 self.state = self._state_from_q(old, q0 + frac * dq)
@@ -348,15 +326,30 @@ class World:
         mujoco.mj_forward(m, d)
 
     # ------------------------------------------------------------------ pickup
+    def magnet_touches(self, i: int, state: rb.RobotState | None = None) -> bool:
+        """Does one of object i's geoms touch the magnet sphere: at the current configuration, or with
+        the robot in ``state`` (kinematics only; the current configuration is restored)?"""
+        m, d = self.model, self.data
+        saved = None
+        if state is not None:
+            saved = d.qpos[self._robot_qadr].copy()
+            d.qpos[self._robot_qadr] = self._robot_q(state)
+            mujoco.mj_kinematics(m, d)
+        touch = any(mujoco.mj_geomDistance(m, d, self.magnet_geom, int(g), 0.05, None) <= 0.0
+                    for g in self._obj_geoms[i])
+        if saved is not None:
+            d.qpos[self._robot_qadr] = saved
+            mujoco.mj_kinematics(m, d)
+        return touch
+
     def try_pickup(self, name: str) -> bool:
         """Magnetic pickup: attach `name` if one of its geoms touches the magnet sphere."""
         if self.held is not None:
             return False
         i = self.object_index[name]
-        for g in self._obj_geoms[i]:
-            if mujoco.mj_geomDistance(self.model, self.data, self.magnet_geom, int(g), 0.05, None) <= 0.0:
-                self._attach(i)
-                return True
+        if self.magnet_touches(i):
+            self._attach(i)
+            return True
         return False
 
     def _attach(self, i: int) -> None:
@@ -380,7 +373,3 @@ class World:
     @property
     def held_name(self) -> str | None:
         return None if self.held is None else self.object_names[self.held]
-
-    def warnings(self) -> list[str]:
-        """MuJoCo warnings raised so far (names of the warning kinds that fired)."""
-        return [mujoco.mjtWarning(i).name for i in range(len(self.data.warning)) if self.data.warning[i].number > 0]

@@ -108,7 +108,7 @@ def check_out(out: str, key: str = "dataset.out") -> Path:
 
 def generate_tasks(job: TasksJob, kitchen_settings, task_settings, progress: bool = True):
     """Write (or bring up to date) the task dataset the job describes; the generator's report."""
-    from objdis.task.generate import generate_task_dataset
+    from objdis.data.tasks import generate_task_dataset
 
     out = check_out(job.out)
     return generate_task_dataset(out, job.kitchen_ids(), kitchen_settings, task_settings, workers=job.workers,
@@ -117,7 +117,7 @@ def generate_tasks(job: TasksJob, kitchen_settings, task_settings, progress: boo
 
 def generate_query_images(job: QueriesJob, query_settings, progress: bool = True):
     """Render the query crops the job describes; the generator's report."""
-    from objdis.task.queries import generate_queries
+    from objdis.data.queries import generate_queries
 
     out = check_out(job.out)
     return generate_queries(out, query_kitchens(job, query_settings.seed), query_settings,
