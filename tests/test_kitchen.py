@@ -141,7 +141,8 @@ def test_model_naming_and_static_structure():
     structure_geoms = [model.geom(i).name for i in range(model.ngeom) if model.geom_bodyid[i] == 0]
     prefixes = {s.name for s in layout.structures}
     # every structure geom is named after its structure, except the merged visual meshes of plain boxes
-    assert all(g.rsplit("_", 1)[0] in prefixes or g.startswith("merged_") for g in structure_geoms)
+    # and the ceiling
+    assert all(g.rsplit("_", 1)[0] in prefixes or g.startswith("merged_") or g == "ceiling" for g in structure_geoms)
     assert any(g.startswith("merged_") for g in structure_geoms)
     assert 2 <= model.nlight <= 3 and not model.light_castshadow.any()
     assert model.vis.global_.offwidth == 640 and model.vis.quality.shadowsize == 0
@@ -332,3 +333,18 @@ def test_topdown_render_smoke():
     img = renderer.render()
     renderer.close()
     assert img.std() > 10  # walls, floor, counters and objects, not a blank frame
+
+
+def test_the_ceiling_closes_the_room_for_the_robot_only():
+    """A visual-only slab on the walls' top: in the robot's group set, not in the top-down camera's."""
+    from objdis.sim.mjcf_common import GROUP_CEILING
+
+    layout = layout_of(3)
+    model = compile_layout(layout)
+    g = model.geom("ceiling")
+    assert model.geom_contype[g.id] == 0 and model.geom_conaffinity[g.id] == 0
+    assert model.geom_group[g.id] == GROUP_CEILING
+    (x0, y0), (x1, y1) = layout.room_bounds
+    bottom = model.geom_pos[g.id][2] - model.geom_size[g.id][2]
+    assert abs(bottom - layout.wall_height) < 1e-6
+    assert model.geom_size[g.id][0] * 2 > x1 - x0 and model.geom_size[g.id][1] * 2 > y1 - y0

@@ -41,3 +41,28 @@ def test_merged_meshes_render_the_same_depth_and_segmentation():
     assert (np.abs(a["depth"] - b["depth"]) > 2e-3).mean() < 0.002
     assert (a["segmentation"] == b["segmentation"]).mean() > 0.999
     assert np.abs(a["rgb"].astype(int) - b["rgb"]).mean() < 6.0
+
+
+def test_the_head_camera_sees_the_ceiling_and_the_top_down_camera_does_not():
+    """Looking up in a kitchen: depth stops at the ceiling (2.5 m), never the void; the top-down
+    camera above the room still sees the floor."""
+    import mujoco
+
+    from objdis.sim.scene import load_scene
+
+    scene = load_scene(3, "tiny")
+    w = World(scene.fresh_model(), list(scene.object_names))
+    w.reset()
+    r = Renderer(w.model, 64, 64, scene.geom_instance)
+    try:
+        cx, cy = scene.layout.center
+        w.set_robot(rb.RobotState(cx, cy, 0.0, rb.ARM_START_HEIGHT, rb.ARM_START_HAND, horizon=-60.0))  # look up
+        ego = r.render_ego(w.data, w.camera_id, rgb=True, depth=True, segmentation=False)
+        assert float(ego["depth"].max()) < 3.0  # the ceiling is 1 m above the camera, the walls a few m away
+        top = r.render_view(w.data, w.model.camera("topdown").id, 64, 64)
+        ceiling_rgb = np.array(w.model.geom_rgba[w.model.geom("ceiling").id][:3] * 255)
+        centre = top[24:40, 24:40].reshape(-1, 3).astype(float)
+        assert np.abs(centre - ceiling_rgb).max(axis=1).min() > 3  # not a ceiling-coloured picture
+        assert mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_GEOM, "ceiling") >= 0
+    finally:
+        r.close()

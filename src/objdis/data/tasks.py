@@ -24,7 +24,7 @@ from objdis.task import dataset as ds
 
 __all__ = ["GenerationReport", "KitchenSettings", "TaskSetSettings", "generate_task_dataset"]
 
-GENERATOR_REVISION = 1  # bump when a change here changes the kitchen files (resume then remakes them)
+GENERATOR_REVISION = 2  # bump when a change here changes the kitchen files (resume then remakes them)
 FINGERPRINT_TAG = "objdis.task.generate"  # the generator's name in the fingerprint (kept: files stay current)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from objdis.sim import objects as ob
 from objdis.sim.kitchen.draft import CH
 from objdis.sim.kitchen.layout import Box, KitchenLayout, Paint, Structure
-from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_COLLISION, num, vec
+from objdis.sim.mjcf_common import DEFAULTS_XML, GROUP_CEILING, GROUP_COLLISION, num, vec
 
 TOPDOWN_FOVY = 45.0
 TEX_SIZE = 256
@@ -192,6 +192,21 @@ def _dressing(st: Structure) -> list[Box]:
 
 
 # --------------------------------------------------------------------------- MJCF
+CEILING_T = 0.05  # m, thickness of the ceiling slab on top of the walls
+
+
+def _ceiling(layout: KitchenLayout) -> str:
+    """A visual-only slab over the room at the walls' top (no black void above the walls in the robot's
+    view). Its colour is the walls' paint, lighter; no random draw, so the rest of the look is unchanged."""
+    (x0, y0), (x1, y1) = layout.room_bounds
+    m = 0.2  # over the walls' thickness
+    centre = ((x0 + x1) / 2, (y0 + y1) / 2, layout.wall_height + CEILING_T / 2)
+    half = ((x1 - x0) / 2 + m, (y1 - y0) / 2 + m, CEILING_T / 2)
+    rgb = tuple(min(1.0, 0.25 + 0.8 * c) for c in layout.palette["wall"].rgb1)
+    return (f'<geom name="ceiling" type="box" pos="{vec(centre)}" size="{vec(half)}" contype="0" conaffinity="0" '
+            f'group="{GROUP_CEILING}" rgba="{vec(rgb)} 1"/>')
+
+
 def _geom(name: str, b: Box, look: _Look) -> str:
     cls = "structure" if b.collide else "decor"
     if b.shape == "cylinder":
@@ -303,6 +318,7 @@ def kitchen_mjcf(layout: KitchenLayout, robot_file: str = "robot.xml", offscreen
                 body.append(_geom(name, b, look))
     mesh_assets, mesh_geoms = _merged_meshes(plain, look)
     body += mesh_geoms
+    body.append(_ceiling(layout))
     obj_assets: dict[str, str] = {}
     for o in layout.objects:
         inst = ob.instance(o.category, o.instance_index)

@@ -42,6 +42,7 @@ GROUP_WORLD = 0
 GROUP_ROBOT_BODY = 1
 GROUP_ROBOT_ARM = 2
 GROUP_COLLISION = 3
+GROUP_CEILING = 4  # drawn in the robot's views, hidden from the top-down and demo cameras above the room
 
 # Default classes used by the kitchen and object generators. The robot's own classes live in
 # assets/robot.xml (menagerie style: the robot file is self-contained).

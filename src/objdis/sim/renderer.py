@@ -21,7 +21,13 @@ import os
 import mujoco
 import numpy as np
 
-from objdis.sim.mjcf_common import GROUP_COLLISION, GROUP_ROBOT_ARM, GROUP_ROBOT_BODY, GROUP_WORLD
+from objdis.sim.mjcf_common import (
+    GROUP_CEILING,
+    GROUP_COLLISION,
+    GROUP_ROBOT_ARM,
+    GROUP_ROBOT_BODY,
+    GROUP_WORLD,
+)
 
 ROBOT_SEG_ID = -1  # segmentation value of the robot's arm; 0 = background / structure; i+1 = object i
 
@@ -92,7 +98,7 @@ class Renderer:
         self._cam = mujoco.MjvCamera()
         self._opt_ego = self._option(arm=True, body=False)
         self._opt_free = self._option(arm=False, body=False)
-        self._opt_demo = self._option(arm=True, body=True)
+        self._opt_demo = self._option(arm=True, body=True, ceiling=False)  # cameras above the room
         self._geom_instance = np.asarray(geom_instance, dtype=np.int32)
         self._segmap: np.ndarray | None = None
         self._segmap_ngeom = -1
@@ -104,10 +110,11 @@ class Renderer:
         self.closed = False
 
     @staticmethod
-    def _option(arm: bool, body: bool) -> mujoco.MjvOption:
+    def _option(arm: bool, body: bool, ceiling: bool = True) -> mujoco.MjvOption:
         opt = mujoco.MjvOption()
         opt.geomgroup[:] = 0
         opt.geomgroup[GROUP_WORLD] = 1
+        opt.geomgroup[GROUP_CEILING] = int(ceiling)
         opt.geomgroup[GROUP_ROBOT_ARM] = int(arm)
         opt.geomgroup[GROUP_ROBOT_BODY] = int(body)
         opt.geomgroup[GROUP_COLLISION] = 0
