@@ -25,6 +25,7 @@ demo:
   fps: 5                # video frame rate
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip
+  render: 224           # px of the robot's camera during the demo (env.width/height are set to it)
 
 eval:
   policy: random        # random | expert (trained models: later issues)

@@ -12,7 +12,7 @@ env:
 demo:
   steps: 200
   strip_frames: 4
-  view_height: 128
+  view_height: 224      # the demo renders at demo.render (224): a picture a person can read
 eval:
   episodes: 4
   workers: 1

@@ -72,10 +72,13 @@ class DemoSettings:
     fps: int = 5
     strip_frames: int = 6
     view_height: int = 224  # px of each panel (the top-down view renders at this size)
+    render: int = 224  # px of the robot's camera in the demo (env.width/height are set to it)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
         at_least(self, 1, "steps", "fps", "strip_frames")
+        if not 16 <= self.render <= MAX_IMAGE_SIDE:
+            raise FieldError("render", f"must be 16..{MAX_IMAGE_SIDE} px, got {self.render}")
         if not 32 <= self.view_height <= MAX_IMAGE_SIDE:
             raise FieldError("view_height", f"must be 32..{MAX_IMAGE_SIDE} px, got {self.view_height}")
 
