@@ -32,6 +32,8 @@ eval:
   split: val            # val | test: the fixed task sets of the dataset
   episodes: null        # null = the whole split (~1,100); N = the first N tasks
   workers: 2            # processes, one env each
+  random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
+                        # how well the expert recovers from states a learner leaves (issue 11)
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)
 
 bench:

@@ -19,6 +19,6 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     tasks = load_tasks(ev.dataset_dir, ev.split)[: ev.episodes]
     with run_folder(cfg, f"eval-{ev.policy}-{ev.split}") as run:
         report = evaluate_policy(env_cfg, ev.policy, ev.split, tasks, run, seed=run_cfg.seed,
-                                 workers=ev.workers, progress=progress)
+                                 workers=ev.workers, progress=progress, random_prefix=ev.random_prefix)
     typer.echo(report.line())
     typer.echo(f"wrote {', '.join(str(f) for f in report.files)}")

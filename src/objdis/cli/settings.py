@@ -90,11 +90,13 @@ class EvalSettings:
     split: str = "val"
     episodes: int | None = None  # None = the whole split
     workers: int = 2
+    random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
+        at_least(self, 0, "random_prefix")
 
 
 @dataclass(frozen=True)

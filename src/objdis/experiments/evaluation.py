@@ -47,13 +47,14 @@ class EvalReport:
 
 
 def evaluate_policy(env_config: EnvConfig, policy: str, split: str, tasks: Sequence[Task], run: Path,
-                    seed: int = 0, workers: int = 1, progress: bool = True) -> EvalReport:
+                    seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0) -> EvalReport:
     """Run ``policy`` on ``tasks`` (the fixed set of ``split``) and write FILES into ``run``."""
     t0 = time.perf_counter()
     n = max(1, min(int(workers), len(tasks)))
     bar = tqdm(total=len(tasks), desc=f"eval {policy} on {split} ({n} workers)", unit="ep", disable=not progress)
     try:
-        df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update)
+        df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update,
+                            random_prefix=random_prefix)
     finally:
         bar.close()
     seconds = time.perf_counter() - t0

@@ -10,6 +10,7 @@ deterministic whatever the workers).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -21,6 +22,7 @@ from objdis.task.spec import Task
 
 FREE_CELL_RESOLUTION_M = 0.05  # fine grid the room's free floor is sampled on for the coverage denominator
 MAX_CHUNK = 25  # tasks per job at most: consecutive tasks share a kitchen, chunks keep it loaded
+RANDOM_PREFIX_STREAM = 11  # the prefix's actions are drawn from default_rng([episode seed, 11])
 
 
 def reachable_cells(layout, cell: float, fine: float = FREE_CELL_RESOLUTION_M) -> int:
@@ -34,16 +36,25 @@ def reachable_cells(layout, cell: float, fine: float = FREE_CELL_RESOLUTION_M) -
     return max(1, len(cells))
 
 
-def run_episode(env: ObjDisEnv, policy, task: Task, seed: int) -> dict:
-    """One episode of ``policy`` on ``task``: its metrics row."""
+def run_episode(env: ObjDisEnv, policy, task: Task, seed: int, random_prefix: int = 0) -> dict:
+    """One episode of ``policy`` on ``task``: its metrics row. With ``random_prefix`` = K, K uniform
+    random actions (seeded by ``seed``) come first and the policy takes over from the state they leave
+    (the recovery check of imitation learning; the env's max_steps should allow K more steps). The
+    row's ep_length and returns include the prefix; ``random_prefix`` is recorded in it."""
     obs, info = env.reset(seed=seed, options={"task": task})
     rec = EpisodeRecorder(info, free_cells=reachable_cells(env.scene.layout, env.cfg.reward.grid_size))
+    rng = np.random.default_rng([seed, RANDOM_PREFIX_STREAM])
+    for _ in range(random_prefix):
+        obs, r, term, trunc, info = env.step(int(rng.integers(env.action_space.n)))
+        rec.add(r, info)
+        if term or trunc:
+            return {**rec.result(), "random_prefix": random_prefix}
     policy.reset(env, obs, info)
     while True:
         obs, r, term, trunc, info = env.step(policy.act(obs, info))
         rec.add(r, info)
         if term or trunc:
-            return rec.result()
+            return {**rec.result(), "random_prefix": random_prefix} if random_prefix else rec.result()
 
 
 def run_chunk(args: tuple) -> list[tuple[int, dict]]:
@@ -51,11 +62,11 @@ def run_chunk(args: tuple) -> list[tuple[int, dict]]:
     pairs."""
     from objdis.task.policies import make_policy
 
-    env_config, policy_name, chunk, seed, worker = args
+    env_config, policy_name, chunk, seed, worker, prefix = args
     env = ObjDisEnv(env_config)
     policy = make_policy(policy_name, seed + worker)
     try:
-        return [(k, run_episode(env, policy, task, seed + k)) for k, task in chunk]
+        return [(k, run_episode(env, policy, task, seed + k, prefix)) for k, task in chunk]
     finally:
         env.close()
 
@@ -68,14 +79,19 @@ def chunks(tasks: Sequence[Task], workers: int) -> list[list[tuple[int, Task]]]:
 
 
 def evaluate_tasks(env_config: EnvConfig, policy_name: str, tasks: Sequence[Task], seed: int = 0,
-                   workers: int = 1, on_episodes: Callable[[int], None] | None = None) -> pd.DataFrame:
+                   workers: int = 1, on_episodes: Callable[[int], None] | None = None,
+                   random_prefix: int = 0) -> pd.DataFrame:
     """Run ``policy_name`` on every task; one row per episode, in task order. ``workers`` > 1 spreads
     chunks over spawned processes (which leave Ctrl-C to this one); ``on_episodes(n)`` is called as
-    every n episodes finish (a progress bar)."""
+    every n episodes finish (a progress bar). ``random_prefix`` = K: K random actions first, and the
+    episode gets K more steps, so the policy keeps its full budget (see run_episode)."""
     if not tasks:
         raise ValueError("evaluate_tasks needs at least one task")
+    if random_prefix:
+        env_config = replace(env_config, max_steps=env_config.max_steps + int(random_prefix))
     workers = max(1, min(int(workers), len(tasks)))
-    jobs = [(env_config, policy_name, c, int(seed), i) for i, c in enumerate(chunks(tasks, workers))]
+    jobs = [(env_config, policy_name, c, int(seed), i, int(random_prefix))
+            for i, c in enumerate(chunks(tasks, workers))]
     rows: list[tuple[int, dict]] = []
     if workers == 1:
         for job in jobs:
