@@ -121,3 +121,14 @@ def test_bad_query_kitchens(tmp_path):
     with pytest.raises(UserError, match="segmentation|seg kitchens"):
         run_gen_dataset(["dataset=queries", "profile=tiny", f"dataset.out={tmp_path}", "dataset.kitchens=[1100]"],
                         progress=False)
+
+
+@pytest.mark.parametrize("images", [None, "x", [{"file": "a.png"}], [3]])
+def test_a_hand_edited_query_manifest_is_a_clear_error(tmp_path, images):
+    import json
+
+    from objdis.task.queries import FORMAT, VERSION, QueryBank
+
+    (tmp_path / "manifest.json").write_text(json.dumps({"format": FORMAT, "version": VERSION, "images": images}))
+    with pytest.raises(ValueError, match="'images' must be a list"):
+        QueryBank(tmp_path)

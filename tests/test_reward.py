@@ -62,5 +62,10 @@ def test_each_term_has_a_switch():
 
 
 def test_unknown_reward_key_is_refused():
-    with pytest.raises(ValueError, match="unknown reward key"):
-        RewardConfig.from_mapping({"step": -0.01, "disturbance": -1.0})
+    from omegaconf import OmegaConf
+
+    from objdis.config import build
+    from objdis.errors import UserError
+
+    with pytest.raises(UserError, match="reward.disturbance"):
+        build(RewardConfig, OmegaConf.create({"step": -0.01, "disturbance": -1.0}), "reward")

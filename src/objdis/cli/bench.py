@@ -10,7 +10,6 @@ resets, in a fresh spawned process: a kitchen's first load vs a revisit (medians
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import statistics
 import time
 
@@ -21,6 +20,7 @@ import typer
 
 from objdis.config import load_config
 from objdis.errors import UserError
+from objdis.parallel import spawn_pool
 from objdis.runs import atomic_write_text, make_run_dir
 
 MIXES = ("expert-like", "uniform")
@@ -159,18 +159,17 @@ def run_bench_env(overrides: list[str]) -> None:
     seed = int(cfg.seed)
     run = make_run_dir(cfg, "bench-env")
     rows, resets = [], []
-    ctx = mp.get_context("spawn")
     for width in widths:
         for mix in MIXES:
             rows.append({"processes": 1, **_measure(list(overrides), width, steps, physics_steps, seed, mix)})
         if n > 1:
             args = [(list(overrides), width, steps, physics_steps, seed + k, MIXES[0]) for k in range(n)]
-            with ctx.Pool(n) as pool:
+            with spawn_pool(n) as pool:
                 multi = pool.map(_worker, args)
             row = {k: float(np.mean([m[k] for m in multi])) for k in multi[0] if k != "actions"}
             row.update(width=width, actions=MIXES[0])
             rows.append({"processes": n, **row, "aggregate_env_steps_per_s": sum(m["env_steps_per_s"] for m in multi)})
-        with ctx.Pool(1) as pool:
+        with spawn_pool(1) as pool:
             resets.append(pool.apply(_measure_resets, ((list(overrides), width, seed),)))
     df, rf = pd.DataFrame(rows), pd.DataFrame(resets)
     atomic_write_text(run / "bench_env.csv", df.to_csv(index=False))

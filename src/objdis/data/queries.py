@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from objdis.errors import FieldError, at_least, one_of
+from objdis.errors import FieldError, UserError, at_least, one_of
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
@@ -305,7 +305,8 @@ def generate_queries(out: str | Path, kitchens: list[int], settings: QuerySettin
     bar.close()
     short = {c: n for c, n in need.items() if n > 0}
     if short:
-        raise ValueError(f"could not make every query crop (missing {short}) from {len(kitchens)} kitchens")
+        raise UserError(f"could not make every query crop (missing {short}) from {len(kitchens)} kitchens: "
+                        "give more kitchens (dataset.kitchens) or fewer crops (dataset.per_category)")
     images.sort(key=lambda d: (ob.CATEGORIES.index(d["category"]), d["file"]))
     manifest = {
         "format": FORMAT,

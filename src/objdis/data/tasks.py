@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -16,6 +15,7 @@ from tqdm import tqdm
 
 from objdis.data.placements import KitchenGenerator, KitchenSettings
 from objdis.errors import at_least
+from objdis.parallel import spawn_pool
 from objdis.runs import atomic_write_text
 from objdis.sim.compile import ROBOT_FILE, robot_xml
 from objdis.sim.kitchen import generate_kitchen
@@ -104,8 +104,7 @@ def _write_kitchens(out: Path, todo: list[int], skipped: list[int], settings: Ki
     bar = tqdm(total=len(todo) + len(skipped), initial=len(skipped), desc="kitchens", unit="kitchen",
                disable=not progress)
     if jobs and workers > 1:
-        ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(min(workers, len(jobs))) as pool:
+        with spawn_pool(min(workers, len(jobs))) as pool:  # spawned, Ctrl-C left to the parent
             for _ in pool.imap_unordered(_kitchen_job, jobs):
                 bar.update(1)
     else:

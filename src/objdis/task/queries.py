@@ -41,7 +41,12 @@ class QueryBank:
                              f"{VERSION}: regenerate with {COMMAND}")
         self.manifest = m
         self.files: dict[str, list[str]] = {}
-        for im in m["images"]:
+        images = m.get("images")
+        if not isinstance(images, list) or not all(
+                isinstance(im, dict) and isinstance(im.get("category"), str) and isinstance(im.get("file"), str)
+                for im in images):
+            raise ValueError(f"{path}: 'images' must be a list of {{category, file, ...}} entries: regenerate with {COMMAND}")
+        for im in images:
             self.files.setdefault(im["category"], []).append(im["file"])
         for fs in self.files.values():
             for f in fs:

@@ -23,7 +23,7 @@ a bug, not reproduced.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -60,14 +60,6 @@ class RewardConfig:
     shaping_max_distance: float = 2.0  # shaping pays nothing when the previous distance was larger
     grid_size: float = 0.25  # cell size of the visited-state map
     observe_distance: float = 1.5  # horizontal agent-object distance for "object observed"
-
-    @classmethod
-    def from_mapping(cls, d) -> RewardConfig:
-        names = {f.name for f in fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise ValueError(f"unknown reward key(s) {sorted(unknown)}; valid: {sorted(names)}")
-        return cls(**dict(d))
 
 
 @dataclass
