@@ -98,6 +98,7 @@ BAD_INPUTS = [
     (["gen-dataset", "dataset.workers=abc"], "dataset.workers: expected an integer"),
     (["gen-dataset", "dataset.placements_per_category=0"], "dataset.placements_per_category"),
     (["gen-dataset", "dataset.out={file}"], "dataset.out"),
+    (["gen-dataset", "dataset.out={dangling}"], "does not exist"),
     (["gen-dataset", "dataset.kitchens=[1005]"], "dataset.kitchens"),
     (["gen-dataset", "dataset.kitchens=abc"], "dataset.kitchens"),
     (["gen-dataset", "dataset.name=bogus"], "unknown dataset"),
@@ -116,7 +117,9 @@ def test_bad_input_exits_2_with_one_line_before_any_work(args, needle, tmp_path,
     m = json.loads((corrupt / "manifest.json").read_text())
     (corrupt / "manifest.json").write_text(json.dumps({**m, "kitchens": "1, 21, 26"}))
     (tmp_path / "file").write_text("not a folder")
-    places = {"tiny": tiny_tasks, "corrupt": corrupt, "file": tmp_path / "file", "missing": tmp_path / "missing"}
+    (tmp_path / "dangling").symlink_to(tmp_path / "nowhere")
+    places = {"tiny": tiny_tasks, "corrupt": corrupt, "file": tmp_path / "file", "missing": tmp_path / "missing",
+              "dangling": tmp_path / "dangling"}
     args = [a.format(**places) for a in args]
     out_dir = tmp_path / "out"
     extra = [] if any(a.startswith("out_dir=") for a in args) else [f"out_dir={out_dir}"]

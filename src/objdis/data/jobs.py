@@ -103,6 +103,8 @@ def check_out(out: str, key: str = "dataset.out") -> Path:
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise UserError(f"{key}: {path} is a file, not a dataset folder")
+    if path.is_symlink() and not path.exists():
+        raise UserError(f"{key}: {path} is a link to {path.readlink()}, which does not exist: create it or remove the link")
     return path
 
 
