@@ -1,0 +1,88 @@
+"""How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
+
+    python -m objdis.experiments.locator_accuracy [episodes] [gate on|off] [width]
+
+runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
+GT masks and no noise, and reports the distance from the aggregated estimate to the true object
+(body origin) in the agent frame over every step after the first sighting: the source until pickup,
+the destination after. Writes outputs/locator-accuracy/<time>/steps.csv and prints the summary.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+import pandas as pd
+
+from objdis.perception.gate import MaskGate
+from objdis.perception.geometry import belief_of, world_to_agent
+from objdis.perception.stage import LocationEstimates
+from objdis.task.dataset import load_tasks
+from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.policies import make_policy
+
+
+def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, float]]:
+    """(role, metres) for each target whose estimate exists this step."""
+    x, y, yaw = (float(v) for v in info["agent_pose"][:3])
+    pose = (x, y, math.radians(yaw))
+    belief = belief_of(obs["relative_agent_pose"])
+    out = []
+    roles = [("destination", env.locators[1])] if info["picked_up"] else [("source", env.locators[0])]
+    for role, loc in roles:
+        est = loc.estimate_agent(belief)
+        if est is None:
+            continue
+        true = world_to_agent(pose, info[f"{role}_position"][None])[0]
+        out.append((role, float(np.linalg.norm(est - true))))
+    return out
+
+
+def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks"):
+    tasks = load_tasks(dataset, "test")
+    idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
+    env = LocationEstimates(ObjDisEnv(EnvConfig(width=width, height=width)), gate=MaskGate(enabled=gate))
+    policy = make_policy("expert", seed)
+    rows = []
+    t0 = time.perf_counter()
+    try:
+        for n, i in enumerate(idx):
+            obs, info = env.reset(seed=seed + i, options={"task": tasks[i]})
+            policy.reset(env, obs, info)
+            step = 0
+            while True:
+                rows += [{"task": i, "step": step, "role": r, "distance_m": d} for r, d in distances(env, obs, info)]
+                obs, _, term, trunc, info = env.step(policy.act(obs, info))
+                step += 1
+                if term or trunc:
+                    break
+            if (n + 1) % 20 == 0:
+                print(f"{n + 1}/{len(idx)} episodes, {time.perf_counter() - t0:.0f} s", flush=True)
+    finally:
+        env.close()
+    return pd.DataFrame(rows)
+
+
+def main(argv: list[str]) -> None:
+    from pathlib import Path
+
+    from objdis.runs import atomic_write_text
+
+    episodes = int(argv[0]) if argv else 200
+    gate = (argv[1] != "off") if len(argv) > 1 else True
+    width = int(argv[2]) if len(argv) > 2 else 224
+    df = run(episodes, gate, width)
+    out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
+    atomic_write_text(out / "steps.csv", df.to_csv(index=False))
+    for role, g in df.groupby("role"):
+        d = g.distance_m
+        print(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
+              f"p90 {100 * d.quantile(0.9):.1f} cm (gate {'on' if gate else 'off'}, {width} px)")
+    print(f"wrote {out / 'steps.csv'}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

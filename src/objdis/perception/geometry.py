@@ -1,0 +1,63 @@
+"""Camera and frame geometry of the estimator: masked depth to 3D points, and the agent's frames.
+
+Frames (see `objdis.sim.robot`): the *agent frame* is x right, y up, z forward; the *start frame* of
+an episode (where the agent's belief of its own pose lives, `objdis.task.odometry.BeliefPose`) is x
+right, z forward at the start pose, y up, with yaw positive when turned left. The camera pose is
+camera-to-world in MuJoCo's OpenGL convention: looking along -z, y up, image rows going down.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def backproject(depth: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
+    """(N, 3) world points of the masked pixels of a planar depth image (metres along the optical
+    axis), at pixel centres (u + 0.5, v + 0.5): without the half pixel the points are off by ~0.4%
+    at 224 px and ~1.3% at 64 px."""
+    d = np.asarray(depth, dtype=np.float64).reshape(mask.shape)
+    v, u = np.nonzero(mask)
+    z = d[v, u]
+    fx, fy, cx, cy = intrinsics[0, 0], intrinsics[1, 1], intrinsics[0, 2], intrinsics[1, 2]
+    pc = np.stack([(u + 0.5 - cx) / fx * z, -(v + 0.5 - cy) / fy * z, -z], axis=1)  # OpenGL camera frame
+    return pc @ camera_pose[:3, :3].T + camera_pose[:3, 3]
+
+
+def world_to_agent(agent_xy_yaw: tuple[float, float, float], points: np.ndarray) -> np.ndarray:
+    """World points (N, 3) into the agent frame (right, up, forward) of a base at (x, y, yaw)."""
+    x, y, yaw = agent_xy_yaw
+    dx, dy = points[:, 0] - x, points[:, 1] - y
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.stack([dx * s - dy * c, points[:, 2], dx * c + dy * s], axis=1)
+
+
+def start_axes(yaw: float) -> tuple[np.ndarray, np.ndarray]:
+    """The agent's right and forward unit vectors in the start frame's (x, z) plane at belief yaw."""
+    s, c = math.sin(yaw), math.cos(yaw)
+    return np.array([c, s]), np.array([-s, c])
+
+
+def agent_to_start(belief: tuple[float, float, float], points: np.ndarray) -> np.ndarray:
+    """Agent-frame points (N, 3: right, up, forward) into the start frame (x, up, z) of a believed
+    pose (x, z, yaw)."""
+    bx, bz, yaw = belief
+    right, fwd = start_axes(yaw)
+    xz = np.array([bx, bz]) + points[:, :1] * right + points[:, 2:3] * fwd
+    return np.stack([xz[:, 0], points[:, 1], xz[:, 1]], axis=1)
+
+
+def start_to_agent(belief: tuple[float, float, float], point: np.ndarray) -> np.ndarray:
+    """A start-frame point (x, up, z) into the agent frame (right, up, forward) of a believed pose."""
+    bx, bz, yaw = belief
+    right, fwd = start_axes(yaw)
+    d = np.array([point[0] - bx, point[2] - bz])
+    return np.array([d @ right, point[1], d @ fwd])
+
+
+def belief_of(relative_agent_pose: np.ndarray) -> tuple[float, float, float]:
+    """(x, z, yaw rad) of the `relative_agent_pose` observation (x, y, z, Euler xyz deg; turning
+    left is a negative Euler y, the original's convention)."""
+    p = np.asarray(relative_agent_pose, dtype=np.float64)
+    return float(p[0]), float(p[2]), -math.radians(float(p[4]))

@@ -1,0 +1,86 @@
+"""m-VOLE's object location estimator: where the target is, kept while it is out of view.
+
+Each step the masked depth is back-projected to 3D points; their mean and count are that frame's
+observation. Observations are kept in the episode's start frame as the agent believes it (its
+odometry), aggregated as the original: the point-count-weighted mean of every point seen so far
+(`weighting="count"`), or with weights (i + 1) * n_i so later frames count more when the odometry
+drifts (`"recency"`, the original's choice under motion noise). The output is the original's
+per-axis |R^-1 (hand - estimate)| in the current (believed) agent frame, [4, 4, 4] before the object
+was first seen; `signed=True` gives (estimate - hand) per axis and a 0/1 validity flag instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from objdis.perception.geometry import agent_to_start, start_to_agent
+
+UNSEEN = 4.0  # the original's output before the object is first seen (m, per axis)
+WEIGHTINGS = ("count", "recency")
+
+
+@dataclass(frozen=True)
+class LocatorConfig:
+    weighting: str = "count"  # count (no noise, the original's default) | recency ((i + 1) * n_i, under noise)
+    signed: bool = False  # False: |hand - estimate| per axis (the original); True: signed + validity flag
+    min_points: int = 1  # a frame with fewer masked points is not an observation
+
+    def __post_init__(self):
+        if self.weighting not in WEIGHTINGS:
+            raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        if self.min_points < 1:
+            raise ValueError(f"min_points must be >= 1, got {self.min_points}")
+
+    @property
+    def size(self) -> int:
+        return 4 if self.signed else 3
+
+
+class ObjectLocator:
+    """One target's estimate over an episode: `reset()`, then `observe(...)` every step, `output(...)`."""
+
+    def __init__(self, cfg: LocatorConfig | None = None):
+        self.cfg = cfg or LocatorConfig()
+        self.reset()
+
+    def reset(self) -> None:
+        self.weighted_sum = np.zeros(3)  # sum of weight * frame mean, start frame
+        self.weight = 0.0
+        self.frames = 0  # frames of the episode so far (the i of the recency weight)
+
+    @property
+    def seen(self) -> bool:
+        return self.weight > 0.0
+
+    def observe(self, points_agent: np.ndarray, belief: tuple[float, float, float]) -> None:
+        """This step's masked points (N, 3) in the agent frame (right, up, forward), and the believed
+        pose (x, z, yaw) in the start frame. An empty observation keeps the estimate (occlusion)."""
+        i = self.frames
+        self.frames += 1
+        n = len(points_agent)
+        if n < self.cfg.min_points:
+            return
+        mean = agent_to_start(belief, points_agent).mean(axis=0)
+        w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)
+        self.weighted_sum += w * mean
+        self.weight += w
+
+    def estimate_start(self) -> np.ndarray | None:
+        """The aggregated estimate in the start frame (x, up, z), None before the first observation."""
+        return self.weighted_sum / self.weight if self.seen else None
+
+    def estimate_agent(self, belief: tuple[float, float, float]) -> np.ndarray | None:
+        """The estimate in the believed agent frame (right, up, forward)."""
+        e = self.estimate_start()
+        return None if e is None else start_to_agent(belief, e)
+
+    def output(self, hand_agent: np.ndarray, belief: tuple[float, float, float]) -> np.ndarray:
+        """The policy's input: per-axis |hand - estimate| (or signed + validity) in the believed agent frame."""
+        e = self.estimate_agent(belief)
+        if e is None:
+            out = np.zeros(4) if self.cfg.signed else np.full(3, UNSEEN)
+            return out.astype(np.float32)
+        d = e - np.asarray(hand_agent, dtype=np.float64)
+        return (np.append(d, 1.0) if self.cfg.signed else np.abs(d)).astype(np.float32)

@@ -1,0 +1,163 @@
+"""Layer 2: the object location estimator against analytic references (synthetic depth and masks)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from objdis.perception.gate import MaskGate
+from objdis.perception.geometry import agent_to_start, backproject, start_to_agent, world_to_agent
+from objdis.perception.locator import UNSEEN, LocatorConfig, ObjectLocator
+from objdis.sim.robot import camera_intrinsics
+
+
+def look_at(eye, target) -> np.ndarray:
+    """Camera-to-world (OpenGL: looks along -z, y up) at `eye` looking at `target`, world z up."""
+    eye, target = np.asarray(eye, float), np.asarray(target, float)
+    back = eye - target
+    back /= np.linalg.norm(back)
+    right = np.cross([0.0, 0.0, 1.0], back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    T = np.eye(4)
+    T[:3, :3] = np.stack([right, up, back], axis=1)
+    T[:3, 3] = eye
+    return T
+
+
+def render_plane_patch(T, K, size, point, half=0.05):
+    """Depth of a fronto-parallel square patch centred on `point` (planar depth), and its mask."""
+    pc = np.linalg.inv(T) @ np.append(point, 1.0)
+    z = -pc[2]
+    u = K[0, 0] * pc[0] / z + K[0, 2]
+    v = -K[1, 1] * pc[1] / z + K[1, 2]
+    r = K[0, 0] * half / z
+    vv, uu = np.mgrid[0:size, 0:size] + 0.5
+    mask = (np.abs(uu - u) <= r) & (np.abs(vv - v) <= r)
+    depth = np.full((size, size), 20.0)
+    depth[mask] = z
+    return depth, mask
+
+
+@pytest.mark.parametrize("size", [64, 224])
+def test_backprojection_at_pixel_centres_recovers_the_surface(size):
+    K = camera_intrinsics(size, size)
+    T = look_at((0.3, -0.2, 1.5), (1.5, 0.4, 0.9))
+    point = np.array([1.5, 0.4, 0.9])
+    depth, mask = render_plane_patch(T, K, size, point)
+    pts = backproject(depth, mask, K, T)
+    # every point lies on the patch plane (through `point`, facing the camera) ...
+    normal = T[:3, 2]
+    assert np.abs((pts - point) @ normal).max() < 1e-9
+    # ... and the patch's pixels average to its centre, within one pixel's footprint at that depth
+    footprint = np.linalg.norm(point - T[:3, 3]) / K[0, 0]
+    assert np.linalg.norm(pts.mean(axis=0) - point) < footprint
+
+
+def test_frames_round_trip_and_follow_the_agent():
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(5, 3))
+    belief = (0.4, -1.2, math.radians(135.0))
+    back = np.stack([start_to_agent(belief, p) for p in agent_to_start(belief, pts)])
+    assert np.allclose(back, pts)
+    # a world point seen from two poses: the agent-frame coordinates differ, the start-frame ones agree
+    world = np.array([[2.0, 1.0, 0.8]])
+    start = (0.0, 0.0, 0.0)
+    moved = (0.5, 0.3, math.radians(45.0))
+    a0 = world_to_agent(start, world)
+    a1 = world_to_agent(moved, world)
+    # the belief of the moved pose in the start frame (start faces +x: right = -y, forward = +x)
+    b1 = (-(moved[1] - start[1]), moved[0] - start[0], moved[2] - start[2])
+    assert np.allclose(agent_to_start((0.0, 0.0, 0.0), a0), agent_to_start(b1, a1))
+
+
+def test_a_known_point_is_recovered_and_followed_through_motion():
+    loc = ObjectLocator()
+    obj_agent = np.array([[0.3, 0.9, 1.2]])  # right, up, forward of the start pose
+    belief0 = (0.0, 0.0, 0.0)
+    assert np.allclose(loc.output(np.zeros(3), belief0), [UNSEEN] * 3)  # before first seen
+    loc.observe(obj_agent, belief0)
+    hand = np.array([0.0, 1.0, 0.3])
+    assert np.allclose(loc.output(hand, belief0), np.abs(obj_agent[0] - hand))
+    # turn left 90 deg and move 0.5 m: the object is now to the right and behind
+    belief1 = (-0.5, 0.0, math.radians(90.0))
+    # by hand: the agent stands at start-frame (x, z) = (-0.5, 0) facing -x, so its right is +z and
+    # the object at (0.3, 1.2) is 1.2 m to its right and 0.8 m behind
+    expected = np.array([1.2, 0.9, -0.8])
+    assert np.allclose(loc.estimate_agent(belief1), expected)
+    # out of view (occluded): the estimate stays
+    loc.observe(np.zeros((0, 3)), belief1)
+    assert np.allclose(loc.estimate_agent(belief1), expected)
+
+
+def test_aggregation_weights_points_and_recency():
+    belief = (0.0, 0.0, 0.0)
+    a, b = np.zeros((1, 3)), np.ones((3, 3))
+    count = ObjectLocator(LocatorConfig(weighting="count"))
+    count.observe(a, belief)
+    count.observe(b, belief)
+    assert np.allclose(count.estimate_agent(belief), 0.75)  # 3 of 4 points at 1
+    recency = ObjectLocator(LocatorConfig(weighting="recency"))
+    recency.observe(a, belief)  # weight 1 * 1
+    recency.observe(b, belief)  # weight 2 * 3
+    assert np.allclose(recency.estimate_agent(belief), 6.0 / 7.0)
+
+
+def test_reobservation_corrects_a_wrong_estimate():
+    loc = ObjectLocator()
+    belief = (0.0, 0.0, 0.0)
+    loc.observe(np.array([[1.0, 1.0, 1.0]]), belief)
+    loc.observe(np.full((99, 3), 2.0), belief)
+    assert np.allclose(loc.estimate_agent(belief), 1.99)
+
+
+def test_signed_output_has_a_validity_flag():
+    loc = ObjectLocator(LocatorConfig(signed=True))
+    belief = (0.0, 0.0, 0.0)
+    assert np.array_equal(loc.output(np.zeros(3), belief), np.zeros(4))
+    loc.observe(np.array([[-0.2, 0.5, 1.0]]), belief)
+    assert np.allclose(loc.output(np.zeros(3), belief), [-0.2, 0.5, 1.0, 1.0])
+
+
+def test_the_gt_mask_gate():
+    gate = MaskGate()
+    mask = np.zeros((224, 224), bool)
+    mask[:5, :4] = True  # 20 px
+    assert gate.keep(mask, (0, 0), (1.0, 1.0))
+    assert not gate.keep(mask, (0, 0), (1.2, 1.2))  # 1.7 m away
+    small = np.zeros((224, 224), bool)
+    small[:19, :1] = True
+    assert not gate.keep(small, (0, 0), (0.5, 0.0))
+    assert not gate.apply(small, (0, 0), (0.5, 0.0)).any()
+    low = np.zeros((64, 64), bool)
+    low[:2, :1] = True  # 2 px at 64 = ~24 px at 224
+    assert gate.keep(low, (0, 0), (0.5, 0.0))
+    assert MaskGate(enabled=False).keep(small, (0, 0), (9.0, 0.0))
+
+
+def test_in_the_env_the_estimate_matches_the_ground_truth_vector_and_survives_turning_away():
+    """No noise, GT masks: the estimator's output tracks the privileged ArmPointNav vector (surface
+    points sit a few cm in front of the object's centre), and keeps doing so once the source is out of view."""
+    from objdis.perception.gate import MaskGate
+    from objdis.perception.stage import LocationEstimates
+    from objdis.sim import robot as rb
+    from objdis.task.env import EnvConfig, ObjDisEnv
+
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)), gate=MaskGate(enabled=False))
+    try:
+        for seed in range(40):
+            obs, info = env.reset(seed=seed)
+            if info["source_pixels"] >= 30:
+                break
+        else:
+            pytest.fail("no tiny task with the source in view at the start")
+        assert np.abs(obs["source_location"] - obs["arm_pointnav"]).max() < 0.08
+        assert np.array_equal(obs["object_location"], obs["source_location"])
+        for _ in range(4):  # turn away: 180 deg
+            obs, *_ , info = env.step(rb.ACTION_INDEX["RotateLeft"])
+        assert info["source_pixels"] == 0
+        assert np.abs(obs["source_location"] - obs["arm_pointnav"]).max() < 0.08
+    finally:
+        env.close()
