@@ -161,3 +161,24 @@ def test_in_the_env_the_estimate_matches_the_ground_truth_vector_and_survives_tu
         assert np.abs(obs["source_location"] - obs["arm_pointnav"]).max() < 0.08
     finally:
         env.close()
+
+
+def test_corrupted_masks_reach_the_policy_and_the_estimator_alike():
+    from objdis.perception.corruption import MaskCorruption
+    from objdis.perception.gate import MaskGate
+    from objdis.perception.locator import UNSEEN
+    from objdis.perception.stage import LocationEstimates
+    from objdis.task.env import EnvConfig, ObjDisEnv
+
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=64, height=64)), gate=MaskGate(enabled=False),
+                            corruption=MaskCorruption("missing", 0.0), write_masks=True)
+    try:
+        for seed in range(40):
+            obs, info = env.reset(seed=seed)
+            if info["source_pixels"] > 0:
+                break
+        assert info["source_pixels"] > 0
+        assert not obs["source_mask"].any()  # recall 0: the policy sees no mask ...
+        assert np.allclose(obs["source_location"], UNSEEN)  # ... and the estimator saw nothing
+    finally:
+        env.close()

@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from objdis.perception.corruption import MaskCorruption
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import backproject, belief_of, world_to_agent
 from objdis.perception.locator import LocatorConfig, ObjectLocator
@@ -28,27 +29,40 @@ REQUIRED_OBS = ("depth", "source_mask", "destination_mask", "relative_agent_pose
 OUTPUT_RANGE_M = 50.0
 
 
-def gt_masks(gate: MaskGate) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
-    """The env's instance masks of source and destination through `gate` (the GT-mask input)."""
+def gt_masks(gate: MaskGate, corruption: MaskCorruption | None = None, env: gym.Env | None = None,
+             rng: np.random.Generator | None = None) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
+    """The env's instance masks of source and destination through `gate` (the GT-mask input), then
+    `corruption` (which needs the env's `segmentation` observation and its object ids)."""
+    rng = rng if rng is not None else np.random.default_rng(0)
 
     def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         agent = info["agent_pose"][:2]
-        src = gate.apply(obs["source_mask"].astype(bool), agent, info["source_position"][:2])
-        dst = gate.apply(obs["destination_mask"].astype(bool), agent, info["destination_position"][:2])
-        return src, dst
+        out = []
+        for role in ("source", "destination"):
+            m = gate.apply(obs[f"{role}_mask"].astype(bool), agent, info[f"{role}_position"][:2])
+            if corruption is not None and corruption.kind != "none":
+                target = env.unwrapped.world.object_index[info[role]] + 1  # its segmentation value
+                m = corruption.apply(m, obs["segmentation"], target, rng)
+            out.append(m)
+        return out[0], out[1]
 
     return masks
 
 
 class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
-                 mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None):
+                 mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
+                 corruption: MaskCorruption | None = None, write_masks: bool = False, seed: int = 0):
+        """`write_masks`: the masks the estimator used (gated, corrupted) replace the observations'
+        `source_mask` / `destination_mask`, so the policy sees what the estimator sees."""
         super().__init__(env)
-        missing = [k for k in REQUIRED_OBS if k not in env.observation_space.spaces]
+        need = REQUIRED_OBS + (("segmentation",) if corruption is not None and corruption.kind == "confusion" else ())
+        missing = [k for k in need if k not in env.observation_space.spaces]
         if missing:
             raise ValueError(f"LocationEstimates needs the env's sensors {missing} (add them to env.sensors)")
         self.config = config or LocatorConfig()
-        self.masks = mask_source or gt_masks(gate or MaskGate())
+        self.write_masks = write_masks
+        self.masks = mask_source or gt_masks(gate or MaskGate(), corruption, env, np.random.default_rng(seed))
         self.locators = (ObjectLocator(self.config), ObjectLocator(self.config))
         n = self.config.size
         low = -OUTPUT_RANGE_M if self.config.signed else 0.0
@@ -74,12 +88,15 @@ class LocationEstimates(gym.Wrapper):
         K = self.env.unwrapped.intrinsics
         hand = obs["hand_position"].astype(np.float64)
         outs = []
-        for loc, mask in zip(self.locators, self.masks(obs, info), strict=True):
+        masks = self.masks(obs, info)
+        for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
             # the camera's pose relative to the body is known exactly; only the body's pose is believed
             loc.observe(world_to_agent(true_pose, pts), belief)
             outs.append(np.clip(loc.output(hand, belief), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
         out = dict(obs)
+        if self.write_masks:
+            out["source_mask"], out["destination_mask"] = (m.astype(np.uint8) for m in masks)
         out["source_location"], out["destination_location"] = outs
         out["object_location"] = outs[1] if int(obs["pickup"][0]) else outs[0]
         return out
