@@ -26,6 +26,7 @@ demo:
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip
   render: 224           # px of the robot's camera during the demo (env.width/height are set to it)
+  estimate: true        # draw m-VOLE's location estimate of the current target (yellow cross; GT masks, gated)
 
 eval:
   policy: random        # random | expert (trained models: later issues)

@@ -20,6 +20,10 @@ def run_demo(overrides: list[str]) -> None:
     cfg.env.width = cfg.env.height = ds.render
     cfg.env.sensors = list(dict.fromkeys(list(cfg.env.sensors) + ["rgb", "depth", "segmentation"]))
     env = make_env(cfg)
+    if ds.estimate:  # m-VOLE's location estimate drawn in the pictures (GT masks through the original's gate)
+        from objdis.perception.stage import LocationEstimates
+
+        env = LocationEstimates(env)
     try:
         task = demo_task(env, int(cfg.seed), cfg.scene, cfg.source, cfg.destination)
         with run_folder(cfg, "demo") as run:

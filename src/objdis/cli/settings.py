@@ -73,6 +73,7 @@ class DemoSettings:
     strip_frames: int = 6
     view_height: int = 224  # px of each panel (the top-down view renders at this size)
     render: int = 224  # px of the robot's camera in the demo (env.width/height are set to it)
+    estimate: bool = True  # draw m-VOLE's location estimate of the current target (GT masks, gated)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))

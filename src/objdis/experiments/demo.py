@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
 from objdis.media import write_png, write_video
@@ -34,7 +35,7 @@ def record_episode(env, policy, task: Task, seed: int, view_height: int, max_ste
 
     def draw(caption: str) -> None:
         ep.views.append(composite(base.world, base.renderer, base.last_frames, task.source, task.destination,
-                                  view_height, f"{title}  |  {caption}"))
+                                  view_height, f"{title}  |  {caption}", estimate_in_world(env, obs)))
 
     draw("step 0")
     for t in range(max_steps):
@@ -48,6 +49,23 @@ def record_episode(env, policy, task: Task, seed: int, view_height: int, max_ste
             break
     ep.info = info
     return ep
+
+
+def estimate_in_world(env, obs: dict) -> np.ndarray | None:
+    """Where m-VOLE's estimator (a LocationEstimates wrapper around the env, if any) puts the current
+    target, placed in the world from the agent's true pose: the picture shows its error as the agent
+    would act on it. None without the wrapper or before the target was seen."""
+    from objdis.perception.geometry import belief_of
+    from objdis.perception.stage import LocationEstimates
+
+    stage = env
+    while isinstance(stage, gym.Wrapper) and not isinstance(stage, LocationEstimates):
+        stage = stage.env
+    if not isinstance(stage, LocationEstimates):
+        return None
+    loc = stage.locators[1] if int(obs["pickup"][0]) else stage.locators[0]
+    est = loc.estimate_agent(belief_of(obs["relative_agent_pose"]))
+    return None if est is None else rb.agent_to_world(env.unwrapped.world.state, est)
 
 
 def strip(views: list[np.ndarray], frames: int) -> np.ndarray:

@@ -29,7 +29,33 @@ def project(world: World, camera_id: int, width: int, height: int, points: np.nd
     return np.stack([width / 2 + f * pc[:, 0] / depth, height / 2 - f * pc[:, 1] / depth], axis=1)
 
 
-def topdown_view(world: World, renderer: Renderer, size: int, source: str | None, destination: str | None) -> np.ndarray:
+ESTIMATE_RGB = (255, 230, 0)
+
+
+def draw_cross(img: np.ndarray, px, size: int, colour=ESTIMATE_RGB) -> None:
+    x, y = int(round(px[0])), int(round(px[1]))
+    for dx, dy in ((1, 1), (1, -1)):
+        cv2.line(img, (x - dx * size, y - dy * size), (x + dx * size, y + dy * size), (0, 0, 0), 4, cv2.LINE_AA)
+        cv2.line(img, (x - dx * size, y - dy * size), (x + dx * size, y + dy * size), colour, 2, cv2.LINE_AA)
+
+
+def mark_in_camera(img: np.ndarray, world: World, point: np.ndarray) -> np.ndarray:
+    """The head camera's picture with a cross where `point` (world) projects, if it is in front."""
+    out = np.ascontiguousarray(img.copy())
+    T = world.camera_pose()
+    pc = T[:3, :3].T @ (np.asarray(point, float) - T[:3, 3])  # OpenGL camera frame: looks along -z
+    if pc[2] >= -1e-3:
+        return out
+    h, w = out.shape[:2]
+    f = 0.5 * h / math.tan(math.radians(world.model.cam_fovy[world.camera_id]) / 2)
+    u, v = w / 2 + f * pc[0] / -pc[2], h / 2 - f * pc[1] / -pc[2]
+    if 0 <= u < w and 0 <= v < h:
+        draw_cross(out, (u, v), max(4, h // 28))
+    return out
+
+
+def topdown_view(world: World, renderer: Renderer, size: int, source: str | None, destination: str | None,
+                 estimate: np.ndarray | None = None) -> np.ndarray:
     """RGB image (size, size, 3) from the scene's `topdown` camera with the robot, hand and targets marked."""
     cam = world.model.camera("topdown").id
     img = np.ascontiguousarray(renderer.render_view(world.data, cam, size, size))  # RGB: colours are RGB
@@ -52,6 +78,8 @@ def topdown_view(world: World, renderer: Renderer, size: int, source: str | None
         if n is not None:
             cv2.circle(img, tuple(px[k]), 2 * r, colour, 2, cv2.LINE_AA)
             k += 1
+    if estimate is not None:
+        draw_cross(img, project(world, cam, size, size, np.asarray(estimate, float)[None])[0], r + 2)
     return img
 
 
@@ -125,7 +153,7 @@ def titled(img: np.ndarray, title: str, bar: int) -> np.ndarray:
 
 
 def composite(world: World, renderer: Renderer, frames: dict[str, np.ndarray], source: str, destination: str,
-              height: int = 320, caption: str = "") -> np.ndarray:
+              height: int = 320, caption: str = "", estimate: np.ndarray | None = None) -> np.ndarray:
     """One picture of a step: a caption bar, then egocentric RGB (and depth, segmentation when
     present) beside the top-down map, each under its title, then a legend bar."""
     bar = max(16, height // 10)
@@ -133,17 +161,20 @@ def composite(world: World, renderer: Renderer, frames: dict[str, np.ndarray], s
     dst_id = world.object_index[destination] + 1 if destination in world.object_index else None
     panels = []
     if "rgb" in frames:
-        panels.append(titled(fit(frames["rgb"], height), "egocentric RGB", bar))
+        rgb = frames["rgb"] if estimate is None else mark_in_camera(frames["rgb"], world, estimate)
+        panels.append(titled(fit(rgb, height), "egocentric RGB", bar))
     if "depth" in frames:
         panels.append(titled(fit(colorize_depth(frames["depth"]), height), "depth (near red, far blue)", bar))
     if "segmentation" in frames:
         seg = colorize_segmentation(frames["segmentation"], src_id, dst_id)
         panels.append(titled(fit(seg, height), "segmentation", bar))
-    panels.append(titled(fit(topdown_view(world, renderer, height, source, destination), height), "top-down map", bar))
+    mapview = topdown_view(world, renderer, height, source, destination, estimate)
+    panels.append(titled(fit(mapview, height), "top-down map", bar))
     body = np.concatenate(panels, axis=1)
     width = body.shape[1]
     top = text_bar(width, caption or f"{source} -> {destination}", bar)
     legend = text_bar(width, "", bar, items=[(SOURCE_RGB, f"source ({source})"),
                                             (DESTINATION_RGB, f"destination ({destination})"),
-                                            (ROBOT_RGB, "robot + heading"), (HAND_RGB, "hand"), (ARM_RGB, "arm (seg.)")])
+                                            (ROBOT_RGB, "robot + heading"), (HAND_RGB, "hand"), (ARM_RGB, "arm (seg.)")]
+                      + ([(ESTIMATE_RGB, "estimate")] if estimate is not None else []))
     return np.concatenate([top, body, legend], axis=0)
