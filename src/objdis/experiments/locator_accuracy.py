@@ -1,6 +1,6 @@
 """How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
 
-    python -m objdis.experiments.locator_accuracy [episodes] [gate on|off] [width]
+    python -m objdis.experiments.locator_accuracy [episodes] [gate on|off] [width] [count|recency]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks and no noise, and reports the distance from the aggregated estimate to the true object
@@ -19,6 +19,7 @@ import pandas as pd
 
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import belief_of, world_to_agent
+from objdis.perception.locator import LocatorConfig
 from objdis.perception.stage import LocationEstimates
 from objdis.task.dataset import load_tasks
 from objdis.task.env import EnvConfig, ObjDisEnv
@@ -41,10 +42,12 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
     return out
 
 
-def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks"):
+def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
+        weighting: str = "count"):
     tasks = load_tasks(dataset, "test")
     idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
-    env = LocationEstimates(ObjDisEnv(EnvConfig(width=width, height=width)), gate=MaskGate(enabled=gate))
+    env = LocationEstimates(ObjDisEnv(EnvConfig(width=width, height=width)), LocatorConfig(weighting=weighting),
+                            gate=MaskGate(enabled=gate))
     policy = make_policy("expert", seed)
     rows = []
     t0 = time.perf_counter()
@@ -52,9 +55,13 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         for n, i in enumerate(idx):
             obs, info = env.reset(seed=seed + i, options={"task": tasks[i]})
             policy.reset(env, obs, info)
+            start = {r: info[f"{r}_position"].copy() for r in ("source", "destination")}
             step = 0
             while True:
-                rows += [{"task": i, "step": step, "role": r, "distance_m": d} for r, d in distances(env, obs, info)]
+                # moved_m: how far the target is from where the episode began (pushed, or carried)
+                rows += [{"task": i, "step": step, "role": r, "distance_m": d,
+                          "moved_m": float(np.linalg.norm(info[f"{r}_position"] - start[r]))}
+                         for r, d in distances(env, obs, info)]
                 obs, _, term, trunc, info = env.step(policy.act(obs, info))
                 step += 1
                 if term or trunc:
@@ -74,13 +81,14 @@ def main(argv: list[str]) -> None:
     episodes = int(argv[0]) if argv else 200
     gate = (argv[1] != "off") if len(argv) > 1 else True
     width = int(argv[2]) if len(argv) > 2 else 224
-    df = run(episodes, gate, width)
+    weighting = argv[3] if len(argv) > 3 else "count"
+    df = run(episodes, gate, width, weighting=weighting)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
     for role, g in df.groupby("role"):
         d = g.distance_m
         print(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
-              f"p90 {100 * d.quantile(0.9):.1f} cm (gate {'on' if gate else 'off'}, {width} px)")
+              f"p90 {100 * d.quantile(0.9):.1f} cm (gate {'on' if gate else 'off'}, {width} px, {weighting})")
     print(f"wrote {out / 'steps.csv'}")
 
 
