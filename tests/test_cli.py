@@ -256,3 +256,9 @@ def test_run_folders_get_latest_and_failed_ones_are_removed(tmp_path):
     assert not empty.exists() and not (tmp_path / "other").exists()
     assert second != first and sorted(p.name for p in (tmp_path / "cmd").iterdir()) == sorted(
         [first.name, second.name, "latest"])
+
+
+def test_bench_perception_runs_on_the_tiny_profile(tmp_path):
+    r = objdis("bench", "perception", "profile=tiny", "bench.steps=20", f"out_dir={tmp_path}")
+    assert r.returncode == 0, r.stderr
+    assert "estimator_ms" in r.stdout and (tmp_path / "bench-perception" / "latest" / "bench_perception.csv").is_file()

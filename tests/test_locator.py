@@ -182,3 +182,12 @@ def test_corrupted_masks_reach_the_policy_and_the_estimator_alike():
         assert np.allclose(obs["source_location"], UNSEEN)  # ... and the estimator saw nothing
     finally:
         env.close()
+
+
+def test_bench_perception_times_the_estimator_beside_the_env_step():
+    from objdis.perception.bench import measure_estimator
+    from objdis.task.env import EnvConfig
+
+    row = measure_estimator(EnvConfig(kitchen_size="tiny", width=32, height=32), steps=10)
+    assert row["steps"] == 10 and row["env_step_ms"] > 0 and row["estimator_ms"] > 0
+    assert row["estimator_share_of_env_step"] == row["estimator_ms"] / row["env_step_ms"]

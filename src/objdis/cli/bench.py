@@ -195,3 +195,18 @@ def run_bench_env(overrides: list[str]) -> None:
         typer.echo(f"  {r.width}x{r.width} reset, revisited kitchen: {r.reset_revisited_s:.3f} s <= {GOAL_RESET_S:.2f} s "
                    f"{_verdict(r.reset_revisited_s <= GOAL_RESET_S)}")
     typer.echo(f"wrote {run / 'bench_env.csv'}, {run / 'bench_resets.csv'}")
+
+
+def run_bench_perception(overrides: list[str]) -> None:
+    from objdis.perception.bench import bench_perception
+    from objdis.task.make import env_config
+
+    cfg = load_config(overrides)
+    widths, steps, _, _ = _check(cfg.bench)
+    run = make_run_dir(cfg, "bench-perception")
+    df = pd.DataFrame(bench_perception(env_config(cfg), widths, max(steps, 20), int(cfg.seed)))
+    atomic_write_text(run / "bench_perception.csv", df.to_csv(index=False))
+    typer.echo(df.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    typer.echo("estimator_ms: both targets' masked depth back-projected and aggregated (GT masks through the gate);"
+               " env_step_ms: the env step it follows, same steps (medians). The segmenter: not built yet.")
+    typer.echo(f"wrote {run / 'bench_perception.csv'}")

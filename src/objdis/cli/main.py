@@ -71,6 +71,18 @@ def bench_env(overrides: list[str] = OVERRIDES):
     run_bench_env(overrides or [])
 
 
+@bench_app.command("perception")
+def bench_perception(overrides: list[str] = OVERRIDES):
+    """The location estimator's ms per frame as a share of the env step, timed in the same run
+    (bench.resolutions, bench.steps); the segmenter joins with the perception issue."""
+    from objdis.cli.bench import run_bench_perception
+    from objdis.cli.settings import bench_settings
+    from objdis.config import load_config
+
+    bench_settings(load_config(overrides or []))  # every key checked before the run folder exists
+    run_bench_perception(overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

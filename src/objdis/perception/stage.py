@@ -74,13 +74,14 @@ class LocationEstimates(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         for loc in self.locators:
             loc.reset()
-        return self._add(obs, info), info
+        return self.add_estimates(obs, info), info
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
-        return self._add(obs, info), r, term, trunc, info
+        return self.add_estimates(obs, info), r, term, trunc, info
 
-    def _add(self, obs: dict, info: dict) -> dict:
+    def add_estimates(self, obs: dict, info: dict) -> dict:
+        """The observations of a step with the estimates added (updates the locators: call once a step)."""
         belief = belief_of(obs["relative_agent_pose"])
         x, y, yaw_deg = (float(v) for v in info["agent_pose"][:3])
         true_pose = (x, y, math.radians(yaw_deg))
