@@ -1,0 +1,68 @@
+"""The conditional segmentation network (the original's): given the scene (the gripper-free frame)
+and a query image of the object, a 2-class mask of the query's object in the scene.
+
+Two separate ResNet18 trunks (scene, query). The query's spatial layer4 map is concatenated with the
+scene's (1024 channels) -> 1x1 conv to 64 -> LeakyReLU -> Dropout(0.5); then five up-convolutions,
+each a 3x3 conv to out x 4 channels, PixelShuffle(2) and LeakyReLU, with the scene trunk's maps added
+as skips (their channel counts match): 64 -> 256 (+ layer3), 256 -> 128 (+ layer2), 128 -> 64
+(+ layer1), 64 -> 64 (+ conv1), 64 -> 2 (no activation): logits at the input size, mask = argmax,
+trained with per-pixel 2-class cross entropy. When the scene is not the query's size (e.g. 128 px
+scenes, 224 px queries) the query map is average-pooled to the scene's layer4 size.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from objdis.perception.resnet import ResNet18
+
+SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
+UP_CHANNELS = (256, 128, 64, 64, 2)
+
+
+class UpConv(nn.Module):
+    def __init__(self, cin: int, cout: int, activate: bool = True):
+        super().__init__()
+        self.conv = nn.Conv2d(cin, cout * 4, 3, 1, 1)
+        self.shuffle = nn.PixelShuffle(2)
+        self.activate = activate
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.shuffle(self.conv(x))
+        return F.leaky_relu(y) if self.activate else y
+
+
+class ConditionalSegmenter(nn.Module):
+    def __init__(self, dropout: float = 0.5):
+        super().__init__()
+        self.scene = ResNet18()
+        self.query = ResNet18()
+        self.fuse = nn.Sequential(nn.Conv2d(1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
+        cins = (64,) + UP_CHANNELS[:-1]
+        self.up = nn.ModuleList(UpConv(ci, co, activate=co != 2) for ci, co in zip(cins, UP_CHANNELS, strict=True))
+
+    def query_map(self, query: torch.Tensor) -> torch.Tensor:
+        """(B, 512, h, w): the query trunk's layer4 (compute once per episode, reuse every step)."""
+        return self.query.features(query)["layer4"]
+
+    def forward(self, scene: torch.Tensor, query: torch.Tensor | None = None,
+                query_map: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, 2, H, W) logits for ImageNet-normalised scenes (B, 3, H, W), H and W multiples of 32,
+        and queries (B, 3, h, w), or their precomputed `query_map`."""
+        f = self.scene.features(scene)
+        q = self.query_map(query) if query_map is None else query_map
+        if q.shape[-2:] != f["layer4"].shape[-2:]:
+            q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
+        x = self.fuse(torch.cat([f["layer4"], q], dim=1))
+        for up, skip in zip(self.up, SKIPS, strict=True):
+            x = up(x)
+            if skip is not None:
+                x = x + f[skip]
+        return x
+
+
+def mask_of(logits: torch.Tensor) -> torch.Tensor:
+    """(B, H, W) bool: where the object class wins."""
+    return logits.argmax(dim=1) == 1
