@@ -249,42 +249,25 @@ def self_collision(state: RobotState) -> bool:
     return hand_hits_own_body(state) or arm_hits_head(state)
 
 
-def refusal_reason(state: RobotState, action: int) -> str:
-    """Why apply_action refused `action` from `state` ("" if it did not)."""
-    name = ACTIONS[action]
-    if apply_action(state, action) is not None:
-        return ""
-    if name.startswith("MoveArmHeight"):
-        h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), LATTICE_DECIMALS)
-        if not (0.0 <= h <= 1.0):
-            return "height_limit"
-        return "self_collision"
-    axis = "XYZ".index(name[len("MoveArm")])
-    hand = list(state.hand)
-    hand[axis] = round(hand[axis] + (WRIST_STEP_M if name.endswith("P") else -WRIST_STEP_M), LATTICE_DECIMALS)
-    return "out_of_reach" if arm_ik(tuple(hand)) is None else "self_collision"
-
-
-def apply_action(state: RobotState, action: int) -> RobotState | None:
-    """The state an action aims for, or None if it is refused before any collision check
-    (arm height outside [0, 1], hand out of reach or joint limits, the arm into the robot's own body
-    or head: `refusal_reason` says which).
-    Base motions are always proposed; the world checks them for collisions.
-    """
+def propose(state: RobotState, action: int) -> tuple[RobotState | None, str]:
+    """The state an action aims for and "", or None and why it is refused before any collision check:
+    "height_limit" (arm height outside [0, 1]), "out_of_reach" (hand out of reach or joint limits),
+    "self_collision" (the arm into the robot's own body or head). Base motions are always proposed;
+    the world checks them for collisions."""
     name = ACTIONS[action]
     if name == "MoveAhead":
         return replace(
             state,
             x=state.x + MOVE_AHEAD_M * math.cos(state.yaw),
             y=state.y + MOVE_AHEAD_M * math.sin(state.yaw),
-        )
+        ), ""
     if name in ("RotateRight", "RotateLeft"):
         sign = -1.0 if name == "RotateRight" else 1.0  # right = clockwise seen from above
-        return replace(state, yaw=wrap_yaw(state.yaw + sign * math.radians(ROTATE_DEG)))
+        return replace(state, yaw=wrap_yaw(state.yaw + sign * math.radians(ROTATE_DEG))), ""
     if name.startswith("MoveArmHeight"):
         h = round(state.height + (HEIGHT_STEP if name.endswith("P") else -HEIGHT_STEP), LATTICE_DECIMALS)
         if not (0.0 <= h <= 1.0):
-            return None
+            return None, "height_limit"
         new = replace(state, height=h)
     else:
         axis = "XYZ".index(name[len("MoveArm")])
@@ -293,18 +276,23 @@ def apply_action(state: RobotState, action: int) -> RobotState | None:
         hand[axis] = round(hand[axis] + delta, LATTICE_DECIMALS)
         new = replace(state, hand=(hand[0], hand[1], hand[2]))
         if arm_ik(new.hand) is None:
-            return None
+            return None, "out_of_reach"
     if self_collision(new):
-        return None
-    return new
+        return None, "self_collision"
+    return new, ""
 
 
-def joint_positions(state: RobotState) -> dict[str, float]:
-    """Joint values (MuJoCo qpos) for a state. The hand target must be reachable (see `reachable`):
-    an unreachable one raises ValueError (callers that probe configurations check first)."""
+def apply_action(state: RobotState, action: int) -> RobotState | None:
+    """The state an action aims for, or None if it is refused before any collision check
+    (`propose` says why)."""
+    return propose(state, action)[0]
+
+
+def joint_values(state: RobotState) -> dict[str, float] | None:
+    """Joint values (MuJoCo qpos) for a state, None when the hand target is unreachable (one IK)."""
     ik = arm_ik(state.hand)
     if ik is None:
-        raise ValueError(f"hand target {state.hand} is out of reach")
+        return None
     yaw_j, pitch, elbow, wrist = ik
     return {
         "base_x": state.x,
@@ -317,6 +305,15 @@ def joint_positions(state: RobotState) -> dict[str, float]:
         "elbow": elbow,
         "wrist_pitch": wrist,
     }
+
+
+def joint_positions(state: RobotState) -> dict[str, float]:
+    """Joint values (MuJoCo qpos) for a state. The hand target must be reachable (see `reachable`):
+    an unreachable one raises ValueError (callers that probe configurations use `joint_values`)."""
+    jp = joint_values(state)
+    if jp is None:
+        raise ValueError(f"hand target {state.hand} is out of reach")
+    return jp
 
 
 def camera_intrinsics(width: int, height: int, fovy_deg: float = CAMERA_FOVY_DEG) -> np.ndarray:

@@ -142,10 +142,8 @@ class World:
     # ------------------------------------------------------------------ robot configuration
     def _robot_q(self, state: rb.RobotState) -> np.ndarray | None:
         """Joint values of a configuration, None when the arm cannot reach its hand target."""
-        if not rb.reachable(state):
-            return None
-        jp = rb.joint_positions(state)
-        return np.array([jp[j] for j in rb.ROBOT_JOINTS])
+        jp = rb.joint_values(state)
+        return None if jp is None else np.array([jp[j] for j in rb.ROBOT_JOINTS])
 
     def _write_robot(self, q: np.ndarray, qvel: np.ndarray | None = None) -> None:
         d = self.data
@@ -238,9 +236,9 @@ class World:
     def step_action(self, action: int) -> ActionResult:
         """Carry out one of the 11 actions; on failure the robot is left where it started."""
         old = self.state
-        new = rb.apply_action(old, action)
+        new, refused = rb.propose(old, action)
         if new is None:
-            return ActionResult(False, rb.refusal_reason(old, action))
+            return ActionResult(False, refused)
         q0, q1 = self._robot_q(old), self._robot_q(new)
         if q0 is None or q1 is None:  # cannot happen: every state the world sets is reachable
             return ActionResult(False, "out_of_reach")
@@ -308,8 +306,8 @@ class World:
                      height=min(1.0, max(0.0, height)))
         hand = rb.snap_hand(rb.world_to_agent(st.x, st.y, st.yaw, self.data.site_xpos[self.hand_site])
                             - rb.arm_root_in_agent(st))
-        for cand in (replace(st, hand=hand), replace(st, hand=old.hand), old):  # the first is reachable
-            if rb.reachable(cand):  # in practice; the others keep the guarantee
+        for cand in (replace(st, hand=hand), replace(st, hand=old.hand)):  # the first is reachable in
+            if rb.reachable(cand):  # practice; the second and `old` keep the guarantee
                 return cand
         return old
 
