@@ -71,7 +71,6 @@ class Expert:
     # ------------------------------------------------------------------ episode
     def reset(self, view: ExpertView) -> None:
         self.view = view
-        self.world, self.task = view.world, view.task
         self.planner = BasePlanner(view.layout, self.cfg)
         self.half_h = {o.name: instance(o.category, o.instance_index).half_extents[2] for o in view.layout.objects}
         self.blocked: set = set()
@@ -85,7 +84,7 @@ class Expert:
     def resync(self, view: ExpertView | None = None) -> None:
         """Someone else acted (DAgger): forget the plan and pick the phase from the state."""
         if view is not None:
-            self.view, self.world, self.task = view, view.world, view.task
+            self.view = view
         self.plan = []
         self.blocked.clear()
         self.lifts = 0
@@ -93,8 +92,8 @@ class Expert:
 
     def act(self, view: ExpertView | None = None) -> int:
         """The expert's action for the current state (always one of the 11)."""
-        if view is not None and view is not self.view:
-            self.view, self.world, self.task = view, view.world, view.task
+        if view is not None:
+            self.view = view
         for _ in range(12):  # phases may hand over to the next one within a step
             a = self.phases[self.phase]()
             if a is not None:
@@ -102,6 +101,14 @@ class Expert:
         return A["RotateLeft"]  # nothing applies: turn to change what is reachable
 
     # ------------------------------------------------------------------ reading the state
+    @property
+    def world(self):
+        return self.view.world
+
+    @property
+    def task(self):
+        return self.view.task
+
     def _held(self) -> bool:
         return self.world.held_name == self.task.source
 
