@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from objdis.perception.gate import MaskGate
-from objdis.perception.geometry import agent_to_start, backproject, start_to_agent, world_to_agent
+from objdis.perception.geometry import agent_to_start, backproject, start_to_agent
 from objdis.perception.locator import UNSEEN, LocatorConfig, ObjectLocator
-from objdis.sim.robot import camera_intrinsics
+from objdis.sim.robot import camera_intrinsics, world_to_agent
 
 
 def look_at(eye, target) -> np.ndarray:
@@ -66,8 +66,8 @@ def test_frames_round_trip_and_follow_the_agent():
     world = np.array([[2.0, 1.0, 0.8]])
     start = (0.0, 0.0, 0.0)
     moved = (0.5, 0.3, math.radians(45.0))
-    a0 = world_to_agent(start, world)
-    a1 = world_to_agent(moved, world)
+    a0 = world_to_agent(*start, world)
+    a1 = world_to_agent(*moved, world)
     # the belief of the moved pose in the start frame (start faces +x: right = -y, forward = +x)
     b1 = (-(moved[1] - start[1]), moved[0] - start[0], moved[2] - start[2])
     assert np.allclose(agent_to_start((0.0, 0.0, 0.0), a0), agent_to_start(b1, a1))

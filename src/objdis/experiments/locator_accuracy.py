@@ -18,9 +18,10 @@ import numpy as np
 import pandas as pd
 
 from objdis.perception.gate import MaskGate
-from objdis.perception.geometry import belief_of, world_to_agent
+from objdis.perception.geometry import belief_of
 from objdis.perception.locator import LocatorConfig
 from objdis.perception.stage import LocationEstimates
+from objdis.sim.robot import world_to_agent
 from objdis.task.dataset import load_tasks
 from objdis.task.env import EnvConfig, ObjDisEnv
 from objdis.task.policies import make_policy
@@ -37,7 +38,7 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
         est = loc.estimate_agent(belief)
         if est is None:
             continue
-        true = world_to_agent(pose, info[f"{role}_position"][None])[0]
+        true = world_to_agent(*pose, info[f"{role}_position"])
         out.append((role, float(np.linalg.norm(est - true))))
     return out
 

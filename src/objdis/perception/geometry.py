@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from objdis.task.odometry import heading_axes
+
 
 def backproject(depth: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
     """(N, 3) world points of the masked pixels of a planar depth image (metres along the optical
@@ -25,18 +27,11 @@ def backproject(depth: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, cam
     return pc @ camera_pose[:3, :3].T + camera_pose[:3, 3]
 
 
-def world_to_agent(agent_xy_yaw: tuple[float, float, float], points: np.ndarray) -> np.ndarray:
-    """World points (N, 3) into the agent frame (right, up, forward) of a base at (x, y, yaw)."""
-    x, y, yaw = agent_xy_yaw
-    dx, dy = points[:, 0] - x, points[:, 1] - y
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.stack([dx * s - dy * c, points[:, 2], dx * c + dy * s], axis=1)
-
-
 def start_axes(yaw: float) -> tuple[np.ndarray, np.ndarray]:
-    """The agent's right and forward unit vectors in the start frame's (x, z) plane at belief yaw."""
-    s, c = math.sin(yaw), math.cos(yaw)
-    return np.array([c, s]), np.array([-s, c])
+    """The agent's right and forward unit vectors in the start frame's (x, z) plane at belief yaw
+    (the odometry's own definition, `objdis.task.odometry.heading_axes`)."""
+    right, fwd = heading_axes(yaw)
+    return np.array(right), np.array(fwd)
 
 
 def agent_to_start(belief: tuple[float, float, float], points: np.ndarray) -> np.ndarray:

@@ -22,8 +22,9 @@ from gymnasium import spaces
 
 from objdis.perception.corruption import MaskCorruption
 from objdis.perception.gate import MaskGate
-from objdis.perception.geometry import backproject, belief_of, world_to_agent
+from objdis.perception.geometry import backproject, belief_of
 from objdis.perception.locator import LocatorConfig, ObjectLocator
+from objdis.sim.robot import world_to_agent
 
 REQUIRED_OBS = ("depth", "source_mask", "destination_mask", "relative_agent_pose", "hand_position", "pickup")
 OUTPUT_RANGE_M = 50.0
@@ -93,7 +94,7 @@ class LocationEstimates(gym.Wrapper):
         for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
             # the camera's pose relative to the body is known exactly; only the body's pose is believed
-            loc.observe(world_to_agent(true_pose, pts), belief)
+            loc.observe(world_to_agent(*true_pose, pts), belief)
             outs.append(np.clip(loc.output(hand, belief), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
         out = dict(obs)
         if self.write_masks:

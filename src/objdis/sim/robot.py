@@ -179,12 +179,15 @@ def agent_to_world(state: RobotState, p_agent: np.ndarray) -> np.ndarray:
 
 
 def world_to_agent(x: float, y: float, yaw: float, p_world: np.ndarray) -> np.ndarray:
-    """A world point into the agent frame of a base at (x, y, yaw)."""
-    dx, dy = p_world[0] - x, p_world[1] - y
+    """World points (3,) or (N, 3) into the agent frame of a base at (x, y, yaw)."""
+    p = np.asarray(p_world, dtype=float)
+    dx, dy = p[..., 0] - x, p[..., 1] - y
     c, s = math.cos(yaw), math.sin(yaw)
     fwd = dx * c + dy * s
     left = -dx * s + dy * c
-    return np.array([-left, p_world[2], fwd])
+    if p.ndim == 1:  # one point (the planners' hot path): a plain array is 3x faster than a stack
+        return np.array([-left, p[2], fwd])
+    return np.stack([-left, p[..., 2], fwd], axis=-1)
 
 
 def hand_hits_own_body(state: RobotState) -> bool:

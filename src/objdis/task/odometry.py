@@ -24,6 +24,13 @@ class ExactOdometry:
         return forward_m, 0.0, yaw_rad
 
 
+def heading_axes(yaw: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The agent's right and forward unit vectors in the start frame's (x right, z forward) plane at
+    yaw (rad, + = turned left): right = (cos, sin), forward = (-sin, cos)."""
+    s, c = math.sin(yaw), math.cos(yaw)
+    return (c, s), (-s, c)
+
+
 @dataclass
 class BeliefPose:
     """Pose in the episode's start frame: x right, z forward (m), yaw (rad, + = turned left)."""
@@ -33,10 +40,9 @@ class BeliefPose:
     yaw: float = 0.0
 
     def move(self, forward: float, left: float, dyaw: float) -> None:
-        # heading in the start frame: forward axis = (-sin yaw, cos yaw) in (x right, z forward)
-        s, c = math.sin(self.yaw), math.cos(self.yaw)
-        self.x += -s * forward - c * left
-        self.z += c * forward - s * left
+        (rx, rz), (fx, fz) = heading_axes(self.yaw)
+        self.x += fx * forward - rx * left
+        self.z += fz * forward - rz * left
         self.yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
 
     def as_observation(self) -> np.ndarray:
