@@ -19,12 +19,16 @@ ARM_RGB = (255, 255, 255)
 BAR_RGB = (24, 24, 28)
 
 
+def camera_frame(world: World, camera_id: int, points: np.ndarray) -> np.ndarray:
+    """World points (N, 3) in a camera's frame (x right, y up, looking along -z)."""
+    d = world.data
+    return (np.asarray(points, float) - d.cam_xpos[camera_id]) @ d.cam_xmat[camera_id].reshape(3, 3)
+
+
 def project(world: World, camera_id: int, width: int, height: int, points: np.ndarray) -> np.ndarray:
     """World points (N, 3) to pixel coordinates (N, 2) of a fixed perspective camera."""
-    d, m = world.data, world.model
-    R = d.cam_xmat[camera_id].reshape(3, 3)
-    pc = (np.asarray(points, float) - d.cam_xpos[camera_id]) @ R  # camera frame: x right, y up, -z forward
-    f = 0.5 * height / math.tan(math.radians(m.cam_fovy[camera_id]) / 2)
+    pc = camera_frame(world, camera_id, points)
+    f = 0.5 * height / math.tan(math.radians(world.model.cam_fovy[camera_id]) / 2)
     depth = np.maximum(-pc[:, 2], 1e-6)
     return np.stack([width / 2 + f * pc[:, 0] / depth, height / 2 - f * pc[:, 1] / depth], axis=1)
 
@@ -42,13 +46,11 @@ def draw_cross(img: np.ndarray, px, size: int, colour=ESTIMATE_RGB) -> None:
 def mark_in_camera(img: np.ndarray, world: World, point: np.ndarray) -> np.ndarray:
     """The head camera's picture with a cross where `point` (world) projects, if it is in front."""
     out = np.ascontiguousarray(img.copy())
-    T = world.camera_pose()
-    pc = T[:3, :3].T @ (np.asarray(point, float) - T[:3, 3])  # OpenGL camera frame: looks along -z
-    if pc[2] >= -1e-3:
+    pts = np.asarray(point, float)[None]
+    if camera_frame(world, world.camera_id, pts)[0, 2] >= -1e-3:  # behind the camera
         return out
     h, w = out.shape[:2]
-    f = 0.5 * h / math.tan(math.radians(world.model.cam_fovy[world.camera_id]) / 2)
-    u, v = w / 2 + f * pc[0] / -pc[2], h / 2 - f * pc[1] / -pc[2]
+    u, v = project(world, world.camera_id, w, h, pts)[0]
     if 0 <= u < w and 0 <= v < h:
         draw_cross(out, (u, v), max(4, h // 28))
     return out

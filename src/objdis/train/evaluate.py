@@ -44,17 +44,21 @@ def run_episode(env: ObjDisEnv, policy, task: Task, seed: int, random_prefix: in
     obs, info = env.reset(seed=seed, options={"task": task})
     rec = EpisodeRecorder(info, free_cells=reachable_cells(env.scene.layout, env.cfg.reward.grid_size))
     rng = np.random.default_rng([seed, RANDOM_PREFIX_STREAM])
+
+    def row() -> dict:
+        return {**rec.result(), "random_prefix": random_prefix} if random_prefix else rec.result()
+
     for _ in range(random_prefix):
         obs, r, term, trunc, info = env.step(int(rng.integers(env.action_space.n)))
         rec.add(r, info)
         if term or trunc:
-            return {**rec.result(), "random_prefix": random_prefix}
+            return row()
     policy.reset(env, obs, info)
     while True:
         obs, r, term, trunc, info = env.step(policy.act(obs, info))
         rec.add(r, info)
         if term or trunc:
-            return {**rec.result(), "random_prefix": random_prefix} if random_prefix else rec.result()
+            return row()
 
 
 def run_chunk(args: tuple) -> list[tuple[int, dict]]:
