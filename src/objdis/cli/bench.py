@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 import typer
 
+from objdis import formats
 from objdis.config import load_config
 from objdis.errors import UserError
 from objdis.parallel import spawn_pool
@@ -153,6 +154,11 @@ def _verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
 
+def table_number(v: float) -> str:
+    """The benchmarks' tables: 3 decimals (formats.fixed)."""
+    return formats.fixed(v, 3)
+
+
 def run_bench_env(overrides: list[str]) -> None:
     cfg = load_config(overrides)
     widths, steps, physics_steps, n = _check(cfg.bench)
@@ -175,7 +181,7 @@ def run_bench_env(overrides: list[str]) -> None:
     atomic_write_text(run / "bench_env.csv", df.to_csv(index=False))
     atomic_write_text(run / "bench_resets.csv", rf.to_csv(index=False))
     pd.set_option("display.width", 220)
-    fmt = lambda v: f"{v:.3f}"  # noqa: E731
+    fmt = table_number
     typer.echo(f"{cfg.env.kitchen_size} kitchens, sensors {list(cfg.env.sensors)}; multi-process rows: means over "
                "processes")
     typer.echo(df.to_string(index=False, float_format=fmt))
@@ -204,9 +210,9 @@ def run_bench_perception(overrides: list[str]) -> None:
     cfg = load_config(overrides)
     widths, steps, _, _ = _check(cfg.bench)
     run = make_run_dir(cfg, "bench-perception")
-    df = pd.DataFrame(bench_perception(env_config(cfg), widths, max(steps, 20), int(cfg.seed)))
+    df = pd.DataFrame(bench_perception(env_config(cfg), widths, steps, int(cfg.seed)))
     atomic_write_text(run / "bench_perception.csv", df.to_csv(index=False))
-    typer.echo(df.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    typer.echo(df.to_string(index=False, float_format=table_number))
     typer.echo("estimator_ms: both targets' masked depth back-projected and aggregated (GT masks through the gate);"
                " env_step_ms: the env step it follows, same steps (medians). The segmenter: not built yet.")
     typer.echo(f"wrote {run / 'bench_perception.csv'}")
