@@ -129,15 +129,21 @@ class World:
         """(K,) bool: the objects whose displacement counts (not exempt, not held: it moves with the hand)."""
         return np.array([n not in self.exempt and i != self.held for i, n in enumerate(self.object_names)], bool)
 
+    def disturbance_report(self) -> tuple[list[str], float]:
+        """(moved, largest): the objects that count displaced more than DISTURBANCE_M on any axis since the
+        snapshot (SRwD), and the largest displacement (m) of an object that counts (0.0 when none counts).
+        One pass over the objects for both (the env reports them every step)."""
+        counted, disp = self._counted(), self.displacements()
+        moved = [self.object_names[i] for i in np.flatnonzero(counted & (disp > DISTURBANCE_M))]
+        return moved, float(disp[counted].max()) if counted.any() else 0.0
+
     def moved_objects(self) -> list[str]:
         """The objects that count, displaced more than DISTURBANCE_M on any axis since the snapshot (SRwD)."""
-        moved = self._counted() & (self.displacements() > DISTURBANCE_M)
-        return [self.object_names[i] for i in np.flatnonzero(moved)]
+        return self.disturbance_report()[0]
 
     def disturbance(self) -> float:
         """The largest displacement (m) of an object that counts; 0.0 when none counts."""
-        counted = self._counted()
-        return float(self.displacements()[counted].max()) if counted.any() else 0.0
+        return self.disturbance_report()[1]
 
     # ------------------------------------------------------------------ robot configuration
     def _robot_q(self, state: rb.RobotState) -> np.ndarray | None:

@@ -87,6 +87,7 @@ def step_facts(w: World, ep: Episode, reward: RewardConfig, action_failed: bool,
 def info_dict(w: World, ep: Episode, result: ActionResult | None, terms: dict | None) -> dict:
     """The step's privileged facts (metrics read them; no policy should)."""
     st, task = w.state, ep.task
+    moved, disturbance = w.disturbance_report()
     info = {
         "task_id": task.task_id,
         "scene": task.scene,
@@ -111,8 +112,8 @@ def info_dict(w: World, ep: Episode, result: ActionResult | None, terms: dict | 
         "failure_reason": "" if result is None else result.reason,
         "collided_with": () if result is None else tuple(result.collided_with),
         "simulated": False if result is None else result.simulated,
-        "moved_objects": tuple(w.moved_objects()),  # SRwD: objects other than source / destination moved
-        "disturbance": w.disturbance(),  # m, the largest such displacement
+        "moved_objects": tuple(moved),  # SRwD: objects other than source / destination moved
+        "disturbance": disturbance,  # m, the largest such displacement
         "visited_cells": len(ep.reward.visited),  # the reward's grid cells
     }
     if terms is not None:
