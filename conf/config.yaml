@@ -17,7 +17,7 @@ paths:                  # every data folder, defined once; the rest of the confi
   data: data            # (git-ignored)
   tasks: ${paths.data}/tasks      # the task dataset: gen-dataset dataset=tasks writes it; eval reads it
   queries: ${paths.data}/queries  # the query images: gen-dataset dataset=queries writes them
-  # next: seg (the segmentation frames, issue 7) and checkpoints (trained policies, issue 8) go here
+  seg: ${paths.data}/seg          # the segmentation frames: gen-dataset dataset=seg writes them; train-seg reads them
 
 demo:
   steps: 200            # episode steps to roll out (the episode ends earlier on success)
@@ -26,7 +26,9 @@ demo:
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip
   render: 224           # px of the robot's camera during the demo (env.width/height are set to it)
-  estimate: true        # draw m-VOLE's location estimate of the current target (yellow cross; GT masks, gated)
+  estimate: true        # draw m-VOLE's location estimate of the current target (yellow cross)
+  masks: gt             # the estimator's masks: gt (instance masks through the original's gate) | predicted
+                        # (the trained segmenter, segmenter.checkpoint; its mask is drawn in its own panel)
 
 eval:
   policy: random        # random | expert (trained models: later issues)
@@ -36,6 +38,41 @@ eval:
   random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
                         # how well the expert recovers from states a learner leaves (issue 11)
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)
+
+train_seg:              # objdis train-seg: the conditional segmenter (objdis.train.seg_trainer)
+  out: ${out_dir}/train-seg/${profile_name}  # run folder: checkpoint.pt, model.pt, metrics.csv (resume=true continues it)
+  data_dir: ${paths.seg}              # the segmentation frames (gen-dataset dataset=seg)
+  queries_dir: ${paths.queries}       # the query bank the query images come from (query instances only)
+  epochs: 100           # the paper's 100
+  batch_size: 8
+  lr: 1.0e-4            # Adam, the paper's
+  crop: 192             # px of the random square crop of a 224 frame (null: whole frames); plus a random flip
+  target_crop_share: 0.8  # share of crops placed to contain the target
+  negative_share: 0.2   # share of pairs whose category is absent from the frame (target: empty mask)
+  min_pixels: 4         # a positive pair's object covers at least this many pixels at 224
+  query_size: 224       # px of the query image (the original's 224)
+  object_weight: 1.0    # cross-entropy weight of the object class (1: the original's plain loss)
+  query_fusion: spatial # spatial: the query's layer4 map beside the scene's (the original) | global: its mean
+  dropout: 0.5
+  imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
+  device: cpu           # cpu | cuda
+  threads: null         # torch threads (null: torch's default)
+  seed: 0
+  checkpoint_minutes: 5.0  # a checkpoint this often inside an epoch (and after each)
+  val_frames: 400       # val frames scored after each epoch (null: all)
+  resume: false         # continue the run in train_seg.out from its checkpoint
+
+segmenter:              # the trained segmenter that predicted masks and eval-seg use
+  checkpoint: ${train_seg.out}/model.pt
+  device: cpu           # cpu | cuda
+
+eval_seg:               # objdis eval-seg: the segmenter on the seg test split and on ObjDis test-episode frames
+  split: test           # val | test: the segmentation split scored
+  frames: null          # null = every frame of the split
+  episodes: 40          # ObjDis test tasks run by the expert whose frames are scored (0: skip)
+  dataset_dir: ${paths.tasks}
+  min_pixels: 20        # ObjDis frames count when the target has >= this many px at 224 (the original's gate)
+  seed: 0
 
 bench:
   steps: 200            # env steps timed per measurement

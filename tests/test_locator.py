@@ -191,3 +191,22 @@ def test_bench_perception_times_the_estimator_beside_the_env_step():
     row = measure_estimator(EnvConfig(kitchen_size="tiny", width=32, height=32), steps=10)
     assert row["steps"] == 10 and row["env_step_ms"] > 0 and row["estimator_ms"] > 0
     assert row["estimator_share_of_env_step"] == row["estimator_ms"] / row["env_step_ms"]
+
+
+def test_restart_forgets_a_place_the_object_left():
+    """An object seen 30 frames at A, then pushed 0.3 m to B: averaged in (the original) the estimate
+    stays near A; with restart_m the first frame at B restarts it there."""
+    a, b = np.array([[0.0, 0.0, 1.0]]), np.array([[0.3, 0.0, 1.0]])
+    plain, restart = ObjectLocator(), ObjectLocator(LocatorConfig(restart_m=0.1))
+    for loc in (plain, restart):
+        for _ in range(30):
+            loc.observe(a, (0.0, 0.0, 0.0))
+        loc.observe(b, (0.0, 0.0, 0.0))
+    assert np.linalg.norm(plain.estimate_start() - np.array([0.0, 0.0, 1.0])) < 0.02
+    assert np.allclose(restart.estimate_start(), [0.3, 0.0, 1.0])
+    near = ObjectLocator(LocatorConfig(restart_m=0.1))  # a frame within restart_m is averaged in as usual
+    near.observe(a, (0.0, 0.0, 0.0))
+    near.observe(a + [0.05, 0.0, 0.0], (0.0, 0.0, 0.0))
+    assert np.allclose(near.estimate_start(), [0.025, 0.0, 1.0])
+    with pytest.raises(ValueError, match="restart_m"):
+        LocatorConfig(restart_m=0.0)

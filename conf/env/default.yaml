@@ -16,6 +16,10 @@ query_size: 224         # px of the query images (the original's 224)
 expert_labels: false    # true: info["expert_action"], the privileged expert's action (imitation / DAgger labels)
 settle_seconds: 1.0     # physics after object placement, before the disturbance snapshot (the original's 1 s)
 kitchens_kept: 20       # kitchens kept loaded per env (~12 MB each): a reset in one costs ~0.02 s, not ~0.1 s
+motion_noise: 0.0       # LoCoBot motion-noise multiplier on the odometry (the paper's Fig. 5 x axis, 0..1): the
+                        # robot moves exactly, its belief pose drifts; 0 = exact odometry
+motion_noise_units: habitat  # habitat: the sample in m / rad (x=1 ~ noise as large as the 20 cm step, the paper's
+                        # reading) | mvole_code: the released m-VOLE code's 0.01 m / 1 deg (~100x smaller)
 motion:
   base_speed: 0.5       # m/s: pushes happen at a LoCoBot's speed
   turn_speed_deg: 90.0

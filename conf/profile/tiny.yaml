@@ -5,6 +5,7 @@ profile_name: tiny
 paths:
   tasks: ${paths.data}/tasks-tiny      # never overwrites the full datasets
   queries: ${paths.data}/queries-tiny
+  seg: ${paths.data}/seg-tiny
 env:
   width: 64
   height: 64
@@ -21,3 +22,12 @@ bench:
   processes: 2
   resolutions: [64]
   physics_steps: 200
+train_seg:
+  epochs: 1
+  batch_size: 4
+  crop: 64
+  query_size: 64
+  query_fusion: global
+  val_frames: 4
+eval_seg:
+  episodes: 1

@@ -204,15 +204,31 @@ def run_bench_env(overrides: list[str]) -> None:
 
 
 def run_bench_perception(overrides: list[str]) -> None:
+    from pathlib import Path
+
+    import torch
+
     from objdis.perception.bench import bench_perception
+    from objdis.perception.seg_model import Segmenter
     from objdis.task.make import env_config
 
     cfg = load_config(overrides)
     widths, steps, _, _ = _check(cfg.bench)
+    checkpoint = Path(str(cfg.segmenter.checkpoint))
+    trained = checkpoint.is_file()
+    try:
+        segmenter = Segmenter(checkpoint if trained else None, query_size=int(cfg.train_seg.query_size),
+                              query_fusion=str(cfg.train_seg.query_fusion))
+    except ValueError as e:
+        raise UserError(f"segmenter.checkpoint: {e}") from None
     run = make_run_dir(cfg, "bench-perception")
-    df = pd.DataFrame(bench_perception(env_config(cfg), widths, steps, int(cfg.seed)))
+    df = pd.DataFrame(bench_perception(env_config(cfg), widths, steps, int(cfg.seed), segmenter))
     atomic_write_text(run / "bench_perception.csv", df.to_csv(index=False))
-    typer.echo(df.to_string(index=False, float_format=table_number))
+    pd.set_option("display.width", 250)
+    typer.echo(df.T.to_string(header=False, float_format=table_number))
     typer.echo("estimator_ms: both targets' masked depth back-projected and aggregated (GT masks through the gate);"
-               " env_step_ms: the env step it follows, same steps (medians). The segmenter: not built yet.")
+               " env_step_ms: the env step it follows, same steps (medians). segmenter_*: the conditional segmenter "
+               f"on the same steps' gripper-free frames, torch threads {torch.get_num_threads()}, "
+               + (f"trained model {checkpoint}" if trained else f"no trained model at {checkpoint}: a freshly "
+                  "initialised one (same speed)") + f", query images at {segmenter.query_size} px.")
     typer.echo(f"wrote {run / 'bench_perception.csv'}")

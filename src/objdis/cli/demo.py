@@ -8,6 +8,19 @@ from objdis.config import load_config
 from objdis.runs import run_folder
 
 
+def _segmenter(cfg):
+    from objdis.cli.settings import SegmenterSettings
+    from objdis.config import build
+    from objdis.errors import UserError
+    from objdis.perception.seg_model import Segmenter
+
+    s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
+    try:
+        return Segmenter(s.checkpoint, s.device)
+    except ValueError as e:
+        raise UserError(f"segmenter.checkpoint: {e}") from None
+
+
 def run_demo(overrides: list[str]) -> None:
     from objdis.cli.settings import demo_settings
     from objdis.experiments.demo import demo_task, record_episode, summary, write_demo
@@ -18,12 +31,19 @@ def run_demo(overrides: list[str]) -> None:
     _, ds = demo_settings(cfg)  # every key typed and range-checked, env.dataset_dir read, before any work
     # the demo renders what the robot sees at demo.render px (readable even under profile=tiny)
     cfg.env.width = cfg.env.height = ds.render
-    cfg.env.sensors = list(dict.fromkeys(list(cfg.env.sensors) + ["rgb", "depth", "segmentation"]))
+    extra = ["rgb", "depth", "segmentation"]
+    segmenter = None
+    if ds.masks == "predicted":  # the segmenter's masks drive the estimator and are drawn
+        segmenter = _segmenter(cfg)
+        extra += ["rgb_gripper_free", "query_source", "query_destination"]
+        if cfg.env.queries_dir is None:
+            cfg.env.queries_dir = cfg.paths.queries
+    cfg.env.sensors = list(dict.fromkeys(list(cfg.env.sensors) + extra))
     env = make_env(cfg)
-    if ds.estimate:  # m-VOLE's location estimate drawn in the pictures (GT masks through the original's gate)
-        from objdis.perception.stage import LocationEstimates
+    if ds.estimate or segmenter is not None:  # m-VOLE's location estimate drawn in the pictures
+        from objdis.perception.stage import LocationEstimates, predicted_masks
 
-        env = LocationEstimates(env)
+        env = LocationEstimates(env, mask_source=predicted_masks(segmenter) if segmenter is not None else None)
     try:
         task = demo_task(env, int(cfg.seed), cfg.scene, cfg.source, cfg.destination)
         with run_folder(cfg, "demo") as run:

@@ -1,4 +1,5 @@
-"""`objdis gen-dataset dataset=tasks|queries`: the task dataset or the query images (resumable)."""
+"""`objdis gen-dataset dataset=tasks|queries|seg`: the task dataset, the query images or the segmentation
+frames (each resumable)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from objdis.config import load_config
 
 
 def run_gen_dataset(overrides: list[str], progress: bool = True) -> object:
-    """Compose the config, generate ``cfg.dataset.name`` ("tasks" | "queries"), print counts and time."""
+    """Compose the config, generate ``cfg.dataset.name`` ("tasks" | "queries" | "seg"), print counts and time."""
     from objdis.cli.settings import dataset_settings, run_settings
     from objdis.data import jobs
 
@@ -20,8 +21,11 @@ def run_gen_dataset(overrides: list[str], progress: bool = True) -> object:
     if cfg.dataset.name == "tasks":
         report = jobs.generate_tasks(*parts, progress=progress)
         print(jobs.summary_tasks(report))
-    else:
+    elif cfg.dataset.name == "queries":
         report = jobs.generate_query_images(*parts, progress=progress)
         print(jobs.summary_queries(report))
+    else:
+        report = jobs.generate_seg_frames(*parts, progress=progress)
+        print(jobs.summary_seg(report))
     print(f"done in {formats.seconds(time.perf_counter() - t0)}")
     return report

@@ -40,6 +40,31 @@ def gen_dataset(overrides: list[str] = OVERRIDES):
     run_gen_dataset(overrides or [])
 
 
+@app.command("train-seg")
+def train_seg(overrides: list[str] = OVERRIDES):
+    """Train the conditional segmenter on the segmentation frames (paths.seg) with query images from
+    paths.queries; writes checkpoint.pt, model.pt and metrics.csv into train_seg.out. resume=true
+    continues an interrupted run from its last checkpoint."""
+    from objdis.cli.train_seg import run_train_seg
+
+    run_train_seg(_shorthands(overrides or [], "train_seg", ("resume", "epochs", "device")))
+
+
+@app.command("eval-seg")
+def eval_seg(overrides: list[str] = OVERRIDES):
+    """Score the trained segmenter (segmenter.checkpoint): IoU, precision, recall and miss rate by
+    category and object size, on the segmentation test split and on frames of ObjDis test episodes run
+    by the expert; CSVs and a plot into outputs/eval-seg/<time>/."""
+    from objdis.cli.eval_seg import run_eval_seg
+
+    run_eval_seg(overrides or [])
+
+
+def _shorthands(overrides: list[str], node: str, keys: tuple[str, ...]) -> list[str]:
+    """`resume=true` as short for <node>.resume=true (for the keys given)."""
+    return [f"{node}.{o}" if o.split("=", 1)[0] in keys else o for o in overrides]
+
+
 @app.command("eval")
 def evaluate(overrides: list[str] = OVERRIDES):
     """Evaluate a policy (eval.policy=random|expert, or policy=... ) on the fixed val/test tasks of
@@ -52,11 +77,7 @@ def evaluate(overrides: list[str] = OVERRIDES):
 
 def _eval_shorthands(overrides: list[str]) -> list[str]:
     """`policy=expert split=test` as short for eval.policy=expert eval.split=test."""
-    out = []
-    for o in overrides:
-        key = o.split("=", 1)[0]
-        out.append(f"eval.{o}" if key in ("policy", "split", "episodes", "workers") else o)
-    return out
+    return _shorthands(overrides, "eval", ("policy", "split", "episodes", "workers"))
 
 
 @bench_app.command("env")

@@ -10,7 +10,10 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | eval    | EvalSettings                       | `objdis eval`                        |
 | bench   | BenchSettings                      | `objdis bench env`                   |
 | env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
-| dataset | TasksJob / QueriesJob + settings   | `objdis gen-dataset` (objdis.data.jobs)  |
+| dataset | TasksJob / QueriesJob / SegJob + settings |
+| train_seg | SegTrainSettings (objdis.train.seg_trainer) | `objdis train-seg`                |
+| segmenter | SegmenterSettings                | the predicted-mask input, `objdis eval-seg` |
+| eval_seg  | EvalSegSettings                  | `objdis eval-seg`                    | `objdis gen-dataset` (objdis.data.jobs)  |
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from objdis.task.make import MAX_IMAGE_SIDE, check_task_dataset, env_config
 from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
-NODES = ("paths", "env", "reward", "dataset", "demo", "eval", "bench")  # each read by its own builder
+NODES = ("paths", "env", "reward", "dataset", "demo", "eval", "bench", "train_seg", "segmenter", "eval_seg")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,7 @@ class PathsSettings:
     data: str
     tasks: str
     queries: str
+    seg: str
 
 
 @dataclass(frozen=True)
@@ -73,10 +77,12 @@ class DemoSettings:
     strip_frames: int = 6
     view_height: int = 224  # px of each panel (the top-down view renders at this size)
     render: int = 224  # px of the robot's camera in the demo (env.width/height are set to it)
-    estimate: bool = True  # draw m-VOLE's location estimate of the current target (GT masks, gated)
+    estimate: bool = True  # draw m-VOLE's location estimate of the current target
+    masks: str = "gt"  # the estimator's masks: gt (through the gate) | predicted (the trained segmenter)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
+        one_of(self, "masks", ("gt", "predicted"))
         at_least(self, 1, "steps", "fps", "strip_frames")
         if not 16 <= self.render <= MAX_IMAGE_SIDE:
             raise FieldError("render", f"must be 16..{MAX_IMAGE_SIDE} px, got {self.render}")
@@ -114,6 +120,30 @@ class BenchSettings:
         for i, r in enumerate(self.resolutions):
             if not 1 <= r <= MAX_IMAGE_SIDE:
                 raise FieldError(f"resolutions[{i}]", f"must be 1..{MAX_IMAGE_SIDE} px, got {r}")
+
+
+@dataclass(frozen=True)
+class SegmenterSettings:
+    checkpoint: str  # model.pt of a train-seg run
+    device: str = "cpu"
+
+    def __post_init__(self):
+        one_of(self, "device", ("cpu", "cuda"))
+
+
+@dataclass(frozen=True)
+class EvalSegSettings:
+    dataset_dir: str  # the task dataset whose test tasks give the ObjDis frames
+    split: str = "test"
+    frames: int | None = None
+    episodes: int = 40
+    min_pixels: int = 20
+    seed: int = 0
+
+    def __post_init__(self):
+        one_of(self, "split", ("val", "test"))
+        at_least(self, 1, "frames", "min_pixels")
+        at_least(self, 0, "episodes", "seed")
 
 
 def run_settings(cfg: DictConfig) -> RunSettings:
@@ -156,9 +186,28 @@ def bench_settings(cfg: DictConfig) -> tuple[RunSettings, BenchSettings]:
     return run, bench
 
 
+def train_seg_settings(cfg: DictConfig):
+    """The checked root and train_seg settings."""
+    from objdis.train.seg_trainer import SegTrainSettings
+
+    run_settings(cfg)
+    return build(SegTrainSettings, cfg.get("train_seg"), "train_seg")
+
+
+def eval_seg_settings(cfg: DictConfig) -> tuple[RunSettings, SegmenterSettings, EvalSegSettings, EnvConfig]:
+    """The checked root, segmenter, eval_seg and env settings (the env runs the ObjDis episodes)."""
+    run = run_settings(cfg)
+    seg = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
+    ev = build(EvalSegSettings, cfg.get("eval_seg"), "eval_seg")
+    ec = env_config(cfg)
+    if ev.episodes:
+        check_task_dataset(ev.dataset_dir, ec.kitchen_size, "eval_seg.dataset_dir")
+    return run, seg, ev, ec
+
+
 def dataset_settings(cfg: DictConfig) -> tuple:
     """The checked ``dataset`` node: (TasksJob, KitchenSettings, TaskSetSettings) for dataset=tasks,
-    (QueriesJob, QuerySettings) for dataset=queries."""
+    (QueriesJob, QuerySettings) for dataset=queries, (SegJob, SegSettings) for dataset=seg."""
     from objdis.config import build_parts
     from objdis.data import jobs
 
@@ -172,7 +221,11 @@ def dataset_settings(cfg: DictConfig) -> tuple:
         from objdis.data.queries import QuerySettings
 
         return build_parts(cfg.dataset, "dataset", jobs.QueriesJob, QuerySettings)
-    raise UserError(f"unknown dataset {name!r}; use dataset=tasks or dataset=queries")
+    if name == "seg":
+        from objdis.data.seg_frames import SegSettings
+
+        return build_parts(cfg.dataset, "dataset", jobs.SegJob, SegSettings)
+    raise UserError(f"unknown dataset {name!r}; use dataset=tasks, dataset=queries or dataset=seg")
 
 
 def check_config(cfg: DictConfig) -> DictConfig:
@@ -180,6 +233,10 @@ def check_config(cfg: DictConfig) -> DictConfig:
     run_settings(cfg)
     env_config(cfg)
     dataset_settings(cfg)
-    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings)):
+    from objdis.train.seg_trainer import SegTrainSettings
+
+    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),
+                      ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings),
+                      ("eval_seg", EvalSegSettings)):
         build(cls, cfg.get(node), node)
     return cfg

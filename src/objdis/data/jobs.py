@@ -85,6 +85,29 @@ class QueriesJob:
         at_least(self, 1, "kitchens_per_split")
 
 
+@dataclass(frozen=True)
+class SegJob:
+    """The job keys of ``dataset=seg``."""
+
+    out: str  # the frames folder (conf: ${paths.seg})
+    name: str = "seg"
+    kitchens: int | tuple[int, ...] | None = None  # segmentation kitchen ids; None = all 120
+    kitchens_per_split: int | None = None  # or the first N kitchens of each split
+    workers: int = 2
+
+    def __post_init__(self):
+        _check_ids(self, "seg", None)
+        at_least(self, 1, "kitchens_per_split", "workers")
+
+    def kitchen_ids(self) -> list[int]:
+        """The segmentation kitchens to photograph, ascending."""
+        ids = _id_list(self.kitchens)
+        if ids is not None:
+            return ids
+        n = self.kitchens_per_split
+        return [k for s in scenes.SPLITS for k in scenes.scenes_in("seg", s)[: n or None]]
+
+
 def query_kitchen_order(seed: int) -> list[int]:
     """The training segmentation kitchens in the seeded order query crops are made in."""
     ids = scenes.scenes_in("seg", "train")
@@ -124,6 +147,22 @@ def generate_query_images(job: QueriesJob, query_settings, progress: bool = True
     out = check_out(job.out)
     return generate_queries(out, query_kitchens(job, query_settings.seed), query_settings,
                             first=job.kitchens_per_split, progress=progress)
+
+
+def generate_seg_frames(job: SegJob, seg_settings, progress: bool = True):
+    """Render the segmentation frames the job describes; the generator's report."""
+    from objdis.data.seg_frames import generate_seg_dataset
+
+    out = check_out(job.out)
+    return generate_seg_dataset(out, job.kitchen_ids(), seg_settings, workers=job.workers, progress=progress)
+
+
+def summary_seg(report) -> str:
+    """Counts of a segmentation frames report, for the console."""
+    c = report.manifest["counts"]
+    parts = [f"{sp} {c[sp]['frames']} frames / {sum(c[sp]['masks'].values())} masks" for sp in scenes.SPLITS]
+    return (f"segmentation frames at {report.out}: {len(report.kitchens)} kitchens ({len(report.generated)} generated, "
+            f"{len(report.skipped)} up to date) in {formats.seconds(report.seconds)}\n  " + "; ".join(parts))
 
 
 def summary_tasks(report) -> str:

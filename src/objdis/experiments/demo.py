@@ -34,8 +34,10 @@ def record_episode(env, policy, task: Task, seed: int, view_height: int, max_ste
     title = f"{task.source} -> {task.destination}"
 
     def draw(caption: str) -> None:
+        predicted, target_id = predicted_target_mask(env, obs)
         ep.views.append(composite(base.world, base.renderer, base.last_frames, task.source, task.destination,
-                                  view_height, f"{title}  |  {caption}", estimate_in_world(env, obs)))
+                                  view_height, f"{title}  |  {caption}", estimate_in_world(env, obs),
+                                  predicted, target_id))
 
     draw("step 0")
     for t in range(max_steps):
@@ -51,17 +53,36 @@ def record_episode(env, policy, task: Task, seed: int, view_height: int, max_ste
     return ep
 
 
-def estimate_in_world(env, obs: dict) -> np.ndarray | None:
-    """Where m-VOLE's estimator (a LocationEstimates wrapper around the env, if any) puts the current
-    target, placed in the world from the agent's true pose: the picture shows its error as the agent
-    would act on it. None without the wrapper or before the target was seen."""
-    from objdis.perception.geometry import belief_of
+def location_stage(env):
+    """The LocationEstimates wrapper around the env, or None."""
     from objdis.perception.stage import LocationEstimates
 
     stage = env
     while isinstance(stage, gym.Wrapper) and not isinstance(stage, LocationEstimates):
         stage = stage.env
-    if not isinstance(stage, LocationEstimates):
+    return stage if isinstance(stage, LocationEstimates) else None
+
+
+def predicted_target_mask(env, obs: dict) -> tuple[np.ndarray | None, int | None]:
+    """(the predicted mask of the current target, its segmentation value) when the estimator reads
+    predicted masks (the env renders rgb_gripper_free for them), else (None, None)."""
+    stage = location_stage(env)
+    if stage is None or stage.last_masks is None or "rgb_gripper_free" not in obs:
+        return None, None
+    role = int(obs["pickup"][0])
+    task = env.unwrapped.task
+    name = task.destination if role else task.source
+    return stage.last_masks[role].astype(bool), env.unwrapped.world.object_index[name] + 1
+
+
+def estimate_in_world(env, obs: dict) -> np.ndarray | None:
+    """Where m-VOLE's estimator (a LocationEstimates wrapper around the env, if any) puts the current
+    target, placed in the world from the agent's true pose: the picture shows its error as the agent
+    would act on it. None without the wrapper or before the target was seen."""
+    from objdis.perception.geometry import belief_of
+
+    stage = location_stage(env)
+    if stage is None:
         return None
     loc = stage.locators[1] if int(obs["pickup"][0]) else stage.locators[0]
     est = loc.estimate_agent(belief_of(obs["relative_agent_pose"]))

@@ -1,11 +1,16 @@
 """How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
 
-    python -m objdis.experiments.locator_accuracy [episodes] [gate on|off] [width] [count|recency]
+    python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
+        [weighting=count|recency] [noise=0] [restart=none|<m>] [segmenter=<model.pt>]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
-GT masks and no noise, and reports the distance from the aggregated estimate to the true object
-(body origin) in the agent frame over every step after the first sighting: the source until pickup,
-the destination after. Writes outputs/locator-accuracy/<time>/steps.csv and prints the summary.
+GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
+exact; `objdis.task.motion_noise`, the paper's Fig. 5 x axis), and reports the distance from the
+aggregated estimate to the true object (body origin) in the agent frame over every step after the
+first sighting: the source until pickup, the destination after. ``restart``: the estimator's restart
+distance (LocatorConfig.restart_m); ``segmenter``: predicted masks from a trained model instead of
+the GT masks (no gate). Writes
+outputs/locator-accuracy/<time>/steps.csv and prints the summary.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -44,11 +50,22 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
 
 
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
-        weighting: str = "count"):
+        weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
+        segmenter: str | None = None, queries: str = "data/queries"):
+    """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (no gate)."""
     tasks = load_tasks(dataset, "test")
     idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
-    env = LocationEstimates(ObjDisEnv(EnvConfig(width=width, height=width)), LocatorConfig(weighting=weighting),
-                            gate=MaskGate(enabled=gate))
+    ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
+    masks = None
+    if segmenter is not None:
+        from objdis.perception.seg_model import Segmenter
+        from objdis.perception.stage import predicted_masks
+
+        ec = replace(ec, queries_dir=queries,
+                     sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
+        masks = predicted_masks(Segmenter(segmenter))
+    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m),
+                            gate=MaskGate(enabled=gate), mask_source=masks)
     policy = make_policy("expert", seed)
     rows = []
     t0 = time.perf_counter()
@@ -74,22 +91,35 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
     return pd.DataFrame(rows)
 
 
+USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
+         "[weighting=count|recency] [noise=0] [restart=none|<m>] [segmenter=<model.pt>]")
+
+
 def main(argv: list[str]) -> None:
     from pathlib import Path
 
     from objdis.runs import atomic_write_text
 
-    episodes = int(argv[0]) if argv else 200
-    gate = (argv[1] != "off") if len(argv) > 1 else True
-    width = int(argv[2]) if len(argv) > 2 else 224
-    weighting = argv[3] if len(argv) > 3 else "count"
-    df = run(episodes, gate, width, weighting=weighting)
+    args = dict(a.split("=", 1) for a in argv if "=" in a)
+    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "segmenter"}
+    if unknown or any("=" not in a for a in argv):
+        raise SystemExit(f"usage: {USAGE}")
+    episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
+    gate = args.get("gate", "on") != "off"
+    weighting, noise = args.get("weighting", "count"), float(args.get("noise", 0.0))
+    restart = None if args.get("restart", "none") == "none" else float(args["restart"])
+    seg = args.get("segmenter")
+    df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
+    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}, motion noise {noise:g}, restart {restart}, "
+            f"masks {'predicted: ' + seg if seg else 'GT'}")
     for role, g in df.groupby("role"):
         d = g.distance_m
+        moved = g.moved_m > 0.02
         print(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
-              f"p90 {100 * d.quantile(0.9):.1f} cm (gate {'on' if gate else 'off'}, {width} px, {weighting})")
+              f"p90 {100 * d.quantile(0.9):.1f} cm; target moved > 2 cm on {100 * moved.mean():.0f}% of steps "
+              f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, {100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
     print(f"wrote {out / 'steps.csv'}")
 
 

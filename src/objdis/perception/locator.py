@@ -7,6 +7,10 @@ odometry), aggregated as the original: the point-count-weighted mean of every po
 drifts (`"recency"`, the original's choice under motion noise). The output is the original's
 per-axis |R^-1 (hand - estimate)| in the current (believed) agent frame, [4, 4, 4] before the object
 was first seen; `signed=True` gives (estimate - hand) per axis and a 0/1 validity flag instead.
+
+`restart_m` (not the original's; off by default): when a frame's mean lies farther than this from the
+aggregate, the object has moved (the arm pushed it, it fell): the aggregate restarts from that frame
+instead of averaging the old place in.
 """
 
 from __future__ import annotations
@@ -26,8 +30,11 @@ class LocatorConfig:
     weighting: str = "count"  # count (no noise, the original's default) | recency ((i + 1) * n_i, under noise)
     signed: bool = False  # False: |hand - estimate| per axis (the original); True: signed + validity flag
     min_points: int = 1  # a frame with fewer masked points is not an observation
+    restart_m: float | None = None  # a frame this far from the aggregate restarts it (None: never, the original)
 
     def __post_init__(self):
+        if self.restart_m is not None and not self.restart_m > 0:
+            raise ValueError(f"restart_m must be > 0 (or None), got {self.restart_m}")
         if self.weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         if self.min_points < 1:
@@ -63,6 +70,8 @@ class ObjectLocator:
         if n < self.cfg.min_points:
             return
         mean = agent_to_start(belief, points_agent).mean(axis=0)
+        if self.cfg.restart_m is not None and self.seen and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m:
+            self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
         w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)
         self.weighted_sum += w * mean
         self.weight += w

@@ -8,6 +8,10 @@ as skips (their channel counts match): 64 -> 256 (+ layer3), 256 -> 128 (+ layer
 (+ layer1), 64 -> 64 (+ conv1), 64 -> 2 (no activation): logits at the input size, mask = argmax,
 trained with per-pixel 2-class cross entropy. When the scene is not the query's size (e.g. 128 px
 scenes, 224 px queries) the query map is average-pooled to the scene's layer4 size.
+
+``query_fusion="global"`` (not the original's; an option) averages the query map to one 512-d vector
+broadcast over the scene's layer4: the fusion then does not depend on the scene's size, so a model
+trained on crops sees the same query input on whole frames.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from objdis.perception.resnet import ResNet18
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
 UP_CHANNELS = (256, 128, 64, 64, 2)
+QUERY_FUSIONS = ("spatial", "global")
 
 
 class UpConv(nn.Module):
@@ -35,8 +40,11 @@ class UpConv(nn.Module):
 
 
 class ConditionalSegmenter(nn.Module):
-    def __init__(self, dropout: float = 0.5):
+    def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial"):
         super().__init__()
+        if query_fusion not in QUERY_FUSIONS:
+            raise ValueError(f"query_fusion must be one of {QUERY_FUSIONS}, got {query_fusion!r}")
+        self.query_fusion = query_fusion
         self.scene = ResNet18()
         self.query = ResNet18()
         self.fuse = nn.Sequential(nn.Conv2d(1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
@@ -51,9 +59,16 @@ class ConditionalSegmenter(nn.Module):
                 query_map: torch.Tensor | None = None) -> torch.Tensor:
         """(B, 2, H, W) logits for ImageNet-normalised scenes (B, 3, H, W), H and W multiples of 32,
         and queries (B, 3, h, w), or their precomputed `query_map`."""
-        f = self.scene.features(scene)
         q = self.query_map(query) if query_map is None else query_map
-        if q.shape[-2:] != f["layer4"].shape[-2:]:
+        return self.decode(self.scene.features(scene), q)
+
+    def decode(self, features: dict[str, torch.Tensor], query_map: torch.Tensor) -> torch.Tensor:
+        """The logits from the scene trunk's maps (`self.scene.features`) and a query map: one scene's
+        features serve several queries (m-VOLE's source and destination masks of the same frame)."""
+        f, q = features, query_map
+        if self.query_fusion == "global":
+            q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
+        elif q.shape[-2:] != f["layer4"].shape[-2:]:
             q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
         x = self.fuse(torch.cat([f["layer4"], q], dim=1))
         for up, skip in zip(self.up, SKIPS, strict=True):

@@ -3,8 +3,9 @@
 `LocationEstimates(env)` keeps one `ObjectLocator` for the source and one for the destination and
 adds three observations: `source_location`, `destination_location` and `object_location` (the
 source's before pickup, the destination's after, like `arm_pointnav`). Masks are the env's GT
-instance masks through the original's gate (`MaskGate`); the predicted-mask stage of the perception
-issue plugs its masks in through `mask_source`. The estimator reads clean depth at the env's render
+instance masks through the original's gate (`MaskGate`), or the trained segmenter's through
+`mask_source=predicted_masks(segmenter)` (needs the sensors `rgb_gripper_free`, `query_source` and
+`query_destination`). The estimator reads clean depth at the env's render
 size (the policy's own image input may be smaller and noisier).
 
 Needed from the env: obs `depth`, `source_mask`, `destination_mask`, `relative_agent_pose`,
@@ -50,6 +51,22 @@ def gt_masks(gate: MaskGate, corruption: MaskCorruption | None = None, env: gym.
     return masks
 
 
+def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
+    """The predicted-mask input: `segmenter` (an `objdis.perception.seg_model.Segmenter`) on the
+    gripper-free frame (obs `rgb_gripper_free`) with the episode's query images (obs `query_source`,
+    `query_destination`). The query trunk runs once per episode (at its step 0), the scene trunk once per
+    step, the decoder once per role. For vectorised envs call `Segmenter.predict` on the batch instead."""
+    maps: list = []
+
+    def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
+        if int(info["step"]) == 0 or not maps:
+            maps[:] = [segmenter.query_map(obs[f"query_{role}"][None]) for role in ("source", "destination")]
+        m = segmenter.predict(obs["rgb_gripper_free"][None], *maps)[0]
+        return m[0], m[1]
+
+    return masks
+
+
 class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
                  mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
@@ -65,6 +82,7 @@ class LocationEstimates(gym.Wrapper):
         self.write_masks = write_masks
         self.masks = mask_source or gt_masks(gate or MaskGate(), corruption, env, np.random.default_rng(seed))
         self.locators = (ObjectLocator(self.config), ObjectLocator(self.config))
+        self.last_masks: tuple[np.ndarray, np.ndarray] | None = None
         n = self.config.size
         low = -OUTPUT_RANGE_M if self.config.signed else 0.0
         box = spaces.Box(low, OUTPUT_RANGE_M, (n,), np.float32)
@@ -91,6 +109,7 @@ class LocationEstimates(gym.Wrapper):
         hand = obs["hand_position"].astype(np.float64)
         outs = []
         masks = self.masks(obs, info)
+        self.last_masks = masks  # what the estimator used this step (the demo draws it)
         for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
             # the camera's pose relative to the body is known exactly; only the body's pose is believed

@@ -154,10 +154,22 @@ def titled(img: np.ndarray, title: str, bar: int) -> np.ndarray:
     return np.concatenate([text_bar(img.shape[1], title, bar), img], axis=0)
 
 
+def predicted_panel(rgb: np.ndarray, predicted: np.ndarray, true: np.ndarray) -> np.ndarray:
+    """The segmenter's view: the (gripper-free) frame dimmed, the predicted mask in the estimate's
+    colour, the true mask's outline in white."""
+    out = (rgb.astype(np.float32) * 0.55).astype(np.uint8)
+    out[predicted] = (0.35 * out[predicted] + 0.65 * np.array(ESTIMATE_RGB)).astype(np.uint8)
+    edge = true & ~cv2.erode(true.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    out[edge] = 255
+    return out
+
+
 def composite(world: World, renderer: Renderer, frames: dict[str, np.ndarray], source: str, destination: str,
-              height: int = 320, caption: str = "", estimate: np.ndarray | None = None) -> np.ndarray:
+              height: int = 320, caption: str = "", estimate: np.ndarray | None = None,
+              predicted: np.ndarray | None = None, target_id: int | None = None) -> np.ndarray:
     """One picture of a step: a caption bar, then egocentric RGB (and depth, segmentation when
-    present) beside the top-down map, each under its title, then a legend bar."""
+    present, and the segmenter's `predicted` mask of the current target, segmentation value
+    `target_id`) beside the top-down map, each under its title, then a legend bar."""
     bar = max(16, height // 10)
     src_id = world.object_index[source] + 1 if source in world.object_index else None
     dst_id = world.object_index[destination] + 1 if destination in world.object_index else None
@@ -170,6 +182,10 @@ def composite(world: World, renderer: Renderer, frames: dict[str, np.ndarray], s
     if "segmentation" in frames:
         seg = colorize_segmentation(frames["segmentation"], src_id, dst_id)
         panels.append(titled(fit(seg, height), "segmentation", bar))
+    if predicted is not None:
+        view = frames.get("rgb_gripper_free", frames.get("rgb"))
+        true = frames["segmentation"] == target_id if "segmentation" in frames else np.zeros_like(predicted)
+        panels.append(titled(fit(predicted_panel(view, predicted, true), height), "predicted mask (true: outline)", bar))
     mapview = topdown_view(world, renderer, height, source, destination, estimate)
     panels.append(titled(fit(mapview, height), "top-down map", bar))
     body = np.concatenate(panels, axis=1)

@@ -51,7 +51,9 @@ from objdis.sim.scene import LoadedKitchen, LoadedKitchens, Scene
 from objdis.sim.topdown import composite
 from objdis.sim.world import MotionConfig, World
 from objdis.task.episode import Episode, info_dict, sample_start, step_facts
-from objdis.task.odometry import BeliefPose, ExactOdometry, Odometry
+from objdis.task.motion_noise import UNITS as NOISE_UNITS
+from objdis.task.motion_noise import make_odometry
+from objdis.task.odometry import BeliefPose, Odometry
 from objdis.task.reward import RewardConfig, RewardTracker
 from objdis.task.sensors import StepView, build_sensors, check_sensor_names
 from objdis.task.sensors.query import QUERY_SENSORS
@@ -85,6 +87,10 @@ class EnvConfig:
     # the ExpertLabels wrapper: objdis.task.factory.create_env / gymnasium.make wrap when it is set
     kitchens_kept: int = 20  # kitchens kept loaded (a world + renderer, ~12 MB each; 20 = the train split): a
     # reset in one costs ~0.02 s, in a kitchen dropped and loaded again ~0.05 s, in a new one ~0.1 s
+    motion_noise: float = 0.0  # LoCoBot motion-noise multiplier on the odometry (objdis.task.motion_noise; the
+    # paper's Fig. 5 x axis): the robot moves exactly, the belief pose drifts; 0 = exact odometry
+    motion_noise_units: str = "habitat"  # habitat (sample in m / rad, ~a 20 cm step of noise at 1) | mvole_code
+    # (the released m-VOLE code's 0.01 m / 1 deg scale, ~100x smaller)
     motion: MotionConfig = field(default_factory=MotionConfig)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -93,6 +99,9 @@ class EnvConfig:
         # FieldError is a ValueError that names the field: the config builder reports "env.<field>: ..."
         if self.split not in ("train", "val", "test"):
             raise FieldError("split", f"unknown split {self.split!r}; use train, val or test")
+        if self.motion_noise_units not in NOISE_UNITS:
+            raise FieldError("motion_noise_units", f"unknown units {self.motion_noise_units!r}; use "
+                             f"{' or '.join(NOISE_UNITS)}")
         for c in self.categories:
             if c not in CATEGORIES:
                 raise FieldError("categories", f"unknown category {c!r}; valid categories: {', '.join(CATEGORIES)}")
@@ -138,7 +147,8 @@ class ObjDisEnv(gym.Env):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unknown render_mode {render_mode!r}; use 'rgb_array' or None")
         self.render_mode = render_mode
-        self.odometry: Odometry = odometry or ExactOdometry()
+        # `odometry` (any objdis.task.odometry.Odometry) overrides the config's motion_noise
+        self.odometry: Odometry = odometry or make_odometry(self.cfg.motion_noise, self.cfg.motion_noise_units)
         self.intrinsics = rb.camera_intrinsics(self.cfg.width, self.cfg.height)
         self.sensors = build_sensors(self.cfg)
         self.observation_space = spaces.Dict({s.name: s.space() for s in self.sensors})

@@ -4,6 +4,7 @@ the data folders it will read checked before anything is built."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from objdis.task.reward import RewardConfig
 # px: the kitchens' offscreen render buffer (objdis.sim.scene.load_scene's `offscreen`)
 MAX_IMAGE_SIDE = 640
 HORIZON_LIMIT_DEG = 90.0  # camera pitch, + = looking down
+MOTION_NOISE_LIMIT = 10.0  # the paper sweeps 0..1; beyond 10 a 20 cm step's noise is metres
 
 
 def _check(ok: bool, path: str, reason: str) -> None:
@@ -37,6 +39,8 @@ def check_env_config(ec: EnvConfig) -> EnvConfig:
     _check(ec.max_steps >= 1, "env.max_steps", f"must be >= 1, got {ec.max_steps}")
     _check(ec.query_size >= 1, "env.query_size", f"must be >= 1, got {ec.query_size}")
     _check(ec.settle_seconds >= 0, "env.settle_seconds", f"must be >= 0, got {ec.settle_seconds}")
+    _check(math.isfinite(ec.motion_noise) and 0 <= ec.motion_noise <= MOTION_NOISE_LIMIT, "env.motion_noise",
+           f"must be a multiplier in 0..{MOTION_NOISE_LIMIT:g} (0 = exact odometry), got {ec.motion_noise}")
     _check(abs(ec.horizon) <= HORIZON_LIMIT_DEG, "env.horizon",
            f"must be within +-{HORIZON_LIMIT_DEG:g} deg, got {ec.horizon}")
     _check(len(set(ec.categories)) == len(ec.categories) >= 2, "env.categories",

@@ -2,7 +2,8 @@
 
 m-VOLE moves the agent exactly and corrupts only the odometry. The env calls an odometry model
 after every successful base motion with the true motion in the agent's frame; the model returns the
-motion it *believes*. `ExactOdometry` is the default; noise models (LoCoBot, later) plug in here.
+motion it *believes*. `ExactOdometry` is the default; `objdis.task.motion_noise.LoCoBotOdometry`
+(env.motion_noise > 0) adds PyRobot's LoCoBot motion noise.
 """
 
 from __future__ import annotations

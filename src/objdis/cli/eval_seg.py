@@ -1,0 +1,43 @@
+"""`objdis eval-seg`: the trained segmenter on the segmentation split and on ObjDis test-episode frames
+(objdis.experiments.seg_eval)."""
+
+from __future__ import annotations
+
+import typer
+
+from objdis import formats
+from objdis.config import load_config
+from objdis.errors import UserError
+from objdis.runs import run_folder
+
+
+def run_eval_seg(overrides: list[str], progress: bool = True) -> dict:
+    from objdis.cli.settings import eval_seg_settings
+    from objdis.experiments.seg_eval import evaluate_segmenter
+    from objdis.perception.seg_model import Segmenter
+    from objdis.task.dataset import load_tasks
+
+    cfg = load_config(overrides)
+    run_cfg, seg, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
+    if seg.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
+    try:
+        segmenter = Segmenter(seg.checkpoint, seg.device)
+    except ValueError as e:
+        raise UserError(f"segmenter.checkpoint: {e}") from None
+    tasks = load_tasks(ev.dataset_dir, "test")[: ev.episodes] if ev.episodes else []
+    with run_folder(cfg, "eval-seg") as run:
+        report = evaluate_segmenter(segmenter, run, str(cfg.paths.seg), str(cfg.paths.queries), ev.split,
+                                    ev.frames, env_cfg, tasks, ev.seed, ev.min_pixels, progress)
+    s = report["summary"]
+    for name in dict.fromkeys(s["set"]):
+        row = s[(s["set"] == name) & (s["group"] == "all")].iloc[0]
+        typer.echo(f"{name}: {int(row['pairs'])} visible pairs, mean IoU {formats.fixed(row['mean_iou'], 3)}, "
+                   f"precision {formats.fixed(row['precision'], 3)}, recall {formats.fixed(row['recall'], 3)}, "
+                   f"miss rate {formats.percent(row['miss_rate_pct'])}, "
+                   f"false alarms {formats.percent(row['false_alarm_pct'])} of {int(row['absent_pairs'])} absent")
+    typer.echo(f"wrote {', '.join(str(f) for f in report['files'])} in {formats.seconds(report['seconds'])}")
+    return report

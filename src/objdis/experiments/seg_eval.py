@@ -1,0 +1,169 @@
+"""How good the trained segmenter is (`objdis eval-seg`), on two sets of frames:
+
+1. **The segmentation split** (test by default): every frame with each task category in view (a
+   positive pair, with a seeded query crop of the category's query instances) and one category absent
+   from it (a negative pair: any predicted pixel is a false alarm).
+2. **ObjDis test-episode frames**: the privileged expert runs the first ``episodes`` test tasks at 224;
+   every step's gripper-free frame is scored for the current target (the source before pickup, the
+   destination after) with the episode's query image, against the env's instance mask. The paper's
+   "misses the object in 70.5% of frames where it is visible" is counted on frames where the target has
+   at least ``min_pixels`` (20) pixels at 224 (the original's mask gate); all visible frames are kept.
+
+Writes pairs_seg.csv and pairs_objdis.csv (one row per pair), summary.csv (by set, category and size),
+and seg_eval.png.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from objdis.experiments.bar_chart import grouped_bars, side_by_side, text
+from objdis.media import write_png
+from objdis.perception.seg_data import load_split
+from objdis.perception.seg_metrics import SIZE_LABELS, pair_counts, pair_rows, size_bin, summarise
+from objdis.sim import objects as ob
+from objdis.task.env import EnvConfig, ObjDisEnv
+from objdis.task.policies import make_policy
+from objdis.task.queries import QueryBank
+
+QUERY_STREAM = 4242
+BATCH = 8
+
+
+def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int | None, seed: int,
+                progress: bool = True) -> pd.DataFrame:
+    """One row per (frame, category) pair of the split: positives for every category in view and one
+    absent category per frame."""
+    data = load_split(root, split, limit=frames)
+    bank = QueryBank(queries_dir)
+    pairs = []  # (frame, category index)
+    for f in range(len(data)):
+        rng = np.random.default_rng([seed, QUERY_STREAM, f])
+        present = np.flatnonzero(data.pixels[f] > 0)
+        absent = np.flatnonzero(data.pixels[f] == 0)
+        pairs += [(f, int(c)) for c in present]
+        if len(absent):
+            pairs.append((f, int(absent[rng.integers(len(absent))])))
+    rows = []
+    for b in tqdm(range(0, len(pairs), BATCH), desc=f"seg {split}", unit="batch", disable=not progress):
+        chunk = pairs[b:b + BATCH]
+        frames_ = data.rgb[[f for f, _ in chunk]]
+        qs = np.stack([bank.sample(ob.CATEGORIES[c], np.random.default_rng([seed, QUERY_STREAM, f, c]))
+                       for f, c in chunk])
+        pred = segmenter.predict(frames_, segmenter.query_map(qs))[:, 0]
+        true = np.stack([data.labels[f] == c + 1 for f, c in chunk])
+        df = pair_rows(*pair_counts(pred, true))
+        df["frame"] = [f for f, _ in chunk]
+        df["kitchen"] = data.kitchens[[f for f, _ in chunk]]
+        df["category"] = [ob.CATEGORIES[c] for _, c in chunk]
+        rows.append(df)
+    out = pd.concat(rows, ignore_index=True)
+    out["size"] = size_bin(out["true"])
+    out["set"] = f"seg-{split}"
+    return out
+
+
+def score_episodes(segmenter, env_cfg: EnvConfig, queries_dir: str, tasks, seed: int, min_pixels: int,
+                   progress: bool = True) -> pd.DataFrame:
+    """One row per step of the expert's episodes on ``tasks`` where the current target is visible."""
+    sensors = tuple(dict.fromkeys((*env_cfg.sensors, "rgb_gripper_free", "query_source", "query_destination",
+                                   "source_mask", "destination_mask", "pickup")))
+    env = ObjDisEnv(replace(env_cfg, width=224, height=224, sensors=sensors, queries_dir=queries_dir))
+    policy = make_policy("expert", seed)
+    rows = []
+    try:
+        for k, task in enumerate(tqdm(tasks, desc="objdis episodes", unit="episode", disable=not progress)):
+            obs, info = env.reset(seed=seed + k, options={"task": task})
+            policy.reset(env, obs, info)
+            maps = [segmenter.query_map(obs[f"query_{r}"][None]) for r in ("source", "destination")]
+            while True:
+                role = 1 if int(obs["pickup"][0]) else 0
+                true = obs[("source_mask", "destination_mask")[role]].astype(bool)
+                if true.any():
+                    pred = segmenter.predict(obs["rgb_gripper_free"][None], maps[role])[0, 0]
+                    df = pair_rows(*pair_counts(pred[None], true[None]))
+                    df["episode"], df["step"] = k, int(info["step"])
+                    df["category"] = info[("source", "destination")[role]]
+                    df["role"] = ("source", "destination")[role]
+                    rows.append(df)
+                obs, _, term, trunc, info = env.step(policy.act(obs, info))
+                if term or trunc:
+                    break
+    finally:
+        env.close()
+    out = pd.concat(rows, ignore_index=True) if rows else pair_rows([], [], [])
+    out["size"] = size_bin(out["true"])
+    out["gated"] = out["true"] >= min_pixels
+    out["set"] = "objdis-test"
+    return out
+
+
+def summary_table(seg_rows: pd.DataFrame, ep_rows: pd.DataFrame | None) -> pd.DataFrame:
+    """summary.csv: for each set (the seg split; ObjDis frames >= min_pixels; all visible ObjDis frames),
+    by category and by size, plus "all"."""
+    parts = []
+    sets = [(seg_rows["set"].iloc[0], seg_rows)]
+    if ep_rows is not None and len(ep_rows):
+        sets += [("objdis-test >=20px", ep_rows[ep_rows["gated"]]), ("objdis-test all visible", ep_rows)]
+    for name, rows in sets:
+        for by in ("category", "size"):
+            t = summarise(rows, by).rename(columns={by: "group"})
+            t.insert(0, "by", by)
+            t.insert(0, "set", name)
+            parts.append(t)
+    out = pd.concat(parts, ignore_index=True)
+    return out.drop_duplicates(subset=["set", "group"], keep="first")
+
+
+def plot(summary: pd.DataFrame, path: Path, title: str) -> Path:
+    """seg_eval.png: mean IoU and miss rate by category, miss rate by object size; one bar per set."""
+    sets = list(dict.fromkeys(summary["set"]))
+    cats = list(ob.CATEGORIES) + ["all"]
+
+    def series(groups, column):
+        out = {}
+        for name in sets:
+            t = summary[summary["set"] == name].set_index("group")
+            out[name] = [float(t[column].get(g, float("nan"))) for g in groups]
+        return out
+
+    panels = [
+        grouped_bars("mean IoU, visible pairs", cats, series(cats, "mean_iou"), 1.0),
+        grouped_bars("miss rate % (visible, no mask)", cats, series(cats, "miss_rate_pct"), 100.0,
+                     reference=(70.5, "paper 70.5% (its ObjDis frames)")),
+        grouped_bars("miss rate % by object px at 224", list(SIZE_LABELS), series(list(SIZE_LABELS), "miss_rate_pct"),
+                     100.0, width=420),
+    ]
+    img = side_by_side(panels)
+    bar = np.full((26, img.shape[1], 3), 255, np.uint8)
+
+    text(bar, title, (8, 18), 0.45)
+    write_png(path, np.concatenate([bar, img], 0))
+    return path
+
+
+def evaluate_segmenter(segmenter, run: Path, seg_root: str, queries_dir: str, split: str, frames: int | None,
+                       env_cfg: EnvConfig | None, tasks, seed: int, min_pixels: int, progress: bool = True) -> dict:
+    """Score both sets, write the CSVs and the plot into ``run``; the summary and the files."""
+    t0 = time.perf_counter()
+    seg_rows = score_split(segmenter, seg_root, queries_dir, split, frames, seed, progress)
+    seg_rows.to_csv(run / "pairs_seg.csv", index=False)
+    files = [run / "pairs_seg.csv"]
+    ep_rows = None
+    if tasks:
+        ep_rows = score_episodes(segmenter, env_cfg, queries_dir, tasks, seed, min_pixels, progress)
+        ep_rows.to_csv(run / "pairs_objdis.csv", index=False)
+        files.append(run / "pairs_objdis.csv")
+    summary = summary_table(seg_rows, ep_rows)
+    summary.to_csv(run / "summary.csv", index=False)
+    trained = segmenter.header.get("trained", {})
+    title = (f"conditional segmenter ({trained.get('epochs', '?')} epochs, {trained.get('frames', '?')} frames); "
+             f"paper: misses 70.5% of visible ObjDis frames")
+    files += [run / "summary.csv", plot(summary, run / "seg_eval.png", title)]
+    return {"summary": summary, "files": files, "seconds": time.perf_counter() - t0}

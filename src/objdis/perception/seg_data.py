@@ -1,0 +1,155 @@
+"""Reading the segmentation frames (:mod:`objdis.data.seg_frames` writes them) and turning them into the
+conditional segmenter's training pairs: (scene, query, mask).
+
+A *pair* is a frame and a category: positive when the category covers at least ``min_pixels`` pixels of
+the frame (its mask is the target), negative when the category is absent (the target is empty: the
+model must learn to say "not here"). Categories with 1..min_pixels-1 pixels are neither. The query is a
+crop of that category's QUERY instances (the query bank), never the instance in the frame.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from objdis.data.seg_frames import FORMAT, VERSION
+from objdis.errors import DataError
+from objdis.sim import objects as ob
+
+COMMAND = "objdis gen-dataset dataset=seg"
+
+
+@dataclass
+class SegSplit:
+    """One split's frames in memory: rgb (N, S, S, 3) uint8, labels (N, S, S) uint8 (0 none, 1 + the
+    category's index), and per frame its kitchen and the pixel count of each category in view."""
+
+    name: str
+    rgb: np.ndarray
+    labels: np.ndarray
+    kitchens: np.ndarray
+    pixels: np.ndarray  # (N, 12) int: pixel count of each task category
+
+    def __len__(self) -> int:
+        return len(self.rgb)
+
+    def mask(self, frame: int, category: str) -> np.ndarray:
+        return self.labels[frame] == 1 + ob.CATEGORIES.index(category)
+
+    def pairs(self, min_pixels: int = 1) -> list[tuple[int, int]]:
+        """Every positive (frame, category index) with at least ``min_pixels`` pixels."""
+        f, c = np.nonzero(self.pixels >= min_pixels)
+        return list(zip(f.tolist(), c.tolist(), strict=True))
+
+
+def read_manifest(root: str | Path) -> dict:
+    root = Path(root)
+    path = root / "manifest.json"
+    if not path.is_file():
+        raise DataError(f"no segmentation frames at {root} ({path} is missing): create them with {COMMAND}")
+    try:
+        m = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise DataError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
+    if not isinstance(m, dict) or m.get("format") != FORMAT:
+        raise DataError(f"{path} is not an {FORMAT!r} manifest: regenerate with {COMMAND}")
+    if m.get("version") != VERSION:
+        raise DataError(f"segmentation frames at {root} are version {m.get('version')}, this objdis reads {VERSION}: "
+                        f"regenerate with {COMMAND}")
+    return m
+
+
+def load_split(root: str | Path, split: str, limit: int | None = None, verify: bool = True) -> SegSplit:
+    """The frames of ``split`` (train | val | test), the first ``limit`` if given; DataError naming the
+    file when a shard is missing or does not match the manifest."""
+    root = Path(root)
+    m = read_manifest(root)
+    kitchens = m.get("splits", {}).get(split)
+    if kitchens is None:
+        raise DataError(f"{root}/manifest.json has no split {split!r}: regenerate with {COMMAND}")
+    rgb, labels, kid, pixels = [], [], [], []
+    n = 0
+    for k in kitchens:
+        if limit is not None and n >= limit:
+            break
+        npz, meta = root / "shards" / f"{k}.npz", root / "shards" / f"{k}.json"
+        if not npz.is_file() or not meta.is_file():
+            raise DataError(f"segmentation shard {npz} is missing: rerun {COMMAND} (it resumes)")
+        raw = npz.read_bytes()
+        if verify and hashlib.sha256(raw).hexdigest() != m["files"].get(f"shards/{k}.npz"):
+            raise DataError(f"{npz} does not match {root}/manifest.json (changed or half-written): rerun {COMMAND}")
+        d = json.loads(meta.read_text())
+        with np.load(npz) as z:
+            r, lab = z["rgb"], z["labels"]
+        if len(r) != len(d["frames"]):
+            raise DataError(f"{npz} holds {len(r)} frames, its index {len(d['frames'])}: rerun {COMMAND}")
+        rgb.append(r)
+        labels.append(lab)
+        kid += [k] * len(r)
+        pixels += [[f["pixels"].get(c, 0) for c in ob.CATEGORIES] for f in d["frames"]]
+        n += len(r)
+    if not rgb:
+        raise DataError(f"split {split!r} of {root} has no frames: regenerate with {COMMAND}")
+    rgb_a, lab_a = np.concatenate(rgb), np.concatenate(labels)
+    pix = np.array(pixels, int).reshape(-1, len(ob.CATEGORIES))
+    if limit is not None:
+        rgb_a, lab_a, pix, kid = rgb_a[:limit], lab_a[:limit], pix[:limit], kid[:limit]
+    return SegSplit(split, rgb_a, lab_a, np.array(kid, int), pix)
+
+
+# --------------------------------------------------------------------------- training pairs
+@dataclass(frozen=True)
+class PairSampling:
+    """How a frame becomes a training pair (the original: random crop and flip, no colour jitter)."""
+
+    crop: int | None = None  # px side of a random square crop of the frame (None: the whole frame)
+    target_crop_share: float = 0.8  # share of crops placed so they contain the target's centre
+    negative_share: float = 0.2  # share of pairs whose category is absent from the frame
+    min_pixels: int = 4  # a positive covers at least this many pixels (at the frame's size)
+    query_size: int = 224  # px of the query image given to the query trunk
+
+
+def resize_query(query: np.ndarray, size: int) -> np.ndarray:
+    if query.shape[0] == size:
+        return query
+    interp = cv2.INTER_AREA if query.shape[0] > size else cv2.INTER_LINEAR
+    return cv2.resize(query, (size, size), interpolation=interp)
+
+
+def draw_pair(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.random.Generator
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """(scene (c, c, 3) uint8, query (q, q, 3) uint8, target (c, c) uint8, category index) for one frame:
+    a random positive of the frame (or, with ``negative_share`` or when it has none, an absent category),
+    cropped and flipped at random."""
+    pix = split.pixels[frame]
+    pos = np.flatnonzero(pix >= s.min_pixels)
+    neg = np.flatnonzero(pix == 0)
+    if len(pos) and (not len(neg) or rng.random() >= s.negative_share):
+        c = int(pos[rng.integers(len(pos))])
+    else:
+        c = int(neg[rng.integers(len(neg))]) if len(neg) else int(rng.integers(len(ob.CATEGORIES)))
+    rgb = split.rgb[frame]
+    target = (split.labels[frame] == c + 1).astype(np.uint8)
+    size = rgb.shape[0]
+    if s.crop is not None and s.crop < size:
+        hi = size - s.crop
+        ys, xs = np.nonzero(target)
+        if len(ys) and rng.random() < s.target_crop_share:
+            k = int(rng.integers(len(ys)))
+            y0 = int(np.clip(ys[k] - rng.integers(s.crop), 0, hi))
+            x0 = int(np.clip(xs[k] - rng.integers(s.crop), 0, hi))
+        else:
+            y0, x0 = int(rng.integers(hi + 1)), int(rng.integers(hi + 1))
+        rgb = rgb[y0:y0 + s.crop, x0:x0 + s.crop]
+        target = target[y0:y0 + s.crop, x0:x0 + s.crop]
+    if rng.random() < 0.5:
+        rgb, target = rgb[:, ::-1], target[:, ::-1]
+    query = resize_query(queries.sample(ob.CATEGORIES[c], rng), s.query_size)
+    if rng.random() < 0.5:
+        query = query[:, ::-1]
+    return np.ascontiguousarray(rgb), np.ascontiguousarray(query), np.ascontiguousarray(target), c

@@ -1,0 +1,90 @@
+"""A trained conditional segmenter on disk (``model.pt``) and in use: the predicted-mask input.
+
+File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
+query_fusion), the query size it was trained with, ``state_dict`` (float32, or float16 when written with
+``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics).
+
+:class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
+:meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
+GPU. Frames are whatever size they come at (a multiple of 32; the env's 224).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from objdis.perception.resnet import normalise
+from objdis.perception.seg_data import resize_query
+from objdis.perception.segmenter import ConditionalSegmenter, mask_of
+from objdis.runs import atomic_write_bytes
+
+FORMAT = "objdis-segmenter"
+VERSION = 1
+MODEL_FILE = "model.pt"
+COMMAND = "objdis train-seg"
+
+
+def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained: dict, half: bool = False) -> None:
+    """Write ``model`` atomically (float16 weights with ``half``)."""
+    state = {k: (v.half() if half and v.is_floating_point() else v).cpu() for k, v in model.state_dict().items()}
+    fc = model.fuse[2]
+    buf = io.BytesIO()
+    torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
+                "query_size": int(query_size), "state_dict": state, "trained": trained}, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, dict]:
+    """(model in eval mode on ``device``, the file's header); ValueError saying what is wrong and what to
+    do when the file is missing or not a segmenter of this version."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no segmentation model at {path}: train one with {COMMAND} (or set segmenter.checkpoint)")
+    try:
+        d = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as e:  # noqa: BLE001 - a corrupt or foreign file
+        raise ValueError(f"{path} is not a readable model file ({type(e).__name__}): retrain with {COMMAND}") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ValueError(f"{path} is not an objdis segmentation model (a {FORMAT!r} file from {COMMAND})")
+    if d.get("version") != VERSION:
+        raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
+    model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"])
+    try:
+        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in d["state_dict"].items()})
+    except RuntimeError as e:
+        raise ValueError(f"{path}: the weights do not fit the segmenter ({str(e).splitlines()[0]})") from None
+    header = {k: v for k, v in d.items() if k != "state_dict"}
+    return model.to(device).eval(), header
+
+
+class Segmenter:
+    """Predicted masks from a trained model: query maps once per episode, masks per step, batched."""
+
+    def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224, query_fusion: str = "spatial"):
+        """The model at ``path``; ``path=None``: a freshly initialised one (for timing: its speed does not
+        depend on its weights)."""
+        self.device = torch.device(device)
+        if path is None:
+            model = ConditionalSegmenter(query_fusion=query_fusion).to(self.device).eval()
+            self.model, self.header = model, {"query_size": query_size, "query_fusion": query_fusion, "trained": None}
+        else:
+            self.model, self.header = load(path, device)
+        self.query_size = int(self.header["query_size"])
+
+    @torch.no_grad()
+    def query_map(self, queries: np.ndarray) -> torch.Tensor:
+        """(B, 512, h, w) query-trunk maps of (B, q, q, 3) uint8 query images (any q: resized)."""
+        q = np.stack([resize_query(np.asarray(im), self.query_size) for im in queries])
+        return self.model.query_map(normalise(torch.from_numpy(q)).to(self.device))
+
+    @torch.no_grad()
+    def predict(self, frames: np.ndarray, *query_maps: torch.Tensor) -> np.ndarray:
+        """(B, R, H, W) bool masks for (B, H, W, 3) uint8 gripper-free frames and R query maps (B, ...)
+        each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query."""
+        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
+        f = self.model.scene.features(x)
+        return np.stack([mask_of(self.model.decode(f, q.to(self.device))).cpu().numpy() for q in query_maps], 1)

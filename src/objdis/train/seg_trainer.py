@@ -1,0 +1,222 @@
+"""Training the conditional segmenter (`objdis train-seg`): the original's recipe (Adam 1e-4, per-pixel
+2-class cross entropy, random crop and flip, no colour jitter) on the segmentation frames' train split,
+validated each epoch on the val split.
+
+An epoch shows every train frame once, each as one pair (:func:`objdis.perception.seg_data.draw_pair`:
+a random visible category, or an absent one with ``negative_share``). The order of epoch e and every
+draw of pair i in it come from ``default_rng([seed, e, i])``, so a run resumed from a checkpoint taken
+part-way through an epoch continues with exactly the pairs it would have seen.
+
+Files in ``out``: ``checkpoint.pt`` (weights, optimiser, epoch, step, torch RNG, history; written every
+``checkpoint_minutes`` and after each epoch, atomically), ``model.pt`` (the weights the other commands
+load, after each epoch: :mod:`objdis.perception.seg_model`), ``metrics.csv`` (one row per epoch).
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from objdis.errors import FieldError, UserError, at_least, one_of, positive
+from objdis.perception import seg_model
+from objdis.perception.resnet import load_imagenet_weights, normalise
+from objdis.perception.seg_data import PairSampling, draw_pair, load_split
+from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
+from objdis.perception.segmenter import QUERY_FUSIONS, ConditionalSegmenter, mask_of
+from objdis.runs import atomic_write_bytes, atomic_write_text
+from objdis.task.queries import QueryBank
+
+CHECKPOINT = "checkpoint.pt"
+METRICS = "metrics.csv"
+
+
+@dataclass(frozen=True)
+class SegTrainSettings:
+    out: str  # run folder: checkpoint.pt, model.pt, metrics.csv
+    data_dir: str  # the segmentation frames (paths.seg)
+    queries_dir: str  # the query bank (paths.queries)
+    epochs: int = 100  # the paper's 100
+    batch_size: int = 8
+    lr: float = 1e-4
+    crop: int | None = None  # px of the random crop (None: whole frames)
+    target_crop_share: float = 0.8
+    negative_share: float = 0.2
+    min_pixels: int = 4
+    query_size: int = 224
+    object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
+    query_fusion: str = "spatial"
+    dropout: float = 0.5
+    imagenet_weights: str | None = None  # a local torchvision resnet18 state dict for both trunks
+    device: str = "cpu"
+    threads: int | None = None  # torch threads (None: torch's default)
+    seed: int = 0
+    checkpoint_minutes: float = 5.0
+    val_frames: int | None = 400  # val frames scored after each epoch (None: all)
+    resume: bool = False
+
+    def __post_init__(self):
+        at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames")
+        at_least(self, 0, "seed")
+        positive(self, "lr", "object_weight", "checkpoint_minutes")
+        one_of(self, "query_fusion", QUERY_FUSIONS)
+        one_of(self, "device", ("cpu", "cuda"))
+        for key in ("crop", "query_size"):
+            v = getattr(self, key)
+            if v is not None and (v < 32 or v % 32):
+                raise FieldError(key, f"must be a multiple of 32 px (the trunk's stride), got {v}")
+        for key in ("target_crop_share", "negative_share", "dropout"):
+            if not 0 <= getattr(self, key) <= 1:
+                raise FieldError(key, f"must be in [0, 1], got {getattr(self, key)}")
+
+    def sampling(self) -> PairSampling:
+        return PairSampling(self.crop, self.target_crop_share, self.negative_share, self.min_pixels, self.query_size)
+
+    def model_keys(self) -> dict:
+        """What a checkpoint of these settings must share with them to be resumed."""
+        return {k: getattr(self, k) for k in ("query_size", "query_fusion", "dropout", "crop", "batch_size",
+                                              "seed", "negative_share", "min_pixels", "object_weight")}
+
+
+def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
+    scenes, qs, ts = [], [], []
+    for i in idx:
+        rng = np.random.default_rng([s.seed, epoch, int(i)])
+        scene, query, target, _ = draw_pair(split, int(i), queries, s.sampling(), rng)
+        scenes.append(scene)
+        qs.append(query)
+        ts.append(target)
+    x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
+    q = normalise(torch.from_numpy(np.stack(qs))).to(device)
+    return x, q, torch.from_numpy(np.stack(ts)).long().to(device)
+
+
+@torch.no_grad()
+def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, device) -> dict:
+    """Mean IoU, miss rate and false alarms on the val pairs: every frame with one of its visible
+    categories and one absent category (seeded), whole frames."""
+    model.eval()
+    rows = []
+    whole = PairSampling(None, 0.0, 0.0, s.min_pixels, s.query_size)
+    for neg in (0.0, 1.0):
+        sampling = PairSampling(None, 0.0, neg, s.min_pixels, s.query_size)
+        for b in range(0, len(split), s.batch_size):
+            scenes, qs, ts = [], [], []
+            for i in range(b, min(b + s.batch_size, len(split))):
+                rng = np.random.default_rng([s.seed, 99991, int(neg), i])
+                scene, query, target, _ = draw_pair(split, i, queries, sampling if neg else whole, rng)
+                scenes.append(scene)
+                qs.append(query)
+                ts.append(target)
+            x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
+            q = normalise(torch.from_numpy(np.stack(qs))).to(device)
+            pred = mask_of(model(x, q)).cpu().numpy()
+            rows.append(pair_rows(*pair_counts(pred, np.stack(ts))))
+    model.train()
+    summary = summarise(pd.concat(rows, ignore_index=True)).iloc[0]
+    return {k: float(summary[k]) for k in ("mean_iou", "precision", "recall", "miss_rate_pct", "false_alarm_pct")}
+
+
+def _save_checkpoint(out: Path, model, opt, epoch: int, step: int, history: list, s: SegTrainSettings,
+                     seconds: float) -> None:
+    buf = io.BytesIO()
+    torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "epoch": epoch, "step": step,
+                "torch_rng": torch.get_rng_state(), "history": history, "settings": s.model_keys(),
+                "seconds": seconds}, buf)
+    atomic_write_bytes(out / CHECKPOINT, buf.getvalue())
+
+
+def _load_checkpoint(out: Path, s: SegTrainSettings) -> dict:
+    path = out / CHECKPOINT
+    try:
+        ck = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as e:  # noqa: BLE001 - any unreadable file is the user's to replace
+        raise UserError(f"{path} is not a readable checkpoint ({type(e).__name__}): remove it or set "
+                        f"train_seg.out to a new folder") from None
+    if not isinstance(ck, dict) or ck.get("settings") != s.model_keys():
+        theirs = ck.get("settings") if isinstance(ck, dict) else None
+        raise UserError(f"{path} was trained with other settings ({theirs}); resume needs the same "
+                        f"{sorted(s.model_keys())}: set them back or use a new train_seg.out")
+    return ck
+
+
+def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
+    """Train (or resume) per ``s``; the last epoch's validation metrics and the run's totals."""
+    out = Path(s.out)
+    if (out / CHECKPOINT).exists() and not s.resume:
+        raise UserError(f"{out} already holds a training run ({CHECKPOINT}): pass resume=true to continue it, "
+                        f"or set train_seg.out to a new folder")
+    if s.device == "cuda" and not torch.cuda.is_available():
+        raise UserError("train_seg.device=cuda but torch sees no CUDA device: use train_seg.device=cpu")
+    if s.threads:
+        torch.set_num_threads(s.threads)
+    device = torch.device(s.device)
+    train = load_split(s.data_dir, "train")
+    val = load_split(s.data_dir, "val", limit=s.val_frames)
+    try:
+        queries = QueryBank(s.queries_dir)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    torch.manual_seed(s.seed)
+    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion)
+    if s.imagenet_weights:
+        try:
+            load_imagenet_weights(model.scene, s.imagenet_weights)
+            load_imagenet_weights(model.query, s.imagenet_weights)
+        except ValueError as e:
+            raise UserError(f"train_seg.imagenet_weights: {e}") from None
+    model.to(device).train()
+    opt = torch.optim.Adam(model.parameters(), lr=s.lr)
+    epoch, step, history, spent = 0, 0, [], 0.0
+    if (out / CHECKPOINT).exists():
+        ck = _load_checkpoint(out, s)
+        model.load_state_dict(ck["model"])
+        opt.load_state_dict(ck["optimizer"])
+        torch.set_rng_state(ck["torch_rng"])
+        epoch, step, history, spent = ck["epoch"], ck["step"], ck["history"], ck["seconds"]
+    out.mkdir(parents=True, exist_ok=True)
+    weight = torch.tensor([1.0, s.object_weight], device=device)
+    steps_per_epoch = (len(train) + s.batch_size - 1) // s.batch_size
+    t_run, last_ck = time.perf_counter(), time.perf_counter()
+    while epoch < s.epochs:
+        order = np.random.default_rng([s.seed, epoch]).permutation(len(train))
+        bar = tqdm(total=steps_per_epoch, initial=step, desc=f"epoch {epoch + 1}/{s.epochs}", unit="batch",
+                   disable=not progress)
+        t_epoch, seen, loss_sum = time.perf_counter(), 0, 0.0
+        while step < steps_per_epoch:
+            idx = order[step * s.batch_size:(step + 1) * s.batch_size]
+            x, q, y = _batch(train, queries, idx, s, epoch, device)
+            loss = F.cross_entropy(model(x, q), y, weight=weight)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            step += 1
+            seen += len(idx)
+            loss_sum += float(loss.detach()) * len(idx)
+            bar.update(1)
+            bar.set_postfix(loss=f"{float(loss.detach()):.4f}", img_s=f"{seen / (time.perf_counter() - t_epoch):.1f}")
+            if time.perf_counter() - last_ck > 60 * s.checkpoint_minutes:
+                _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run)
+                last_ck = time.perf_counter()
+        bar.close()
+        metrics = validate(model, val, queries, s, device)
+        epoch, step = epoch + 1, 0
+        history.append({"epoch": epoch, "frames": epoch * len(train), "train_loss": loss_sum / max(seen, 1),
+                        "seconds": round(spent + time.perf_counter() - t_run, 1), **metrics})
+        atomic_write_text(out / METRICS, pd.DataFrame(history).to_csv(index=False))
+        seg_model.save(out / seg_model.MODEL_FILE, model, s.query_size,
+                       {"epochs": epoch, "frames": epoch * len(train), "data": str(s.data_dir),
+                        "settings": asdict(s), "val": metrics})
+        _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run)
+        last_ck = time.perf_counter()
+        if progress:
+            print(f"epoch {epoch}: loss {history[-1]['train_loss']:.4f}, val mean IoU {metrics['mean_iou']:.3f}, "
+                  f"miss {metrics['miss_rate_pct']:.1f}%, false alarms {metrics['false_alarm_pct']:.1f}%")
+    return {"epochs": epoch, "history": history, "out": str(out)}

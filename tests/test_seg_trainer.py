@@ -1,0 +1,170 @@
+"""Layer 3: train-seg on the tiny frames: files, resume (after an epoch and part-way through one) gives the
+weights of an uninterrupted run, the model file's checks, and the predicted-mask input."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import cv2
+import numpy as np
+import pytest
+import torch
+
+from objdis.cli.gen_dataset import run_gen_dataset
+from objdis.errors import UserError
+from objdis.perception import seg_model
+from objdis.perception.seg_model import Segmenter
+from objdis.perception.stage import predicted_masks
+from objdis.sim import objects as ob
+from objdis.train import seg_trainer
+from objdis.train.seg_trainer import SegTrainSettings, train_segmenter
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("segtrain")
+    seg = root / "seg"
+    run_gen_dataset(["dataset=seg", "profile=tiny", f"dataset.out={seg}"], progress=False)
+    queries = root / "queries"  # a stand-in query bank: one flat-coloured crop per category
+    images = []
+    for i, c in enumerate(ob.CATEGORIES):
+        (queries / c).mkdir(parents=True)
+        cv2.imwrite(str(queries / c / "0.png"), np.full((64, 64, 3), 20 * i, np.uint8))
+        images.append({"category": c, "file": f"{c}/0.png"})
+    (queries / "manifest.json").write_text(json.dumps({"format": "objdis-queries", "version": 1, "images": images}))
+    return seg, queries
+
+
+def settings(data, out, **kw) -> SegTrainSettings:
+    seg, queries = data
+    base = dict(out=str(out), data_dir=str(seg), queries_dir=str(queries), epochs=2, batch_size=4, crop=64,
+                query_size=64, query_fusion="global", val_frames=2, threads=1, checkpoint_minutes=1e-9)
+    return SegTrainSettings(**{**base, **kw})
+
+
+def weights(out) -> dict:
+    model, _ = seg_model.load(out / seg_model.MODEL_FILE)
+    return model.state_dict()
+
+
+def same(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.fixture(scope="module")
+def straight(data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("straight") / "run"
+    result = train_segmenter(settings(data, out), progress=False)
+    return out, result
+
+
+def test_training_writes_the_model_metrics_and_checkpoint(straight, data):
+    out, result = straight
+    assert result["epochs"] == 2
+    assert {"checkpoint.pt", "model.pt", "metrics.csv"} <= {p.name for p in out.iterdir()}
+    lines = (out / "metrics.csv").read_text().splitlines()
+    assert lines[0].startswith("epoch,frames,train_loss") and len(lines) == 3
+    model, header = seg_model.load(out / "model.pt")
+    assert header["query_size"] == 64 and header["query_fusion"] == "global" and header["trained"]["epochs"] == 2
+    with pytest.raises(UserError, match="resume=true"):
+        train_segmenter(settings(data, out), progress=False)
+
+
+def test_resume_after_an_epoch_gives_the_uninterrupted_weights(straight, data, tmp_path):
+    out = tmp_path / "run"
+    train_segmenter(settings(data, out, epochs=1), progress=False)
+    train_segmenter(settings(data, out, resume=True), progress=False)
+    assert same(weights(out), weights(straight[0]))
+
+
+def test_resume_part_way_through_an_epoch_loses_nothing(straight, data, tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    real, calls = seg_trainer._batch, []
+
+    def killed_after_four(*args, **kw):
+        calls.append(1)
+        if len(calls) > 4:  # epoch 2's second batch: a checkpoint was taken after every step before it
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(seg_trainer, "_batch", killed_after_four)
+    with pytest.raises(KeyboardInterrupt):
+        train_segmenter(settings(data, out), progress=False)
+    ck = torch.load(out / "checkpoint.pt", weights_only=False)
+    assert (ck["epoch"], ck["step"]) == (1, 1)
+    monkeypatch.setattr(seg_trainer, "_batch", real)
+    train_segmenter(settings(data, out, resume=True), progress=False)
+    assert same(weights(out), weights(straight[0]))
+
+
+def test_resume_with_other_settings_or_a_broken_checkpoint_is_refused(straight, data, tmp_path):
+    out = tmp_path / "run"
+    train_segmenter(settings(data, out, epochs=1), progress=False)
+    with pytest.raises(UserError, match="other settings"):
+        train_segmenter(settings(data, out, resume=True, crop=96), progress=False)
+    (out / "checkpoint.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(UserError, match="not a readable checkpoint"):
+        train_segmenter(settings(data, out, resume=True), progress=False)
+
+
+def test_model_file_errors_say_what_to_do(tmp_path):
+    with pytest.raises(ValueError, match="train-seg"):
+        seg_model.load(tmp_path / "none.pt")
+    torch.save({"format": "something-else"}, tmp_path / "foreign.pt")
+    with pytest.raises(ValueError, match="not an objdis segmentation model"):
+        seg_model.load(tmp_path / "foreign.pt")
+    (tmp_path / "junk.pt").write_bytes(b"junk")
+    with pytest.raises(ValueError, match="not a readable model file"):
+        seg_model.load(tmp_path / "junk.pt")
+
+
+def test_half_precision_files_load_to_the_same_masks(straight, tmp_path):
+    model, header = seg_model.load(straight[0] / "model.pt")
+    seg_model.save(tmp_path / "half.pt", model, header["query_size"], header["trained"], half=True)
+    assert (tmp_path / "half.pt").stat().st_size < 0.6 * (straight[0] / "model.pt").stat().st_size
+    full, half = Segmenter(straight[0] / "model.pt"), Segmenter(tmp_path / "half.pt")
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    q = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    a, b = full.predict(frames, full.query_map(q)), half.predict(frames, half.query_map(q))
+    assert (a == b).mean() > 0.99
+
+
+def test_predicting_two_roles_matches_two_forward_passes(straight):
+    seg = Segmenter(straight[0] / "model.pt")
+    rng = np.random.default_rng(1)
+    frames = rng.integers(0, 255, (3, 96, 96, 3), dtype=np.uint8)
+    qa, qb = (rng.integers(0, 255, (3, 80, 80, 3), dtype=np.uint8) for _ in range(2))
+    ma, mb = seg.query_map(qa), seg.query_map(qb)
+    both = seg.predict(frames, ma, mb)
+    assert both.shape == (3, 2, 96, 96)
+    assert np.array_equal(both[:, 0], seg.predict(frames, ma)[:, 0])
+    assert np.array_equal(both[:, 1], seg.predict(frames, mb)[:, 0])
+
+
+def test_the_predicted_mask_input_runs_the_query_trunk_once_per_episode(straight, monkeypatch):
+    seg = Segmenter(straight[0] / "model.pt")
+    calls = []
+    real = seg.query_map
+    monkeypatch.setattr(seg, "query_map", lambda q: calls.append(1) or real(q))
+    masks = predicted_masks(seg)
+    rng = np.random.default_rng(2)
+    obs = {"rgb_gripper_free": rng.integers(0, 255, (64, 64, 3), dtype=np.uint8),
+           "query_source": rng.integers(0, 255, (64, 64, 3), dtype=np.uint8),
+           "query_destination": rng.integers(0, 255, (64, 64, 3), dtype=np.uint8)}
+    for step in range(5):
+        src, dst = masks(obs, {"step": step})
+        assert src.shape == dst.shape == (64, 64) and src.dtype == bool
+    assert len(calls) == 2  # source and destination, at step 0 only
+    masks(obs, {"step": 0})  # the next episode
+    assert len(calls) == 4
+
+
+def test_settings_ranges():
+    with pytest.raises(ValueError, match="crop"):
+        SegTrainSettings(out="o", data_dir="d", queries_dir="q", crop=100)
+    with pytest.raises(ValueError, match="query_fusion"):
+        SegTrainSettings(out="o", data_dir="d", queries_dir="q", query_fusion="nope")
+    s = SegTrainSettings(out="o", data_dir="d", queries_dir="q")
+    assert replace(s, crop=None).sampling().crop is None
