@@ -4,6 +4,9 @@ defaults:
   - env: default
   - reward: original
   - dataset: tasks
+  - motion_noise: none  # presets: none | locobot (composable with the two below)
+  - depth_noise: none   # none | redwood
+  - mask_corruption: none  # none | missing | partial | confusion
   - profile: default
   - optional dataset_profile: ${dataset}_${profile}  # e.g. dataset_profile/tasks_tiny.yaml: a profile's dataset sizes
 
@@ -19,6 +22,21 @@ paths:                  # every data folder, defined once; the rest of the confi
   queries: ${paths.data}/queries  # the query images: gen-dataset dataset=queries writes them
   seg: ${paths.data}/seg          # the segmentation frames: gen-dataset dataset=seg writes them; train-seg reads them
 
+perception:             # m-VOLE's perception stage (objdis.perception.settings): masks, gate, estimator, corruption
+  masks: gt             # gt: the env's instance masks through the gate | predicted: the trained segmenter's
+                        # (segmenter.checkpoint) on the gripper-free frame with the episode's query images
+  gate:                 # the original's gate on GT masks
+    enabled: true
+    max_distance: 1.5   # m, horizontal agent-object distance beyond which the mask is zeroed
+    min_pixels: 20      # at 224 x 224 (scaled with the image area)
+  locator:              # the object location estimator
+    weighting: count    # count: point-count-weighted mean (the original) | recency: (i+1)-weighted (its choice under noise)
+    signed: false       # false: |hand - estimate| per axis (the original) | true: signed + a validity flag
+    min_points: 1       # a frame with fewer masked points is no observation
+    restart_m: null     # a frame this far (m) from the aggregate restarts it (the object moved); null: never (the original)
+  corruption: {}        # set by the mask_corruption group (kind, p)
+  depth_noise: {}       # set by the depth_noise group (enabled, multiplier)
+
 demo:
   steps: 200            # episode steps to roll out (the episode ends earlier on success)
   policy: expert        # expert (the privileged planner) | random
@@ -26,9 +44,8 @@ demo:
   strip_frames: 6       # frames in the PNG strip
   view_height: 224      # height of each panel in the video / strip
   render: 224           # px of the robot's camera during the demo (env.width/height are set to it)
-  estimate: true        # draw m-VOLE's location estimate of the current target (yellow cross)
-  masks: gt             # the estimator's masks: gt (instance masks through the original's gate) | predicted
-                        # (the trained segmenter, segmenter.checkpoint; its mask is drawn in its own panel)
+  estimate: true        # draw m-VOLE's location estimate of the current target (yellow cross); its masks are
+                        # perception.masks (predicted: the segmenter's mask is drawn in its own panel)
 
 eval:
   policy: random        # random | expert (trained models: later issues)

@@ -56,3 +56,23 @@ def room_world(room_model):
     w.settle(0.5)
     w.take_snapshot()
     return w
+
+
+@pytest.fixture(scope="session")
+def stand_in_queries(tmp_path_factory):
+    """A query bank of one flat-coloured 64 px crop per category (the real ones: gen-dataset dataset=queries)."""
+    import json
+
+    import cv2
+    import numpy as np
+
+    from objdis.sim import objects as ob
+
+    root = tmp_path_factory.mktemp("queries") / "queries"
+    images = []
+    for i, c in enumerate(ob.CATEGORIES):
+        (root / c).mkdir(parents=True)
+        cv2.imwrite(str(root / c / "0.png"), np.full((64, 64, 3), 20 * i, np.uint8))
+        images.append({"category": c, "file": f"{c}/0.png"})
+    (root / "manifest.json").write_text(json.dumps({"format": "objdis-queries", "version": 1, "images": images}))
+    return root

@@ -3,10 +3,8 @@ weights of an uninterrupted run, the model file's checks, and the predicted-mask
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 
-import cv2
 import numpy as np
 import pytest
 import torch
@@ -16,24 +14,15 @@ from objdis.errors import UserError
 from objdis.perception import seg_model
 from objdis.perception.seg_model import Segmenter
 from objdis.perception.stage import predicted_masks
-from objdis.sim import objects as ob
 from objdis.train import seg_trainer
 from objdis.train.seg_trainer import SegTrainSettings, train_segmenter
 
 
 @pytest.fixture(scope="module")
-def data(tmp_path_factory):
-    root = tmp_path_factory.mktemp("segtrain")
-    seg = root / "seg"
+def data(tmp_path_factory, stand_in_queries):
+    seg = tmp_path_factory.mktemp("segtrain") / "seg"
     run_gen_dataset(["dataset=seg", "profile=tiny", f"dataset.out={seg}"], progress=False)
-    queries = root / "queries"  # a stand-in query bank: one flat-coloured crop per category
-    images = []
-    for i, c in enumerate(ob.CATEGORIES):
-        (queries / c).mkdir(parents=True)
-        cv2.imwrite(str(queries / c / "0.png"), np.full((64, 64, 3), 20 * i, np.uint8))
-        images.append({"category": c, "file": f"{c}/0.png"})
-    (queries / "manifest.json").write_text(json.dumps({"format": "objdis-queries", "version": 1, "images": images}))
-    return seg, queries
+    return seg, stand_in_queries
 
 
 def settings(data, out, **kw) -> SegTrainSettings:

@@ -8,22 +8,10 @@ from objdis.config import load_config
 from objdis.runs import run_folder
 
 
-def _segmenter(cfg):
-    from objdis.cli.settings import SegmenterSettings
-    from objdis.config import build
-    from objdis.errors import UserError
-    from objdis.perception.seg_model import Segmenter
-
-    s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
-    try:
-        return Segmenter(s.checkpoint, s.device)
-    except ValueError as e:
-        raise UserError(f"segmenter.checkpoint: {e}") from None
-
-
 def run_demo(overrides: list[str]) -> None:
-    from objdis.cli.settings import demo_settings
+    from objdis.cli.settings import demo_settings, perception_settings, segmenter_for
     from objdis.experiments.demo import demo_task, record_episode, summary, write_demo
+    from objdis.perception.settings import wrap
     from objdis.task.make import make_env
     from objdis.task.policies import make_policy
 
@@ -31,19 +19,14 @@ def run_demo(overrides: list[str]) -> None:
     _, ds = demo_settings(cfg)  # every key typed and range-checked, env.dataset_dir read, before any work
     # the demo renders what the robot sees at demo.render px (readable even under profile=tiny)
     cfg.env.width = cfg.env.height = ds.render
-    extra = ["rgb", "depth", "segmentation"]
-    segmenter = None
-    if ds.masks == "predicted":  # the segmenter's masks drive the estimator and are drawn
-        segmenter = _segmenter(cfg)
-        extra += ["rgb_gripper_free", "query_source", "query_destination"]
-        if cfg.env.queries_dir is None:
-            cfg.env.queries_dir = cfg.paths.queries
-    cfg.env.sensors = list(dict.fromkeys(list(cfg.env.sensors) + extra))
+    ps = perception_settings(cfg)
+    segmenter = segmenter_for(cfg) if ps.masks == "predicted" else None  # its masks are drawn in their own panel
+    if segmenter is not None and cfg.env.queries_dir is None:
+        cfg.env.queries_dir = cfg.paths.queries
+    cfg.env.sensors = list(dict.fromkeys([*cfg.env.sensors, "rgb", "depth", "segmentation", *ps.sensors()]))
     env = make_env(cfg)
     if ds.estimate or segmenter is not None:  # m-VOLE's location estimate drawn in the pictures
-        from objdis.perception.stage import LocationEstimates, predicted_masks
-
-        env = LocationEstimates(env, mask_source=predicted_masks(segmenter) if segmenter is not None else None)
+        env = wrap(env, ps, segmenter, int(cfg.seed))
     try:
         task = demo_task(env, int(cfg.seed), cfg.scene, cfg.source, cfg.destination)
         with run_folder(cfg, "demo") as run:

@@ -7,27 +7,17 @@ import typer
 
 from objdis import formats
 from objdis.config import load_config
-from objdis.errors import UserError
 from objdis.runs import run_folder
 
 
 def run_eval_seg(overrides: list[str], progress: bool = True) -> dict:
-    from objdis.cli.settings import eval_seg_settings
+    from objdis.cli.settings import eval_seg_settings, segmenter_for
     from objdis.experiments.seg_eval import evaluate_segmenter
-    from objdis.perception.seg_model import Segmenter
     from objdis.task.dataset import load_tasks
 
     cfg = load_config(overrides)
-    run_cfg, seg, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
-    if seg.device == "cuda":
-        import torch
-
-        if not torch.cuda.is_available():
-            raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
-    try:
-        segmenter = Segmenter(seg.checkpoint, seg.device)
-    except ValueError as e:
-        raise UserError(f"segmenter.checkpoint: {e}") from None
+    run_cfg, _, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
+    segmenter = segmenter_for(cfg)
     tasks = load_tasks(ev.dataset_dir, "test")[: ev.episodes] if ev.episodes else []
     with run_folder(cfg, "eval-seg") as run:
         report = evaluate_segmenter(segmenter, run, str(cfg.paths.seg), str(cfg.paths.queries), ev.split,

@@ -12,6 +12,7 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
 | dataset | TasksJob / QueriesJob / SegJob + settings |
 | train_seg | SegTrainSettings (objdis.train.seg_trainer) | `objdis train-seg`                |
+| perception | PerceptionSettings (objdis.perception.settings) | demo, the estimator's users |
 | segmenter | SegmenterSettings                | the predicted-mask input, `objdis eval-seg` |
 | eval_seg  | EvalSegSettings                  | `objdis eval-seg`                    | `objdis gen-dataset` (objdis.data.jobs)  |
 """
@@ -31,7 +32,8 @@ from objdis.task.make import MAX_IMAGE_SIDE, check_task_dataset, env_config
 from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
-NODES = ("paths", "env", "reward", "dataset", "demo", "eval", "bench", "train_seg", "segmenter", "eval_seg")  # each read by its own builder
+NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
+         "eval_seg")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -78,11 +80,9 @@ class DemoSettings:
     view_height: int = 224  # px of each panel (the top-down view renders at this size)
     render: int = 224  # px of the robot's camera in the demo (env.width/height are set to it)
     estimate: bool = True  # draw m-VOLE's location estimate of the current target
-    masks: str = "gt"  # the estimator's masks: gt (through the gate) | predicted (the trained segmenter)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
-        one_of(self, "masks", ("gt", "predicted"))
         at_least(self, 1, "steps", "fps", "strip_frames")
         if not 16 <= self.render <= MAX_IMAGE_SIDE:
             raise FieldError("render", f"must be 16..{MAX_IMAGE_SIDE} px, got {self.render}")
@@ -155,10 +155,34 @@ def run_settings(cfg: DictConfig) -> RunSettings:
     return build(RunSettings, {k: cfg[k] for k in ROOT_KEYS if k in cfg}, "")
 
 
+def perception_settings(cfg: DictConfig):
+    """The checked perception node (objdis.perception.settings.PerceptionSettings)."""
+    from objdis.perception.settings import PerceptionSettings
+
+    return build(PerceptionSettings, cfg.get("perception"), "perception")
+
+
+def segmenter_for(cfg: DictConfig):
+    """The trained segmenter of ``segmenter.checkpoint`` (UserError saying how to make one)."""
+    from objdis.perception.seg_model import Segmenter
+
+    s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
+    if s.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
+    try:
+        return Segmenter(s.checkpoint, s.device)
+    except ValueError as e:
+        raise UserError(f"segmenter.checkpoint: {e}") from None
+
+
 def demo_settings(cfg: DictConfig) -> tuple[RunSettings, DemoSettings]:
-    """The checked root and demo settings; the env's config and data folders are checked too."""
+    """The checked root, demo and perception settings; the env's config and data folders are checked too."""
     run = run_settings(cfg)
     env_config(cfg)
+    perception_settings(cfg)
     return run, build(DemoSettings, cfg.get("demo"), "demo")
 
 
@@ -233,6 +257,7 @@ def check_config(cfg: DictConfig) -> DictConfig:
     run_settings(cfg)
     env_config(cfg)
     dataset_settings(cfg)
+    perception_settings(cfg)
     from objdis.train.seg_trainer import SegTrainSettings
 
     for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),

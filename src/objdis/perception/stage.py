@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium import spaces
 
 from objdis.perception.corruption import MaskCorruption
+from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import backproject, belief_of
 from objdis.perception.locator import LocatorConfig, ObjectLocator
@@ -31,22 +32,13 @@ REQUIRED_OBS = ("depth", "source_mask", "destination_mask", "relative_agent_pose
 OUTPUT_RANGE_M = 50.0
 
 
-def gt_masks(gate: MaskGate, corruption: MaskCorruption | None = None, env: gym.Env | None = None,
-             rng: np.random.Generator | None = None) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
-    """The env's instance masks of source and destination through `gate` (the GT-mask input), then
-    `corruption` (which needs the env's `segmentation` observation and its object ids)."""
-    rng = rng if rng is not None else np.random.default_rng(0)
+def gt_masks(gate: MaskGate) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
+    """The env's instance masks of source and destination through `gate` (the GT-mask input)."""
 
     def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         agent = info["agent_pose"][:2]
-        out = []
-        for role in ("source", "destination"):
-            m = gate.apply(obs[f"{role}_mask"].astype(bool), agent, info[f"{role}_position"][:2])
-            if corruption is not None and corruption.kind != "none":
-                target = env.unwrapped.world.object_index[info[role]] + 1  # its segmentation value
-                m = corruption.apply(m, obs["segmentation"], target, rng)
-            out.append(m)
-        return out[0], out[1]
+        return tuple(gate.apply(obs[f"{role}_mask"].astype(bool), agent, info[f"{role}_position"][:2])
+                     for role in ("source", "destination"))
 
     return masks
 
@@ -70,9 +62,13 @@ def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.nd
 class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
                  mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
-                 corruption: MaskCorruption | None = None, write_masks: bool = False, seed: int = 0):
-        """`write_masks`: the masks the estimator used (gated, corrupted) replace the observations'
-        `source_mask` / `destination_mask`, so the policy sees what the estimator sees."""
+                 corruption: MaskCorruption | None = None, write_masks: bool = False, seed: int = 0,
+                 depth_noise: RedwoodDepthNoise | None = None):
+        """`mask_source`: the masks (GT through `gate` by default); `corruption` is applied to them,
+        whichever they are. `write_masks`: the masks the estimator used replace the observations'
+        `source_mask` / `destination_mask`, so the policy sees what the estimator sees. `depth_noise`:
+        the observation's `depth` (the policy's) becomes noisy; the estimator reads the clean depth
+        (the original)."""
         super().__init__(env)
         need = REQUIRED_OBS + (("segmentation",) if corruption is not None and corruption.kind == "confusion" else ())
         missing = [k for k in need if k not in env.observation_space.spaces]
@@ -80,7 +76,10 @@ class LocationEstimates(gym.Wrapper):
             raise ValueError(f"LocationEstimates needs the env's sensors {missing} (add them to env.sensors)")
         self.config = config or LocatorConfig()
         self.write_masks = write_masks
-        self.masks = mask_source or gt_masks(gate or MaskGate(), corruption, env, np.random.default_rng(seed))
+        self.masks = mask_source or gt_masks(gate or MaskGate())
+        self.corruption = corruption if corruption is not None and corruption.kind != "none" else None
+        self.depth_noise = depth_noise
+        self.rng = np.random.default_rng(seed)
         self.locators = (ObjectLocator(self.config), ObjectLocator(self.config))
         self.last_masks: tuple[np.ndarray, np.ndarray] | None = None
         n = self.config.size
@@ -109,6 +108,10 @@ class LocationEstimates(gym.Wrapper):
         hand = obs["hand_position"].astype(np.float64)
         outs = []
         masks = self.masks(obs, info)
+        if self.corruption is not None:
+            ids = self.env.unwrapped.world.object_index
+            masks = tuple(self.corruption.apply(m, obs.get("segmentation"), ids[info[role]] + 1, self.rng)
+                          for m, role in zip(masks, ("source", "destination"), strict=True))
         self.last_masks = masks  # what the estimator used this step (the demo draws it)
         for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
@@ -118,6 +121,8 @@ class LocationEstimates(gym.Wrapper):
         out = dict(obs)
         if self.write_masks:
             out["source_mask"], out["destination_mask"] = (m.astype(np.uint8) for m in masks)
+        if self.depth_noise is not None:
+            out["depth"] = self.depth_noise.apply(obs["depth"][..., 0], self.rng)[..., None].astype(obs["depth"].dtype)
         out["source_location"], out["destination_location"] = outs
         out["object_location"] = outs[1] if int(obs["pickup"][0]) else outs[0]
         return out

@@ -1,0 +1,3 @@
+# @package perception.corruption
+kind: none
+p: 1.0

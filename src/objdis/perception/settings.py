@@ -1,0 +1,69 @@
+"""The perception stage's settings (the config's ``perception`` node) and the one function that puts the
+stage around an env.
+
+| key           | what                                                                                   |
+|---------------|----------------------------------------------------------------------------------------|
+| masks         | gt: the env's instance masks through the original's gate; predicted: the segmenter's    |
+| gate          | MaskGate (GT masks only): > 1.5 m or < 20 px at 224 -> no mask                          |
+| locator       | LocatorConfig: weighting count / recency, signed output, restart distance              |
+| corruption    | MaskCorruption: missing / partial / confusion, reaching the policy and the estimator   |
+| depth_noise   | Redwood depth noise on the policy's depth input (the estimator reads clean depth)       |
+
+The noise and corruption presets are config groups (``depth_noise=redwood``, ``mask_corruption=missing``,
+``motion_noise=locobot``: conf/<group>/<preset>.yaml), composable with each other and with key overrides
+(``mask_corruption=missing perception.corruption.p=0.3``). Motion noise is the env's
+(``env.motion_noise``): it corrupts the odometry the estimator and the policy read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+
+from objdis.errors import one_of
+from objdis.perception.corruption import MaskCorruption
+from objdis.perception.depth_noise import RedwoodDepthNoise
+from objdis.perception.gate import MaskGate
+from objdis.perception.locator import LocatorConfig
+from objdis.perception.stage import LocationEstimates, predicted_masks
+
+MASKS = ("gt", "predicted")
+PREDICTED_SENSORS = ("rgb_gripper_free", "query_source", "query_destination")
+
+
+@dataclass(frozen=True)
+class DepthNoiseSettings:
+    enabled: bool = False
+    multiplier: float = 1.0
+
+    def noise(self) -> RedwoodDepthNoise | None:
+        return RedwoodDepthNoise(self.multiplier) if self.enabled else None
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    masks: str = "gt"
+    gate: MaskGate = field(default_factory=MaskGate)
+    locator: LocatorConfig = field(default_factory=LocatorConfig)
+    corruption: MaskCorruption = field(default_factory=MaskCorruption)
+    depth_noise: DepthNoiseSettings = field(default_factory=DepthNoiseSettings)
+
+    def __post_init__(self):
+        one_of(self, "masks", MASKS)
+
+    def sensors(self) -> tuple[str, ...]:
+        """The env sensors the stage needs beyond the defaults."""
+        extra = PREDICTED_SENSORS if self.masks == "predicted" else ()
+        return extra + (("segmentation",) if self.corruption.kind == "confusion" else ())
+
+
+def wrap(env: gym.Env, s: PerceptionSettings, segmenter=None, seed: int = 0) -> LocationEstimates:
+    """``env`` inside the perception stage as ``s`` says (``segmenter``: an
+    `objdis.perception.seg_model.Segmenter`, needed for predicted masks). The masks the estimator used
+    (gated, predicted, corrupted) are the policy's masks too."""
+    if s.masks == "predicted" and segmenter is None:
+        raise ValueError("perception.masks=predicted needs a trained segmenter (segmenter.checkpoint)")
+    source = predicted_masks(segmenter) if s.masks == "predicted" else None
+    return LocationEstimates(env, s.locator, s.gate, mask_source=source, corruption=s.corruption,
+                             write_masks=True, seed=seed, depth_noise=s.depth_noise.noise())

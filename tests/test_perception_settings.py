@@ -1,0 +1,100 @@
+"""Layer 3: the perception node and its presets (composed from the config), and what each part reaches:
+depth noise the policy's depth only, corruption the policy's masks and the estimator alike, predicted
+masks from a segmenter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from objdis.cli.settings import perception_settings
+from objdis.config import load_config
+from objdis.perception.settings import PerceptionSettings, wrap
+from objdis.task.env import EnvConfig, ObjDisEnv
+
+
+def test_presets_compose_with_each_other_and_with_key_overrides():
+    cfg = load_config(["depth_noise=redwood", "mask_corruption=partial", "perception.corruption.p=0.3",
+                       "motion_noise=locobot", "perception.locator.weighting=recency"])
+    s = perception_settings(cfg)
+    assert s.depth_noise.enabled and s.corruption.kind == "partial" and s.corruption.p == 0.3
+    assert s.locator.weighting == "recency" and float(cfg.env.motion_noise) == 1.0
+    plain = perception_settings(load_config([]))
+    assert plain == PerceptionSettings()  # the defaults are the original's: GT masks, gate on, no noise
+    assert plain.gate.enabled and plain.corruption.kind == "none" and not plain.depth_noise.enabled
+
+
+def _env(**kw):
+    return ObjDisEnv(EnvConfig(kitchen_size="tiny", width=64, height=64, **kw))
+
+
+def _first_with_source(env):
+    for seed in range(40):
+        obs, info = env.reset(seed=seed)
+        if info["source_pixels"] >= 10:
+            return obs, info
+    pytest.fail("no tiny task with the source in view at the start")
+
+
+def test_depth_noise_reaches_the_policy_depth_but_not_the_estimator():
+    clean, noisy = (wrap(_env(), PerceptionSettings(gate=g, depth_noise=d)) for g, d in
+                    ((_no_gate(), _depth(False)), (_no_gate(), _depth(True))))
+    try:
+        a, _ = _first_with_source(clean)
+        b, _ = _first_with_source(noisy)
+        assert np.array_equal(a["rgb"], b["rgb"])  # the same state
+        assert not np.array_equal(a["depth"], b["depth"])  # the policy's depth is noisy ...
+        assert np.abs(a["depth"] - b["depth"]).mean() < 0.5
+        assert np.array_equal(a["source_location"], b["source_location"])  # ... the estimator's is not
+    finally:
+        clean.close()
+        noisy.close()
+
+
+def _no_gate():
+    from objdis.perception.gate import MaskGate
+
+    return MaskGate(enabled=False)
+
+
+def _depth(on: bool):
+    from objdis.perception.settings import DepthNoiseSettings
+
+    return DepthNoiseSettings(enabled=on)
+
+
+class _EverywhereSegmenter:
+    """A stand-in segmenter that marks the whole frame and counts its query-trunk calls."""
+
+    def __init__(self):
+        self.query_calls = 0
+
+    def query_map(self, queries):
+        self.query_calls += 1
+        return np.zeros((len(queries), 1))
+
+    def predict(self, frames, *maps):
+        return np.ones((len(frames), len(maps), *frames.shape[1:3]), bool)
+
+
+def test_predicted_masks_replace_the_gt_masks_and_corruption_applies_to_them(stand_in_queries):
+    from objdis.perception.corruption import MaskCorruption
+
+    seg = _EverywhereSegmenter()
+    s = PerceptionSettings(masks="predicted")
+    env = wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)), s, seg)
+    gone = wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)),
+                PerceptionSettings(masks="predicted", corruption=MaskCorruption("missing", 0.0)), _EverywhereSegmenter())
+    try:
+        obs, info = env.reset(seed=0)
+        assert obs["source_mask"].all() and obs["destination_mask"].all()  # the segmenter's, not the GT's
+        for _ in range(3):
+            obs, *_ = env.step(0)
+        assert seg.query_calls == 2  # once per role, at the episode's start
+        obs, _ = gone.reset(seed=0)
+        assert not obs["source_mask"].any()
+    finally:
+        env.close()
+        gone.close()
+    with pytest.raises(ValueError, match="segmenter"):
+        wrap(_env(), PerceptionSettings(masks="predicted"))
