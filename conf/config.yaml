@@ -34,6 +34,7 @@ perception:             # m-VOLE's perception stage (objdis.perception.settings)
     signed: false       # false: |hand - estimate| per axis (the original) | true: signed + a validity flag
     min_points: 1       # a frame with fewer masked points is no observation
     restart_m: null     # a frame this far (m) from the aggregate restarts it (the object moved); null: never (the original)
+    restart_roles: source  # whose estimate restarts: source (what the arm pushes) | both
   corruption: {}        # set by the mask_corruption group (kind, p)
   depth_noise: {}       # set by the depth_noise group (enabled, multiplier)
 

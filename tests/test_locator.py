@@ -210,3 +210,18 @@ def test_restart_forgets_a_place_the_object_left():
     assert np.allclose(near.estimate_start(), [0.025, 0.0, 1.0])
     with pytest.raises(ValueError, match="restart_m"):
         LocatorConfig(restart_m=0.0)
+
+
+@pytest.mark.parametrize("roles,dest", [("source", None), ("both", 0.1)])
+def test_restart_reaches_the_roles_it_names(roles, dest):
+    from objdis.perception.stage import LocationEstimates
+    from objdis.task.env import EnvConfig, ObjDisEnv
+
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32)),
+                            LocatorConfig(restart_m=0.1, restart_roles=roles))
+    try:
+        assert env.locators[0].cfg.restart_m == 0.1 and env.locators[1].cfg.restart_m == dest
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="restart_roles"):
+        LocatorConfig(restart_roles="destination")

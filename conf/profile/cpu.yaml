@@ -2,8 +2,11 @@
 # CPU: the paper's settings scaled to a 2-core machine (later issues scale training here).
 profile_name: cpu
 train_seg:              # sized with gen-dataset dataset=seg (8,000 train frames) to about an hour in all
-  epochs: 5             # ~9 min an epoch at 15 pairs/s on 2 cores
+  epochs: 6             # ~9 min an epoch at 15 pairs/s on 2 cores (nothing else running)
   crop: 128             # crops of the 224 frame: objects keep their 224 size, a third of the compute
   query_size: 96
   query_fusion: global  # crops and whole frames then see the same query input
+  lr: 3.0e-4            # from scratch (no ImageNet weights here) 1e-4 learned nothing in an epoch (val IoU 0.001)
+  min_pixels: 20        # positives of >= 20 px at 224 (the original's gate): at 4 px the mean target was 0.13% of a crop
+  object_weight: 20.0   # the plain loss (1.0) predicted no mask at all after an epoch (val miss rate 100%); 10: IoU 0.001
   threads: 2

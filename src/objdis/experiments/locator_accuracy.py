@@ -1,7 +1,8 @@
 """How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
 
     python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
-        [weighting=count|recency] [noise=0] [restart=none|<m>] [segmenter=<model.pt>]
+        [weighting=count|recency] [noise=0] [restart=none|<m>] [restart_roles=source|both]
+        [segmenter=<model.pt>]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
@@ -51,7 +52,7 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
 
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
-        segmenter: str | None = None, queries: str = "data/queries"):
+        segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source"):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (no gate)."""
     tasks = load_tasks(dataset, "test")
     idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
@@ -64,7 +65,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         ec = replace(ec, queries_dir=queries,
                      sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
         masks = predicted_masks(Segmenter(segmenter))
-    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m),
+    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles),
                             gate=MaskGate(enabled=gate), mask_source=masks)
     policy = make_policy("expert", seed)
     rows = []
@@ -92,7 +93,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
 
 USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
-         "[weighting=count|recency] [noise=0] [restart=none|<m>] [segmenter=<model.pt>]")
+         "[weighting=count|recency] [noise=0] [restart=none|<m>] [restart_roles=source|both] [segmenter=<model.pt>]")
 
 
 def main(argv: list[str]) -> None:
@@ -101,7 +102,7 @@ def main(argv: list[str]) -> None:
     from objdis.runs import atomic_write_text
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "segmenter"}
+    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter"}
     if unknown or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
@@ -109,10 +110,12 @@ def main(argv: list[str]) -> None:
     weighting, noise = args.get("weighting", "count"), float(args.get("noise", 0.0))
     restart = None if args.get("restart", "none") == "none" else float(args["restart"])
     seg = args.get("segmenter")
-    df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg)
+    roles = args.get("restart_roles", "source")
+    df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg,
+             restart_roles=roles)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
-    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}, motion noise {noise:g}, restart {restart}, "
+    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}, motion noise {noise:g}, restart {restart} ({roles}), "
             f"masks {'predicted: ' + seg if seg else 'GT'}")
     for role, g in df.groupby("role"):
         d = g.distance_m

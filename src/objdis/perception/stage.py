@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -80,7 +81,8 @@ class LocationEstimates(gym.Wrapper):
         self.corruption = corruption if corruption is not None and corruption.kind != "none" else None
         self.depth_noise = depth_noise
         self.rng = np.random.default_rng(seed)
-        self.locators = (ObjectLocator(self.config), ObjectLocator(self.config))
+        dest = self.config if self.config.restart_roles == "both" else replace(self.config, restart_m=None)
+        self.locators = (ObjectLocator(self.config), ObjectLocator(dest))
         self.last_masks: tuple[np.ndarray, np.ndarray] | None = None
         n = self.config.size
         low = -OUTPUT_RANGE_M if self.config.signed else 0.0
