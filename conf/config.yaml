@@ -91,6 +91,9 @@ eval_seg:               # objdis eval-seg: the segmenter on the seg test split a
   dataset_dir: ${paths.tasks}
   min_pixels: 20        # ObjDis frames count when the target has >= this many px at 224 (the original's gate)
   seed: 0
+  threshold: null       # the object probability a pixel needs (null: the model file's, else 0.5 = the argmax)
+  choose_threshold: true  # first pick it on the val split (best mean IoU) and record it in the model file
+  val_frames: 400       # val frames the choice is made on
 
 bench:
   steps: 200            # env steps timed per measurement

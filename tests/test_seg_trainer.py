@@ -157,3 +157,33 @@ def test_settings_ranges():
         SegTrainSettings(out="o", data_dir="d", queries_dir="q", query_fusion="nope")
     s = SegTrainSettings(out="o", data_dir="d", queries_dir="q")
     assert replace(s, crop=None).sampling().crop is None
+
+
+def test_bench_perception_times_the_segmenter_beside_the_env_step():
+    from objdis.perception.bench import measure_estimator
+    from objdis.task.env import EnvConfig
+
+    seg = Segmenter(None, query_size=32, query_fusion="global")  # untrained: the same speed
+    row = measure_estimator(EnvConfig(kitchen_size="tiny", width=64, height=64), steps=9, segmenter=seg)
+    for key in ("segmenter_query_ms", "segmenter_b1_ms", "segmenter_b1_two_roles_ms", "segmenter_b8_ms_per_frame"):
+        assert row[key] > 0
+    assert row["segmenter_b1_over_env_step"] == row["segmenter_b1_ms"] / row["env_step_ms"]
+
+
+def test_a_recorded_threshold_is_applied_and_only_shrinks_masks(straight, tmp_path):
+    import shutil
+
+    path = tmp_path / "model.pt"
+    shutil.copy(straight[0] / "model.pt", path)
+    base = Segmenter(path)
+    assert base.threshold == 0.5
+    seg_model.set_threshold(path, 0.9)
+    high = Segmenter(path)
+    assert high.threshold == 0.9 and Segmenter(path, threshold=0.6).threshold == 0.6
+    rng = np.random.default_rng(3)
+    frames = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    q = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    lo, hi = base.predict(frames, base.query_map(q)), high.predict(frames, high.query_map(q))
+    assert not (hi & ~lo).any()  # a higher threshold never adds a pixel
+    prob = base.probabilities(frames, base.query_map(q))
+    assert np.array_equal(hi[:, 0], prob > 0.9)

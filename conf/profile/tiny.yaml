@@ -31,3 +31,4 @@ train_seg:
   val_frames: 4
 eval_seg:
   episodes: 1
+  val_frames: 4

@@ -16,12 +16,18 @@ def run_eval_seg(overrides: list[str], progress: bool = True) -> dict:
     from objdis.task.dataset import load_tasks
 
     cfg = load_config(overrides)
-    run_cfg, _, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
-    segmenter = segmenter_for(cfg)
+    run_cfg, seg, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
+    segmenter = segmenter_for(cfg, ev.threshold)
+    choose = ev.choose_threshold and ev.threshold is None
     tasks = load_tasks(ev.dataset_dir, "test")[: ev.episodes] if ev.episodes else []
     with run_folder(cfg, "eval-seg") as run:
         report = evaluate_segmenter(segmenter, run, str(cfg.paths.seg), str(cfg.paths.queries), ev.split,
-                                    ev.frames, env_cfg, tasks, ev.seed, ev.min_pixels, progress)
+                                    ev.frames, env_cfg, tasks, ev.seed, ev.min_pixels, progress, choose, ev.val_frames)
+    if choose:
+        from objdis.perception.seg_model import set_threshold
+
+        set_threshold(seg.checkpoint, report["threshold"])
+        typer.echo(f"mask threshold {report['threshold']:g} (best mean IoU on the val split), recorded in {seg.checkpoint}")
     s = report["summary"]
     for name in dict.fromkeys(s["set"]):
         row = s[(s["set"] == name) & (s["group"] == "all")].iloc[0]

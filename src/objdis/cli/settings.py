@@ -139,10 +139,15 @@ class EvalSegSettings:
     episodes: int = 40
     min_pixels: int = 20
     seed: int = 0
+    threshold: float | None = None  # the mask threshold (None: the model file's, else 0.5)
+    choose_threshold: bool = True  # pick it on the val split first and record it in the model file
+    val_frames: int | None = 400
 
     def __post_init__(self):
         one_of(self, "split", ("val", "test"))
-        at_least(self, 1, "frames", "min_pixels")
+        at_least(self, 1, "frames", "min_pixels", "val_frames")
+        if self.threshold is not None and not 0 < self.threshold < 1:
+            raise FieldError("threshold", f"must be in (0, 1), got {self.threshold}")
         at_least(self, 0, "episodes", "seed")
 
 
@@ -162,7 +167,7 @@ def perception_settings(cfg: DictConfig):
     return build(PerceptionSettings, cfg.get("perception"), "perception")
 
 
-def segmenter_for(cfg: DictConfig):
+def segmenter_for(cfg: DictConfig, threshold: float | None = None):
     """The trained segmenter of ``segmenter.checkpoint`` (UserError saying how to make one)."""
     from objdis.perception.seg_model import Segmenter
 
@@ -173,7 +178,7 @@ def segmenter_for(cfg: DictConfig):
         if not torch.cuda.is_available():
             raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
     try:
-        return Segmenter(s.checkpoint, s.device)
+        return Segmenter(s.checkpoint, s.device, threshold=threshold)
     except ValueError as e:
         raise UserError(f"segmenter.checkpoint: {e}") from None
 

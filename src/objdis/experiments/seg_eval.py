@@ -34,6 +34,50 @@ from objdis.task.queries import QueryBank
 
 QUERY_STREAM = 4242
 BATCH = 8
+THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
+
+
+def split_pairs(data, seed: int) -> list[tuple[int, int]]:
+    """(frame, category index): every category in view of each frame, and one absent one (seeded)."""
+    pairs = []
+    for f in range(len(data)):
+        rng = np.random.default_rng([seed, QUERY_STREAM, f])
+        present = np.flatnonzero(data.pixels[f] > 0)
+        absent = np.flatnonzero(data.pixels[f] == 0)
+        pairs += [(f, int(c)) for c in present]
+        if len(absent):
+            pairs.append((f, int(absent[rng.integers(len(absent))])))
+    return pairs
+
+
+def _batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool):
+    """(chunk, object probabilities (B, H, W), true masks (B, H, W)) per batch of pairs."""
+    for b in tqdm(range(0, len(pairs), BATCH), desc=desc, unit="batch", disable=not progress):
+        chunk = pairs[b:b + BATCH]
+        qs = np.stack([bank.sample(ob.CATEGORIES[c], np.random.default_rng([seed, QUERY_STREAM, f, c]))
+                       for f, c in chunk])
+        prob = segmenter.probabilities(data.rgb[[f for f, _ in chunk]], segmenter.query_map(qs))
+        yield chunk, prob, np.stack([data.labels[f] == c + 1 for f, c in chunk])
+
+
+def choose_threshold(segmenter, root: str, queries_dir: str, frames: int | None, seed: int,
+                     progress: bool = True) -> tuple[float, pd.DataFrame]:
+    """The object-probability threshold with the best mean IoU on the val split's pairs (visible objects
+    with >= 20 px), and the table of every threshold tried (THRESHOLDS)."""
+    data = load_split(root, "val", limit=frames)
+    bank = QueryBank(queries_dir)
+    counts = {t: [] for t in THRESHOLDS}
+    for _, prob, true in _batches(segmenter, data, bank, split_pairs(data, seed), seed, "seg val (threshold)", progress):
+        for t in THRESHOLDS:
+            counts[t].append(pair_rows(*pair_counts(prob > t, true)))
+    rows = []
+    for t in THRESHOLDS:
+        df = pd.concat(counts[t], ignore_index=True)
+        s = summarise(df[(df["true"] >= 20) | (df["true"] == 0)]).iloc[0]
+        rows.append({"threshold": t, "mean_iou": s["mean_iou"], "precision": s["precision"], "recall": s["recall"],
+                     "miss_rate_pct": s["miss_rate_pct"], "false_alarm_pct": s["false_alarm_pct"]})
+    table = pd.DataFrame(rows)
+    return float(table.loc[table["mean_iou"].idxmax(), "threshold"]), table
 
 
 def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int | None, seed: int,
@@ -42,23 +86,9 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
     absent category per frame."""
     data = load_split(root, split, limit=frames)
     bank = QueryBank(queries_dir)
-    pairs = []  # (frame, category index)
-    for f in range(len(data)):
-        rng = np.random.default_rng([seed, QUERY_STREAM, f])
-        present = np.flatnonzero(data.pixels[f] > 0)
-        absent = np.flatnonzero(data.pixels[f] == 0)
-        pairs += [(f, int(c)) for c in present]
-        if len(absent):
-            pairs.append((f, int(absent[rng.integers(len(absent))])))
     rows = []
-    for b in tqdm(range(0, len(pairs), BATCH), desc=f"seg {split}", unit="batch", disable=not progress):
-        chunk = pairs[b:b + BATCH]
-        frames_ = data.rgb[[f for f, _ in chunk]]
-        qs = np.stack([bank.sample(ob.CATEGORIES[c], np.random.default_rng([seed, QUERY_STREAM, f, c]))
-                       for f, c in chunk])
-        pred = segmenter.predict(frames_, segmenter.query_map(qs))[:, 0]
-        true = np.stack([data.labels[f] == c + 1 for f, c in chunk])
-        df = pair_rows(*pair_counts(pred, true))
+    for chunk, prob, true in _batches(segmenter, data, bank, split_pairs(data, seed), seed, f"seg {split}", progress):
+        df = pair_rows(*pair_counts(prob > segmenter.threshold, true))
         df["frame"] = [f for f, _ in chunk]
         df["kitchen"] = data.kitchens[[f for f, _ in chunk]]
         df["category"] = [ob.CATEGORIES[c] for _, c in chunk]
@@ -149,12 +179,19 @@ def plot(summary: pd.DataFrame, path: Path, title: str) -> Path:
 
 
 def evaluate_segmenter(segmenter, run: Path, seg_root: str, queries_dir: str, split: str, frames: int | None,
-                       env_cfg: EnvConfig | None, tasks, seed: int, min_pixels: int, progress: bool = True) -> dict:
-    """Score both sets, write the CSVs and the plot into ``run``; the summary and the files."""
+                       env_cfg: EnvConfig | None, tasks, seed: int, min_pixels: int, progress: bool = True,
+                       choose: bool = False, val_frames: int | None = None) -> dict:
+    """Score both sets, write the CSVs and the plot into ``run``; the summary and the files. ``choose``:
+    first pick the mask threshold on the val split (thresholds.csv) and use it."""
     t0 = time.perf_counter()
+    files = []
+    if choose:
+        segmenter.threshold, table = choose_threshold(segmenter, seg_root, queries_dir, val_frames, seed, progress)
+        table.to_csv(run / "thresholds.csv", index=False)
+        files.append(run / "thresholds.csv")
     seg_rows = score_split(segmenter, seg_root, queries_dir, split, frames, seed, progress)
     seg_rows.to_csv(run / "pairs_seg.csv", index=False)
-    files = [run / "pairs_seg.csv"]
+    files.append(run / "pairs_seg.csv")
     ep_rows = None
     if tasks:
         ep_rows = score_episodes(segmenter, env_cfg, queries_dir, tasks, seed, min_pixels, progress)
@@ -163,7 +200,8 @@ def evaluate_segmenter(segmenter, run: Path, seg_root: str, queries_dir: str, sp
     summary = summary_table(seg_rows, ep_rows)
     summary.to_csv(run / "summary.csv", index=False)
     trained = segmenter.header.get("trained", {})
-    title = (f"conditional segmenter ({trained.get('epochs', '?')} epochs, {trained.get('frames', '?')} frames); "
-             f"paper: misses 70.5% of visible ObjDis frames")
+    trained = trained or {}
+    title = (f"conditional segmenter ({trained.get('epochs', '?')} epochs, {trained.get('frames', '?')} frames, "
+             f"mask threshold {segmenter.threshold:g}); paper: misses 70.5% of visible ObjDis frames")
     files += [run / "summary.csv", plot(summary, run / "seg_eval.png", title)]
-    return {"summary": summary, "files": files, "seconds": time.perf_counter() - t0}
+    return {"summary": summary, "files": files, "seconds": time.perf_counter() - t0, "threshold": segmenter.threshold}

@@ -1,7 +1,7 @@
 """A trained conditional segmenter on disk (``model.pt``) and in use: the predicted-mask input.
 
 File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
-query_fusion), the query size it was trained with, ``state_dict`` (float32, or float16 when written with
+query_fusion), the query size it was trained with, the mask threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with
 ``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics).
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
@@ -19,7 +19,7 @@ import torch
 
 from objdis.perception.resnet import normalise
 from objdis.perception.seg_data import resize_query
-from objdis.perception.segmenter import ConditionalSegmenter, mask_of
+from objdis.perception.segmenter import ConditionalSegmenter, mask_of, object_probability
 from objdis.runs import atomic_write_bytes
 
 FORMAT = "objdis-segmenter"
@@ -28,13 +28,24 @@ MODEL_FILE = "model.pt"
 COMMAND = "objdis train-seg"
 
 
-def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained: dict, half: bool = False) -> None:
-    """Write ``model`` atomically (float16 weights with ``half``)."""
+def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained: dict, half: bool = False,
+         threshold: float | None = None) -> None:
+    """Write ``model`` atomically (float16 weights with ``half``; ``threshold``: the mask threshold its users
+    apply, None: 0.5)."""
     state = {k: (v.half() if half and v.is_floating_point() else v).cpu() for k, v in model.state_dict().items()}
     fc = model.fuse[2]
     buf = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
-                "query_size": int(query_size), "state_dict": state, "trained": trained}, buf)
+                "query_size": int(query_size), "threshold": threshold, "state_dict": state, "trained": trained}, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def set_threshold(path: str | Path, threshold: float) -> None:
+    """Record the mask threshold in the model file (rewritten atomically): its later users apply it."""
+    d = torch.load(path, map_location="cpu", weights_only=False)
+    d["threshold"] = float(threshold)
+    buf = io.BytesIO()
+    torch.save(d, buf)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -64,9 +75,11 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
 class Segmenter:
     """Predicted masks from a trained model: query maps once per episode, masks per step, batched."""
 
-    def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224, query_fusion: str = "spatial"):
+    def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224, query_fusion: str = "spatial",
+                 threshold: float | None = None):
         """The model at ``path``; ``path=None``: a freshly initialised one (for timing: its speed does not
-        depend on its weights)."""
+        depend on its weights). ``threshold``: the object probability a pixel needs (None: the file's
+        ``threshold``, written by eval-seg's choice on the val split, else 0.5, the original's argmax)."""
         self.device = torch.device(device)
         if path is None:
             model = ConditionalSegmenter(query_fusion=query_fusion).to(self.device).eval()
@@ -74,6 +87,7 @@ class Segmenter:
         else:
             self.model, self.header = load(path, device)
         self.query_size = int(self.header["query_size"])
+        self.threshold = float(threshold if threshold is not None else self.header.get("threshold") or 0.5)
 
     @torch.no_grad()
     def query_map(self, queries: np.ndarray) -> torch.Tensor:
@@ -87,4 +101,11 @@ class Segmenter:
         each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query."""
         x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
         f = self.model.scene.features(x)
-        return np.stack([mask_of(self.model.decode(f, q.to(self.device))).cpu().numpy() for q in query_maps], 1)
+        return np.stack([mask_of(self.model.decode(f, q.to(self.device)), self.threshold).cpu().numpy()
+                         for q in query_maps], 1)
+
+    @torch.no_grad()
+    def probabilities(self, frames: np.ndarray, query_maps: torch.Tensor) -> np.ndarray:
+        """(B, H, W) float32 object probabilities (for choosing a threshold)."""
+        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
+        return object_probability(self.model(x, query_map=query_maps.to(self.device))).cpu().numpy()

@@ -78,6 +78,16 @@ class ConditionalSegmenter(nn.Module):
         return x
 
 
-def mask_of(logits: torch.Tensor) -> torch.Tensor:
-    """(B, H, W) bool: where the object class wins."""
-    return logits.argmax(dim=1) == 1
+def object_probability(logits: torch.Tensor) -> torch.Tensor:
+    """(B, H, W): the softmax probability of the object class."""
+    return torch.softmax(logits, dim=1)[:, 1]
+
+
+def mask_of(logits: torch.Tensor, threshold: float = 0.5) -> torch.Tensor:
+    """(B, H, W) bool: where the object's probability exceeds ``threshold`` (0.5: where the object
+    class wins, the original's argmax). A model trained with the object class weighted w in the loss
+    marks pixels whose true posterior is about 1 / (1 + w): a threshold chosen on the val split undoes
+    that (`objdis eval-seg`)."""
+    if threshold == 0.5:
+        return logits.argmax(dim=1) == 1
+    return object_probability(logits) > threshold
