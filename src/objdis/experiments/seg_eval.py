@@ -152,7 +152,7 @@ def summary_table(seg_rows: pd.DataFrame, ep_rows: pd.DataFrame | None) -> pd.Da
 
 
 def plot(summary: pd.DataFrame, path: Path, title: str) -> Path:
-    """seg_eval.png: mean IoU and miss rate by category, miss rate by object size; one bar per set."""
+    """seg_eval.png: mean IoU and miss rate by category, the miss-object rate by object size; one bar per set."""
     sets = list(dict.fromkeys(summary["set"]))
     cats = list(ob.CATEGORIES) + ["all"]
 
@@ -167,8 +167,8 @@ def plot(summary: pd.DataFrame, path: Path, title: str) -> Path:
         grouped_bars("mean IoU, visible pairs", cats, series(cats, "mean_iou"), 1.0),
         grouped_bars("miss rate % (visible, no mask)", cats, series(cats, "miss_rate_pct"), 100.0,
                      reference=(70.5, "paper 70.5% (its ObjDis frames)")),
-        grouped_bars("miss rate % by object px at 224", list(SIZE_LABELS), series(list(SIZE_LABELS), "miss_rate_pct"),
-                     100.0, width=420),
+        grouped_bars("no predicted pixel on the object %, by px at 224", list(SIZE_LABELS),
+                     series(list(SIZE_LABELS), "miss_object_pct"), 100.0, width=420),
     ]
     img = side_by_side(panels)
     bar = np.full((26, img.shape[1], 3), 255, np.uint8)
