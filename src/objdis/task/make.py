@@ -78,7 +78,8 @@ def check_task_dataset(root: str | Path, kitchen_size: str, key: str, split: str
     try:
         manifest = read_manifest(root)
     except UserError as e:
-        raise UserError(f"{key}: {e}") from None
+        tiny = " profile=tiny" if kitchen_size == "tiny" and str(e).endswith(COMMAND) else ""
+        raise UserError(f"{key}: {e}{tiny}") from None
     size = dataset_kitchen_size(manifest, root)
     if size != kitchen_size:
         hint = "profile=tiny" if size == "tiny" else f"env.kitchen_size={size}"
