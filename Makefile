@@ -28,16 +28,20 @@ test-slow: setup ## run the slow-marked checks too
 lint: setup ## ruff lint
 	$(VENV)/bin/ruff check src tests
 
-quickstart: setup ## the pipeline end to end on the tiny profile: datasets, an expert episode (video + picture), eval, bench
+quickstart: setup ## the pipeline end to end on the tiny profile: datasets, the segmenter, an expert episode (video + picture), eval, bench
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
+	$(VENV)/bin/objdis train-seg profile=tiny resume=true
+	$(VENV)/bin/objdis eval-seg profile=tiny
 	$(VENV)/bin/objdis demo profile=tiny scene=12
 	$(VENV)/bin/objdis eval profile=tiny policy=expert split=test
 	$(VENV)/bin/objdis bench env profile=tiny
 
-datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks) and the query images
+datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks), the query images, the segmentation frames
 	$(VENV)/bin/objdis gen-dataset dataset=tasks
 	$(VENV)/bin/objdis gen-dataset dataset=queries
+	$(VENV)/bin/objdis gen-dataset dataset=seg
 
 expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solvability check)
 	$(VENV)/bin/objdis eval policy=expert split=test
