@@ -48,6 +48,14 @@ def _id_list(kitchens: int | tuple[int, ...] | None) -> list[int] | None:
     return sorted({kitchens} if isinstance(kitchens, int) else set(kitchens))
 
 
+def _split_ids(kind: str, kitchens: int | tuple[int, ...] | None, per_split: int | None) -> list[int]:
+    """The given ``kind`` kitchen ids (ascending), else the first ``per_split`` of each split (all: None)."""
+    ids = _id_list(kitchens)
+    if ids is not None:
+        return ids
+    return [k for s in scenes.SPLITS for k in scenes.scenes_in(kind, s)[: per_split or None]]
+
+
 @dataclass(frozen=True)
 class TasksJob:
     """The job keys of ``dataset=tasks``."""
@@ -64,11 +72,7 @@ class TasksJob:
 
     def kitchen_ids(self) -> list[int]:
         """The task kitchens to generate, ascending."""
-        ids = _id_list(self.kitchens)
-        if ids is not None:
-            return ids
-        n = self.kitchens_per_split
-        return [k for s in scenes.SPLITS for k in scenes.scenes_in("task", s)[: n or None]]
+        return _split_ids("task", self.kitchens, self.kitchens_per_split)
 
 
 @dataclass(frozen=True)
@@ -101,11 +105,7 @@ class SegJob:
 
     def kitchen_ids(self) -> list[int]:
         """The segmentation kitchens to photograph, ascending."""
-        ids = _id_list(self.kitchens)
-        if ids is not None:
-            return ids
-        n = self.kitchens_per_split
-        return [k for s in scenes.SPLITS for k in scenes.scenes_in("seg", s)[: n or None]]
+        return _split_ids("seg", self.kitchens, self.kitchens_per_split)
 
 
 def query_kitchen_order(seed: int) -> list[int]:

@@ -43,7 +43,7 @@ from tqdm import tqdm
 
 from objdis.data import r5
 from objdis.errors import FieldError, at_least, one_of
-from objdis.parallel import spawn_pool
+from objdis.parallel import run_jobs
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
@@ -302,14 +302,7 @@ def generate_seg_dataset(out: str | Path, kitchens: list[int], settings: SegSett
     skipped = [k for k in kitchens if k not in todo]
     jobs = [(k, settings.to_dict(), str(out)) for k in todo]
     bar = tqdm(total=len(kitchens), initial=len(skipped), desc="seg kitchens", unit="kitchen", disable=not progress)
-    if jobs and workers > 1:
-        with spawn_pool(min(workers, len(jobs))) as pool:
-            for _ in pool.imap_unordered(_shard_job, jobs):
-                bar.update(1)
-    else:
-        for job in jobs:
-            _shard_job(job)
-            bar.update(1)
+    run_jobs(_shard_job, jobs, workers, lambda _: bar.update(1))
     bar.close()
     splits: dict[str, list[int]] = {sp: [] for sp in scenes.SPLITS}
     counts: dict = {sp: {"frames": 0, "masks": {c: 0 for c in ob.CATEGORIES}} for sp in scenes.SPLITS}

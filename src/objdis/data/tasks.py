@@ -15,7 +15,7 @@ from tqdm import tqdm
 
 from objdis.data.placements import KitchenGenerator, KitchenSettings
 from objdis.errors import at_least
-from objdis.parallel import spawn_pool
+from objdis.parallel import run_jobs
 from objdis.runs import atomic_write_text
 from objdis.sim.compile import ROBOT_FILE, robot_xml
 from objdis.sim.kitchen import generate_kitchen
@@ -103,14 +103,7 @@ def _write_kitchens(out: Path, todo: list[int], skipped: list[int], settings: Ki
     jobs = [(k, settings.to_dict(), str(out)) for k in todo]
     bar = tqdm(total=len(todo) + len(skipped), initial=len(skipped), desc="kitchens", unit="kitchen",
                disable=not progress)
-    if jobs and workers > 1:
-        with spawn_pool(min(workers, len(jobs))) as pool:  # spawned, Ctrl-C left to the parent
-            for _ in pool.imap_unordered(_kitchen_job, jobs):
-                bar.update(1)
-    else:
-        for job in jobs:
-            _kitchen_job(job)
-            bar.update(1)
+    run_jobs(_kitchen_job, jobs, workers, lambda _: bar.update(1))
     bar.close()
 
 
