@@ -17,6 +17,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from objdis import manifests
 from objdis.data.seg_frames import FORMAT, VERSION
 from objdis.errors import DataError
 from objdis.sim import objects as ob
@@ -48,20 +49,7 @@ class SegSplit:
 
 
 def read_manifest(root: str | Path) -> dict:
-    root = Path(root)
-    path = root / "manifest.json"
-    if not path.is_file():
-        raise DataError(f"no segmentation frames at {root} ({path} is missing): create them with {COMMAND}")
-    try:
-        m = json.loads(path.read_text())
-    except json.JSONDecodeError as e:
-        raise DataError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
-    if not isinstance(m, dict) or m.get("format") != FORMAT:
-        raise DataError(f"{path} is not an {FORMAT!r} manifest: regenerate with {COMMAND}")
-    if m.get("version") != VERSION:
-        raise DataError(f"segmentation frames at {root} are version {m.get('version')}, this objdis reads {VERSION}: "
-                        f"regenerate with {COMMAND}")
-    return m
+    return manifests.read_manifest(root, FORMAT, VERSION, "segmentation frames", COMMAND)
 
 
 def load_split(root: str | Path, split: str, limit: int | None = None, verify: bool = True) -> SegSplit:

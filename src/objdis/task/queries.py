@@ -9,12 +9,12 @@ kitchen, instance, camera, the object's bounding box in the crop).
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import cv2
 import numpy as np
 
+from objdis.manifests import read_manifest
 from objdis.sim import objects as ob
 
 FORMAT = "objdis-queries"
@@ -27,18 +27,7 @@ class QueryBank:
     def __init__(self, root: str | Path):
         self.root = Path(root)
         path = self.root / "manifest.json"
-        if not path.is_file():
-            raise ValueError(f"no query images at {self.root} ({path} is missing): "
-                             f"create them with {COMMAND}")
-        try:
-            m = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{path} is not valid JSON ({e}): regenerate with {COMMAND}") from None
-        if not isinstance(m, dict) or m.get("format") != FORMAT:
-            raise ValueError(f"{path} is not an {FORMAT!r} manifest: regenerate with {COMMAND}")
-        if m.get("version") != VERSION:
-            raise ValueError(f"query images at {self.root} are version {m.get('version')}, this objdis reads "
-                             f"{VERSION}: regenerate with {COMMAND}")
+        m = read_manifest(self.root, FORMAT, VERSION, "query images", COMMAND)  # a DataError is a ValueError
         self.manifest = m
         self.files: dict[str, list[str]] = {}
         images = m.get("images")
