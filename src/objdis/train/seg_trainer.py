@@ -87,9 +87,10 @@ class SegTrainSettings:
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
     scenes, qs, ts = [], [], []
+    sampling = s.sampling()
     for i in idx:
         rng = np.random.default_rng([s.seed, epoch, int(i)])
-        scene, query, target, _ = draw_pair(split, int(i), queries, s.sampling(), rng)
+        scene, query, target, _ = draw_pair(split, int(i), queries, sampling, rng)
         scenes.append(scene)
         qs.append(query)
         ts.append(target)
@@ -104,14 +105,13 @@ def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, d
     categories and one absent category (seeded), whole frames."""
     model.eval()
     rows = []
-    whole = PairSampling(None, 0.0, 0.0, s.min_pixels, s.query_size)
     for neg in (0.0, 1.0):
         sampling = PairSampling(None, 0.0, neg, s.min_pixels, s.query_size)
         for b in range(0, len(split), s.batch_size):
             scenes, qs, ts = [], [], []
             for i in range(b, min(b + s.batch_size, len(split))):
                 rng = np.random.default_rng([s.seed, 99991, int(neg), i])
-                scene, query, target, _ = draw_pair(split, i, queries, sampling if neg else whole, rng)
+                scene, query, target, _ = draw_pair(split, i, queries, sampling, rng)
                 scenes.append(scene)
                 qs.append(query)
                 ts.append(target)
