@@ -7,6 +7,7 @@ defaults:
   - motion_noise: none  # presets: none | locobot (composable with the two below)
   - depth_noise: none   # none | redwood
   - mask_corruption: none  # none | missing | partial | confusion
+  - model: mvole        # the policy: nomask | mdm | locmdm | mvole | armpointnav (conf/model/); mask=gt|pred picks its masks
   - profile: default
   - optional dataset_profile: ${dataset}_${profile}  # e.g. dataset_profile/tasks_tiny.yaml: a profile's dataset sizes
 
@@ -56,6 +57,9 @@ eval:
   random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
                         # how well the expert recovers from states a learner leaves (issue 11)
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)
+  checkpoint: null      # a trained policy (train-policy's policy.pt or checkpoint.pt; replaces eval.policy): its
+                        # perception settings and render size, except those this command overrides (noise, corruption)
+  sample: true          # a trained policy samples its actions (seeded); false: the most likely action
 
 train_seg:              # objdis train-seg: the conditional segmenter (objdis.train.seg_trainer)
   out: ${out_dir}/train-seg/${profile_name}  # run folder: checkpoint.pt, model.pt, metrics.csv (resume=true continues it)
@@ -79,6 +83,45 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
   checkpoint_minutes: 5.0  # a checkpoint this often inside an epoch (and after each)
   val_frames: 400       # val frames scored after each epoch (null: all)
   resume: false         # continue the run in train_seg.out from its checkpoint
+
+policy:                 # what every trained policy reads besides its model's inputs (objdis.policy)
+  query_extractor: segmenter  # the frozen query feature: segmenter (the trained segmenter's query trunk,
+                        # segmenter.checkpoint) | random (a fixed-seed untrained ResNet18: tests, a control)
+
+train_policy:           # objdis train-policy (objdis.train.policy_trainer); model=..., mask=gt|pred, trainer=...
+  out: ${out_dir}/train-policy/${profile_name}/${model.name}-${perception.masks}-${train_policy.trainer}
+  trainer: ppo          # ppo (the paper's) | bc | dagger (imitation of the privileged expert: beyond the paper)
+  frames: 20000000      # env frames (the paper's 20M)
+  num_envs: 20          # envs per rank (the original's 20)
+  workers: null         # env processes per rank (null: one per env)
+  device: cpu           # cpu | cuda
+  threads: null         # the learner's torch threads (null: torch's default)
+  seed: ${seed}
+  checkpoint_minutes: 10.0
+  max_minutes: null     # stop with a checkpoint after this much wall time (resume=true goes on)
+  resume: false         # continue train_policy.out from its checkpoint.pt
+  init_from: null       # a policy.pt / checkpoint.pt whose weights start the run (e.g. PPO after dagger)
+  critic_warmup_frames: 0  # with init_from and trainer=ppo: frames in which only the critic learns (PIRLNav)
+  progress: true
+  ppo:                  # the original's PPO
+    lr: 3.0e-4
+    linear_lr_decay: true
+    rollout: 128
+    epochs: 4
+    minibatches: 1
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip: 0.1
+    value_coef: 0.5
+    entropy_coef: 0.01
+    clipped_value_loss: true
+    normalize_advantages: true
+    max_grad_norm: 0.5
+  imitation:            # trainer=bc | dagger (objdis.train.imitation)
+    teacher_forcing_frames: 100000  # dagger: beta falls linearly from beta_start to 0 over these frames
+    beta_start: 1.0
+    epochs: 1
+    minibatches: 1
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt

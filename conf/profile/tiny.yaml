@@ -32,3 +32,16 @@ train_seg:
 eval_seg:
   episodes: 1
   val_frames: 4
+model:                  # the network at a size that trains in seconds (tests, quickstart)
+  image_size: 64
+  hidden: 64
+  embed: 64
+train_policy:
+  num_envs: 2
+  workers: 1
+  frames: 128
+  checkpoint_minutes: 1.0
+  ppo:
+    rollout: 16
+  imitation:
+    teacher_forcing_frames: 2000

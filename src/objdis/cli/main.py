@@ -7,6 +7,7 @@ import sys
 import typer
 from typer.exceptions import TyperException
 
+from objdis.cli.shorthands import eval_shorthands, policy_shorthands, shorthands
 from objdis.errors import UserError
 
 app = typer.Typer(
@@ -47,7 +48,7 @@ def train_seg(overrides: list[str] = OVERRIDES):
     continues an interrupted run from its last checkpoint."""
     from objdis.cli.train_seg import run_train_seg
 
-    run_train_seg(_shorthands(overrides or [], "train_seg", ("resume", "epochs", "device")))
+    run_train_seg(shorthands(overrides or [], "train_seg", ("resume", "epochs", "device")))
 
 
 @app.command("eval-seg")
@@ -60,9 +61,14 @@ def eval_seg(overrides: list[str] = OVERRIDES):
     run_eval_seg(overrides or [])
 
 
-def _shorthands(overrides: list[str], node: str, keys: tuple[str, ...]) -> list[str]:
-    """`resume=true` as short for <node>.resume=true (for the keys given)."""
-    return [f"{node}.{o}" if o.split("=", 1)[0] in keys else o for o in overrides]
+@app.command("train-policy")
+def train_policy(overrides: list[str] = OVERRIDES):
+    """Train a policy (model=nomask|mdm|locmdm|mvole|armpointnav, mask=gt|pred, trainer=ppo|bc|dagger)
+    on the train kitchens; checkpoint.pt, policy.pt, metrics.csv and TensorBoard files into
+    train_policy.out. resume=true continues from the last checkpoint. Under torchrun: DD-PPO."""
+    from objdis.cli.train_policy import run_train_policy
+
+    run_train_policy(policy_shorthands(overrides or []))
 
 
 @app.command("eval")
@@ -72,12 +78,7 @@ def evaluate(overrides: list[str] = OVERRIDES):
     outputs/eval-<policy>-<split>/<time>/ (outputs/eval-<policy>-<split>/latest: the newest)."""
     from objdis.cli.evaluate import run_eval
 
-    run_eval(_eval_shorthands(overrides or []))
-
-
-def _eval_shorthands(overrides: list[str]) -> list[str]:
-    """`policy=expert split=test` as short for eval.policy=expert eval.split=test."""
-    return _shorthands(overrides, "eval", ("policy", "split", "episodes", "workers"))
+    run_eval(eval_shorthands(overrides or []))
 
 
 @bench_app.command("env")

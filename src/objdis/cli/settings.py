@@ -14,7 +14,10 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | train_seg | SegTrainSettings (objdis.train.seg_trainer) | `objdis train-seg`                |
 | perception | PerceptionSettings (objdis.perception.settings) | demo, the estimator's users |
 | segmenter | SegmenterSettings                | the predicted-mask input, `objdis eval-seg` |
-| eval_seg  | EvalSegSettings                  | `objdis eval-seg`                    | `objdis gen-dataset` (objdis.data.jobs)  |
+| eval_seg  | EvalSegSettings                  | `objdis eval-seg`                    |
+| model     | ModelSpec (objdis.policy.models) | train-policy (eval reads the checkpoint's) |
+| policy    | PolicySettings                   | train-policy, eval of trained policies |
+| train_policy | TrainPolicySettings (objdis.train.policy_trainer) | `objdis train-policy`     | `objdis gen-dataset` (objdis.data.jobs)  |
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
 NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
-         "eval_seg")  # each read by its own builder
+         "eval_seg", "model", "policy", "train_policy")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -98,6 +101,8 @@ class EvalSettings:
     episodes: int | None = None  # None = the whole split
     workers: int = 2
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
+    checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
+    sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
@@ -149,6 +154,14 @@ class EvalSegSettings:
         if self.threshold is not None and not 0 < self.threshold < 1:
             raise FieldError("threshold", f"must be in (0, 1), got {self.threshold}")
         at_least(self, 0, "episodes", "seed")
+
+
+@dataclass(frozen=True)
+class PolicySettings:
+    query_extractor: str = "segmenter"  # segmenter | random (objdis.policy.query_features)
+
+    def __post_init__(self):
+        one_of(self, "query_extractor", ("segmenter", "random"))
 
 
 def run_settings(cfg: DictConfig) -> RunSettings:
@@ -257,6 +270,106 @@ def dataset_settings(cfg: DictConfig) -> tuple:
     raise UserError(f"unknown dataset {name!r}; use dataset=tasks, dataset=queries or dataset=seg")
 
 
+def model_spec(cfg: DictConfig):
+    """The checked model node; its location vector's length follows perception.locator.signed."""
+    from dataclasses import replace
+
+    from objdis.policy.models import ModelSpec
+
+    spec = build(ModelSpec, cfg.get("model"), "model")
+    signed = bool(perception_settings(cfg).locator.signed)
+    return replace(spec, vector_size=4 if signed else 3)
+
+
+def query_features(cfg: DictConfig) -> dict:
+    """The query-feature table of paths.queries for policy.query_extractor (computed once and cached)."""
+    from objdis.policy.query_features import load_or_compute
+
+    p = build(PolicySettings, cfg.get("policy"), "policy")
+    seg = cfg.segmenter.checkpoint if p.query_extractor == "segmenter" else None
+    try:
+        return load_or_compute(cfg.paths.queries, p.query_extractor, seg)
+    except FileNotFoundError as e:
+        raise UserError(f"policy.query_extractor={p.query_extractor}: {e}") from None
+    except ValueError as e:
+        raise UserError(f"paths.queries: {e}") from None
+
+
+def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConfig | None = None):
+    """The policy's env recipe (objdis.train.env_stack.EnvStack) from env, perception, segmenter, paths."""
+    from objdis.train.env_stack import EnvStack, SegmenterRef
+
+    ec = ec or env_config(cfg)
+    per = perception_settings(cfg)
+    seg = None
+    if per.masks == "predicted":
+        s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
+        from pathlib import Path
+
+        if not Path(s.checkpoint).is_file():
+            raise UserError(f"perception.masks=predicted needs the trained segmenter: {s.checkpoint} does not "
+                            "exist (objdis train-seg, or set segmenter.checkpoint)")
+        seg = SegmenterRef(s.checkpoint, s.device)
+    return EnvStack(ec, str(cfg.paths.queries), per, image_size, expert_labels, seg)
+
+
+PERCEPTION_GROUPS = {"depth_noise": "depth_noise", "mask_corruption": "corruption", "motion_noise": None}
+
+
+def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec: EnvConfig):
+    """The env a trained policy is evaluated in: its checkpoint's perception settings and render size,
+    except what this command's overrides set (``perception.<key>=...``, ``depth_noise=``,
+    ``mask_corruption=``, ``env.width`` / ``env.height``): evaluation-time noise and corruption on a
+    policy trained without them."""
+    from dataclasses import replace
+
+    from omegaconf import OmegaConf
+
+    touched = set()
+    for o in overrides:
+        key = o.split("=", 1)[0].lstrip("+~")
+        if key.startswith("perception."):
+            touched.add(key.split(".")[1])
+        elif key in PERCEPTION_GROUPS and PERCEPTION_GROUPS[key]:
+            touched.add(PERCEPTION_GROUPS[key])
+    merged = OmegaConf.create(header["perception"])
+    for k in touched:
+        merged[k] = cfg.perception[k]
+    cfg = cfg.copy()
+    OmegaConf.set_struct(cfg, False)
+    cfg.perception = merged
+    keys = {o.split("=", 1)[0] for o in overrides}
+    w, h = header["render"]
+    ec = replace(ec, width=ec.width if "env.width" in keys else w, height=ec.height if "env.height" in keys else h)
+    if bool(perception_settings(cfg).locator.signed) != (header["spec"]["vector_size"] == 4) and \
+            header["spec"]["name"] == "mvole":
+        raise UserError("perception.locator.signed differs from the policy's training (its location input)")
+    return env_stack(cfg, int(header["image_size"]), False, ec)
+
+
+def train_policy_settings(cfg: DictConfig):
+    """(run settings, TrainPolicySettings, ModelSpec, EnvStack): every key checked, the datasets too."""
+    from dataclasses import replace
+
+    from objdis.train.policy_trainer import TrainPolicySettings
+
+    run = run_settings(cfg)
+    s = build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")
+    spec = model_spec(cfg)
+    build(PolicySettings, cfg.get("policy"), "policy")
+    ec = env_config(cfg)
+    if ec.dataset_dir is None:  # training tasks come from the dataset's placement pools (the original's way)
+        ec = replace(ec, dataset_dir=str(cfg.paths.tasks))
+    check_task_dataset(ec.dataset_dir, ec.kitchen_size, "paths.tasks")
+    if s.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise UserError("train_policy.device=cuda but torch sees no CUDA device: use train_policy.device=cpu")
+    needs_labels = s.trainer in ("bc", "dagger")
+    return run, s, spec, env_stack(cfg, spec.image_size, needs_labels, ec)
+
+
 def check_config(cfg: DictConfig) -> DictConfig:
     """Every node of the composed config through its builder (what `objdis config` prints is valid)."""
     run_settings(cfg)
@@ -267,6 +380,10 @@ def check_config(cfg: DictConfig) -> DictConfig:
 
     for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),
                       ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings),
-                      ("eval_seg", EvalSegSettings)):
+                      ("eval_seg", EvalSegSettings), ("policy", PolicySettings)):
         build(cls, cfg.get(node), node)
+    from objdis.train.policy_trainer import TrainPolicySettings
+
+    model_spec(cfg)
+    build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")
     return cfg

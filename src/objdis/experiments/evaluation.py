@@ -22,7 +22,6 @@ from tqdm import tqdm
 from objdis import formats
 from objdis.experiments.summary_plot import encode_png, summary_plot
 from objdis.runs import atomic_write_bytes, atomic_write_text
-from objdis.task.env import EnvConfig
 from objdis.task.metrics import summarize
 from objdis.task.spec import Task
 from objdis.train.evaluate import evaluate_tasks
@@ -46,12 +45,16 @@ class EvalReport:
                 f"EpLen {formats.fixed(s.ep_length_mean, 1)}")
 
 
-def evaluate_policy(env_config: EnvConfig, policy: str, split: str, tasks: Sequence[Task], run: Path,
-                    seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0) -> EvalReport:
-    """Run ``policy`` on ``tasks`` (the fixed set of ``split``) and write FILES into ``run``."""
+def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: Path,
+                    seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0,
+                    name: str | None = None) -> EvalReport:
+    """Run ``policy`` (random | expert, or a `TrainedPolicyRef`) on ``tasks`` (the fixed set of ``split``)
+    in the env of ``env_config`` (an EnvConfig, or a trained policy's EnvStack) and write FILES into
+    ``run``; ``name`` labels the rows (default: the policy's name)."""
+    name = name or str(policy)
     t0 = time.perf_counter()
     n = max(1, min(int(workers), len(tasks)))
-    bar = tqdm(total=len(tasks), desc=f"eval {policy} on {split} ({n} workers)", unit="ep", disable=not progress)
+    bar = tqdm(total=len(tasks), desc=f"eval {name} on {split} ({n} workers)", unit="ep", disable=not progress)
     try:
         df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update,
                             random_prefix=random_prefix)
@@ -59,13 +62,13 @@ def evaluate_policy(env_config: EnvConfig, policy: str, split: str, tasks: Seque
         bar.close()
     seconds = time.perf_counter() - t0
     summary = summarize(df)
-    summary.insert(0, "policy", policy)
+    summary.insert(0, "policy", name)
     summary.insert(1, "split", split)
     by_pair = summarize(df, by="pair")
     row = summary.iloc[0]
     files = [atomic_write_text(run / "episodes.csv", df.to_csv(index=False)),
              atomic_write_text(run / "summary.csv", summary.to_csv(index=False)),
              atomic_write_text(run / "summary_by_pair.csv", by_pair.to_csv(index=False))]
-    title = f"{policy} on {split}: {len(df)} episodes"
+    title = f"{name} on {split}: {len(df)} episodes"
     files.append(atomic_write_bytes(run / "summary.png", encode_png(summary_plot(row, df, title))))
     return EvalReport(df, row, files, seconds)

@@ -201,6 +201,12 @@ class ObjDisEnv(gym.Env):
         ep = self._require_episode()
         return ExpertView(self.world, ep.task, self.scene.layout)
 
+    def query_rows(self) -> dict[str, int]:
+        """The episode's query crops as rows of the query bank ({"source": i, "destination": j}, the
+        roles whose query sensor is listed): the rows of a query-feature table (objdis.policy)."""
+        self._require_episode()
+        return {s.role: s.row for s in self.sensors if s.name in QUERY_SENSORS}
+
     def _require_episode(self) -> Episode:
         if self._episode is None:
             raise RuntimeError("call reset() first: no episode is running (the last reset failed or none was made)")

@@ -42,7 +42,18 @@ class QueryBank:
                 if not (self.root / f).is_file():
                     raise ValueError(f"query image {self.root / f} is missing: regenerate with {COMMAND}")
         self.categories = tuple(c for c in ob.CATEGORIES if c in self.files)
+        # every image's place in the manifest's order: the row of a query-feature table (objdis.policy.query_features)
+        order = {(im["category"], im["file"]): i for i, im in enumerate(images)}
+        self.rows: dict[str, list[int]] = {c: [order[c, f] for f in fs] for c, fs in self.files.items()}
         self._cache: dict[tuple[str, int], np.ndarray] = {}
+
+    def __len__(self) -> int:
+        return sum(len(fs) for fs in self.files.values())
+
+    def entries(self) -> list[tuple[str, int]]:
+        """(category, k) of every image, in the manifest's order (row i of a feature table is entry i)."""
+        rows = sorted((r, c, k) for c, rs in self.rows.items() for k, r in enumerate(rs))
+        return [(c, k) for _, c, k in rows]
 
     def _check(self, category: str) -> None:
         if category not in self.files:
@@ -63,5 +74,14 @@ class QueryBank:
 
     def sample(self, category: str, rng: np.random.Generator) -> np.ndarray:
         """One crop of ``category`` drawn uniformly with ``rng``."""
+        return self.image(category, self.sample_index(category, rng))
+
+    def sample_index(self, category: str, rng: np.random.Generator) -> int:
+        """The k of one crop of ``category`` drawn uniformly with ``rng`` (``sample`` draws the same)."""
         self._check(category)
-        return self.image(category, int(rng.integers(len(self.files[category]))))
+        return int(rng.integers(len(self.files[category])))
+
+    def row(self, category: str, k: int) -> int:
+        """Crop ``k`` of ``category``'s row in the manifest's order."""
+        self._check(category)
+        return self.rows[category][int(k)]

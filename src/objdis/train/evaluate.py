@@ -10,7 +10,7 @@ deterministic whatever the workers).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pandas as pd
@@ -42,7 +42,8 @@ def run_episode(env: ObjDisEnv, policy, task: Task, seed: int, random_prefix: in
     (the recovery check of imitation learning; the env's max_steps should allow K more steps). The
     row's ep_length and returns include the prefix; ``random_prefix`` is recorded in it."""
     obs, info = env.reset(seed=seed, options={"task": task})
-    rec = EpisodeRecorder(info, free_cells=reachable_cells(env.scene.layout, env.cfg.reward.grid_size))
+    base = env.unwrapped
+    rec = EpisodeRecorder(info, free_cells=reachable_cells(base.scene.layout, base.cfg.reward.grid_size))
     rng = np.random.default_rng([seed, RANDOM_PREFIX_STREAM])
 
     def row() -> dict:
@@ -61,14 +62,36 @@ def run_episode(env: ObjDisEnv, policy, task: Task, seed: int, random_prefix: in
             return row()
 
 
+@dataclass(frozen=True)
+class TrainedPolicyRef:
+    """A trained policy for the episode loop: its file and how it acts (`objdis.policy.agent`)."""
+
+    path: str
+    sample: bool = True
+
+
+def build_env(source, worker: int):
+    """The env of a chunk: an `ObjDisEnv` of an EnvConfig, or a policy's env stack (anything with
+    `build(index)`, e.g. `objdis.train.env_stack.EnvStack`)."""
+    return ObjDisEnv(source) if isinstance(source, EnvConfig) else source.build(worker)
+
+
+def build_policy(policy, seed: int):
+    if isinstance(policy, TrainedPolicyRef):
+        from objdis.policy.agent import TrainedAgent
+
+        return TrainedAgent(policy.path, seed, policy.sample)
+    from objdis.task.policies import make_policy
+
+    return make_policy(policy, seed)
+
+
 def run_chunk(args: tuple) -> list[tuple[int, dict]]:
     """A chunk of (index, task) pairs in one process (one env, one renderer, one policy): (index, row)
     pairs."""
-    from objdis.task.policies import make_policy
-
-    env_config, policy_name, chunk, seed, worker, prefix = args
-    env = ObjDisEnv(env_config)
-    policy = make_policy(policy_name, seed + worker)
+    env_source, policy_ref, chunk, seed, worker, prefix = args
+    env = build_env(env_source, worker)
+    policy = build_policy(policy_ref, seed + worker)
     try:
         return [(k, run_episode(env, policy, task, seed + k, prefix)) for k, task in chunk]
     finally:
@@ -82,7 +105,7 @@ def chunks(tasks: Sequence[Task], workers: int) -> list[list[tuple[int, Task]]]:
     return [indexed[i : i + size] for i in range(0, len(indexed), size)]
 
 
-def evaluate_tasks(env_config: EnvConfig, policy_name: str, tasks: Sequence[Task], seed: int = 0,
+def evaluate_tasks(env_config, policy_name, tasks: Sequence[Task], seed: int = 0,
                    workers: int = 1, on_episodes: Callable[[int], None] | None = None,
                    random_prefix: int = 0) -> pd.DataFrame:
     """Run ``policy_name`` on every task; one row per episode, in task order. ``workers`` > 1 spreads
@@ -92,7 +115,10 @@ def evaluate_tasks(env_config: EnvConfig, policy_name: str, tasks: Sequence[Task
     if not tasks:
         raise ValueError("evaluate_tasks needs at least one task")
     if random_prefix:
-        env_config = replace(env_config, max_steps=env_config.max_steps + int(random_prefix))
+        if isinstance(env_config, EnvConfig):
+            env_config = replace(env_config, max_steps=env_config.max_steps + int(random_prefix))
+        else:
+            env_config = replace(env_config, env=replace(env_config.env, max_steps=env_config.env.max_steps + int(random_prefix)))
     workers = max(1, min(int(workers), len(tasks)))
     jobs = [(env_config, policy_name, c, int(seed), i, int(random_prefix))
             for i, c in enumerate(chunks(tasks, workers))]

@@ -29,13 +29,18 @@ class _Query(Sensor):
             raise ValueError(f"sensor {self.name!r} needs env.queries_dir: the query images "
                              "(objdis gen-dataset dataset=queries)")
         self.image: np.ndarray | None = None
+        self.row: int | None = None  # the drawn crop's row in the bank (ObjDisEnv.query_rows)
 
     def space(self) -> spaces.Box:
         q = self.cfg.query_size
         return spaces.Box(0, 255, (q, q, 3), np.uint8)
 
     def reset(self, task: Task, rng: np.random.Generator) -> None:
-        im = query_bank(str(self.cfg.queries_dir)).sample(getattr(task, self.role), rng)
+        bank = query_bank(str(self.cfg.queries_dir))
+        category = getattr(task, self.role)
+        k = bank.sample_index(category, rng)
+        self.row = bank.row(category, k)
+        im = bank.image(category, k)
         if im.shape[0] != self.cfg.query_size:
             import cv2
 

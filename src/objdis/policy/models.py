@@ -1,0 +1,73 @@
+"""The policies of the paper's table as data: which inputs each model reads (the config group ``model=``).
+
+| model        | image channels           | + vector                                   | the paper's row             |
+|--------------|--------------------------|--------------------------------------------|-----------------------------|
+| nomask       | depth, RGB               | -                                          | No-Mask baseline (1)        |
+| mdm          | depth, RGB, mask         | -                                          | Mask-Driven Model (2, 5)    |
+| locmdm       | depth, RGB, mask         | 6-d believed pose in the start frame       | Loc-MDM (3, 6)              |
+| mvole        | depth, RGB, mask         | the estimator's |hand - estimate|          | m-VOLE (4, 8)               |
+| armpointnav  | depth, RGB, mask         | the GT |target - hand| (perfect location)  | ArmPointNav (7)             |
+
+Every model also reads the frozen 512-d query feature of the current target's query image. The mask is
+the GT one through the original's gate or the segmenter's (``perception.masks``; ``mask=gt|pred`` on the
+command line). ArmPointNav sits in the paper's GT-mask rows, so it gets the mask channel too (its
+ManipulaTHOR original had no mask: ``model.mask=false`` gives that).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from objdis.errors import FieldError, at_least, one_of
+
+VECTORS = ("location", "pose", "gps")
+CORES = ("gru", "lstm", "none")
+MODEL_VECTORS = {"nomask": None, "mdm": None, "locmdm": "pose", "mvole": "location", "armpointnav": "gps"}
+MODEL_MASKS = {"nomask": False, "mdm": True, "locmdm": True, "mvole": True, "armpointnav": True}
+MIN_IMAGE = 36  # the CNN's three convolutions need at least this many pixels
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """One policy network's shape (``conf/model/<name>.yaml`` sets it; the checkpoint stores it)."""
+
+    name: str = "mvole"
+    mask: bool | None = None  # the mask channel (None: the model's own, table above)
+    vector: str | None = "default"  # location | pose | gps | None ("default": the model's own)
+    image_size: int = 224  # px of the policy's image input (the render is area-downsampled to it)
+    hidden: int = 512  # the recurrent core's state (the original's 512)
+    core: str = "gru"  # gru (the original's code) | lstm (the paper's text) | none (memoryless; for tests)
+    embed: int = 512  # the CNN's and the vector MLP's output size (the original's 512)
+    vector_size: int = 3  # the location vector's length (4 when perception.locator.signed)
+
+    def __post_init__(self):
+        one_of(self, "name", tuple(MODEL_VECTORS))
+        one_of(self, "core", CORES)
+        if self.vector not in VECTORS + (None, "default"):
+            raise FieldError("vector", f"must be one of {', '.join(VECTORS)}, null or default, got {self.vector!r}")
+        if not isinstance(self.image_size, int) or self.image_size < MIN_IMAGE:
+            raise FieldError("image_size", f"must be an integer >= {MIN_IMAGE} (the CNN's convolutions), "
+                             f"got {self.image_size!r}")
+        at_least(self, 1, "hidden", "embed", "vector_size")
+
+    @property
+    def uses_mask(self) -> bool:
+        return MODEL_MASKS[self.name] if self.mask is None else bool(self.mask)
+
+    @property
+    def uses_vector(self) -> str | None:
+        return MODEL_VECTORS[self.name] if self.vector == "default" else self.vector
+
+    @property
+    def channels(self) -> int:
+        return 5 if self.uses_mask else 4
+
+    def vector_length(self) -> int:
+        v = self.uses_vector
+        return {"location": self.vector_size, "pose": 6, "gps": 3, None: 0}[v]
+
+    def describe(self) -> str:
+        parts = ["depth", "RGB"] + (["mask"] if self.uses_mask else []) + ["query"]
+        if self.uses_vector:
+            parts.append(self.uses_vector)
+        return f"{self.name}: {' + '.join(parts)} at {self.image_size}px, {self.core.upper()} {self.hidden}"

@@ -1,0 +1,65 @@
+"""The env a policy trains and is evaluated in, built the same way in every worker process:
+
+    ObjDisEnv -> ExpertLabels (info["expert_action"], when asked) -> the perception stage (masks, estimates,
+    noise, corruption: objdis.perception.settings.wrap) -> PolicyObservation (the policy's small inputs)
+
+`EnvStack` is the picklable recipe (frozen settings only); `build(index)` runs in the worker, after the
+spawn, so every worker makes its own renderer and, for predicted masks, its own segmenter (one torch thread).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+
+import gymnasium as gym
+
+from objdis.perception.settings import PerceptionSettings, wrap
+from objdis.policy.observation import PolicyObservation
+from objdis.task.env import EnvConfig
+from objdis.task.factory import create_env
+from objdis.task.sensors.query import QUERY_SENSORS
+
+INFO_KEYS = ("expert_action", "success", "picked_up", "moved_objects", "source_visible", "destination_visible")
+
+
+@dataclass(frozen=True)
+class SegmenterRef:
+    checkpoint: str
+    device: str = "cpu"
+    threshold: float | None = None
+
+
+@dataclass(frozen=True)
+class EnvStack:
+    env: EnvConfig  # the task env (its sensors: the defaults; the stack adds the query sensors and what the
+    queries_dir: str  # perception stage needs); the query images (paths.queries)
+    perception: PerceptionSettings = field(default_factory=PerceptionSettings)
+    image_size: int = 64
+    expert_labels: bool = True
+    segmenter: SegmenterRef | None = None  # needed for perception.masks=predicted
+
+    def __post_init__(self):
+        extra = tuple(s for s in QUERY_SENSORS + self.perception.sensors() if s not in self.env.sensors)
+        env = replace(self.env, sensors=tuple(self.env.sensors) + extra, queries_dir=str(self.queries_dir))
+        object.__setattr__(self, "env", env)
+        if self.perception.masks == "predicted" and self.segmenter is None:
+            raise ValueError("perception.masks=predicted needs a segmenter (segmenter.checkpoint)")
+
+    def build(self, index: int = 0) -> gym.Env:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+        seg = None
+        if self.perception.masks == "predicted":
+            import torch
+
+            from objdis.perception.seg_model import Segmenter
+
+            torch.set_num_threads(1)
+            seg = Segmenter(self.segmenter.checkpoint, self.segmenter.device, threshold=self.segmenter.threshold)
+        env = create_env(replace(self.env, expert_labels=self.expert_labels))
+        return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
+
+
+def build_env(stack: EnvStack, index: int) -> gym.Env:
+    """Module-level (picklable) builder for the vector env's workers."""
+    return stack.build(index)

@@ -1,0 +1,407 @@
+"""`objdis train-policy`: one loop for every trainer -- collect a rollout, update, log, checkpoint.
+
+| trainer | the update on each rollout                                                            |
+|---------|---------------------------------------------------------------------------------------|
+| ppo     | recurrent PPO with GAE (objdis.train.ppo), the original's hyperparameters by default  |
+| bc      | imitation, the expert's actions executed (teacher forcing)   (objdis.train.imitation) |
+| dagger  | imitation, the expert's actions executed with probability beta annealed to 0          |
+
+DD-PPO: under ``torchrun --nproc-per-node K`` every rank runs this loop with its own envs (seeds offset
+by rank), gradients are averaged across ranks before each optimiser step, and a straggler stops
+collecting once 60% of the ranks are done and it has a quarter of its rollout (objdis.train.distributed).
+Rank 0 writes the run folder. Without torchrun: one process.
+
+The run folder (``train_policy.out``): ``checkpoint.pt`` (everything ``resume=true`` needs, written every
+``checkpoint_minutes`` and at the end), ``policy.pt`` (the weights for eval), ``metrics.csv`` (one row per
+update) and TensorBoard event files under ``tb/``. A resumed run continues from the checkpoint's update:
+the metrics rows written after it are dropped, the envs start new episodes (their seeds moved on by
+the update count), and the optimiser, the learning-rate schedule and every RNG continue.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import io
+import math
+import time
+from collections import deque
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.distributions import Categorical
+
+from objdis.errors import FieldError, UserError, at_least, one_of, positive
+from objdis.policy.models import ModelSpec
+from objdis.policy.network import ActorCritic
+from objdis.runs import atomic_write_text
+from objdis.train import checkpoint as ckpt
+from objdis.train.distributed import (
+    DistInfo,
+    Preemption,
+    all_reduce_gradients,
+    all_reduce_mean,
+    broadcast_module,
+)
+from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env
+from objdis.train.imitation import NO_LABEL, ImitationConfig, imitation_loss, teacher_forcing_beta
+from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
+from objdis.train.rollout import Rollout
+
+TRAINERS = ("ppo", "bc", "dagger")
+RECENT_EPISODES = 100  # episodes the "recent" success rate and return average over
+SEED_STRIDE = 10_007  # rank r's envs are seeded seed + r * stride (+ update * stride * 64 after a resume)
+
+
+@dataclass(frozen=True)
+class TrainPolicySettings:
+    out: str
+    trainer: str = "ppo"
+    frames: int = 20_000_000  # env frames over all ranks (the paper's 20M)
+    num_envs: int = 20  # envs per rank (the original's 20)
+    workers: int | None = None  # env processes per rank (None: one per env)
+    seed: int = 0
+    device: str = "cpu"
+    threads: int | None = None  # torch threads of the learner (None: torch's default)
+    checkpoint_minutes: float = 10.0
+    max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
+    resume: bool = False
+    init_from: str | None = None  # start from this policy's weights (e.g. PPO after imitation)
+    critic_warmup_frames: int = 0  # with init_from: frames during which only the critic learns (PIRLNav)
+    progress: bool = True
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    imitation: ImitationConfig = field(default_factory=ImitationConfig)
+
+    def __post_init__(self):
+        one_of(self, "trainer", TRAINERS)
+        one_of(self, "device", ("cpu", "cuda"))
+        at_least(self, 1, "frames", "num_envs", "workers", "threads")
+        at_least(self, 0, "seed", "critic_warmup_frames")
+        positive(self, "checkpoint_minutes", "max_minutes")
+        if self.resume and self.init_from:
+            raise FieldError("init_from", "is for a new run; resume=true continues the run's own checkpoint")
+
+
+def _rng_state(np_rng: np.random.Generator) -> dict:
+    return {"torch": torch.get_rng_state(), "numpy": np_rng.bit_generator.state}
+
+
+def _checkpoint_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
+    return {"spec": asdict(spec), "perception": asdict(stack.perception), "image_size": stack.image_size,
+            "render": [stack.env.width, stack.env.height], "kitchen_size": stack.env.kitchen_size,
+            "query_extractor": {k: extractor[k] for k in ("tag", "extractor", "bank")},
+            "trainer": s.trainer, "frames": state["frames"], "seconds": state["seconds"],
+            "settings": {"trainer": s.trainer, "num_envs": s.num_envs, "ppo": asdict(s.ppo),
+                         "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed}}
+
+
+def _same_run(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvStack) -> str | None:
+    """What differs between a checkpoint's run and these settings (None: the same run)."""
+    checks = {"model": (saved["spec"], asdict(spec)), "trainer": (saved["settings"]["trainer"], s.trainer),
+              "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
+              "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
+              "num_envs": (saved["settings"]["num_envs"], s.num_envs),
+              "perception": (saved["perception"], asdict(stack.perception))}
+    for name, (a, b) in checks.items():
+        if a != b:
+            return name
+    return None
+
+
+class MetricsLog:
+    """metrics.csv (one row per update, columns fixed by the first row) and TensorBoard scalars."""
+
+    def __init__(self, out: Path, resume_update: int | None):
+        self.path = out / "metrics.csv"
+        self.columns: list[str] | None = None
+        if resume_update is not None and self.path.is_file():  # keep the rows up to the checkpoint
+            with open(self.path, newline="") as f:
+                rows = list(csv.DictReader(f))
+            kept = [r for r in rows if int(r["update"]) <= resume_update]
+            if rows:
+                self.columns = list(rows[0].keys())
+                buf = io.StringIO()
+                w = csv.DictWriter(buf, self.columns)
+                w.writeheader()
+                w.writerows(kept)
+                atomic_write_text(self.path, buf.getvalue())
+        elif self.path.exists():
+            self.path.unlink()
+        self.tb = None
+        try:
+            from torch.utils.tensorboard import SummaryWriter
+
+            self.tb = SummaryWriter(str(out / "tb"), purge_step=None if resume_update is None else resume_update + 1)
+        except ImportError:  # tensorboard is a dependency; a stripped install still gets the CSV
+            self.tb = None
+
+    def write(self, row: dict) -> None:
+        if self.columns is None:
+            self.columns = list(row.keys())
+            with open(self.path, "w", newline="") as f:
+                csv.DictWriter(f, self.columns).writeheader()
+        with open(self.path, "a", newline="") as f:
+            csv.DictWriter(f, self.columns, extrasaction="ignore").writerow(row)
+        if self.tb is not None:
+            for k, v in row.items():
+                if k not in ("update", "frames") and isinstance(v, int | float) and not math.isnan(v):
+                    self.tb.add_scalar(k, v, row["frames"])
+
+    def close(self) -> None:
+        if self.tb is not None:
+            self.tb.close()
+
+
+class Trainer:
+    def __init__(self, s: TrainPolicySettings, spec: ModelSpec, stack: EnvStack, extractor: dict,
+                 dist_info: DistInfo | None = None, in_process: bool = False, env_factory=None):
+        """``env_factory(index) -> env`` (picklable) replaces the stack's envs (tests: toy tasks with the
+        policy observation's keys); the stack still describes the run in its checkpoint."""
+        self.s, self.spec, self.stack, self.extractor = s, spec, stack, extractor
+        self.env_factory = env_factory or functools.partial(build_env, stack)
+        self.dist = dist_info or DistInfo()
+        self.in_process = in_process
+        self.out = Path(s.out)
+        self.device = torch.device(s.device)
+        if s.threads:
+            torch.set_num_threads(s.threads)
+        torch.manual_seed(s.seed + self.dist.rank)
+        self.np_rng = np.random.default_rng([s.seed, self.dist.rank])
+        self.model = ActorCritic(spec, extractor["features"]).to(self.device)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=s.ppo.lr, eps=1e-5)
+        self.state = {"update": 0, "frames": 0, "seconds": 0.0, "episodes": 0}
+        self.recent: deque = deque(maxlen=RECENT_EPISODES)
+        self.preemption = Preemption(self.dist)
+
+    # ------------------------------------------------------------------ checkpoints
+    def header(self) -> dict:
+        return _checkpoint_header(self.spec, self.stack, self.s, self.extractor, self.state)
+
+    def rank_checksums(self) -> list[float]:
+        """Every rank's sum of its weights (DD-PPO keeps the ranks' weights identical: the checkpoint
+        records this check). All ranks must call it together."""
+        mine = float(sum(p.detach().double().sum() for p in self.model.parameters()))
+        if not self.dist.distributed:
+            return [mine]
+        import torch.distributed as tdist
+
+        out: list = [None] * self.dist.world_size
+        tdist.all_gather_object(out, mine)
+        return [float(v) for v in out]
+
+    def save(self) -> None:
+        checksums = self.rank_checksums()
+        if not self.dist.is_main:
+            return
+        self.state["rank_checksums"] = checksums
+        extra = {"optimizer": self.optimizer.state_dict(), "rng": _rng_state(self.np_rng),
+                 "trainer_state": {**self.state, "recent": list(self.recent)}}
+        ckpt.save(self.out / "checkpoint.pt", self.header(), self.model, extra)
+        ckpt.save(self.out / "policy.pt", self.header(), self.model, half=True)
+
+    def restore(self) -> int | None:
+        """Load the run's checkpoint (resume) or the init_from weights; the update resumed from."""
+        s = self.s
+        if s.resume:
+            path = self.out / "checkpoint.pt"
+            try:
+                d = ckpt.read(path)
+            except ValueError as e:
+                raise UserError(f"resume=true: {e}") from None
+            differs = _same_run(d, self.spec, s, self.stack)
+            if differs:
+                raise UserError(f"resume=true: {path} was trained with other {differs} settings; resume with "
+                                f"the run's own settings or start a new run (another train_policy.out)")
+            if d["query_extractor"]["tag"] != self.extractor["tag"]:
+                raise UserError(f"resume=true: {path} used query features {d['query_extractor']['tag']}, "
+                                f"this run {self.extractor['tag']}: set policy.query_extractor as it was")
+            self.model.load_state_dict(ckpt.build_model(d, path).state_dict())
+            self.optimizer.load_state_dict(d["optimizer"])
+            torch.set_rng_state(d["rng"]["torch"])
+            self.np_rng.bit_generator.state = d["rng"]["numpy"]
+            ts = dict(d["trainer_state"])
+            self.recent.extend(ts.pop("recent"))
+            self.state.update(ts)
+            return int(self.state["update"])
+        if s.init_from:
+            try:
+                d = ckpt.read(s.init_from)
+                src = ckpt.build_model(d, s.init_from)
+            except ValueError as e:
+                raise UserError(f"train_policy.init_from: {e}") from None
+            if d["spec"] != asdict(self.spec):
+                raise UserError(f"train_policy.init_from: {s.init_from} is model {d['spec']['name']} "
+                                f"({d['spec']}), this run trains {asdict(self.spec)}")
+            self.model.load_state_dict(src.state_dict())
+        return None
+
+    # ------------------------------------------------------------------ the loop
+    def run(self, max_updates: int | None = None) -> dict:
+        from objdis.train.vec_env import VecEnv
+
+        s = self.s
+        resumed = self.restore()
+        broadcast_module(self.model, self.dist)
+        self.out.mkdir(parents=True, exist_ok=True)
+        log = MetricsLog(self.out, resumed) if self.dist.is_main else None
+        frames_per_update = s.ppo.rollout * s.num_envs * self.dist.world_size
+        total_updates = max(1, math.ceil(s.frames / frames_per_update))
+        seed = s.seed + self.dist.rank * SEED_STRIDE + self.state["update"] * SEED_STRIDE * 64
+        envs = VecEnv(self.env_factory, s.num_envs, s.workers, info_keys=INFO_KEYS,
+                      seed=seed, in_process=self.in_process)
+        bar = None
+        try:
+            obs = envs.reset()
+            labels = np.array([i.get("expert_action", NO_LABEL) for i in envs.reset_infos], np.int64)
+            starts = np.ones(s.num_envs, bool)
+            state = self.model.initial_state(s.num_envs)
+            rollout = Rollout(envs.observation_space, s.ppo.rollout, s.num_envs, tuple(state.shape))
+            if s.progress and self.dist.is_main:
+                from tqdm import tqdm
+
+                bar = tqdm(total=total_updates * frames_per_update, initial=self.state["frames"], unit="frame",
+                           desc=f"train {self.spec.name} ({s.trainer})", dynamic_ncols=True)
+            last_ckpt = time.monotonic()
+            started = time.monotonic()
+            done_updates = 0
+            while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
+                t0 = time.monotonic()
+                rollout.begin(obs, starts, labels, state)
+                obs, starts, labels, state, collected = self.collect(envs, rollout, state)
+                t1 = time.monotonic()
+                stats = self.update(rollout, total_updates)
+                t2 = time.monotonic()
+                frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
+                self.state["frames"] += frames
+                self.state["update"] += 1
+                self.state["seconds"] += t2 - t0
+                done_updates += 1
+                row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
+                if log is not None:
+                    log.write(row)
+                if bar is not None:
+                    bar.update(frames)
+                    bar.set_postfix(fps=f"{row['fps']:.0f}", success=f"{row['success_recent']:.2f}",
+                                    loss=f"{row['loss']:.3f}")
+                out_of_time = s.max_minutes is not None and time.monotonic() - started > 60 * s.max_minutes
+                due = time.monotonic() - last_ckpt > 60 * s.checkpoint_minutes
+                # decided together: a checkpoint gathers every rank's weights, and all ranks stop together
+                decide = all_reduce_mean({"save": float(due or out_of_time), "stop": float(out_of_time)}, self.dist)
+                if decide["save"] > 0:
+                    self.save()
+                    last_ckpt = time.monotonic()
+                if decide["stop"] > 0:
+                    break
+            self.save()
+        finally:
+            if bar is not None:
+                bar.close()
+            envs.close()
+            if log is not None:
+                log.close()
+        return {**self.state, "recent": list(self.recent), "total_updates": total_updates}
+
+    def beta(self) -> float:
+        return teacher_forcing_beta(self.s.trainer, self.state["frames"], self.s.imitation)
+
+    @torch.no_grad()
+    def collect(self, envs, rollout: Rollout, state: torch.Tensor):
+        s = self.s
+        beta = self.beta()
+        self.model.eval()
+        n = s.num_envs
+        obs = labels = starts = None
+        for t in range(s.ppo.rollout):
+            o = {k: v.to(self.device) for k, v in rollout.obs_at(t).items()}
+            logits, value, state = self.model(o, state, rollout.starts[t : t + 1].to(self.device))
+            dist = Categorical(logits=logits[0])
+            action = dist.sample()
+            lab = rollout.labels[t].to(self.device)
+            if beta > 0:
+                forced = torch.from_numpy(self.np_rng.random(n) < beta).to(self.device) & (lab >= 0)
+                action = torch.where(forced, lab, action)
+            logp = dist.log_prob(action)
+            obs, rewards, term, trunc, infos = envs.step(action.cpu().numpy())
+            done = term | trunc
+            labels = np.array([i.get("expert_action", NO_LABEL) for i in infos], np.int64)
+            for i in infos:
+                if "final" in i:
+                    f = i["final"]
+                    self.recent.append({"success": float(bool(f.get("success"))),
+                                        "picked_up": float(bool(f.get("picked_up"))),
+                                        "srwd": float(bool(f.get("success")) and not f.get("moved_objects")),
+                                        "return": float(f["episode"]["return"]),
+                                        "length": float(f["episode"]["length"])})
+                    self.state["episodes"] += 1
+            rollout.add(action.cpu(), logp.cpu(), value[0].cpu(), rewards, done, obs, labels)
+            starts = done
+            if self.preemption.should_stop(self.state["update"], t + 1, s.ppo.rollout):
+                break
+        self.preemption.finished(self.state["update"])
+        if self.s.trainer == "ppo":  # the bootstrap value of the state after the rollout
+            o = {k: v.to(self.device) for k, v in rollout.obs_at(rollout.steps).items()}
+            _, last_value, _ = self.model(o, state, rollout.starts[rollout.steps : rollout.steps + 1].to(self.device))
+            rollout.values[rollout.steps] = last_value[0].cpu()
+        return obs, starts, labels, state, rollout.steps * n
+
+    def update(self, rollout: Rollout, total_updates: int) -> dict:
+        s = self.s
+        self.model.train()
+        lr = linear_lr(self.state["update"], total_updates, s.ppo.lr) if s.ppo.linear_lr_decay else s.ppo.lr
+        for g in self.optimizer.param_groups:
+            g["lr"] = lr
+        imitation = s.trainer in ("bc", "dagger")
+        cfg_epochs = s.imitation.epochs if imitation else s.ppo.epochs
+        cfg_mb = s.imitation.minibatches if imitation else s.ppo.minibatches
+        T = rollout.steps
+        if not imitation:
+            adv, returns = compute_gae(rollout.rewards[:T], rollout.values[: T + 1], rollout.dones[:T].float(),
+                                       s.ppo.gamma, s.ppo.gae_lambda)
+        warmup = bool(s.init_from) and self.state["frames"] < s.critic_warmup_frames and not imitation
+        sums: dict[str, float] = {}
+        count = 0
+        gen = torch.Generator().manual_seed(int(self.np_rng.integers(2**31)))
+        for _ in range(cfg_epochs):
+            for envs in recurrent_minibatches(rollout.envs, cfg_mb, gen):
+                b = rollout.batch(envs)
+                o = {k: v.to(self.device) for k, v in b["obs"].items()}
+                logits, values, _ = self.model(o, b["state0"].to(self.device), b["starts"].to(self.device))
+                if imitation:
+                    terms = imitation_loss(logits, b["labels"].to(self.device))
+                else:
+                    dist = Categorical(logits=logits)
+                    actions = b["actions"].to(self.device)
+                    terms = ppo_loss(dist.log_prob(actions), b["logp"].to(self.device), adv[:, envs].to(self.device),
+                                     values, rollout.values[:T, envs].to(self.device),
+                                     returns[:, envs].to(self.device), dist.entropy(), s.ppo)
+                    if warmup:  # PIRLNav's critic warm-up: only the value loss, only the critic moves
+                        terms["loss"] = s.ppo.value_coef * terms["value_loss"]
+                self.optimizer.zero_grad(set_to_none=False)
+                terms["loss"].backward()
+                if warmup:
+                    for name, p in self.model.named_parameters():
+                        if not name.startswith("critic."):
+                            p.grad.zero_()
+                all_reduce_gradients(self.model, self.dist)
+                torch.nn.utils.clip_grad_norm_(self.model.parameters(), s.ppo.max_grad_norm)
+                self.optimizer.step()
+                for k, v in terms.items():
+                    sums[k] = sums.get(k, 0.0) + float(v.detach())
+                count += 1
+        stats = {k: v / max(count, 1) for k, v in sums.items()}
+        stats["lr"] = lr
+        stats["critic_warmup"] = float(warmup)
+        return all_reduce_mean(stats, self.dist)
+
+    def metrics_row(self, stats: dict, frames: int, collect_s: float, update_s: float) -> dict:
+        def mean(key):
+            return float(np.mean([e[key] for e in self.recent])) if self.recent else math.nan
+
+        return {"update": self.state["update"], "frames": self.state["frames"],
+                "fps": frames / max(collect_s + update_s, 1e-9), "collect_s": collect_s, "update_s": update_s,
+                "beta": self.beta(), "episodes": self.state["episodes"], "success_recent": mean("success"),
+                "pickup_recent": mean("picked_up"), "srwd_recent": mean("srwd"), "return_recent": mean("return"),
+                "length_recent": mean("length"), "loss": stats.get("loss", math.nan),
+                **{k: v for k, v in stats.items() if k != "loss"}}

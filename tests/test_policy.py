@@ -1,0 +1,142 @@
+"""Layer 2: the policy's parts -- its observation, the query-feature table, the network of every model on a
+batch from the real (tiny) env, and the recurrent core's episode resets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from objdis.config import load_config
+from objdis.policy.models import MODEL_VECTORS, ModelSpec
+from objdis.policy.network import ActorCritic, RecurrentCore
+from objdis.policy.observation import area_resize, max_pool_mask
+from objdis.policy.query_features import bank_fingerprint, load_or_compute
+from objdis.task.env import EnvConfig
+from objdis.task.queries import QueryBank
+from objdis.train.env_stack import EnvStack
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def tiny_tasks(tmp_path_factory):
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    out = tmp_path_factory.mktemp("policy") / "tasks-tiny"
+    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def batch(tiny_tasks, stand_in_queries):
+    """Observations of 3 steps of the tiny env through the policy's stack, as [T=3, N=1, ...] tensors."""
+    stack = EnvStack(EnvConfig(kitchen_size="tiny", width=64, height=64, dataset_dir=str(tiny_tasks), query_size=64),
+                     str(stand_in_queries), image_size=64)
+    env = stack.build(0)
+    try:
+        obs, info = env.reset(seed=3)
+        steps = [obs]
+        for _ in range(2):
+            obs, *_ = env.step(info["expert_action"])
+            steps.append(obs)
+        rows = env.unwrapped.query_rows()
+        query_image = env.unwrapped.sensors[[s.name for s in env.unwrapped.sensors].index("query_source")].image
+    finally:
+        env.close()
+    stacked = {k: torch.from_numpy(np.stack([o[k] for o in steps]))[:, None] for k in steps[0]}
+    return stacked, rows, query_image
+
+
+def test_max_pooling_keeps_a_three_pixel_object_that_area_averaging_loses():
+    mask = np.zeros((224, 224), np.uint8)
+    mask[100, 100:103] = 1
+    assert max_pool_mask(mask, 64).sum() >= 1
+    assert (area_resize(mask.astype(np.float32), 64) >= 0.5).sum() == 0
+    assert max_pool_mask(mask, 224).sum() == 3  # same size: unchanged
+
+
+def test_policy_observation_keys_shapes_and_query_row(batch, stand_in_queries):
+    obs, rows, query_image = batch
+    assert obs["rgb"].shape == (3, 1, 3, 64, 64) and obs["rgb"].dtype == torch.uint8
+    assert obs["depth"].shape == (3, 1, 1, 64, 64) and obs["mask"].shape == (3, 1, 1, 64, 64)
+    assert obs["location"].shape == (3, 1, 3) and obs["pose"].shape == (3, 1, 6) and obs["gps"].shape == (3, 1, 3)
+    assert int(obs["pickup"][0, 0, 0]) == 0 and int(obs["query"][0, 0, 0]) == rows["source"]
+    bank = QueryBank(stand_in_queries)
+    category, k = bank.entries()[rows["source"]]
+    np.testing.assert_array_equal(bank.image(category, k), query_image)  # the row is the image the env drew
+
+
+def test_query_table_is_cached_and_tied_to_its_bank(stand_in_queries):
+    a = load_or_compute(stand_in_queries, "random")
+    assert (stand_in_queries / "features" / f"{a['tag']}.pt").is_file()
+    b = load_or_compute(stand_in_queries, "random")
+    assert torch.equal(a["features"], b["features"]) and a["features"].shape == (12, 512)
+    assert a["bank"] == bank_fingerprint(QueryBank(stand_in_queries))
+    # different images give different features (the trunk is not constant)
+    assert (a["features"][0] - a["features"][5]).abs().max() > 1e-3
+    with pytest.raises(FileNotFoundError, match="train-seg"):
+        load_or_compute(stand_in_queries, "segmenter", str(stand_in_queries / "no-model.pt"))
+
+
+@pytest.mark.parametrize("name", list(MODEL_VECTORS))
+def test_every_model_composes_and_runs_on_a_batch_from_the_env(name, batch, stand_in_queries):
+    from objdis.cli.settings import model_spec
+
+    spec = model_spec(load_config([f"model={name}", "profile=tiny"]))
+    assert spec.name == name and spec.image_size == 64
+    obs, _, _ = batch
+    table = load_or_compute(stand_in_queries, "random")["features"]
+    model = ActorCritic(spec, table)
+    starts = torch.tensor([[True], [False], [False]])
+    logits, values, state = model(obs, model.initial_state(1), starts)
+    assert logits.shape == (3, 1, 11) and values.shape == (3, 1) and state.shape == (1, 1, spec.hidden)
+    assert torch.isfinite(logits).all() and torch.isfinite(values).all()
+    assert (spec.channels == 4) == (name == "nomask")
+    # the vector input is wired: changing it changes the output (and only models with one read it)
+    other = dict(obs, location=obs["location"] + 1.0, pose=obs["pose"] + 1.0, gps=obs["gps"] + 1.0)
+    changed = not torch.allclose(model(other, model.initial_state(1), starts)[0], logits)
+    assert changed == (MODEL_VECTORS[name] is not None)
+
+
+def test_signed_locator_gives_a_four_long_location_input():
+    from objdis.cli.settings import model_spec
+
+    spec = model_spec(load_config(["model=mvole", "perception.locator.signed=true"]))
+    assert spec.vector_length() == 4
+    assert model_spec(load_config(["model=locmdm"])).vector_length() == 6
+
+
+@pytest.mark.parametrize("kind", ["gru", "lstm"])
+def test_the_core_over_a_rollout_equals_step_by_step_with_resets(kind):
+    torch.manual_seed(0)
+    core = RecurrentCore(kind, 5, 8)
+    T, N = 7, 3
+    x = torch.randn(T, N, 5)
+    starts = torch.zeros(T, N, dtype=torch.bool)
+    starts[0] = True
+    starts[3, 1] = starts[5, 0] = starts[5, 2] = True
+    state0 = torch.randn(core.state_layers, N, 8)
+    y, last = core(x, state0, starts)
+    s, ys = state0, []
+    for t in range(T):
+        yt, s = core(x[t : t + 1], s, starts[t : t + 1])
+        ys.append(yt)
+    torch.testing.assert_close(y, torch.cat(ys))
+    torch.testing.assert_close(last, s)
+    # a reset really forgets: env 1's output after its reset ignores what came before
+    x2 = x.clone()
+    x2[:3, 1] += 5.0
+    y2, _ = core(x2, state0, starts)
+    torch.testing.assert_close(y2[3:, 1], y[3:, 1])
+    assert not torch.allclose(y2[:3, 1], y[:3, 1])
+
+
+def test_model_spec_rejects_bad_values():
+    from objdis.errors import FieldError
+
+    for kwargs, field in (({"name": "bogus"}, "name"), ({"image_size": 20}, "image_size"),
+                          ({"core": "transformer"}, "core"), ({"vector": "gpsx"}, "vector")):
+        with pytest.raises(FieldError) as e:
+            ModelSpec(**kwargs)
+        assert e.value.field == field

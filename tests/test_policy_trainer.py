@@ -1,0 +1,243 @@
+"""Layer 4: the policy trainer -- a few tiny updates of every trainer through the CLI, identical runs from
+one seed, resume after SIGKILL, DD-PPO on 2 gloo ranks with torchrun, the bad-input contract, and a
+memory task that a recurrent policy solves and a memoryless one cannot."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+
+from objdis.cli.main import main
+from objdis.cli.train_policy import run_train_policy
+from objdis.train import checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def tiny_tasks(tmp_path_factory):
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    out = tmp_path_factory.mktemp("trainer") / "tasks-tiny"
+    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
+    return out
+
+
+def tiny(tasks, queries, out, *extra):
+    return ["profile=tiny", f"paths.tasks={tasks}", f"paths.queries={queries}", "policy.query_extractor=random",
+            f"train_policy.out={out}", "env.query_size=64", *extra]
+
+
+def rows(out: Path) -> list[dict]:
+    with open(out / "metrics.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def weights(path: Path) -> dict:
+    return checkpoint.read(path)["state_dict"]
+
+
+@pytest.mark.parametrize("trainer,model", [("ppo", "mvole"), ("dagger", "locmdm"), ("bc", "nomask")])
+def test_a_few_tiny_updates_through_the_cli(trainer, model, tiny_tasks, stand_in_queries, tmp_path):
+    out = tmp_path / "run"
+    result = run_train_policy(tiny(tiny_tasks, stand_in_queries, out, f"trainer={trainer}", f"model={model}"),
+                              progress=False, in_process=True)
+    assert result["frames"] == 128 and result["update"] == 4  # 2 envs x 16 steps per update
+    r = rows(out)
+    assert [int(x["update"]) for x in r] == [1, 2, 3, 4] and all(np.isfinite(float(x["loss"])) for x in r)
+    if trainer == "dagger":  # beta falls from 1 over 2,000 frames
+        assert 1.0 > float(r[0]["beta"]) > float(r[-1]["beta"]) > 0.9
+    assert float(r[0]["beta"]) == {"ppo": 0.0, "bc": 1.0, "dagger": float(r[0]["beta"])}[trainer]
+    model_, header = checkpoint.load(out / "policy.pt")
+    assert header["spec"]["name"] == model and header["trainer"] == trainer and header["frames"] == 128
+    assert (out / "policy.pt").stat().st_size < (out / "checkpoint.pt").stat().st_size  # fp16, no optimiser
+    assert list((out / "tb").glob("events.out.tfevents.*"))
+
+
+def test_the_same_seed_trains_the_same_weights(tiny_tasks, stand_in_queries, tmp_path):
+    runs = []
+    for k, seed in enumerate((0, 0, 1)):
+        out = tmp_path / f"run{k}"
+        run_train_policy(tiny(tiny_tasks, stand_in_queries, out, "trainer=dagger", f"seed={seed}",
+                              "train_policy.frames=64"), progress=False, in_process=True)
+        runs.append(weights(out / "checkpoint.pt"))
+    assert all(torch.equal(runs[0][k], runs[1][k]) for k in runs[0])
+    assert not all(torch.equal(runs[0][k], runs[2][k]) for k in runs[0])
+
+
+def objdis_process(*args, **kw):
+    env = {**os.environ, "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-m", "objdis", *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, **kw)
+
+
+def test_resume_after_sigkill_continues_from_the_last_checkpoint(tiny_tasks, stand_in_queries, tmp_path):
+    out = tmp_path / "run"
+    args = tiny(tiny_tasks, stand_in_queries, out, "trainer=dagger", "train_policy.frames=100000",
+                "train_policy.checkpoint_minutes=0.0001", "train_policy.progress=false")
+    p = objdis_process("train-policy", *args)
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and p.poll() is None:
+            if (out / "metrics.csv").exists() and len(rows(out)) >= 3 and (out / "checkpoint.pt").exists():
+                break
+            time.sleep(0.5)
+        assert p.poll() is None, p.communicate()[1][-2000:]
+        os.kill(p.pid, signal.SIGKILL)  # the learner dies at once; its env worker notices and exits
+        p.wait(30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    saved = checkpoint.read(out / "checkpoint.pt")
+    done = saved["trainer_state"]["update"]
+    assert done >= 2
+    result = run_train_policy([*args[:-1], "resume=true", "train_policy.frames=" + str((done + 2) * 32)],
+                              progress=False)
+    r = rows(out)
+    assert [int(x["update"]) for x in r] == list(range(1, done + 3))  # nothing lost, nothing counted twice
+    assert result["frames"] == (done + 2) * 32 and result["update"] == done + 2
+    frames = [int(x["frames"]) for x in r]
+    assert frames == sorted(frames)
+
+
+def test_dd_ppo_on_two_gloo_ranks_keeps_the_weights_identical(tiny_tasks, stand_in_queries, tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "ddppo"
+    env = {**os.environ, "MUJOCO_GL": "egl", "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc-per-node=2", f"--master-port={port}",
+           "-m", "objdis", "train-policy", *tiny(tiny_tasks, stand_in_queries, out, "trainer=ppo",
+                                                  "train_policy.num_envs=1", "train_policy.progress=false")]
+    r = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    saved = checkpoint.read(out / "checkpoint.pt")
+    sums = saved["trainer_state"]["rank_checksums"]
+    assert len(sums) == 2 and sums[0] == sums[1]
+    # 128 frames over 2 ranks of 1 env each: 16 steps x 2 ranks per update
+    assert saved["trainer_state"]["frames"] == 128 and saved["trainer_state"]["update"] == 4
+
+
+def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path, capsys):
+    run = tmp_path / "run"
+    run_train_policy(tiny(tiny_tasks, stand_in_queries, run, "trainer=bc", "train_policy.frames=32"),
+                     progress=False, in_process=True)
+    (tmp_path / "corrupt.pt").write_bytes((run / "policy.pt").read_bytes()[:1000])
+    torch.save({"format": "something-else"}, tmp_path / "foreign.pt")
+    cases = [
+        (["model=transformer"], "model"),
+        (["mask=maybe"], "mask=maybe"),
+        (["trainer=sarsa"], "train_policy.trainer"),
+        ([f"train_policy.out={tmp_path / 'fresh'}", "resume=true"], "does not exist"),
+        ([f"train_policy.out={run}"], "resume=true continues it"),
+        ([f"train_policy.out={run}", "resume=true", "model=mdm"], "other model settings"),
+        ([f"train_policy.out={tmp_path / 'b'}", f"init_from={tmp_path / 'corrupt.pt'}"], "not a readable policy"),
+        ([f"train_policy.out={tmp_path / 'c'}", f"init_from={run / 'policy.pt'}"], "is model mvole"),
+        ([f"train_policy.out={tmp_path / 'd'}", "policy.query_extractor=segmenter",
+          f"segmenter.checkpoint={tmp_path / 'none.pt'}"], "train-seg"),
+        ([f"train_policy.out={tmp_path / 'e'}", "mask=pred", f"segmenter.checkpoint={tmp_path / 'none.pt'}"],
+         "train-seg"),
+    ]
+    for extra, needle in cases:
+        args = tiny(tiny_tasks, stand_in_queries, tmp_path / "x", "trainer=bc", "model=nomask")
+        capsys.readouterr()
+        rc = main(["train-policy", *args, *extra])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and err[0].startswith("objdis: error:"), (extra, err)
+        assert needle in err[0], (extra, err[0])
+    for path, needle in ((tmp_path / "foreign.pt", "not an objdis policy"), (tmp_path / "corrupt.pt", "readable"),
+                         (tmp_path / "none.pt", "does not exist")):
+        capsys.readouterr()
+        rc = main(["eval", "profile=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}",
+                   f"checkpoint={path}", f"out_dir={tmp_path / 'evals'}"])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and needle in err[0], err
+
+
+def test_eval_of_a_trained_checkpoint_writes_its_csvs(tiny_tasks, stand_in_queries, tmp_path):
+    run = tmp_path / "run"
+    run_train_policy(tiny(tiny_tasks, stand_in_queries, run, "trainer=bc", "model=mvole", "train_policy.frames=32"),
+                     progress=False, in_process=True)
+    rc = main(["eval", "profile=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}",
+               "env.query_size=64", f"checkpoint={run / 'policy.pt'}", "split=test", "episodes=2",
+               f"out_dir={tmp_path / 'evals'}", "env.max_steps=20"])
+    assert rc == 0
+    latest = tmp_path / "evals" / "eval-mvole-gt-test" / "latest"
+    summary = (latest / "summary.csv").read_text()
+    assert "mvole-gt" in summary and (latest / "summary.png").is_file()
+
+
+# ---------------------------------------------------------------------------------- the memory task
+CUE_STEPS = 1
+DELAY = 3
+
+
+class CueEnv(gym.Env):
+    """A cue (query row 1 or 2) is shown at the first step only; after DELAY blank steps the action must
+    name it (0 for cue 1, 1 for cue 2): reward 1 if right. Memoryless: 50% at best."""
+
+    def __init__(self, index: int = 0):
+        s = 36
+        self.observation_space = spaces.Dict({
+            "rgb": spaces.Box(0, 255, (3, s, s), np.uint8), "depth": spaces.Box(0.0, np.inf, (1, s, s), np.float32),
+            "mask": spaces.Box(0, 1, (1, s, s), np.uint8), "query": spaces.Box(0, 2, (1,), np.int64),
+            "location": spaces.Box(0.0, 50.0, (3,), np.float32), "pose": spaces.Box(-360, 360, (6,), np.float32),
+            "gps": spaces.Box(0.0, 50.0, (3,), np.float32), "pickup": spaces.Box(0.0, 1.0, (1,), np.float32)})
+        self.action_space = spaces.Discrete(11)
+
+    def _obs(self):
+        o = {k: np.zeros(s.shape, s.dtype) for k, s in self.observation_space.spaces.items()}
+        o["query"][0] = self.cue + 1 if self.t == 0 else 0
+        return o
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.cue, self.t = int(self.np_random.integers(2)), 0
+        return self._obs(), {"expert_action": 0}
+
+    def step(self, action):
+        self.t += 1
+        if self.t <= DELAY:
+            return self._obs(), 0.0, False, False, {"expert_action": 0, "success": False}
+        ok = int(action) == self.cue
+        return self._obs(), float(ok), True, False, {"expert_action": 0, "success": ok}
+
+
+def train_memory(core: str, tmp_path: Path) -> float:
+    from objdis.policy.models import ModelSpec
+    from objdis.task.env import EnvConfig
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.policy_trainer import Trainer, TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    torch.manual_seed(0)
+    table = torch.randn(3, 16)
+    s = TrainPolicySettings(out=str(tmp_path / core), trainer="ppo", frames=16 * 8 * 70, num_envs=8, seed=0,
+                            progress=False, ppo=PPOConfig(lr=2e-3, rollout=16, linear_lr_decay=False,
+                                                          entropy_coef=0.003))
+    spec = ModelSpec("mdm", image_size=36, hidden=32, embed=16, core=core)
+    stack = EnvStack(EnvConfig(), "unused")
+    extractor = {"features": table, "tag": "toy", "extractor": "toy", "bank": "toy"}
+    result = Trainer(s, spec, stack, extractor, in_process=True, env_factory=CueEnv).run()
+    return float(np.mean([e["success"] for e in result["recent"]]))
+
+
+def test_a_recurrent_policy_solves_a_memory_task_a_memoryless_one_cannot(tmp_path):
+    gru = train_memory("gru", tmp_path)
+    none = train_memory("none", tmp_path)
+    assert gru >= 0.9, gru
+    assert none <= 0.7, none
