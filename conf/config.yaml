@@ -60,6 +60,7 @@ eval:
   checkpoint: null      # a trained policy (train-policy's policy.pt or checkpoint.pt; replaces eval.policy): its
                         # perception settings and render size, except those this command overrides (noise, corruption)
   sample: true          # a trained policy samples its actions (seeded); false: the most likely action
+  videos: 0             # K: the first K tasks also as videos (episode_<k>.mp4: views, mask, estimate, top-down map)
 
 train_seg:              # objdis train-seg: the conditional segmenter (objdis.train.seg_trainer)
   out: ${out_dir}/train-seg/${profile_name}  # run folder: checkpoint.pt, model.pt, metrics.csv (resume=true continues it)
@@ -95,7 +96,8 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
   num_envs: 20          # envs per rank (the original's 20)
   workers: null         # env processes per rank (null: one per env)
   device: cpu           # cpu | cuda
-  threads: null         # the learner's torch threads (null: torch's default)
+  threads: null         # the update's torch threads (null: torch's default)
+  collect_threads: 1    # torch threads while the env workers step (1: leave the cores to them)
   seed: ${seed}
   checkpoint_minutes: 10.0
   max_minutes: null     # stop with a checkpoint after this much wall time (resume=true goes on)
@@ -118,10 +120,14 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
     normalize_advantages: true
     max_grad_norm: 0.5
   imitation:            # trainer=bc | dagger (objdis.train.imitation)
-    teacher_forcing_frames: 100000  # dagger: beta falls linearly from beta_start to 0 over these frames
+    forcing_frames: 50000  # dagger stage 1: the expert's actions executed (beta = beta_start)
+    anneal_frames: 50000  # dagger stage 2: beta falls linearly from beta_start to 0 over these frames
     beta_start: 1.0
-    epochs: 1
-    minibatches: 1
+    lr: 1.0e-3          # Adam, constant (imitation is not the paper's; measured on tiny, see objdis.train.imitation)
+    epochs: 1           # passes over the rollouts kept
+    minibatches: 1      # split over envs
+    replay: 1           # the last N rollouts kept (1: on-policy, AllenAct's; >1: DAgger's aggregate, as a window)
+    replay_sample: null # rollouts of the window trained on per update (null: all)
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt
@@ -143,3 +149,4 @@ bench:
   processes: 2          # N for the multi-process measurement (one renderer per process)
   resolutions: [224, 128]
   physics_steps: 2000   # raw mj_step calls timed
+  train_updates: 3      # bench train: updates timed after the first (env-only: one rollout's steps)

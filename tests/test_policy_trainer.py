@@ -174,11 +174,15 @@ def test_eval_of_a_trained_checkpoint_writes_its_csvs(tiny_tasks, stand_in_queri
                      progress=False, in_process=True)
     rc = main(["eval", "profile=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}",
                "env.query_size=64", f"checkpoint={run / 'policy.pt'}", "split=test", "episodes=2",
-               f"out_dir={tmp_path / 'evals'}", "env.max_steps=20"])
+               f"out_dir={tmp_path / 'evals'}", "env.max_steps=20", "eval.videos=1"])
     assert rc == 0
     latest = tmp_path / "evals" / "eval-mvole-gt-test" / "latest"
     summary = (latest / "summary.csv").read_text()
-    assert "mvole-gt" in summary and (latest / "summary.png").is_file()
+    assert "mvole-gt" in summary and (latest / "summary.png").is_file() and (latest / "episode_000.mp4").is_file()
+    import pandas as pd
+
+    eps = pd.read_csv(latest / "episodes.csv")
+    assert len(eps) == 2 and "frac_source_missed" in eps.columns  # the perception stage reports its misses
 
 
 # ---------------------------------------------------------------------------------- the memory task

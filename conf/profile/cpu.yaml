@@ -10,3 +10,19 @@ train_seg:              # sized with gen-dataset dataset=seg (8,000 train frames
   min_pixels: 20        # positives of >= 20 px at 224 (the original's gate): at 4 px the mean target was 0.13% of a crop
   object_weight: 20.0   # the plain loss (1.0) predicted no mask at all after an epoch (val miss rate 100%); 10: IoU 0.001
   threads: 2
+model:                  # the original's network, its image input cut to 64 px (the render stays 224: the
+  image_size: 64        # gate, the estimator and the segmenter read 224; RGB/depth area-averaged, masks max-pooled)
+train_policy:           # sized with `objdis bench train profile=cpu` (2 cores): ~45 frames/s with imitation at a
+  trainer: dagger       # 224 render (the expert's labels and two render passes dominate), ~37 min per 100k frames
+  frames: 160000        # ~60 min of one model on this machine
+  num_envs: 8
+  workers: 2            # one env process per core
+  checkpoint_minutes: 5.0
+  ppo:
+    rollout: 128
+  imitation:
+    forcing_frames: 50000
+    anneal_frames: 40000
+    replay: 48          # DAgger's aggregate as a window of 48 rollouts (49k frames), 8 drawn per update
+    replay_sample: 8
+    minibatches: 2

@@ -44,4 +44,5 @@ train_policy:
   ppo:
     rollout: 16
   imitation:
-    teacher_forcing_frames: 2000
+    forcing_frames: 0
+    anneal_frames: 2000

@@ -232,3 +232,41 @@ def run_bench_perception(overrides: list[str]) -> None:
                + (f"trained model {checkpoint}" if trained else f"no trained model at {checkpoint}: a freshly "
                   "initialised one (same speed)") + f", query images at {segmenter.query_size} px.")
     typer.echo(f"wrote {run / 'bench_perception.csv'}")
+
+
+TRAIN_GOAL_RATIO = 0.7  # training frames/s over env-only frames/s, same worker layout
+TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
+
+
+def run_bench_train(overrides: list[str]) -> None:
+    """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench)."""
+    from objdis.cli.settings import query_features, train_policy_settings
+    from objdis.cli.shorthands import policy_shorthands
+    from objdis.train.bench import env_only_fps, training_fps
+
+    overrides = policy_shorthands(list(overrides))
+    cfg = load_config(overrides)
+    _, s, spec, stack = train_policy_settings(cfg)
+    from objdis.cli.settings import bench_settings
+
+    updates = bench_settings(cfg)[1].train_updates
+    extractor = query_features(cfg)
+    run = make_run_dir(cfg, "bench-train")
+    env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout, int(cfg.seed))
+    train = training_fps(s, spec, stack, extractor, updates)
+    workers = s.workers or s.num_envs
+    row = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
+           "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
+           "env_only_fps": env["fps"], "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
+           "collect_s_per_update": train["collect_s_per_update"], "learn_s_per_update": train["learn_s_per_update"],
+           "minutes_per_100k_frames": 1e5 / train["fps"] / 60, "updates_timed": updates}
+    df = pd.DataFrame([row])
+    atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
+    typer.echo(df.T.to_string(header=False, float_format=table_number))
+    ok_ratio = row["training_over_env_only"] >= TRAIN_GOAL_RATIO
+    ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS
+    typer.echo(f"goals: training >= {TRAIN_GOAL_RATIO}x env-only: {'met' if ok_ratio else 'NOT met'}; "
+               f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {'met' if ok_fps else 'NOT met'} "
+               f"(env-only: {env['frames']} frames after a warm-up, expert actions; training: {updates} updates "
+               "after the first)")
+    typer.echo(f"wrote {run / 'bench_train.csv'}")

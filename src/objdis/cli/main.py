@@ -105,6 +105,15 @@ def bench_perception(overrides: list[str] = OVERRIDES):
     run_bench_perception(overrides or [])
 
 
+@bench_app.command("train")
+def bench_train(overrides: list[str] = OVERRIDES):
+    """End-to-end training frames/s (envs + expert labels + inference + update) against env-only frames/s
+    with the same worker layout, in one run, for the composed train-policy settings (model=, trainer=, ...)."""
+    from objdis.cli.bench import run_bench_train
+
+    run_bench_train(overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

@@ -103,9 +103,11 @@ class EvalSettings:
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
     checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
     sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
+    videos: int = 0  # the first K tasks also as videos (re-run and drawn)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
+        at_least(self, 0, "videos")
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
         at_least(self, 0, "random_prefix")
@@ -117,9 +119,10 @@ class BenchSettings:
     processes: int = 2
     resolutions: tuple[int, ...] = (224, 128)
     physics_steps: int = 2000
+    train_updates: int = 3  # bench train: updates timed after the first
 
     def __post_init__(self):
-        at_least(self, 1, "steps", "processes", "physics_steps")
+        at_least(self, 1, "steps", "processes", "physics_steps", "train_updates")
         if not self.resolutions:
             raise FieldError("resolutions", "must list at least one resolution")
         for i, r in enumerate(self.resolutions):

@@ -34,9 +34,10 @@ def record_episode(env, policy, task: Task, seed: int, view_height: int, max_ste
     title = f"{task.source} -> {task.destination}"
 
     def draw(caption: str) -> None:
-        predicted, target_id = predicted_target_mask(env, obs)
+        raw = getattr(env, "last_raw", None) or obs  # a policy's env: the observation before its own cut
+        predicted, target_id = predicted_target_mask(env, raw)
         ep.views.append(composite(base.world, base.renderer, base.last_frames, task.source, task.destination,
-                                  view_height, f"{title}  |  {caption}", estimate_in_world(env, obs),
+                                  view_height, f"{title}  |  {caption}", estimate_in_world(env, raw),
                                   predicted, target_id))
 
     draw("step 0")

@@ -47,10 +47,12 @@ class EvalReport:
 
 def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: Path,
                     seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0,
-                    name: str | None = None) -> EvalReport:
+                    name: str | None = None, videos: int = 0, video_height: int = 224) -> EvalReport:
     """Run ``policy`` (random | expert, or a `TrainedPolicyRef`) on ``tasks`` (the fixed set of ``split``)
     in the env of ``env_config`` (an EnvConfig, or a trained policy's EnvStack) and write FILES into
-    ``run``; ``name`` labels the rows (default: the policy's name)."""
+    ``run``; ``name`` labels the rows (default: the policy's name). ``videos`` = K: the first K tasks are run
+    once more (same task and seed, in this process) and drawn: ``episode_<k>.mp4`` with the egocentric
+    views, the estimate (yellow cross) and the predicted mask when there is one, and the top-down map."""
     name = name or str(policy)
     t0 = time.perf_counter()
     n = max(1, min(int(workers), len(tasks)))
@@ -71,4 +73,27 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
              atomic_write_text(run / "summary_by_pair.csv", by_pair.to_csv(index=False))]
     title = f"{name} on {split}: {len(df)} episodes"
     files.append(atomic_write_bytes(run / "summary.png", encode_png(summary_plot(row, df, title))))
+    files += write_videos(env_config, policy, tasks[:videos], run, seed, video_height)
     return EvalReport(df, row, files, seconds)
+
+
+def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int, height: int) -> list[Path]:
+    """One video per task, re-run in this process (see evaluate_policy)."""
+    if not tasks:
+        return []
+    from objdis.experiments.demo import record_episode
+    from objdis.media import write_video
+    from objdis.train.evaluate import build_env, build_policy
+
+    env = build_env(env_source, 0)
+    agent = build_policy(policy, seed)
+    out = []
+    try:
+        for k, task in enumerate(tasks):
+            ep = record_episode(env, agent, task, seed + k, height, env.unwrapped.cfg.max_steps)
+            path = run / f"episode_{k:03d}.mp4"
+            write_video(path, ep.views, 5)
+            out.append(path)
+    finally:
+        env.close()
+    return out

@@ -115,6 +115,7 @@ class LocationEstimates(gym.Wrapper):
             masks = tuple(self.corruption.apply(m, obs.get("segmentation"), ids[info[role]] + 1, self.rng)
                           for m, role in zip(masks, ("source", "destination"), strict=True))
         self.last_masks = masks  # what the estimator used this step (the demo draws it)
+        info["source_mask_pixels"], info["destination_mask_pixels"] = (int(np.count_nonzero(m)) for m in masks)
         for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
             # the camera's pose relative to the body is known exactly; only the body's pose is believed

@@ -62,6 +62,7 @@ class PolicyObservation(gym.ObservationWrapper):
             raise ValueError("PolicyObservation needs the query sensors (env.queries_dir and query_source, "
                              "query_destination in env.sensors): the policy's query feature is a row of the bank")
         self.size = int(image_size)
+        self.last_raw: dict | None = None
         s = self.size
         loc = env.observation_space["object_location"]
         self.observation_space = spaces.Dict({
@@ -76,6 +77,7 @@ class PolicyObservation(gym.ObservationWrapper):
         })
 
     def observation(self, obs: dict) -> dict:
+        self.last_raw = obs  # the perception stage's full observation (pictures of an episode draw from it)
         held = bool(obs["pickup"][0])
         role = "destination" if held else "source"
         s = self.size

@@ -26,6 +26,11 @@ Per-episode columns (`EpisodeRecorder.result()`):
 | frames_destination_visible     |               | the same for the destination                                            |
 | frac_source_visible            |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
 | frac_destination_visible       |               | frames_destination_visible / ep_length                                  |
+| frac_source_missed             |               | of the frames with the source visible, the share whose policy mask    |
+|                                |               | (`info["source_mask_pixels"]`, set by the perception stage) is empty: |
+|                                |               | the gate's or the segmenter's misses; NaN when never visible or the   |
+|                                |               | env has no perception stage                                            |
+| frac_destination_missed        |               | the same for the destination                                            |
 | percent_room_visited           |               | 100 * visited_cells (end) / free_cells of the room, in percent;         |
 |                                |               | NaN when the caller gives no `free_cells`                               |
 | return                         |               | sum of the step rewards                                                 |
@@ -45,7 +50,8 @@ Summary columns (`summarize`), one row per group (group keys as columns) or one 
 |                                          | values; NaN when k < 2                                          |
 
 Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
-frac_source_visible, frac_destination_visible, percent_room_visited, return. A metric missing from
+frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
+percent_room_visited, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -70,6 +76,8 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "failed_actions",
     "frac_source_visible",
     "frac_destination_visible",
+    "frac_source_missed",
+    "frac_destination_missed",
     "percent_room_visited",
     "return",
 )
@@ -97,6 +105,8 @@ class EpisodeRecorder:
         self._failed = 0
         self._src_frames = 0
         self._dst_frames = 0
+        self._missed = {"source": 0, "destination": 0}
+        self._masked_frames = {"source": 0, "destination": 0}  # visible frames that carried a mask count
         self._eplen_pickup = float(reset_info.get("step", 0)) if reset_info.get("picked_up") else math.nan
         self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
 
@@ -121,6 +131,10 @@ class EpisodeRecorder:
         self._failed += int(not ok)
         self._src_frames += int(bool(info.get("source_visible", False)))
         self._dst_frames += int(bool(info.get("destination_visible", False)))
+        for role in ("source", "destination"):
+            if info.get(f"{role}_visible") and f"{role}_mask_pixels" in info:
+                self._masked_frames[role] += 1
+                self._missed[role] += int(info[f"{role}_mask_pixels"] == 0)
         if info.get("picked_up") and math.isnan(self._eplen_pickup):
             self._eplen_pickup = step
         if info.get("success") and math.isnan(self._eplen_success):
@@ -157,6 +171,8 @@ class EpisodeRecorder:
             "frames_destination_visible": self._dst_frames,
             "frac_source_visible": self._src_frames / n if n else math.nan,
             "frac_destination_visible": self._dst_frames / n if n else math.nan,
+            **{f"frac_{r}_missed": self._missed[r] / self._masked_frames[r] if self._masked_frames[r] else math.nan
+               for r in ("source", "destination")},
             "percent_room_visited": room,
             "return": self._return,
         }

@@ -3,10 +3,14 @@
 | trainer | stage 1                                                        | then                                      |
 |---------|----------------------------------------------------------------|-------------------------------------------|
 | bc      | teacher forcing throughout: the expert's action is executed    | -                                         |
-| dagger  | teacher forcing with probability beta, annealed linearly from  | beta = 0: the agent's own actions, the    |
-|         | ``beta_start`` to 0 over ``teacher_forcing_frames``            | expert's labels (DAgger)                  |
+| dagger  | teacher forcing for ``forcing_frames``, then with probability | beta = 0: the agent's own actions, the    |
+|         | beta annealed linearly from ``beta_start`` to 0 over           | expert's labels (DAgger)                  |
+|         | ``anneal_frames``                                              |                                           |
 
-The loss in every stage is the cross entropy of the policy's logits against the expert's label of each
+A DAgger learner aggregates what it has collected: ``replay`` = N keeps the last N rollouts (each with the
+recurrent state it started from) and every update trains on ``replay_sample`` of them drawn at random (all
+N when null), so a frame costs one env step but serves many updates (labels stay valid whatever policy
+visited the state), and the expert-driven rollouts of the first stages stay in the mix after beta is 0. The loss in every stage is the cross entropy of the policy's logits against the expert's label of each
 state the rollout visited (the label comes from `ExpertLabels`: the expert re-plans from the state the
 agent left), with states where the expert has no answer (label < 0) masked out. PPO can follow from a
 checkpoint (``train_policy.init_from``; a critic-only warm-up first, as PIRLNav does).
@@ -27,14 +31,22 @@ NO_LABEL = -1
 
 @dataclass(frozen=True)
 class ImitationConfig:
-    teacher_forcing_frames: int = 100_000  # dagger: frames over which beta falls to 0
-    beta_start: float = 1.0  # the probability of executing the expert's action at the start
-    epochs: int = 1  # passes over each rollout
+    forcing_frames: int = 50_000  # dagger: stage 1, the expert's actions executed (beta = beta_start)
+    anneal_frames: int = 50_000  # dagger: stage 2, beta falls linearly to 0 over these frames
+    beta_start: float = 1.0  # the probability of executing the expert's action in stage 1
+    lr: float = 1.0e-3  # Adam, constant (measured on tiny: 3e-4 decayed over the run left the accuracy at the
+    # action prior, 0.33, after 30k frames; 1e-3 with replay 8 reached 0.75 in 17k)
+    epochs: int = 1  # passes over the rollouts kept
     minibatches: int = 1  # split over envs (whole sequences)
+    replay: int = 1  # the last N rollouts are kept (1: the current one only, AllenAct's on-policy way;
+    # more: DAgger's aggregated dataset, as a window: more gradient steps per frame collected)
+    replay_sample: int | None = None  # rollouts of the window trained on per update (None: all of them)
 
     def __post_init__(self):
-        at_least(self, 0, "teacher_forcing_frames")
-        at_least(self, 1, "epochs", "minibatches")
+        at_least(self, 0, "forcing_frames", "anneal_frames")
+        at_least(self, 1, "epochs", "minibatches", "replay", "replay_sample")
+        if not self.lr > 0:
+            raise FieldError("lr", f"must be > 0, got {self.lr!r}")
         if not 0 <= self.beta_start <= 1:
             raise FieldError("beta_start", f"must be in [0, 1], got {self.beta_start!r}")
 
@@ -43,9 +55,13 @@ def teacher_forcing_beta(trainer: str, frames: int, cfg: ImitationConfig) -> flo
     """The probability that the expert's action is executed at ``frames`` into the run."""
     if trainer == "bc":
         return 1.0
-    if trainer != "dagger" or cfg.teacher_forcing_frames == 0:
+    if trainer != "dagger":
         return 0.0
-    return cfg.beta_start * max(0.0, 1.0 - frames / cfg.teacher_forcing_frames)
+    if frames < cfg.forcing_frames:
+        return cfg.beta_start
+    if cfg.anneal_frames == 0:
+        return 0.0
+    return cfg.beta_start * max(0.0, 1.0 - (frames - cfg.forcing_frames) / cfg.anneal_frames)
 
 
 def imitation_loss(logits: Tensor, labels: Tensor) -> dict[str, Tensor]:

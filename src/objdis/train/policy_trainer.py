@@ -64,7 +64,8 @@ class TrainPolicySettings:
     workers: int | None = None  # env processes per rank (None: one per env)
     seed: int = 0
     device: str = "cpu"
-    threads: int | None = None  # torch threads of the learner (None: torch's default)
+    threads: int | None = None  # torch threads of the update (None: torch's default)
+    collect_threads: int | None = 1  # torch threads while the env workers run (1: the cores are theirs)
     checkpoint_minutes: float = 10.0
     max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
     resume: bool = False
@@ -77,11 +78,19 @@ class TrainPolicySettings:
     def __post_init__(self):
         one_of(self, "trainer", TRAINERS)
         one_of(self, "device", ("cpu", "cuda"))
-        at_least(self, 1, "frames", "num_envs", "workers", "threads")
+        at_least(self, 1, "frames", "num_envs", "workers", "threads", "collect_threads")
         at_least(self, 0, "seed", "critic_warmup_frames")
         positive(self, "checkpoint_minutes", "max_minutes")
         if self.resume and self.init_from:
             raise FieldError("init_from", "is for a new run; resume=true continues the run's own checkpoint")
+
+
+def _select(batch: dict, envs: torch.Tensor) -> dict:
+    """The envs ``envs`` of a stored rollout batch ([T, N, ...] tensors; the state [L, N, H])."""
+    out = {k: v[:, envs] for k, v in batch.items() if k not in ("obs", "state0")}
+    out["obs"] = {k: v[:, envs] for k, v in batch["obs"].items()}
+    out["state0"] = batch["state0"][:, envs]
+    return out
 
 
 def _rng_state(np_rng: np.random.Generator) -> dict:
@@ -165,14 +174,14 @@ class Trainer:
         self.in_process = in_process
         self.out = Path(s.out)
         self.device = torch.device(s.device)
-        if s.threads:
-            torch.set_num_threads(s.threads)
+        self.update_threads = s.threads or torch.get_num_threads()
         torch.manual_seed(s.seed + self.dist.rank)
         self.np_rng = np.random.default_rng([s.seed, self.dist.rank])
         self.model = ActorCritic(spec, extractor["features"]).to(self.device)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=s.ppo.lr, eps=1e-5)
         self.state = {"update": 0, "frames": 0, "seconds": 0.0, "episodes": 0}
         self.recent: deque = deque(maxlen=RECENT_EPISODES)
+        self.replay: deque = deque(maxlen=s.imitation.replay)  # imitation: the rollouts trained on
         self.preemption = Preemption(self.dist)
 
     # ------------------------------------------------------------------ checkpoints
@@ -269,8 +278,10 @@ class Trainer:
             while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
                 t0 = time.monotonic()
                 rollout.begin(obs, starts, labels, state)
+                torch.set_num_threads(s.collect_threads or self.update_threads)
                 obs, starts, labels, state, collected = self.collect(envs, rollout, state)
                 t1 = time.monotonic()
+                torch.set_num_threads(self.update_threads)
                 stats = self.update(rollout, total_updates)
                 t2 = time.monotonic()
                 frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
@@ -349,10 +360,13 @@ class Trainer:
     def update(self, rollout: Rollout, total_updates: int) -> dict:
         s = self.s
         self.model.train()
-        lr = linear_lr(self.state["update"], total_updates, s.ppo.lr) if s.ppo.linear_lr_decay else s.ppo.lr
+        imitation = s.trainer in ("bc", "dagger")
+        if imitation:
+            lr = s.imitation.lr
+        else:
+            lr = linear_lr(self.state["update"], total_updates, s.ppo.lr) if s.ppo.linear_lr_decay else s.ppo.lr
         for g in self.optimizer.param_groups:
             g["lr"] = lr
-        imitation = s.trainer in ("bc", "dagger")
         cfg_epochs = s.imitation.epochs if imitation else s.ppo.epochs
         cfg_mb = s.imitation.minibatches if imitation else s.ppo.minibatches
         T = rollout.steps
@@ -363,9 +377,15 @@ class Trainer:
         sums: dict[str, float] = {}
         count = 0
         gen = torch.Generator().manual_seed(int(self.np_rng.integers(2**31)))
+        if imitation:
+            self.replay.append({k: ({kk: vv.clone() for kk, vv in v.items()} if isinstance(v, dict) else v.clone())
+                                for k, v in rollout.batch().items()})
         for _ in range(cfg_epochs):
-            for envs in recurrent_minibatches(rollout.envs, cfg_mb, gen):
-                b = rollout.batch(envs)
+            k = len(self.replay) if s.imitation.replay_sample is None else min(s.imitation.replay_sample, len(self.replay))
+            sources = [self.replay[int(i)] for i in torch.randperm(len(self.replay), generator=gen)[:k]] if imitation \
+                else [None]
+            for src, envs in ((src, envs) for src in sources for envs in recurrent_minibatches(rollout.envs, cfg_mb, gen)):
+                b = rollout.batch(envs) if src is None else _select(src, envs)
                 o = {k: v.to(self.device) for k, v in b["obs"].items()}
                 logits, values, _ = self.model(o, b["state0"].to(self.device), b["starts"].to(self.device))
                 if imitation:
