@@ -101,6 +101,7 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
   seed: ${seed}
   checkpoint_minutes: 10.0
   max_minutes: null     # stop with a checkpoint after this much wall time (resume=true goes on)
+  snapshot_frames: null # also keep snapshots/policy_<frames>.pt every N frames (for learning curves: objdis curves)
   resume: false         # continue train_policy.out from its checkpoint.pt
   init_from: null       # a policy.pt / checkpoint.pt whose weights start the run (e.g. PPO after dagger)
   critic_warmup_frames: 0  # with init_from and trainer=ppo: frames in which only the critic learns (PIRLNav)
@@ -128,6 +129,13 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
     minibatches: 1      # split over envs
     replay: 1           # the last N rollouts kept (1: on-policy, AllenAct's; >1: DAgger's aggregate, as a window)
     replay_sample: null # rollouts of the window trained on per update (null: all)
+
+curves:                 # objdis curves: the snapshots of train-policy runs evaluated (eval.* sets workers, dataset)
+  runs: []              # run folders (train_policy.out of each)
+  labels: null          # one per run (null: the folder names)
+  split: test
+  episodes: 50          # the first N tasks of the split, the same for every snapshot
+  title: learning curves
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt

@@ -20,7 +20,7 @@ from gymnasium import spaces
 
 from objdis.cli.main import main
 from objdis.cli.train_policy import run_train_policy
-from objdis.train import checkpoint
+from objdis.policy import checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 torch.set_num_threads(1)
@@ -245,3 +245,19 @@ def test_a_recurrent_policy_solves_a_memory_task_a_memoryless_one_cannot(tmp_pat
     none = train_memory("none", tmp_path)
     assert gru >= 0.9, gru
     assert none <= 0.7, none
+
+
+def test_snapshots_give_learning_curves(tiny_tasks, stand_in_queries, tmp_path):
+    run = tmp_path / "run"
+    run_train_policy(tiny(tiny_tasks, stand_in_queries, run, "trainer=bc", "model=mdm", "train_policy.frames=64",
+                          "train_policy.snapshot_frames=32"), progress=False, in_process=True)
+    assert sorted(p.name for p in (run / "snapshots").iterdir()) == ["policy_000000032.pt", "policy_000000064.pt"]
+    rc = main(["curves", "profile=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}",
+               "env.query_size=64", f"curves.runs=[{run}]", "curves.labels=[bc]", "curves.episodes=1",
+               "env.max_steps=10", "eval.workers=1", f"out_dir={tmp_path / 'out'}"])
+    assert rc == 0
+    import pandas as pd
+
+    latest = tmp_path / "out" / "curves" / "latest"
+    table = pd.read_csv(latest / "curves.csv")
+    assert list(table["frames"]) == [32, 64] and set(table["run"]) == {"bc"} and (latest / "curves.png").is_file()

@@ -34,9 +34,9 @@ def trained_policy(cfg, overrides: list[str], ev, env_cfg):
     """(env stack, policy reference, run name) of eval.checkpoint: the header read and checked up front."""
     from objdis.cli.settings import trained_policy_stack
     from objdis.errors import UserError
+    from objdis.policy import checkpoint
     from objdis.policy.query_features import bank_fingerprint
     from objdis.task.queries import QueryBank
-    from objdis.train import checkpoint
     from objdis.train.evaluate import TrainedPolicyRef
 
     try:

@@ -114,6 +114,15 @@ def bench_train(overrides: list[str] = OVERRIDES):
     run_bench_train(overrides or [])
 
 
+@app.command("curves")
+def curves(overrides: list[str] = OVERRIDES):
+    """Learning curves: every snapshot of the runs (curves.runs=[<train_policy.out>, ...]) evaluated on the
+    first curves.episodes tasks of curves.split; curves.csv and curves.png into outputs/curves/<time>/."""
+    from objdis.cli.curves import run_curves
+
+    run_curves(overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

@@ -36,7 +36,7 @@ from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
 NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
-         "eval_seg", "model", "policy", "train_policy")  # each read by its own builder
+         "eval_seg", "model", "policy", "train_policy", "curves")  # each read by its own builder
 
 
 @dataclass(frozen=True)

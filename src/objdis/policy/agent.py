@@ -13,7 +13,7 @@ import torch
 
 class TrainedAgent:
     def __init__(self, path: str, seed: int = 0, sample: bool = True):
-        from objdis.train import checkpoint
+        from objdis.policy import checkpoint
 
         torch.set_num_threads(1)
         self.model, self.header = checkpoint.load(path)

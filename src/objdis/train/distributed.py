@@ -176,22 +176,14 @@ def all_reduce_sum(t: Tensor, info: DistInfo) -> Tensor:
     return out
 
 
-def _default_store() -> dist.Store | None:
-    """The initialised process group's own key-value store, where torch exposes it."""
-    try:
-        return dist.distributed_c10d._get_default_store()
-    except (AttributeError, RuntimeError, ValueError):
-        return None
-
-
 class Preemption:
     """DD-PPO's straggler preemption (see the module docstring): a rank stops collecting its rollout of
     update ``u`` once at least ``sync_fraction * world_size`` ranks have called ``finished(u)`` and it
     has collected ``min_fraction * rollout`` steps or more. The count of finished ranks is a counter in
     a key-value store shared by the ranks, one key per update number (so no reset is needed between
     updates): ``store`` when given (e.g. a ``dist.FileStore``; a ``dist.HashStore`` for ranks simulated
-    in one process), else the process group's store, else a TCPStore on MASTER_ADDR:MASTER_PORT+1 hosted
-    by rank 0. One process: never preempts and needs no store."""
+    in one process), else a TCPStore on MASTER_ADDR:MASTER_PORT+1 hosted by rank 0 (torch has no public
+    handle on the process group's own store). One process: never preempts and needs no store."""
 
     def __init__(self, info: DistInfo, sync_fraction: float = 0.6, min_fraction: float = 0.25,
                  store: dist.Store | None = None):
@@ -207,9 +199,7 @@ class Preemption:
         self.needed = math.ceil(round(sync_fraction * info.world_size, 9))
         self.store = store
         if self.store is None and info.distributed:
-            self.store = _default_store()
-            if self.store is None:
-                self.store = self._tcp_store()
+            self.store = self._tcp_store()
 
     def _tcp_store(self) -> dist.Store:
         host, port = os.environ.get("MASTER_ADDR"), os.environ.get("MASTER_PORT")

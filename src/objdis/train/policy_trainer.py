@@ -20,9 +20,7 @@ the update count), and the optimiser, the learning-rate schedule and every RNG c
 
 from __future__ import annotations
 
-import csv
 import functools
-import io
 import math
 import time
 from collections import deque
@@ -34,10 +32,9 @@ import torch
 from torch.distributions import Categorical
 
 from objdis.errors import FieldError, UserError, at_least, one_of, positive
+from objdis.policy import checkpoint as ckpt
 from objdis.policy.models import ModelSpec
 from objdis.policy.network import ActorCritic
-from objdis.runs import atomic_write_text
-from objdis.train import checkpoint as ckpt
 from objdis.train.distributed import (
     DistInfo,
     Preemption,
@@ -47,6 +44,7 @@ from objdis.train.distributed import (
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env
 from objdis.train.imitation import NO_LABEL, ImitationConfig, imitation_loss, teacher_forcing_beta
+from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
 
@@ -68,6 +66,7 @@ class TrainPolicySettings:
     collect_threads: int | None = 1  # torch threads while the env workers run (1: the cores are theirs)
     checkpoint_minutes: float = 10.0
     max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
+    snapshot_frames: int | None = None  # also keep snapshots/policy_<frames>.pt every this many frames (curves)
     resume: bool = False
     init_from: str | None = None  # start from this policy's weights (e.g. PPO after imitation)
     critic_warmup_frames: int = 0  # with init_from: frames during which only the critic learns (PIRLNav)
@@ -80,6 +79,7 @@ class TrainPolicySettings:
         one_of(self, "device", ("cpu", "cuda"))
         at_least(self, 1, "frames", "num_envs", "workers", "threads", "collect_threads")
         at_least(self, 0, "seed", "critic_warmup_frames")
+        at_least(self, 1, "snapshot_frames")
         positive(self, "checkpoint_minutes", "max_minutes")
         if self.resume and self.init_from:
             raise FieldError("init_from", "is for a new run; resume=true continues the run's own checkpoint")
@@ -117,50 +117,6 @@ def _same_run(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvSt
         if a != b:
             return name
     return None
-
-
-class MetricsLog:
-    """metrics.csv (one row per update, columns fixed by the first row) and TensorBoard scalars."""
-
-    def __init__(self, out: Path, resume_update: int | None):
-        self.path = out / "metrics.csv"
-        self.columns: list[str] | None = None
-        if resume_update is not None and self.path.is_file():  # keep the rows up to the checkpoint
-            with open(self.path, newline="") as f:
-                rows = list(csv.DictReader(f))
-            kept = [r for r in rows if int(r["update"]) <= resume_update]
-            if rows:
-                self.columns = list(rows[0].keys())
-                buf = io.StringIO()
-                w = csv.DictWriter(buf, self.columns)
-                w.writeheader()
-                w.writerows(kept)
-                atomic_write_text(self.path, buf.getvalue())
-        elif self.path.exists():
-            self.path.unlink()
-        self.tb = None
-        try:
-            from torch.utils.tensorboard import SummaryWriter
-
-            self.tb = SummaryWriter(str(out / "tb"), purge_step=None if resume_update is None else resume_update + 1)
-        except ImportError:  # tensorboard is a dependency; a stripped install still gets the CSV
-            self.tb = None
-
-    def write(self, row: dict) -> None:
-        if self.columns is None:
-            self.columns = list(row.keys())
-            with open(self.path, "w", newline="") as f:
-                csv.DictWriter(f, self.columns).writeheader()
-        with open(self.path, "a", newline="") as f:
-            csv.DictWriter(f, self.columns, extrasaction="ignore").writerow(row)
-        if self.tb is not None:
-            for k, v in row.items():
-                if k not in ("update", "frames") and isinstance(v, int | float) and not math.isnan(v):
-                    self.tb.add_scalar(k, v, row["frames"])
-
-    def close(self) -> None:
-        if self.tb is not None:
-            self.tb.close()
 
 
 class Trainer:
@@ -290,6 +246,10 @@ class Trainer:
                 self.state["seconds"] += t2 - t0
                 done_updates += 1
                 row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
+                if s.snapshot_frames and self.dist.is_main and \
+                        self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
+                    ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
+                              self.model, half=True)
                 if log is not None:
                     log.write(row)
                 if bar is not None:
