@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
-.PHONY: help setup test test-slow lint quickstart datasets expert-test bench clean
+.PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-12s\033[0m %s\n", $$1, $$2}'
@@ -28,7 +28,7 @@ test-slow: setup ## run the slow-marked checks too
 lint: setup ## ruff lint
 	$(VENV)/bin/ruff check src tests
 
-quickstart: setup ## the pipeline end to end on the tiny profile: datasets, the segmenter, an expert episode (video + picture), eval, bench
+quickstart: setup ## the pipeline end to end on the tiny profile: datasets, the segmenter, an expert episode (video + picture), eval, a policy trained and evaluated, bench
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
@@ -36,6 +36,8 @@ quickstart: setup ## the pipeline end to end on the tiny profile: datasets, the 
 	$(VENV)/bin/objdis eval-seg profile=tiny
 	$(VENV)/bin/objdis demo profile=tiny scene=12
 	$(VENV)/bin/objdis eval profile=tiny policy=expert split=test
+	$(VENV)/bin/objdis train-policy profile=tiny model=mvole trainer=dagger resume=true
+	$(VENV)/bin/objdis eval profile=tiny checkpoint=outputs/train-policy/tiny/mvole-gt-dagger/policy.pt split=test
 	$(VENV)/bin/objdis bench env profile=tiny
 
 datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks), the query images, the segmentation frames
@@ -45,6 +47,20 @@ datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks
 
 expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solvability check)
 	$(VENV)/bin/objdis eval policy=expert split=test
+
+TINY_SIGNAL := profile=tiny model=mvole model.hidden=512 model.embed=512 train_policy.num_envs=8 train_policy.workers=2 \
+	train_policy.ppo.rollout=128 train_policy.frames=60000 train_policy.max_minutes=15 train_policy.snapshot_frames=10000
+learning-signal: setup ## ~35 min: m-VOLE (GT masks) on the tiny kitchens, staged imitation and PPO, 15 min each, evaluated on 100 tiny test tasks
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
+	$(VENV)/bin/objdis train-policy $(TINY_SIGNAL) trainer=dagger perception.locator.signed=true resume=true \
+		train_policy.imitation.forcing_frames=25000 train_policy.imitation.anneal_frames=20000 \
+		train_policy.imitation.replay=48 train_policy.imitation.replay_sample=8 train_policy.imitation.minibatches=2 \
+		train_policy.out=outputs/train-policy/tiny-signal/mvole-gt-signed-dagger
+	$(VENV)/bin/objdis train-policy $(TINY_SIGNAL) trainer=ppo resume=true train_policy.out=outputs/train-policy/tiny-signal/mvole-gt-ppo
+	$(VENV)/bin/objdis curves profile=tiny eval.workers=2 curves.episodes=100 \
+		'curves.runs=[outputs/train-policy/tiny-signal/mvole-gt-signed-dagger,outputs/train-policy/tiny-signal/mvole-gt-ppo]' \
+		'curves.labels=[dagger-signed,ppo]' 'curves.title=tiny m-VOLE GT'
 
 bench: setup ## env speed benchmark at 224x224 and 128x128
 	$(VENV)/bin/objdis bench env

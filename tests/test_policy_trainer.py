@@ -138,11 +138,14 @@ def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path
                      progress=False, in_process=True)
     (tmp_path / "corrupt.pt").write_bytes((run / "policy.pt").read_bytes()[:1000])
     torch.save({"format": "something-else"}, tmp_path / "foreign.pt")
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "checkpoint.pt").write_bytes(b"not a checkpoint")
     cases = [
         (["model=transformer"], "model"),
         (["mask=maybe"], "mask=maybe"),
         (["trainer=sarsa"], "train_policy.trainer"),
-        ([f"train_policy.out={tmp_path / 'fresh'}", "resume=true"], "does not exist"),
+        ([f"train_policy.out={broken}", "resume=true"], "not a readable policy"),
         ([f"train_policy.out={run}"], "resume=true continues it"),
         ([f"train_policy.out={run}", "resume=true", "model=mdm"], "other model settings"),
         ([f"train_policy.out={tmp_path / 'b'}", f"init_from={tmp_path / 'corrupt.pt'}"], "not a readable policy"),

@@ -169,7 +169,7 @@ class Trainer:
     def restore(self) -> int | None:
         """Load the run's checkpoint (resume) or the init_from weights; the update resumed from."""
         s = self.s
-        if s.resume:
+        if s.resume and (self.out / "checkpoint.pt").exists():  # (no checkpoint yet: a new run, as train-seg)
             path = self.out / "checkpoint.pt"
             try:
                 d = ckpt.read(path)
