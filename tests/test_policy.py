@@ -140,3 +140,23 @@ def test_model_spec_rejects_bad_values():
         with pytest.raises(FieldError) as e:
             ModelSpec(**kwargs)
         assert e.value.field == field
+
+
+def test_eval_keeps_the_policys_perception_but_takes_the_commands_noise(stand_in_queries):
+    from dataclasses import asdict
+
+    from objdis.cli.settings import trained_policy_stack
+    from objdis.perception.locator import LocatorConfig
+    from objdis.perception.settings import PerceptionSettings
+
+    trained = PerceptionSettings(locator=LocatorConfig(weighting="recency"))
+    header = {"perception": asdict(trained), "render": [96, 96], "image_size": 64,
+              "spec": {"name": "mdm", "vector_size": 3}}
+    overrides = ["profile=tiny", "depth_noise=redwood", f"paths.queries={stand_in_queries}"]
+    cfg = load_config(overrides)
+    stack = trained_policy_stack(cfg, overrides, header, EnvConfig(kitchen_size="tiny", width=64, height=64))
+    assert stack.perception.depth_noise.enabled  # the command's evaluation-time noise
+    assert stack.perception.locator.weighting == "recency"  # the policy's own estimator settings
+    assert (stack.env.width, stack.env.height, stack.image_size) == (96, 96, 64)  # its render and input size
+    plain = trained_policy_stack(load_config(overrides[::2]), overrides[::2], header, EnvConfig(kitchen_size="tiny"))
+    assert not plain.perception.depth_noise.enabled
