@@ -50,9 +50,11 @@ expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solv
 
 TINY_SIGNAL := profile=tiny model=mvole model.hidden=512 model.embed=512 train_policy.num_envs=8 train_policy.workers=2 \
 	train_policy.ppo.rollout=128 train_policy.frames=60000 train_policy.max_minutes=15 train_policy.snapshot_frames=10000
-learning-signal: setup ## ~35 min: m-VOLE (GT masks) on the tiny kitchens, staged imitation and PPO, 15 min each, evaluated on 100 tiny test tasks
+learning-signal: setup ## ~1 h: m-VOLE (GT masks) on the tiny kitchens, staged imitation (15 min) and PPO (60k frames), their snapshots on 100 tiny test tasks
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
+	$(VENV)/bin/objdis train-seg profile=tiny resume=true
 	$(VENV)/bin/objdis train-policy $(TINY_SIGNAL) trainer=dagger perception.locator.signed=true resume=true \
 		train_policy.imitation.forcing_frames=25000 train_policy.imitation.anneal_frames=20000 \
 		train_policy.imitation.replay=48 train_policy.imitation.replay_sample=8 train_policy.imitation.minibatches=2 \
