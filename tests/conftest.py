@@ -76,3 +76,14 @@ def stand_in_queries(tmp_path_factory):
         images.append({"category": c, "file": f"{c}/0.png"})
     (root / "manifest.json").write_text(json.dumps({"format": "objdis-queries", "version": 1, "images": images}))
     return root
+
+
+@pytest.fixture(scope="session")
+def tiny_tasks(tmp_path_factory):
+    """The tiny task dataset (3 kitchens: 1 train, 1 val, 1 test), generated once per test session. Tests
+    that change a dataset copy it first."""
+    from objdis.cli.gen_dataset import run_gen_dataset
+
+    out = tmp_path_factory.mktemp("tiny") / "tasks-tiny"
+    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
+    return out

@@ -28,15 +28,6 @@ def objdis(*args, cwd=None, code=None, **popen):
                           **popen)
 
 
-@pytest.fixture(scope="module")
-def tiny_tasks(tmp_path_factory):
-    from objdis.cli.gen_dataset import run_gen_dataset
-
-    out = tmp_path_factory.mktemp("cli") / "tasks-tiny"
-    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
-    return out
-
-
 def run_folders(out_dir: Path) -> list[Path]:
     return [p for p in out_dir.glob("*/*") if p.is_dir() and not p.is_symlink()]
 

@@ -20,15 +20,6 @@ torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="module")
-def tiny_tasks(tmp_path_factory):
-    from objdis.cli.gen_dataset import run_gen_dataset
-
-    out = tmp_path_factory.mktemp("policy") / "tasks-tiny"
-    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
-    return out
-
-
-@pytest.fixture(scope="module")
 def batch(tiny_tasks, stand_in_queries):
     """Observations of 3 steps of the tiny env through the policy's stack, as [T=3, N=1, ...] tensors."""
     stack = EnvStack(EnvConfig(kitchen_size="tiny", width=64, height=64, dataset_dir=str(tiny_tasks), query_size=64),

@@ -26,15 +26,6 @@ ROOT = Path(__file__).resolve().parents[1]
 torch.set_num_threads(1)
 
 
-@pytest.fixture(scope="module")
-def tiny_tasks(tmp_path_factory):
-    from objdis.cli.gen_dataset import run_gen_dataset
-
-    out = tmp_path_factory.mktemp("trainer") / "tasks-tiny"
-    run_gen_dataset(["profile=tiny", f"dataset.out={out}"], progress=False)
-    return out
-
-
 def tiny(tasks, queries, out, *extra):
     return ["profile=tiny", f"paths.tasks={tasks}", f"paths.queries={queries}", "policy.query_extractor=random",
             f"train_policy.out={out}", "env.query_size=64", *extra]

@@ -240,15 +240,13 @@ TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
 
 def run_bench_train(overrides: list[str]) -> None:
     """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench)."""
-    from objdis.cli.settings import query_features, train_policy_settings
+    from objdis.cli.settings import bench_settings, query_features, train_policy_settings
     from objdis.cli.shorthands import policy_shorthands
     from objdis.train.bench import env_only_fps, training_fps
 
     overrides = policy_shorthands(list(overrides))
     cfg = load_config(overrides)
     _, s, spec, stack = train_policy_settings(cfg)
-    from objdis.cli.settings import bench_settings
-
     updates = bench_settings(cfg)[1].train_updates
     extractor = query_features(cfg)
     run = make_run_dir(cfg, "bench-train")

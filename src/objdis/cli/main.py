@@ -7,7 +7,7 @@ import sys
 import typer
 from typer.exceptions import TyperException
 
-from objdis.cli.shorthands import eval_shorthands, policy_shorthands, shorthands
+from objdis.cli.shorthands import shorthands
 from objdis.errors import UserError
 
 app = typer.Typer(
@@ -68,7 +68,7 @@ def train_policy(overrides: list[str] = OVERRIDES):
     train_policy.out. resume=true continues from the last checkpoint. Under torchrun: DD-PPO."""
     from objdis.cli.train_policy import run_train_policy
 
-    run_train_policy(policy_shorthands(overrides or []))
+    run_train_policy(overrides or [])  # it applies the shorthands (mask=, trainer=, resume=, ...)
 
 
 @app.command("eval")
@@ -78,7 +78,7 @@ def evaluate(overrides: list[str] = OVERRIDES):
     outputs/eval-<policy>-<split>/<time>/ (outputs/eval-<policy>-<split>/latest: the newest)."""
     from objdis.cli.evaluate import run_eval
 
-    run_eval(eval_shorthands(overrides or []))
+    run_eval(overrides or [])  # it applies the shorthands (policy=, split=, checkpoint=, mask=, ...)
 
 
 @bench_app.command("env")

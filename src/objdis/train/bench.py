@@ -20,8 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from objdis.train.env_stack import INFO_KEYS, build_env
-from objdis.train.imitation import NO_LABEL
+from objdis.train.env_stack import INFO_KEYS, build_env, expert_labels
 
 
 def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
@@ -29,14 +28,14 @@ def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: in
 
     with VecEnv(functools.partial(build_env, stack), num_envs, workers, info_keys=INFO_KEYS, seed=seed) as envs:
         envs.reset()
-        labels = np.array([i.get("expert_action", NO_LABEL) for i in envs.reset_infos])
+        labels = expert_labels(envs.reset_infos)
         for _ in range(5):  # warm-up: kitchens loaded, caches filled
             _, _, _, _, infos = envs.step(np.maximum(labels, 0))
-            labels = np.array([i.get("expert_action", NO_LABEL) for i in infos])
+            labels = expert_labels(infos)
         t0 = time.perf_counter()
         for _ in range(steps):
             _, _, _, _, infos = envs.step(np.maximum(labels, 0))
-            labels = np.array([i.get("expert_action", NO_LABEL) for i in infos])
+            labels = expert_labels(infos)
         dt = time.perf_counter() - t0
     return {"frames": steps * num_envs, "seconds": dt, "fps": steps * num_envs / dt}
 

@@ -13,12 +13,14 @@ import os
 from dataclasses import dataclass, field, replace
 
 import gymnasium as gym
+import numpy as np
 
 from objdis.perception.settings import PerceptionSettings, wrap
 from objdis.policy.observation import PolicyObservation
 from objdis.task.env import EnvConfig
 from objdis.task.factory import create_env
 from objdis.task.sensors.query import QUERY_SENSORS
+from objdis.train.imitation import NO_LABEL
 
 INFO_KEYS = ("expert_action", "success", "picked_up", "moved_objects", "source_visible", "destination_visible")
 
@@ -58,6 +60,11 @@ class EnvStack:
             seg = Segmenter(self.segmenter.checkpoint, self.segmenter.device, threshold=self.segmenter.threshold)
         env = create_env(replace(self.env, expert_labels=self.expert_labels))
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
+
+
+def expert_labels(infos) -> np.ndarray:
+    """(N,) int64: the expert's action in each env's info (NO_LABEL where it has none)."""
+    return np.array([i.get("expert_action", NO_LABEL) for i in infos], np.int64)
 
 
 def build_env(stack: EnvStack, index: int) -> gym.Env:

@@ -26,7 +26,7 @@ from torch import Tensor
 
 from objdis.errors import FieldError, at_least
 
-NO_LABEL = -1
+NO_LABEL = -1  # a state the expert has no answer for (masked out of the loss)
 
 
 @dataclass(frozen=True)

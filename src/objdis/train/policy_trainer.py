@@ -42,8 +42,8 @@ from objdis.train.distributed import (
     all_reduce_mean,
     broadcast_module,
 )
-from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env
-from objdis.train.imitation import NO_LABEL, ImitationConfig, imitation_loss, teacher_forcing_beta
+from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
+from objdis.train.imitation import ImitationConfig, imitation_loss, teacher_forcing_beta
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
@@ -219,7 +219,7 @@ class Trainer:
         bar = None
         try:
             obs = envs.reset()
-            labels = np.array([i.get("expert_action", NO_LABEL) for i in envs.reset_infos], np.int64)
+            labels = expert_labels(envs.reset_infos)
             starts = np.ones(s.num_envs, bool)
             state = self.model.initial_state(s.num_envs)
             rollout = Rollout(envs.observation_space, s.ppo.rollout, s.num_envs, tuple(state.shape))
@@ -296,7 +296,7 @@ class Trainer:
             logp = dist.log_prob(action)
             obs, rewards, term, trunc, infos = envs.step(action.cpu().numpy())
             done = term | trunc
-            labels = np.array([i.get("expert_action", NO_LABEL) for i in infos], np.int64)
+            labels = expert_labels(infos)
             for i in infos:
                 if "final" in i:
                     f = i["final"]
