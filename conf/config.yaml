@@ -7,6 +7,7 @@ defaults:
   - motion_noise: none  # presets: none | locobot (composable with the two below)
   - depth_noise: none   # none | redwood
   - mask_corruption: none  # none | missing | partial | confusion
+  - agents: cpu         # objdis agents: the trained rows of the main table (conf/agents/: cpu | tiny)
   - model: mvole        # the policy: nomask | mdm | locmdm | mvole | armpointnav (conf/model/); mask=gt|pred picks its masks
   - profile: default
   - optional dataset_profile: ${dataset}_${profile}  # e.g. dataset_profile/tasks_tiny.yaml: a profile's dataset sizes
@@ -52,7 +53,9 @@ demo:
 eval:
   policy: random        # random | expert (trained models: later issues)
   split: val            # val | test: the fixed task sets of the dataset
-  episodes: null        # null = the whole split (~1,100); N = the first N tasks
+  episodes: null        # null = the whole split (~1,100); N = the first N tasks (or N drawn by subset_seed)
+  subset_seed: null     # with episodes: N tasks drawn by this seed, in split order (the test set is stored kitchen
+                        # by kitchen: its first 300 hold two of the five test kitchens); curves uses it too
   workers: 2            # processes, one env each
   random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
                         # how well the expert recovers from states a learner leaves (issue 11)
@@ -134,7 +137,7 @@ curves:                 # objdis curves: the snapshots of train-policy runs eval
   runs: []              # run folders (train_policy.out of each)
   labels: null          # one per run (null: the folder names)
   split: test
-  episodes: 50          # the first N tasks of the split, the same for every snapshot
+  episodes: 50          # the first N tasks of the split (N drawn by eval.subset_seed when set), the same for every snapshot
   title: learning curves
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use

@@ -393,3 +393,17 @@ def test_env_refuses_a_dataset_of_other_kitchens(tiny_dir):
     assert env_config(load_config(["profile=tiny", f"env.dataset_dir={tiny_dir}"])).dataset_dir == str(tiny_dir)
     with pytest.raises(UserError, match="has no val kitchens"):
         env_config(load_config(["profile=tiny", "env.split=val", f"env.dataset_dir={tmp_copy_without(tiny_dir, 21)}"]))
+
+
+def test_task_subset_is_seeded_ordered_and_spread():
+    from objdis.task.dataset import task_subset
+
+    tasks = list(range(1000))  # stands in for the split's tasks: only their order matters
+    assert task_subset(tasks, None) == tasks
+    assert task_subset(tasks, 5) == [0, 1, 2, 3, 4]
+    assert task_subset(tasks, 2000, seed=3) == tasks
+    a, b = task_subset(tasks, 300, seed=0), task_subset(tasks, 300, seed=0)
+    assert a == b and a == sorted(a) and len(set(a)) == 300
+    assert a != task_subset(tasks, 300, seed=1)
+    # spread over the split: every fifth of it (a test kitchen's share) holds some of the subset
+    assert all(any(k * 200 <= t < (k + 1) * 200 for t in a) for k in range(5))

@@ -57,6 +57,27 @@ def test_a_few_tiny_updates_through_the_cli(trainer, model, tiny_tasks, stand_in
     assert list((out / "tb").glob("events.out.tfevents.*"))
 
 
+def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stand_in_queries, tmp_path):
+    """mask=pred: the segmenter runs in the workers (its query sensors not listed twice); a run started from
+    init_from goes on from its own checkpoint under resume=true (as `objdis agents run` calls it)."""
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    torch.manual_seed(0)
+    seg = tmp_path / "segmenter.pt"
+    seg_model.save(seg, ConditionalSegmenter(query_fusion="global"), query_size=64, trained={}, half=True)
+    gt = tmp_path / "gt"
+    run_train_policy(tiny(tiny_tasks, stand_in_queries, gt, "trainer=bc", "train_policy.frames=32"),
+                     progress=False, in_process=True)
+    out = tmp_path / "pred"
+    args = tiny(tiny_tasks, stand_in_queries, out, "mask=pred", f"segmenter.checkpoint={seg}", "trainer=dagger",
+                f"init_from={gt / 'policy.pt'}", "resume=true")
+    run_train_policy([*args, "train_policy.frames=32"], progress=False, in_process=True)
+    assert checkpoint.load(out / "policy.pt")[1]["frames"] == 32
+    result = run_train_policy([*args, "train_policy.frames=64"], progress=False, in_process=True)
+    assert result["frames"] == 64 and [int(x["update"]) for x in rows(out)] == [1, 2]
+
+
 def test_the_same_seed_trains_the_same_weights(tiny_tasks, stand_in_queries, tmp_path):
     runs = []
     for k, seed in enumerate((0, 0, 1)):

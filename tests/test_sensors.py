@@ -106,7 +106,7 @@ def test_the_registry_refuses_a_second_sensor_of_a_name_and_unknown_renders():
 
 
 def test_sensor_values_are_the_documented_functions_of_the_step():
-    env = ObjDisEnv(EnvConfig(**TINY))
+    env = ObjDisEnv(EnvConfig(**{**TINY, "sensors": (*EnvConfig().sensors, "arm_pointnav_signed")}))
     try:
         obs, info = env.reset(seed=1004)
         rng = np.random.default_rng(0)
@@ -119,9 +119,10 @@ def test_sensor_values_are_the_documented_functions_of_the_step():
             np.testing.assert_array_equal(obs["depth"][..., 0], np.clip(env.last_frames["depth"], 0, env.zfar))
             hand = rb.world_to_agent(st.x, st.y, st.yaw, info["hand_position"])
             target = info["destination_position"] if info["picked_up"] else info["source_position"]
-            gps = np.abs(rb.world_to_agent(st.x, st.y, st.yaw, target) - hand)
+            signed = rb.world_to_agent(st.x, st.y, st.yaw, target) - hand
             np.testing.assert_allclose(obs["hand_position"], hand, atol=1e-6)
-            np.testing.assert_allclose(obs["arm_pointnav"], gps, atol=1e-6)
+            np.testing.assert_allclose(obs["arm_pointnav"], np.abs(signed), atol=1e-6)
+            np.testing.assert_allclose(obs["arm_pointnav_signed"], signed, atol=1e-6)
             assert obs["pickup"][0] == int(info["picked_up"])
             obs, _, term, trunc, info = env.step(int(rng.integers(11)))
             if term or trunc:

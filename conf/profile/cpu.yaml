@@ -10,6 +10,10 @@ train_seg:              # sized with gen-dataset dataset=seg (8,000 train frames
   min_pixels: 20        # positives of >= 20 px at 224 (the original's gate): at 4 px the mean target was 0.13% of a crop
   object_weight: 20.0   # the plain loss (1.0) predicted no mask at all after an epoch (val miss rate 100%); 10: IoU 0.001
   threads: 2
+perception:
+  locator:
+    signed: true        # beyond the paper, cpu only: the signed hand-to-estimate vector + a validity flag (the
+                        # original's |.| per axis: SR 6% vs 37% signed on the tiny learning signal, docs/training.md)
 model:                  # the original's network, its image input cut to 64 px (the render stays 224: the
   image_size: 64        # gate, the estimator and the segmenter read 224; RGB/depth area-averaged, masks max-pooled)
 train_policy:           # sized with `objdis bench train profile=cpu` (2 cores): ~45 frames/s with imitation at a
@@ -20,6 +24,7 @@ train_policy:           # sized with `objdis bench train profile=cpu` (2 cores):
   checkpoint_minutes: 5.0
   ppo:
     rollout: 128
+  snapshot_frames: 20000  # snapshots for the learning curves (objdis curves)
   imitation:
     forcing_frames: 50000
     anneal_frames: 40000

@@ -15,7 +15,7 @@ def run_curves(overrides: list[str]) -> None:
     from objdis.cli.settings import eval_settings, trained_policy_stack
     from objdis.experiments.curves import curves_picture, evaluate_snapshots, snapshots
     from objdis.media import write_png
-    from objdis.task.dataset import load_tasks
+    from objdis.task.dataset import load_tasks, task_subset
 
     cfg = load_config(overrides)
     _, ev, env_cfg = eval_settings(cfg)
@@ -30,7 +30,7 @@ def run_curves(overrides: list[str]) -> None:
         if not (r / "metrics.csv").is_file() or not snapshots(r):
             raise UserError(f"curves.runs: {r} is not a train-policy run folder with policy.pt or snapshots/")
     runs = dict(zip(labels, runs_list, strict=True))
-    tasks = load_tasks(ev.dataset_dir, str(c.split))[: int(c.episodes)]
+    tasks = task_subset(load_tasks(ev.dataset_dir, str(c.split)), int(c.episodes), ev.subset_seed)
 
     def stack_for(header):
         return trained_policy_stack(cfg, overrides, header, env_cfg)

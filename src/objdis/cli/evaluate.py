@@ -13,12 +13,12 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     from objdis.cli.settings import eval_settings
     from objdis.cli.shorthands import eval_shorthands
     from objdis.experiments.evaluation import evaluate_policy
-    from objdis.task.dataset import load_tasks
+    from objdis.task.dataset import load_tasks, task_subset
 
     overrides = eval_shorthands(list(overrides))
     cfg = load_config(overrides)
     run_cfg, ev, env_cfg = eval_settings(cfg)  # every key checked, the dataset's manifest against the env
-    tasks = load_tasks(ev.dataset_dir, ev.split)[: ev.episodes]
+    tasks = task_subset(load_tasks(ev.dataset_dir, ev.split), ev.episodes, ev.subset_seed)
     env_source, policy, name = env_cfg, ev.policy, ev.policy
     if ev.checkpoint is not None:
         env_source, policy, name = trained_policy(cfg, overrides, ev, env_cfg)

@@ -123,6 +123,17 @@ def curves(overrides: list[str] = OVERRIDES):
     run_curves(overrides or [])
 
 
+@app.command("agents")
+def agents(action: str = typer.Argument(..., help="run | table"), overrides: list[str] = OVERRIDES):
+    """The main table's agents (conf/agents/<agents>.yaml, default cpu): `run` trains each row (resume=true),
+    ships its fp16 policy once to agents.ship_dir/<row>.pt, evaluates the shipped file on the fixed test
+    subset (skipping what is done) and writes the table; `table` only rewrites results.csv, README.md's table
+    and learning_curves.png from what is done. agents.only=[mvole-gt,...] picks rows."""
+    from objdis.cli.agents import run_agents
+
+    run_agents(overrides or [], action)
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

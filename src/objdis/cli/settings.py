@@ -36,7 +36,7 @@ from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
 NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
-         "eval_seg", "model", "policy", "train_policy", "curves")  # each read by its own builder
+         "eval_seg", "model", "policy", "train_policy", "curves", "agents")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -99,6 +99,7 @@ class EvalSettings:
     policy: str = "random"
     split: str = "val"
     episodes: int | None = None  # None = the whole split
+    subset_seed: int | None = None  # with episodes: N tasks drawn by this seed (None: the first N)
     workers: int = 2
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
     checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
@@ -110,7 +111,7 @@ class EvalSettings:
         at_least(self, 0, "videos")
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
-        at_least(self, 0, "random_prefix")
+        at_least(self, 0, "random_prefix", "subset_seed")
 
 
 @dataclass(frozen=True)
@@ -385,8 +386,10 @@ def check_config(cfg: DictConfig) -> DictConfig:
                       ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings),
                       ("eval_seg", EvalSegSettings), ("policy", PolicySettings)):
         build(cls, cfg.get(node), node)
+    from objdis.experiments.agents import AgentsSettings
     from objdis.train.policy_trainer import TrainPolicySettings
 
     model_spec(cfg)
     build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")
+    build(AgentsSettings, cfg.get("agents"), "agents")
     return cfg

@@ -55,6 +55,7 @@ class PerceptionSettings:
     def sensors(self) -> tuple[str, ...]:
         """The env sensors the stage needs beyond the defaults."""
         extra = PREDICTED_SENSORS if self.masks == "predicted" else ()
+        extra += ("arm_pointnav_signed",) if self.locator.signed else ()  # ArmPointNav's vector signed too
         return extra + (("segmentation",) if self.corruption.kind == "confusion" else ())
 
 

@@ -15,7 +15,8 @@ destination after (the original's switch on the pickup flag), for the mask, the 
 | query      | int64 (1,)                 | the current target's query crop, as its row in the query bank           |
 | location   | float32 (3,) or (4,)       | m-VOLE's estimate of the current target (`object_location`)             |
 | pose       | float32 (6,)               | the believed pose in the start frame (Loc-MDM's input)                  |
-| gps        | float32 (3,)               | the GT |target - hand| per axis (ArmPointNav's input)                   |
+| gps        | float32 (3,)               | the GT |target - hand| per axis (ArmPointNav's input); target - hand    |
+|            |                            | when the env has arm_pointnav_signed (perception.locator.signed)        |
 | pickup     | float32 (1,)               | 1 once the source is held                                               |
 
 Max-pooling keeps a small object: a 3-pixel egg at 224 is still a pixel at 64 (area averaging would
@@ -65,6 +66,8 @@ class PolicyObservation(gym.ObservationWrapper):
         self.last_raw: dict | None = None
         s = self.size
         loc = env.observation_space["object_location"]
+        self.gps_key = "arm_pointnav_signed" if "arm_pointnav_signed" in env.observation_space.spaces else "arm_pointnav"
+        gps_low = -VECTOR_RANGE if self.gps_key == "arm_pointnav_signed" else 0.0
         self.observation_space = spaces.Dict({
             "rgb": spaces.Box(0, 255, (3, s, s), np.uint8),
             "depth": spaces.Box(0.0, np.inf, (1, s, s), np.float32),
@@ -72,7 +75,7 @@ class PolicyObservation(gym.ObservationWrapper):
             "query": spaces.Box(0, np.iinfo(np.int64).max, (1,), np.int64),
             "location": spaces.Box(loc.low, loc.high, loc.shape, np.float32),
             "pose": spaces.Box(-POSE_RANGE, POSE_RANGE, (6,), np.float32),
-            "gps": spaces.Box(0.0, VECTOR_RANGE, (3,), np.float32),
+            "gps": spaces.Box(gps_low, VECTOR_RANGE, (3,), np.float32),
             "pickup": spaces.Box(0.0, 1.0, (1,), np.float32),
         })
 
@@ -89,6 +92,6 @@ class PolicyObservation(gym.ObservationWrapper):
             "query": np.array([rows[role]], np.int64),
             "location": obs["object_location"].astype(np.float32),
             "pose": obs["relative_agent_pose"].astype(np.float32),
-            "gps": obs["arm_pointnav"].astype(np.float32),
+            "gps": obs[self.gps_key].astype(np.float32),
             "pickup": np.array([float(held)], np.float32),
         }

@@ -267,6 +267,18 @@ def load_tasks(root: str | Path, split: str) -> list[Task]:
     return tasks
 
 
+def task_subset(tasks: list[Task], n: int | None, seed: int | None = None) -> list[Task]:
+    """``n`` of ``tasks``: the first n (``seed`` None), or n drawn without replacement by ``seed``, kept in the
+    split's order. The fixed test set is stored kitchen by kitchen, so its first 300 tasks hold only two of the
+    five test kitchens; a seeded subset spreads over all of them and is the same for every policy evaluated."""
+    if n is None or n >= len(tasks):
+        return list(tasks)
+    if seed is None:
+        return list(tasks[:n])
+    keep = np.sort(np.random.default_rng(int(seed)).permutation(len(tasks))[:n])
+    return [tasks[i] for i in keep]
+
+
 # --------------------------------------------------------------------------- task drawing
 class NoTaskError(ValueError):
     """A kitchen's pools hold no source / destination / start combination that meets the distances."""

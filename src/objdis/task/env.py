@@ -18,6 +18,7 @@ width/height; images are fresh arrays every step):
 | hand_position       | float32 (3,)                   | gripper centre in the agent frame (x right, y up, z fwd)   |
 | arm_pointnav        | float32 (3,)                   | ArmPointNav GPS: abs(target - hand) per axis, agent frame; |
 |                     |                                | target = source before pickup, destination after          |
+| arm_pointnav_signed | float32 (3,)                   | the same with its sign: target - hand (not a default)      |
 | pickup              | int8 (1,)                      | 1 once the source is held                                  |
 | query_source        | uint8 (Q, Q, 3), Q=query_size  | query crop of the source's category (needs queries_dir)    |
 | query_destination   | uint8 (Q, Q, 3)                | query crop of the destination's category                   |

@@ -42,7 +42,7 @@ class EnvStack:
     segmenter: SegmenterRef | None = None  # needed for perception.masks=predicted
 
     def __post_init__(self):
-        extra = tuple(s for s in QUERY_SENSORS + self.perception.sensors() if s not in self.env.sensors)
+        extra = tuple(dict.fromkeys(s for s in QUERY_SENSORS + self.perception.sensors() if s not in self.env.sensors))
         env = replace(self.env, sensors=tuple(self.env.sensors) + extra, queries_dir=str(self.queries_dir))
         object.__setattr__(self, "env", env)
         if self.perception.masks == "predicted" and self.segmenter is None:

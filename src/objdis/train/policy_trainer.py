@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from torch.distributions import Categorical
 
-from objdis.errors import FieldError, UserError, at_least, one_of, positive
+from objdis.errors import UserError, at_least, one_of, positive
 from objdis.policy import checkpoint as ckpt
 from objdis.policy.models import ModelSpec
 from objdis.policy.network import ActorCritic
@@ -68,7 +68,8 @@ class TrainPolicySettings:
     max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
     snapshot_frames: int | None = None  # also keep snapshots/policy_<frames>.pt every this many frames (curves)
     resume: bool = False
-    init_from: str | None = None  # start from this policy's weights (e.g. PPO after imitation)
+    init_from: str | None = None  # start from this policy's weights (e.g. PPO after imitation); with resume=true
+    # and a checkpoint in out, the run's own checkpoint is continued (it started from these weights)
     critic_warmup_frames: int = 0  # with init_from: frames during which only the critic learns (PIRLNav)
     progress: bool = True
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -81,8 +82,6 @@ class TrainPolicySettings:
         at_least(self, 0, "seed", "critic_warmup_frames")
         at_least(self, 1, "snapshot_frames")
         positive(self, "checkpoint_minutes", "max_minutes")
-        if self.resume and self.init_from:
-            raise FieldError("init_from", "is for a new run; resume=true continues the run's own checkpoint")
 
 
 def _select(batch: dict, envs: torch.Tensor) -> dict:

@@ -63,6 +63,22 @@ class ArmPointNav(Sensor):
 
 
 @register
+class ArmPointNavSigned(Sensor):
+    """float32 (3,): ArmPointNav's GT vector with its sign, target - hand per axis in the agent frame (beyond
+    the paper: the policy's GT vector when perception.locator.signed makes m-VOLE's estimate signed, so the
+    two stay comparable)."""
+
+    name = "arm_pointnav_signed"
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(-GPS_MAX_M, GPS_MAX_M, (3,), np.float32)
+
+    def read(self, view: StepView) -> np.ndarray:
+        hand, target = hand_and_target(view)
+        return np.clip(target - hand, -GPS_MAX_M, GPS_MAX_M).astype(np.float32)
+
+
+@register
 class Pickup(Sensor):
     """int8 (1,): 1 once the source has been picked up."""
 

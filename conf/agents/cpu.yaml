@@ -1,0 +1,56 @@
+# @package agents
+# Issue 9: the paper's main table, rows 1-8, trained, shipped and evaluated on profile=cpu (2 cores).
+# `objdis agents run` goes down the rows: train-policy (resume=true; a finished run is skipped), the fp16
+# policy.pt copied once to ship_dir/<row>.pt, eval of that shipped file on the fixed test subset (skipped
+# when done for the same file and tasks), then the table in ship_dir/README.md. agents.only=[row,...] picks rows.
+profile: cpu
+ship_dir: docs/results/cpu    # the weights behind the reported numbers (in git), results.csv, README.md's table
+out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out of git
+only: null                    # null: every row, in this order; or a list of row names
+train: true                   # false: no training (rows that are not trained yet are skipped)
+eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
+  split: test
+  episodes: 300
+  subset_seed: 0
+  workers: 2
+rows:                         # name -> paper_row (1-8, the paper's main table), train (train-policy overrides)
+  mvole-gt:                   # or policy (random | expert: eval only); note: what differs from the paper
+    paper_row: 8
+    train: [model=mvole, mask=gt, trainer=dagger]
+    note: "staged imitation (not PPO); signed location vector (cpu profile)"
+  armpointnav-gt:
+    paper_row: 7
+    train: [model=armpointnav, mask=gt, trainer=dagger]
+    note: "staged imitation (not PPO); signed GT target vector (cpu profile)"
+  locmdm-gt:
+    paper_row: 6
+    train: [model=locmdm, mask=gt, trainer=dagger]
+    note: "staged imitation (not PPO)"
+  mdm-gt:
+    paper_row: 5
+    train: [model=mdm, mask=gt, trainer=dagger]
+    note: "staged imitation (not PPO)"
+  nomask:
+    paper_row: 1
+    train: [model=nomask, mask=gt, trainer=dagger]  # no mask input: the masks setting only feeds the labels' env
+    note: "staged imitation (not PPO)"
+  mvole-pred:
+    paper_row: 4
+    train: [model=mvole, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
+            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/mvole-gt.pt]
+    note: "fine-tuned from mvole-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+  locmdm-pred:
+    paper_row: 3
+    train: [model=locmdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
+            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/locmdm-gt.pt]
+    note: "fine-tuned from locmdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+  mdm-pred:
+    paper_row: 2
+    train: [model=mdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
+            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/mdm-gt.pt]
+    note: "fine-tuned from mdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+  random:
+    policy: random
+  expert:
+    policy: expert
+    note: "privileged: knows where every object is"

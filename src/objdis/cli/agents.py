@@ -1,0 +1,123 @@
+"""`objdis agents run|table [agents=cpu|tiny] [agents.only=[mvole-gt]] [other overrides]`: the main table's
+agents trained, shipped, evaluated and tabulated (objdis.experiments.agents). Overrides other than
+``agents``/``agents.*`` go to every train-policy and eval the command runs (e.g. paths.tasks=...)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import typer
+
+from objdis.config import build, load_config
+from objdis.errors import UserError
+from objdis.experiments import agents as ag
+from objdis.runs import atomic_write_bytes, atomic_write_text
+
+TRAINERS = {"dagger": "staged imitation (DAgger)", "bc": "behaviour cloning", "ppo": "PPO"}
+
+
+def agents_settings(cfg) -> ag.AgentsSettings:
+    return build(ag.AgentsSettings, cfg.get("agents"), "agents")
+
+
+def split_overrides(overrides: list[str]) -> tuple[list[str], list[str]]:
+    """(the agents command's own overrides, those passed on to each step)."""
+    own = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") == "agents"
+           or o.split("=", 1)[0].lstrip("+~").startswith("agents.")]
+    return own, [o for o in overrides if o not in own]
+
+
+def train_run(s: ag.AgentsSettings, name: str, extra: list[str]):
+    """(train_policy.out, the frames the run ends at, trainer description) of a trained row."""
+    from objdis.cli.settings import train_policy_settings
+    from objdis.cli.shorthands import policy_shorthands
+
+    cfg = load_config(policy_shorthands(ag.train_overrides(s, name) + extra))
+    _, t, _, _ = train_policy_settings(cfg)
+    per_update = t.ppo.rollout * t.num_envs
+    target = max(1, math.ceil(t.frames / per_update)) * per_update
+    trainer = TRAINERS.get(t.trainer, t.trainer)
+    if t.init_from:
+        trainer += f", from {Path(t.init_from).stem}"
+    return Path(t.out), target, trainer
+
+
+def run_agents(overrides: list[str], action: str) -> None:
+    overrides = list(overrides)
+    own, extra = split_overrides(overrides)
+    cfg = load_config(overrides)
+    s = agents_settings(cfg)
+    if action not in ("run", "table"):
+        raise UserError(f"objdis agents {action}: unknown action; use run or table")
+    eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
+    runs, trainers = {}, {}
+    for name in s.selected():
+        row = s.rows[name]
+        if row.train:
+            out, target, trainers[name] = train_run(s, name, extra)
+            runs[name] = out
+            if action == "table":
+                continue
+            if ag.trained_frames(out) < target:
+                if not s.train:
+                    typer.echo(f"{name}: not trained ({ag.trained_frames(out):,} of {target:,} frames) and "
+                               "agents.train=false: skipped")
+                    continue
+                from objdis.cli.train_policy import run_train_policy
+
+                typer.echo(f"{name}: {ag.command('train-policy', ag.train_overrides(s, name), extra)}")
+                run_train_policy(ag.train_overrides(s, name) + extra)
+                if ag.trained_frames(out) < target:  # stopped by max_minutes: resume=true goes on next time
+                    typer.echo(f"{name}: training stopped at {ag.trained_frames(out):,} of {target:,} frames; "
+                               "run the command again to go on")
+                    continue
+            ship(s, name, out)
+        elif action == "table":
+            continue
+        if not ag.eval_done(s, name):
+            from objdis.cli.evaluate import run_eval
+
+            typer.echo(f"{name}: {ag.command('eval', ag.eval_overrides(s, name), eval_extra)}")
+            run_eval(eval_extra + ag.eval_overrides(s, name))
+            atomic_write_text(Path(s.out) / name / "done.json", json.dumps(ag.eval_key(s, name), indent=1))
+        else:
+            typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name)})")
+    write_table(s, runs, trainers, eval_extra)
+
+
+def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
+    """ship_dir/<row>.pt: the run's fp16 policy.pt, copied once (a shipped file is never overwritten)."""
+    target = ag.shipped(s, name)
+    source = out / "policy.pt"
+    if target.exists():
+        if ag.sha256(target) != ag.sha256(source):
+            typer.echo(f"{name}: {target} is kept (written once); the retrained {source} differs: remove the "
+                       "shipped file to ship the new one")
+        return
+    target.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(target, source.read_bytes())
+    typer.echo(f"{name}: shipped {source} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
+
+
+def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str]) -> None:
+    from objdis.experiments.line_chart import learning_curves
+    from objdis.media import write_png
+
+    table = ag.results_table(s, runs, trainers, extra)
+    ship_dir = Path(s.ship_dir)
+    ship_dir.mkdir(parents=True, exist_ok=True)
+    if table.empty:
+        typer.echo("no row is evaluated yet: no table written")
+        return
+    atomic_write_text(ship_dir / "results.csv", table.to_csv(index=False))
+    readme = ship_dir / "README.md"
+    atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table)))
+    trained = {ag.label(s, n): r for n, r in runs.items() if (r / "metrics.csv").is_file()}
+    files = [ship_dir / "results.csv", readme]
+    if trained:
+        write_png(ship_dir / "learning_curves.png", learning_curves(trained, f"{s.profile} agents"))
+        files.append(ship_dir / "learning_curves.png")
+    typer.echo(f"wrote {', '.join(str(f) for f in files)}")
+

@@ -1,0 +1,225 @@
+"""The trained agents of the paper's main table (issue 9): the rows as data (``conf/agents/<profile>.yaml``),
+what is done for each (trained, shipped, evaluated), and the results table beside the paper's numbers.
+
+`objdis agents run` (objdis.cli.agents) drives the commands; this module decides and tabulates:
+
+| step    | done when                                                          | where                          |
+|---------|--------------------------------------------------------------------|--------------------------------|
+| train   | the run's metrics.csv reached its frames (train-policy's updates)  | train_policy.out of the row    |
+| ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it) | ship_dir           |
+| eval    | <out>/<row>/done.json names the same policy file (sha256) and tasks | <out>/<row>/eval-*/latest/     |
+| table   | always rebuilt: results.csv, learning_curves.png, README.md's table | ship_dir                       |
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from objdis import formats
+from objdis.errors import FieldError, UserError
+from objdis.experiments import paper
+
+TABLE_START, TABLE_END = "<!-- agents-table: start (objdis agents table writes this block) -->", \
+    "<!-- agents-table: end -->"
+
+
+@dataclass(frozen=True)
+class AgentRow:
+    paper_row: int | None = None  # 1-8: the paper's main-table row this reproduces
+    train: tuple[str, ...] = ()  # train-policy overrides (model=, mask=, trainer=, ...)
+    policy: str | None = None  # random | expert: a row that is only evaluated
+    note: str = ""  # where the row differs from the paper's protocol
+
+    def __post_init__(self):
+        if (self.policy is None) == (not self.train):
+            raise FieldError("train", "give a row either train overrides or policy (random | expert)")
+        if self.policy is not None and self.policy not in ("random", "expert"):
+            raise FieldError("policy", f"must be random or expert, got {self.policy!r}")
+        if self.paper_row is not None and self.paper_row not in paper.MAIN:
+            raise FieldError("paper_row", f"must be one of the paper's rows 1-8, got {self.paper_row!r}")
+
+
+@dataclass(frozen=True)
+class AgentsEval:
+    split: str = "test"
+    episodes: int | None = 300
+    subset_seed: int | None = 0
+    workers: int = 2
+
+    def overrides(self) -> list[str]:
+        return [f"split={self.split}", f"episodes={'null' if self.episodes is None else self.episodes}",
+                f"eval.subset_seed={'null' if self.subset_seed is None else self.subset_seed}",
+                f"eval.workers={self.workers}"]
+
+
+@dataclass(frozen=True)
+class AgentsSettings:
+    profile: str = "cpu"
+    ship_dir: str = "docs/results/cpu"
+    out: str = "outputs/agents/cpu"
+    only: tuple[str, ...] | None = None
+    train: bool = True
+    eval: AgentsEval = field(default_factory=AgentsEval)
+    rows: dict[str, AgentRow] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if not self.rows:
+            raise FieldError("rows", "list at least one row")
+        for name in self.only or ():
+            if name not in self.rows:
+                raise FieldError("only", f"no row {name!r}; rows: {', '.join(self.rows)}")
+
+    def selected(self) -> list[str]:
+        return [n for n in self.rows if self.only is None or n in self.only]
+
+
+# ---------------------------------------------------------------------------------- commands of a row
+def train_overrides(s: AgentsSettings, name: str) -> list[str]:
+    return [f"profile={s.profile}", *s.rows[name].train, "resume=true"]
+
+
+def shipped(s: AgentsSettings, name: str) -> Path:
+    return Path(s.ship_dir) / f"{name}.pt"
+
+
+def eval_overrides(s: AgentsSettings, name: str) -> list[str]:
+    row = s.rows[name]
+    who = f"policy={row.policy}" if row.policy else f"checkpoint={shipped(s, name)}"
+    return [f"profile={s.profile}", who, *s.eval.overrides(), f"out_dir={Path(s.out) / name}"]
+
+
+def command(verb: str, overrides: list[str], extra: list[str] = ()) -> str:
+    """The shell command a user types for the step (the extra overrides passed to `objdis agents`)."""
+    return " ".join(["objdis", verb, *overrides, *extra])
+
+
+# ---------------------------------------------------------------------------------- done checks
+def trained_frames(run: Path) -> int:
+    """The frames a train-policy run folder has reached (0 without metrics)."""
+    metrics = run / "metrics.csv"
+    if not metrics.is_file():
+        return 0
+    t = pd.read_csv(metrics)
+    return int(t["frames"].iloc[-1]) if len(t) else 0
+
+
+def sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def eval_key(s: AgentsSettings, name: str) -> dict:
+    """What an evaluation of the row depends on: the policy file's hash (or the scripted policy) and tasks."""
+    row = s.rows[name]
+    who = row.policy if row.policy else sha256(shipped(s, name))
+    return {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
+
+
+def eval_done(s: AgentsSettings, name: str) -> bool:
+    marker = Path(s.out) / name / "done.json"
+    if not marker.is_file() or eval_summary(s, name) is None:
+        return False
+    try:
+        return json.loads(marker.read_text()) == eval_key(s, name)
+    except (json.JSONDecodeError, FileNotFoundError):
+        return False
+
+
+def eval_summary(s: AgentsSettings, name: str) -> Path | None:
+    found = sorted((Path(s.out) / name).glob(f"eval-*-{s.eval.split}/latest/summary.csv"))
+    return found[-1] if found else None
+
+
+# ---------------------------------------------------------------------------------- the table
+def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict[str, str],
+                  extra: list[str] = ()) -> pd.DataFrame:
+    """One row per selected agent with an evaluation: ours (PU/SR/SRwD with 95% intervals, EpLen), the
+    training's frames and time, the trainer, the paper's numbers and the exact commands."""
+    rows = []
+    for name in s.rows:
+        summary = eval_summary(s, name)
+        if summary is None:
+            continue
+        e = pd.read_csv(summary).iloc[0]
+        row = s.rows[name]
+        r = {"row": name, "paper_row": row.paper_row, "trainer": trainers.get(name, "-" if row.policy else "?"),
+             "episodes": int(e["n"])}
+        for m in paper.METRICS:
+            r.update({m: e[f"{m}_mean"], f"{m}_low": e[f"{m}_ci95_low"], f"{m}_high": e[f"{m}_ci95_high"]})
+        r["EpLen"] = e["ep_length_mean"]
+        run = train_runs.get(name)
+        if run is not None and (run / "metrics.csv").is_file():
+            t = pd.read_csv(run / "metrics.csv")
+            r["frames"] = int(t["frames"].iloc[-1])
+            r["train_minutes"] = float((t["collect_s"] + t["update_s"]).sum()) / 60
+        else:
+            r["frames"], r["train_minutes"] = 0, math.nan
+        ref = paper.main_row(row.paper_row) if row.paper_row else {}
+        for m in paper.METRICS:
+            r[f"paper_{m}"] = ref.get(m, math.nan)
+        r["note"] = row.note
+        r["train_command"] = command("train-policy", train_overrides(s, name), extra) if row.train else ""
+        r["eval_command"] = command("eval", eval_overrides(s, name), extra)
+        rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def label(s: AgentsSettings, name: str) -> str:
+    row = s.rows[name]
+    if row.policy:
+        return row.policy
+    model = next((o.split("=", 1)[1] for o in row.train if o.startswith("model=")), name)
+    masks = next((o.split("=", 1)[1] for o in row.train if o.startswith("mask=")), "")
+    shown = paper.PAPER_NAMES.get(model, model)
+    if model == "nomask":
+        return shown
+    return f"{shown} ({'GT mask' if masks == 'gt' else 'predicted mask'})"
+
+
+def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
+    """The results as a Markdown table (ours with 95% intervals | the paper's), then each row's commands."""
+    head = ("| # | agent | trainer | frames | train time | PU | SR | SRwD | EpLen | paper PU / SR / SRwD | note |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    for _, r in table.iterrows():
+        ours = [formats.rate_ci(r[m], r[f"{m}_low"], r[f"{m}_high"]) for m in paper.METRICS]
+        num = _row_number(r["paper_row"])
+        ref = " / ".join(formats.fixed(r[f"paper_{m}"], 1) for m in paper.METRICS) if num else "-"
+        trained = bool(r["frames"])
+        lines.append(f"| {num or '-'} | {label(s, r['row'])} | {r['trainer']} | {f'{r.frames:,}' if trained else '-'} | "
+                     f"{f'{r.train_minutes:.0f} min' if trained else '-'} | {ours[0]} | {ours[1]} | {ours[2]} | "
+                     f"{r['EpLen']:.1f} | {ref} | {r['note']} |")
+    cmds = ["", f"Evaluated on {int(table['episodes'].iloc[0]) if len(table) else 0} {s.eval.split} tasks "
+            f"(subset seed {s.eval.subset_seed}), the same for every row. Train time: collection + updates "
+            "(no start-up or checkpoint writes). Commands:", ""]
+    for _, r in table.iterrows():
+        if r["train_command"]:
+            cmds.append(f"- `{r['row']}` train: `{r['train_command']}`")
+        cmds.append(f"- `{r['row']}` eval: `{r['eval_command']}`")
+    return head + "\n".join(lines) + "\n" + "\n".join(cmds) + "\n"
+
+
+def _row_number(v) -> int | None:
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else int(v)
+
+
+def write_readme_table(readme: Path, block: str) -> str:
+    """README.md's text with ``block`` between the table markers (appended when the markers are absent)."""
+    text = readme.read_text() if readme.is_file() else "# Agents\n\n"
+    wrapped = f"{TABLE_START}\n{block}{TABLE_END}"
+    if TABLE_START in text and TABLE_END in text:
+        before, rest = text.split(TABLE_START, 1)
+        after = rest.split(TABLE_END, 1)[1]
+        return before + wrapped + after
+    if (TABLE_START in text) != (TABLE_END in text):
+        raise UserError(f"{readme}: one of the agents-table markers is missing: restore both or remove both")
+    return text.rstrip("\n") + "\n\n" + wrapped + "\n"

@@ -1,0 +1,68 @@
+"""`objdis agents run|table` on agents=tiny: rows trained, shipped once, evaluated on the same seeded tasks,
+tabulated beside the paper's numbers; a second run redoes nothing (issue 9's pipeline, in seconds)."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from objdis.cli.main import main
+from objdis.experiments import agents as ag
+from objdis.experiments import paper
+
+
+def tiny_agents(tiny_tasks, stand_in_queries, out, *extra):
+    return ["agents=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}", "env.query_size=64",
+            "policy.query_extractor=random", "env.max_steps=20", f"out_dir={out}", *extra]
+
+
+def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, stand_in_queries, tmp_path,
+                                                                  capsys):
+    args = tiny_agents(tiny_tasks, stand_in_queries, tmp_path)
+    assert main(["agents", "run", *args]) == 0
+    ship = tmp_path / "agents" / "tiny" / "ship"
+    assert sorted(p.name for p in ship.glob("*.pt")) == ["mdm-gt.pt", "mvole-gt.pt"]
+    table = pd.read_csv(ship / "results.csv")
+    assert list(table["row"]) == ["mvole-gt", "mdm-gt", "random", "expert"]
+    assert (table["episodes"] == 2).all() and (table.loc[:1, "frames"] == 32).all()
+    assert table.loc[0, "paper_SR"] == paper.main_row(8)["SR"]
+    assert "train-policy profile=tiny model=mvole" in table.loc[0, "train_command"]
+    readme = (ship / "README.md").read_text()
+    assert ag.TABLE_START in readme and "| 8 | m-VOLE (GT mask) | behaviour cloning | 32 |" in readme
+    assert (ship / "learning_curves.png").is_file()
+    # the two policies were evaluated from the shipped files, on the same tasks
+    ids = [set(pd.read_csv(next((tmp_path / "agents" / "tiny" / r).glob("eval-*/latest/episodes.csv")))["task_id"])
+           for r in ("mvole-gt", "random")]
+    assert ids[0] == ids[1] and len(ids[0]) == 2
+    capsys.readouterr()
+    stamp = (ship / "mvole-gt.pt").stat().st_mtime_ns
+    assert main(["agents", "run", *args]) == 0
+    said = capsys.readouterr().out
+    assert said.count("evaluated already") == 4 and "train-policy" not in said.split("wrote")[0]
+    assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp  # written once
+
+
+def test_agents_table_keeps_the_readme_text_around_its_block(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# Results\n\nintro\n\n{ag.TABLE_START}\nold\n{ag.TABLE_END}\n\nreading\n")
+    text = ag.write_readme_table(readme, "new\n")
+    assert text.startswith("# Results\n\nintro") and "new\n" in text and "old" not in text
+    assert text.endswith("reading\n")
+    readme.write_text(f"{ag.TABLE_START}\nno end\n")
+    with pytest.raises(Exception, match="markers"):
+        ag.write_readme_table(readme, "x")
+
+
+@pytest.mark.parametrize("extra,message", [
+    (["agents.only=[nope]"], "agents.only: no row 'nope'"),
+    (["agents=nosuch"], "agents"),
+])
+def test_agents_bad_input_is_one_line_exit_2(extra, message, capsys):
+    assert main(["agents", "run", *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_agents_unknown_action_is_exit_2(capsys):
+    assert main(["agents", "train"]) == 2
+    assert "use run or table" in capsys.readouterr().err

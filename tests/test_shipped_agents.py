@@ -1,0 +1,38 @@
+"""Slow: every policy shipped under docs/results/cpu/ loads and runs on a few test tasks (issue 9).
+
+Needs the full datasets (`make datasets`): the shipped policies carry the query-feature table of the
+default query bank and refuse another. Run with `make test-slow`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from objdis.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[1]
+SHIPPED = sorted((ROOT / "docs" / "results" / "cpu").glob("*.pt"))
+POLICIES = [p for p in SHIPPED if not p.name.startswith("segmenter")]
+
+
+@pytest.mark.slow
+def test_some_policy_is_shipped():
+    assert POLICIES, "docs/results/cpu/ holds no policy: issue 9 ships them there"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", POLICIES, ids=[p.stem for p in POLICIES])
+def test_shipped_policy_evaluates(policy, tmp_path):
+    for needed in ("data/tasks/test.jsonl", "data/queries"):
+        assert (ROOT / needed).exists(), f"{needed} is missing: run `make datasets` first"
+    assert policy.stat().st_size <= 8 * 2**20, f"{policy.name} is over 8 MB"
+    rc = main(["eval", f"checkpoint={policy}", "split=test", "episodes=3", "eval.subset_seed=0",
+               "eval.workers=1", "env.max_steps=30", f"paths.data={ROOT / 'data'}", f"out_dir={tmp_path}"])
+    assert rc == 0
+    folders = list(tmp_path.glob("eval-*-test/latest"))
+    assert len(folders) == 1
+    eps = pd.read_csv(folders[0] / "episodes.csv")
+    assert len(eps) == 3 and eps["ep_length"].between(1, 30).all()
