@@ -79,6 +79,8 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
   query_size: 224       # px of the query image (the original's 224)
   object_weight: 1.0    # cross-entropy weight of the object class (1: the original's plain loss)
   query_fusion: spatial # spatial: the query's layer4 map beside the scene's (the original) | global: its mean
+                        # | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
+  query_class_weight: 0.0  # > 0: + the query trunk's category cross entropy, this weighted (beyond the paper)
   dropout: 0.5
   imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
   device: cpu           # cpu | cuda

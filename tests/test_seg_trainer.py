@@ -67,6 +67,21 @@ def test_resume_after_an_epoch_gives_the_uninterrupted_weights(straight, data, t
     assert same(weights(out), weights(straight[0]))
 
 
+def test_gated_fusion_with_the_query_class_loss_trains_and_resumes(data, tmp_path):
+    kw = dict(query_fusion="gated", query_class_weight=1.0)
+    straight_out, out = tmp_path / "straight", tmp_path / "run"
+    train_segmenter(settings(data, straight_out, **kw), progress=False)
+    train_segmenter(settings(data, out, epochs=1, **kw), progress=False)
+    ck = torch.load(out / "checkpoint.pt", map_location="cpu", weights_only=False)
+    assert ck["query_head"]["weight"].shape == (12, 512)  # the training-only head is kept for resume
+    train_segmenter(settings(data, out, resume=True, **kw), progress=False)
+    assert same(weights(out), weights(straight_out))
+    model, header = seg_model.load(out / "model.pt")
+    assert header["query_fusion"] == "gated" and "query_head" not in str(list(model.state_dict()))
+    with pytest.raises(UserError, match="other settings"):  # the loss weight is part of the run
+        train_segmenter(settings(data, out, resume=True, epochs=3, query_fusion="gated"), progress=False)
+
+
 def test_resume_part_way_through_an_epoch_loses_nothing(straight, data, tmp_path, monkeypatch):
     out = tmp_path / "run"
     real, calls = seg_trainer._batch, []

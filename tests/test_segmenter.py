@@ -44,9 +44,10 @@ def test_a_torchvision_format_state_dict_loads_from_a_local_file(tmp_path):
         load_imagenet_weights(ResNet18(), tmp_path / "missing.pth")
 
 
-@pytest.mark.parametrize("scene_px,query_px", [(224, 224), (128, 224), (64, 64)])
-def test_segmenter_gives_logits_at_the_scene_size(scene_px, query_px):
-    net = ConditionalSegmenter().eval()
+@pytest.mark.parametrize("scene_px,query_px,fusion", [(224, 224, "spatial"), (128, 224, "spatial"), (64, 64, "spatial"),
+                                                      (128, 224, "global"), (128, 96, "gated")])
+def test_segmenter_gives_logits_at_the_scene_size(scene_px, query_px, fusion):
+    net = ConditionalSegmenter(query_fusion=fusion).eval()
     scene = torch.randn(2, 3, scene_px, scene_px)
     query = torch.randn(2, 3, query_px, query_px)
     with torch.no_grad():
@@ -64,7 +65,8 @@ def test_normalise_is_imagenet_mean_std():
     assert torch.allclose(x[0, :, 0, 0], (1 - torch.tensor([0.485, 0.456, 0.406])) / torch.tensor([0.229, 0.224, 0.225]))
 
 
-def test_segmenter_learns_which_square_the_query_names():
+@pytest.mark.parametrize("fusion", ["spatial", "gated"])
+def test_segmenter_learns_which_square_the_query_names(fusion):
     """A synthetic conditional task: two coloured squares per scene, the query is a patch of one
     colour; the mask must follow the query, not a fixed colour. A few steps of Adam cut the loss."""
     torch.manual_seed(0)
@@ -83,7 +85,7 @@ def test_segmenter_learns_which_square_the_query_names():
         queries.append(colours[which].view(3, 1, 1).expand(3, px, px).clone())
         targets.append(t)
     scene, query, target = torch.stack(scenes), torch.stack(queries), torch.stack(targets)
-    net = ConditionalSegmenter(dropout=0.0)
+    net = ConditionalSegmenter(dropout=0.0, query_fusion=fusion)
     opt = torch.optim.Adam(net.parameters(), lr=1e-3)
     losses = []
     for _ in range(40):
@@ -101,3 +103,11 @@ def test_segmenter_learns_which_square_the_query_names():
     on_target = pred[target == 1].float().mean()
     on_other = pred[squares & (target == 0)].float().mean()
     assert on_target > 0.8 and on_other < 0.2, (float(on_target), float(on_other))
+
+
+def test_gated_skips_start_as_the_plain_skips():
+    """The gates start at 1 (zero weights and bias): the query changes the masks only through what it learns."""
+    net = ConditionalSegmenter(query_fusion="gated")
+    v = torch.randn(3, 512)
+    for gate in net.gates.values():
+        assert torch.equal(2 * torch.sigmoid(gate(v)), torch.ones(3, gate.out_features))

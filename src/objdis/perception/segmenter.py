@@ -12,6 +12,12 @@ scenes, 224 px queries) the query map is average-pooled to the scene's layer4 si
 ``query_fusion="global"`` (not the original's; an option) averages the query map to one 512-d vector
 broadcast over the scene's layer4: the fusion then does not depend on the scene's size, so a model
 trained on crops sees the same query input on whole frames.
+
+``query_fusion="gated"`` (not the original's; an option) keeps the global vector and makes the fusion
+multiplicative: the bottleneck sees [scene, query, scene x query], and each skip is scaled per channel by
+2 sigmoid(W q + b) (W, b start at 0: a gate of 1, the plain skip). The original's fusion is additive (a 1x1
+conv of the concatenation) and its skips carry the scene alone, so the query can only choose the object at
+layer4's resolution while every scale adds object evidence of any category: its masks fire on other objects.
 """
 
 from __future__ import annotations
@@ -24,7 +30,9 @@ from objdis.perception.resnet import ResNet18
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
 UP_CHANNELS = (256, 128, 64, 64, 2)
-QUERY_FUSIONS = ("spatial", "global")
+QUERY_FUSIONS = ("spatial", "global", "gated")
+SKIP_CHANNELS = {"layer3": 256, "layer2": 128, "layer1": 64, "conv1": 64}
+QUERY_CHANNELS = 512
 
 
 class UpConv(nn.Module):
@@ -47,7 +55,13 @@ class ConditionalSegmenter(nn.Module):
         self.query_fusion = query_fusion
         self.scene = ResNet18()
         self.query = ResNet18()
-        self.fuse = nn.Sequential(nn.Conv2d(1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
+        gated = query_fusion == "gated"
+        self.fuse = nn.Sequential(nn.Conv2d(1536 if gated else 1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
+        self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, c) for k, c in SKIP_CHANNELS.items()}) if gated \
+            else None
+        for g in (self.gates or {}).values():
+            nn.init.zeros_(g.weight)
+            nn.init.zeros_(g.bias)
         cins = (64,) + UP_CHANNELS[:-1]
         self.up = nn.ModuleList(UpConv(ci, co, activate=co != 2) for ci, co in zip(cins, UP_CHANNELS, strict=True))
 
@@ -66,6 +80,15 @@ class ConditionalSegmenter(nn.Module):
         """The logits from the scene trunk's maps (`self.scene.features`) and a query map: one scene's
         features serve several queries (m-VOLE's source and destination masks of the same frame)."""
         f, q = features, query_map
+        if self.query_fusion == "gated":
+            v = q.mean(dim=(2, 3))
+            qb = v[:, :, None, None].expand(-1, -1, *f["layer4"].shape[-2:])
+            x = self.fuse(torch.cat([f["layer4"], qb, f["layer4"] * qb], dim=1))
+            for up, skip in zip(self.up, SKIPS, strict=True):
+                x = up(x)
+                if skip is not None:
+                    x = x + f[skip] * (2 * torch.sigmoid(self.gates[skip](v)))[:, :, None, None]
+            return x
         if self.query_fusion == "global":
             q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
         elif q.shape[-2:] != f["layer4"].shape[-2:]:

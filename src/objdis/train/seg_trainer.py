@@ -30,7 +30,8 @@ from objdis.perception import seg_model
 from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
-from objdis.perception.segmenter import QUERY_FUSIONS, ConditionalSegmenter, mask_of
+from objdis.perception.segmenter import QUERY_CHANNELS, QUERY_FUSIONS, ConditionalSegmenter, mask_of
+from objdis.sim.objects import CATEGORIES
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.task.queries import QueryBank
 
@@ -53,6 +54,9 @@ class SegTrainSettings:
     query_size: int = 224
     object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
     query_fusion: str = "spatial"
+    query_class_weight: float = 0.0  # > 0: + this x the cross entropy of the query's category from the query
+    # trunk's pooled map (a training-only linear head; not the original's: it makes the query trunk tell the
+    # 12 categories apart early, which the mask loss alone teaches slowly from scratch)
     dropout: float = 0.5
     imagenet_weights: str | None = None  # a local torchvision resnet18 state dict for both trunks
     device: str = "cpu"
@@ -66,6 +70,7 @@ class SegTrainSettings:
         at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames")
         at_least(self, 0, "seed")
         positive(self, "lr", "object_weight", "checkpoint_minutes")
+        at_least(self, 0, "query_class_weight")
         one_of(self, "query_fusion", QUERY_FUSIONS)
         one_of(self, "device", ("cpu", "cuda"))
         for key in ("crop", "query_size"):
@@ -81,22 +86,26 @@ class SegTrainSettings:
 
     def model_keys(self) -> dict:
         """What a checkpoint of these settings must share with them to be resumed."""
-        return {k: getattr(self, k) for k in ("query_size", "query_fusion", "dropout", "crop", "batch_size",
+        keys = {k: getattr(self, k) for k in ("query_size", "query_fusion", "dropout", "crop", "batch_size",
                                               "seed", "negative_share", "min_pixels", "object_weight")}
+        if self.query_class_weight:  # (absent when 0: checkpoints from before the option resume)
+            keys["query_class_weight"] = self.query_class_weight
+        return keys
 
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
-    scenes, qs, ts = [], [], []
+    scenes, qs, ts, cs = [], [], [], []
     sampling = s.sampling()
     for i in idx:
         rng = np.random.default_rng([s.seed, epoch, int(i)])
-        scene, query, target, _ = draw_pair(split, int(i), queries, sampling, rng)
+        scene, query, target, c = draw_pair(split, int(i), queries, sampling, rng)
         scenes.append(scene)
         qs.append(query)
         ts.append(target)
+        cs.append(c)
     x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
     q = normalise(torch.from_numpy(np.stack(qs))).to(device)
-    return x, q, torch.from_numpy(np.stack(ts)).long().to(device)
+    return x, q, torch.from_numpy(np.stack(ts)).long().to(device), torch.tensor(cs, device=device)
 
 
 @torch.no_grad()
@@ -125,9 +134,10 @@ def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, d
 
 
 def _save_checkpoint(out: Path, model, opt, epoch: int, step: int, history: list, s: SegTrainSettings,
-                     seconds: float) -> None:
+                     seconds: float, head=None) -> None:
     buf = io.BytesIO()
     torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "epoch": epoch, "step": step,
+                "query_head": head.state_dict() if head is not None else None,
                 "torch_rng": torch.get_rng_state(), "history": history, "settings": s.model_keys(),
                 "seconds": seconds}, buf)
     atomic_write_bytes(out / CHECKPOINT, buf.getvalue())
@@ -173,11 +183,14 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
         except ValueError as e:
             raise UserError(f"train_seg.imagenet_weights: {e}") from None
     model.to(device).train()
-    opt = torch.optim.Adam(model.parameters(), lr=s.lr)
+    head = torch.nn.Linear(QUERY_CHANNELS, len(CATEGORIES)).to(device) if s.query_class_weight else None
+    opt = torch.optim.Adam([*model.parameters(), *(head.parameters() if head is not None else ())], lr=s.lr)
     epoch, step, history, spent = 0, 0, [], 0.0
     if (out / CHECKPOINT).exists():
         ck = _load_checkpoint(out, s)
         model.load_state_dict(ck["model"])
+        if head is not None:
+            head.load_state_dict(ck["query_head"])
         opt.load_state_dict(ck["optimizer"])
         torch.set_rng_state(ck["torch_rng"])
         epoch, step, history, spent = ck["epoch"], ck["step"], ck["history"], ck["seconds"]
@@ -192,8 +205,11 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
         t_epoch, seen, loss_sum = time.perf_counter(), 0, 0.0
         while step < steps_per_epoch:
             idx = order[step * s.batch_size:(step + 1) * s.batch_size]
-            x, q, y = _batch(train, queries, idx, s, epoch, device)
-            loss = F.cross_entropy(model(x, q), y, weight=weight)
+            x, q, y, c = _batch(train, queries, idx, s, epoch, device)
+            qmap = model.query_map(q)
+            loss = F.cross_entropy(model(x, query_map=qmap), y, weight=weight)
+            if head is not None:
+                loss = loss + s.query_class_weight * F.cross_entropy(head(qmap.mean(dim=(2, 3))), c)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -203,7 +219,7 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             bar.update(1)
             bar.set_postfix(loss=f"{float(loss.detach()):.4f}", img_s=f"{seen / (time.perf_counter() - t_epoch):.1f}")
             if time.perf_counter() - last_ck > 60 * s.checkpoint_minutes:
-                _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run)
+                _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run, head)
                 last_ck = time.perf_counter()
         bar.close()
         metrics = validate(model, val, queries, s, device)
@@ -214,7 +230,7 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
         seg_model.save(out / seg_model.MODEL_FILE, model, s.query_size,
                        {"epochs": epoch, "frames": epoch * len(train), "data": str(s.data_dir),
                         "settings": asdict(s), "val": metrics})
-        _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run)
+        _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run, head)
         last_ck = time.perf_counter()
         if progress:
             print(f"epoch {epoch}: loss {history[-1]['train_loss']:.4f}, val mean IoU {metrics['mean_iou']:.3f}, "
