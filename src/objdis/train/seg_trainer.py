@@ -31,8 +31,8 @@ from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
 from objdis.perception.segmenter import QUERY_CHANNELS, QUERY_FUSIONS, ConditionalSegmenter, mask_of
-from objdis.sim.objects import CATEGORIES
 from objdis.runs import atomic_write_bytes, atomic_write_text
+from objdis.sim.objects import CATEGORIES
 from objdis.task.queries import QueryBank
 
 CHECKPOINT = "checkpoint.pt"
