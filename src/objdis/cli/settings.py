@@ -346,8 +346,9 @@ def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec
     w, h = header["render"]
     ec = replace(ec, width=ec.width if "env.width" in keys else w, height=ec.height if "env.height" in keys else h)
     if bool(perception_settings(cfg).locator.signed) != (header["spec"]["vector_size"] == 4) and \
-            header["spec"]["name"] == "mvole":
-        raise UserError("perception.locator.signed differs from the policy's training (its location input)")
+            header["spec"]["name"] in ("mvole", "armpointnav"):
+        raise UserError("perception.locator.signed differs from the policy's training (its location or GT "
+                        "target vector)")
     return env_stack(cfg, int(header["image_size"]), False, ec)
 
 
