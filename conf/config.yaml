@@ -62,6 +62,8 @@ eval:
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)
   checkpoint: null      # a trained policy (train-policy's policy.pt or checkpoint.pt; replaces eval.policy): its
                         # perception settings and render size, except those this command overrides (noise, corruption)
+  agent: null           # a row of the agents config (objdis agents): its shipped policy (agents.ship_dir/<row>.pt)
+                        # or random / expert; replaces policy and checkpoint
   sample: true          # a trained policy samples its actions (seeded); false: the most likely action
   videos: 0             # K: the first K tasks also as videos (episode_<k>.mp4: views, mask, estimate, top-down map)
 

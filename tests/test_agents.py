@@ -40,6 +40,13 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     said = capsys.readouterr().out
     assert said.count("evaluated already") == 4 and "train-policy" not in said.split("wrote")[0]
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp  # written once
+    # eval agent=<row>: the row's shipped file (or its scripted policy), by name
+    for agent, folder in (("mdm-gt", "eval-mdm-gt-test"), ("expert", "eval-expert-test")):
+        assert main(["eval", "profile=tiny", *args, f"agent={agent}", "split=test", "episodes=1", "eval.workers=1"]) == 0
+        assert (tmp_path / folder / "latest" / "summary.csv").is_file()
+    capsys.readouterr()
+    assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2
+    assert "eval.agent: no row 'nope'" in capsys.readouterr().err
 
 
 def test_agents_table_keeps_the_readme_text_around_its_block(tmp_path):

@@ -18,6 +18,8 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     overrides = eval_shorthands(list(overrides))
     cfg = load_config(overrides)
     run_cfg, ev, env_cfg = eval_settings(cfg)  # every key checked, the dataset's manifest against the env
+    if ev.agent is not None:
+        ev = agent_policy(cfg, ev)
     tasks = task_subset(load_tasks(ev.dataset_dir, ev.split), ev.episodes, ev.subset_seed)
     env_source, policy, name = env_cfg, ev.policy, ev.policy
     if ev.checkpoint is not None:
@@ -28,6 +30,29 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
                                  name=name, videos=ev.videos)
     typer.echo(report.line())
     typer.echo(f"wrote {', '.join(str(f) for f in report.files)}")
+
+
+def agent_policy(cfg, ev):
+    """``ev`` with eval.agent's policy: the row's shipped file (agents.ship_dir/<row>.pt) or random / expert."""
+    from dataclasses import replace
+
+    from objdis.cli.agents import agents_settings
+    from objdis.errors import UserError
+    from objdis.experiments import agents as ag
+
+    if ev.checkpoint is not None:
+        raise UserError("eval.agent and eval.checkpoint both name a policy: give one")
+    s = agents_settings(cfg)
+    if ev.agent not in s.rows:
+        raise UserError(f"eval.agent: no row {ev.agent!r} in agents={s.profile}; rows: {', '.join(s.rows)}")
+    row = s.rows[ev.agent]
+    if row.policy:
+        return replace(ev, policy=row.policy)
+    path = ag.shipped(s, ev.agent)
+    if not path.is_file():
+        raise UserError(f"eval.agent={ev.agent}: {path} does not exist: train and ship it with "
+                        f"objdis agents run agents=<profile> 'agents.only=[{ev.agent}]'")
+    return replace(ev, checkpoint=str(path))
 
 
 def trained_policy(cfg, overrides: list[str], ev, env_cfg):

@@ -103,6 +103,7 @@ class EvalSettings:
     workers: int = 2
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
     checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
+    agent: str | None = None  # a row of the agents config (agents.rows): its shipped policy, or random / expert
     sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
     videos: int = 0  # the first K tasks also as videos (re-run and drawn)
 

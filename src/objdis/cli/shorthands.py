@@ -13,7 +13,8 @@ def shorthands(overrides: list[str], node: str, keys: tuple[str, ...]) -> list[s
 
 def eval_shorthands(overrides: list[str]) -> list[str]:
     """`policy=expert split=test` as short for eval.policy=expert eval.split=test."""
-    return shorthands(mask_shorthand(overrides), "eval", ("policy", "split", "episodes", "workers", "checkpoint"))
+    return shorthands(mask_shorthand(overrides), "eval", ("policy", "split", "episodes", "workers", "checkpoint",
+                                                          "agent"))
 
 
 def policy_shorthands(overrides: list[str]) -> list[str]:
