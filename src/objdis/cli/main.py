@@ -134,6 +134,16 @@ def agents(action: str = typer.Argument(..., help="run | table"), overrides: lis
     run_agents(overrides or [], action)
 
 
+@app.command("ablate")
+def ablate(overrides: list[str] = OVERRIDES):
+    """A sweep (conf/sweep/<name>.yaml) as a Hydra multirun: `objdis ablate sweep=mask_dropout
+    [launcher=basic|joblib|submitit_local|submitit_slurm]`; results.csv and pictures in outputs/<sweep>/.
+    Finished jobs are skipped, so an interrupted sweep continues where it stopped."""
+    from objdis.cli.ablate import run_ablate
+
+    run_ablate(overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

@@ -1,0 +1,88 @@
+"""A sweep's results: every job of a Hydra multirun (objdis.cli.sweep_app) gathered into one table and one
+picture (`objdis ablate sweep=<name>` calls :func:`gather` after the multirun).
+
+| file               | what                                                                          |
+|--------------------|-------------------------------------------------------------------------------|
+| results.csv        | one row per job: its grid values, the eval summary (PU / SR / SRwD with 95%    |
+|                    | intervals, EpLen, ...), the profile, the policy file and its trainer           |
+| <metric>.png       | the metric against ``sweep.x``, a line per ``sweep.series`` value              |
+
+The sweep config (``conf/sweep/<name>.yaml``) names its grid in ``hydra.sweeper.params`` and says in
+``sweep.x`` / ``sweep.series`` which grid keys the picture's axis and lines are.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from objdis.errors import FieldError
+
+METRICS = ("PU", "SR", "SRwD")
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    name: str
+    title: str = ""
+    x: str | None = None  # the grid key on the picture's x axis (numeric)
+    series: str | None = None  # the grid key whose values are the picture's lines
+    metrics: tuple[str, ...] = ("SR",)
+    eval: tuple[str, ...] = ()  # overrides every job's eval gets (split, episodes, a corruption preset, ...)
+
+    def __post_init__(self):
+        for m in self.metrics:
+            if m not in METRICS:
+                raise FieldError("metrics", f"{m!r} is not one of {', '.join(METRICS)}")
+
+
+@dataclass
+class Job:
+    folder: Path
+    values: dict[str, str] = field(default_factory=dict)
+
+
+def jobs(sweep_dir: Path, grid_keys: list[str]) -> list[Job]:
+    """The job folders of a multirun (each with .hydra/overrides.yaml), their grid values."""
+    from omegaconf import OmegaConf
+
+    found = []
+    for over in sorted(sweep_dir.glob("*/.hydra/overrides.yaml")):
+        items = OmegaConf.to_container(OmegaConf.load(over)) or []
+        values = dict(str(o).lstrip("+").split("=", 1) for o in items if "=" in str(o))
+        found.append(Job(over.parent.parent, {k: values[k] for k in grid_keys if k in values}))
+    return found
+
+
+def gather(sweep_dir: Path, grid_keys: list[str]) -> pd.DataFrame:
+    """One row per finished job (done.json and an eval summary.csv): grid values + the summary."""
+    rows = []
+    for j in jobs(sweep_dir, grid_keys):
+        summaries = sorted(j.folder.glob("eval-*/latest/summary.csv"))
+        if not (j.folder / "done.json").is_file() or not summaries:
+            continue
+        s = pd.read_csv(summaries[-1]).iloc[0].to_dict()
+        done = json.loads((j.folder / "done.json").read_text())
+        rows.append({**j.values, **s, "job": j.folder.name, "policy_sha256": done.get("policy_sha256")})
+    return pd.DataFrame(rows)
+
+
+def pictures(table: pd.DataFrame, s: SweepSettings) -> dict[str, np.ndarray]:
+    """metric -> its line chart against s.x (a line per s.series value)."""
+    from objdis.experiments.line_chart import line_chart
+
+    if s.x is None or table.empty:
+        return {}
+    out = {}
+    groups = table.groupby(s.series) if s.series else [("all", table)]
+    for m in s.metrics:
+        series = {}
+        for label, t in groups:
+            t = t.assign(_x=pd.to_numeric(t[s.x], errors="coerce")).sort_values("_x")
+            series[str(label)] = (t["_x"].to_numpy(float), t[f"{m}_mean"].to_numpy(float))
+        out[m] = line_chart(f"{s.title or s.name}: {m} (%)", series, s.x, y_min=0.0, y_max=100.0)
+    return out
