@@ -21,13 +21,16 @@ def tiny_agents(tiny_tasks, stand_in_queries, tmp_path_factory):
 
 
 def test_every_sweep_config_composes_with_both_agent_profiles():
-    assert "mask_dropout" in sweep_names()
+    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise"} <= set(sweep_names())
     for name in sweep_names():
         s, grid = read_sweep(name)
         assert s.name == name and grid
         for agents in ("cpu", "tiny"):
             cfg = load_config([f"agents={agents}", f"+sweep={name}"])
             assert cfg.sweep.name == name
+            for row in grid.get("eval.agent", "").split(","):  # every agent swept exists in both profiles
+                assert not row or row in cfg.agents.rows, (name, agents, row)
+            assert s.x is None or s.x in grid
 
 
 def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, capfd):

@@ -17,6 +17,9 @@ rows:
   mdm-gt:
     paper_row: 5
     train: [model=mdm, mask=gt, trainer=bc, train_policy.frames=32]
+  armpointnav-gt:
+    paper_row: 7
+    train: [model=armpointnav, mask=gt, trainer=bc, train_policy.frames=32]
   random:
     policy: random
   expert:

@@ -1,0 +1,16 @@
+# @package _global_
+# The paper's motion-noise figure: the LoCoBot odometry-noise multiplier 0..1 (the robot moves exactly, its
+# belief pose drifts), m-VOLE (GT masks) against ArmPointNav (GT target vector, no odometry needed)
+# (objdis ablate sweep=motion_noise).
+sweep:
+  name: motion_noise
+  title: motion noise
+  x: env.motion_noise
+  series: eval.agent
+  metrics: [SR, PU, SRwD]
+  eval: []  # the agents' profile and test tasks (agents.eval)
+hydra:
+  sweeper:
+    params:
+      eval.agent: mvole-gt,armpointnav-gt
+      env.motion_noise: 0.0,0.2,0.4,0.6,0.8,1.0
