@@ -6,23 +6,14 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from objdis.cli.ablate import read_sweep, sweep_names
+from objdis.cli.ablate import names, read_sweep
 from objdis.cli.main import main
 from objdis.config import load_config
 
 
-@pytest.fixture(scope="module")
-def tiny_agents(tiny_tasks, stand_in_queries, tmp_path_factory):
-    out = tmp_path_factory.mktemp("sweeps")
-    args = ["agents=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}", "env.query_size=64",
-            "policy.query_extractor=random", "env.max_steps=20", f"out_dir={out}"]
-    assert main(["agents", "run", *args, "agents.only=[mvole-gt]"]) == 0
-    return out, args
-
-
 def test_every_sweep_config_composes_with_both_agent_profiles():
-    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise"} <= set(sweep_names())
-    for name in sweep_names():
+    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise"} <= set(names("sweep"))
+    for name in names("sweep"):
         s, grid = read_sweep(name)
         assert s.name == name and grid
         for agents in ("cpu", "tiny"):
@@ -33,10 +24,12 @@ def test_every_sweep_config_composes_with_both_agent_profiles():
             assert s.x is None or s.x in grid
 
 
-def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, capfd):
-    out, args = tiny_agents
+def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, capfd):
+    _, args = tiny_agents
+    args = [*args, f"out_dir={tmp_path}"]  # the sweep's folders here (the agents' stay where they are)
     sweep = ["ablate", "sweep=mask_dropout", *args, "eval.agent=mvole-gt", "perception.corruption.p=0.0,1.0"]
     assert main(sweep) == 0
+    out = tmp_path
     table = pd.read_csv(out / "mask_dropout" / "results.csv")
     assert sorted(table["perception.corruption.p"]) == [0.0, 1.0] and (table["n"] == 2).all()
     assert (out / "mask_dropout" / "SR.png").is_file()

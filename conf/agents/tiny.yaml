@@ -17,6 +17,12 @@ rows:
   mdm-gt:
     paper_row: 5
     train: [model=mdm, mask=gt, trainer=bc, train_policy.frames=32]
+  locmdm-gt:
+    paper_row: 6
+    train: [model=locmdm, mask=gt, trainer=bc, train_policy.frames=32]
+  nomask:
+    paper_row: 1
+    train: [model=nomask, mask=gt, trainer=bc, train_policy.frames=32]
   armpointnav-gt:
     paper_row: 7
     train: [model=armpointnav, mask=gt, trainer=bc, train_policy.frames=32]

@@ -1,6 +1,9 @@
-"""`objdis ablate sweep=<name> [launcher=basic|joblib|submitit_local|submitit_slurm] [overrides]`: a sweep of
-conf/sweep/ as a Hydra multirun (objdis.cli.sweep_app), then its results.csv and pictures
-(objdis.experiments.sweeps) in ``<out_dir>/<name>/``. Rerun after an interruption: finished jobs are skipped."""
+"""`objdis ablate sweep=<name>` (conf/sweep/) and `objdis experiment <name>` (conf/experiment/): a grid of
+evaluations as a Hydra multirun (objdis.cli.sweep_app; launcher=basic|joblib|submitit_local|submitit_slurm),
+then its results.csv and pictures in ``<out_dir>/<name>/`` (objdis.experiments.sweeps); an experiment also
+builds its table beside the paper's numbers (objdis.experiments.tables). Rerun after an interruption:
+finished jobs are skipped. An experiment of the agents' own evaluations (``experiment.source: agents``)
+runs `objdis agents run` for its rows instead of a grid."""
 
 from __future__ import annotations
 
@@ -19,24 +22,32 @@ from objdis.runs import atomic_write_text
 LAUNCHERS = {"basic": None, "joblib": "hydra_plugins.hydra_joblib_launcher",
              "submitit_local": "hydra_plugins.hydra_submitit_launcher",
              "submitit_slurm": "hydra_plugins.hydra_submitit_launcher"}
+GROUPS = {"sweep": "sweep", "experiment": "experiment"}  # the command's config group -> conf/<group>/
 
 
-def sweep_names() -> list[str]:
-    return sorted(p.stem for p in (conf_dir() / "sweep").glob("*.yaml"))
+def names(group: str) -> list[str]:
+    return sorted(p.stem for p in (conf_dir() / group).glob("*.yaml"))
+
+
+def read_grid(group: str, name: str):
+    """(the raw config, SweepSettings or None, the grid {key: values}) of conf/<group>/<name>.yaml."""
+    from objdis.experiments.sweeps import SweepSettings
+
+    path = conf_dir() / group / f"{name}.yaml"
+    if not path.is_file():
+        raise UserError(f"{group}={name}: no such {group}; {group}s: {', '.join(names(group))}")
+    raw = OmegaConf.load(path)
+    grid = raw.get("hydra", {}).get("sweeper", {}).get("params", {})
+    if group == "sweep" and not grid:
+        raise UserError(f"{path}: hydra.sweeper.params lists no grid")
+    s = build(SweepSettings, raw.get("sweep"), "sweep") if grid else None
+    return raw, s, {str(k): str(v) for k, v in grid.items()}
 
 
 def read_sweep(name: str):
-    """(SweepSettings, the grid's keys) of conf/sweep/<name>.yaml."""
-    from objdis.experiments.sweeps import SweepSettings
-
-    path = conf_dir() / "sweep" / f"{name}.yaml"
-    if not path.is_file():
-        raise UserError(f"sweep={name}: no such sweep; sweeps: {', '.join(sweep_names())}")
-    raw = OmegaConf.load(path)
-    grid = raw.get("hydra", {}).get("sweeper", {}).get("params", {})
-    if not grid:
-        raise UserError(f"{path}: hydra.sweeper.params lists no grid")
-    return build(SweepSettings, raw.get("sweep"), "sweep"), {str(k): str(v) for k, v in grid.items()}
+    """(SweepSettings, the grid) of conf/sweep/<name>.yaml."""
+    _, s, grid = read_grid("sweep", name)
+    return s, grid
 
 
 def first_value(override: str) -> str:
@@ -47,17 +58,7 @@ def first_value(override: str) -> str:
     return override
 
 
-def run_ablate(overrides: list[str]) -> None:
-    from objdis.cli.settings import check_config
-    from objdis.experiments.sweeps import gather, pictures
-    from objdis.media import write_png
-
-    own = {k: v for k, _, v in (o.partition("=") for o in overrides) if k in ("sweep", "launcher")}
-    rest = [o for o in overrides if o.partition("=")[0] not in ("sweep", "launcher")]
-    if "sweep" not in own:
-        raise UserError(f"name the sweep: objdis ablate sweep=<name>; sweeps: {', '.join(sweep_names())}")
-    s, grid = read_sweep(own["sweep"])
-    launcher = own.get("launcher", "basic")
+def check_launcher(launcher: str) -> None:
     if launcher not in LAUNCHERS:
         raise UserError(f"launcher={launcher}: use one of {', '.join(LAUNCHERS)}")
     if LAUNCHERS[launcher]:
@@ -67,32 +68,95 @@ def run_ablate(overrides: list[str]) -> None:
             extra = "slurm" if launcher.startswith("submitit") else "joblib"
             raise UserError(f"launcher={launcher} needs Hydra's launcher plugin: pip install 'objdis[{extra}]'") \
                 from None
+
+
+def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: str):
+    """The multirun of ``grid`` (finished jobs skipped), gathered: (results table, output folder, exit code)."""
     from objdis.cli.agents import agents_settings
+    from objdis.cli.settings import check_config
+    from objdis.cli.shorthands import eval_shorthands
+    from objdis.experiments.sweeps import gather
 
     ours = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]
     a = agents_settings(load_config([first_value(o) for o in ours]))
-    from objdis.cli.shorthands import eval_shorthands
-
     points = [first_value(f"{k}={v}") for k, v in grid.items()] + [first_value(o) for o in ours]
     checked = eval_shorthands([f"profile={a.profile}", *a.eval.overrides(), *s.eval, *points])
     cfg = check_config(load_config(checked))  # every override of the jobs, checked before any runs
-    out = Path(str(cfg.out_dir)) / s.name
+    out = Path(str(cfg.out_dir)) / name
     passed = sorted({o.partition("=")[0].lstrip("+~") for o in ours} - set(grid))  # not in the job folders' names
-    cmd = [sys.executable, "-m", "objdis.cli.sweep_app", "--multirun", f"+sweep={s.name}",
+    cmd = [sys.executable, "-m", "objdis.cli.sweep_app", "--multirun", f"+{group}={name}",
            f"hydra.sweep.dir={out / 'runs'}", "hydra.sweep.subdir=${hydra.job.override_dirname}",
-           f"hydra.job.config.override_dirname.exclude_keys=[{','.join(['sweep', *passed])}]", *rest]
+           f"hydra.job.config.override_dirname.exclude_keys=[{','.join([group, *passed])}]", *rest]
     if launcher != "basic":
         cmd.insert(4, f"hydra/launcher={launcher}")
-    typer.echo(f"sweep {s.name}: {' x '.join(grid)} -> {out}")
+    typer.echo(f"{group} {name}: {' x '.join(grid)} -> {out}")
     rc = subprocess.run(cmd, env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}).returncode
-    table = gather(out / "runs", list(grid))
+    table = gather(out / "runs", grid)
     if table.empty:
-        typer.echo(f"objdis: sweep {s.name}: no job finished (exit {rc}); see {out / 'runs'}", err=True)
+        typer.echo(f"objdis: {group} {name}: no job finished (exit {rc}); see {out / 'runs'}", err=True)
         raise typer.Exit(1)
+    return table, out, rc
+
+
+def split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict, list[str]]:
+    own = {k: v for k, _, v in (o.partition("=") for o in overrides) if k in keys}
+    return own, [o for o in overrides if o.partition("=")[0] not in keys]
+
+
+def run_ablate(overrides: list[str]) -> None:
+    from objdis.experiments.sweeps import pictures
+    from objdis.media import write_png
+
+    own, rest = split_own(overrides, ("sweep", "launcher"))
+    if "sweep" not in own:
+        raise UserError(f"name the sweep: objdis ablate sweep=<name>; sweeps: {', '.join(names('sweep'))}")
+    launcher = own.get("launcher", "basic")
+    s, grid = read_sweep(own["sweep"])
+    check_launcher(launcher)
+    table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher)
     files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
     for metric, img in pictures(table, s).items():
         files.append(write_png(out / f"{metric}.png", img))
-    typer.echo(f"sweep {s.name}: {len(table)} jobs done; wrote {', '.join(str(f) for f in files)}")
+    finish(f"sweep {s.name}", len(table), files, rc)
+
+
+def finish(what: str, jobs: int, files: list, rc: int) -> None:
+    typer.echo(f"{what}: {jobs} jobs done; wrote {', '.join(str(f) for f in files)}")
     if rc != 0:
-        typer.echo(f"sweep {s.name}: some jobs failed (exit {rc}); rerun the command to retry them", err=True)
+        typer.echo(f"{what}: some jobs failed (exit {rc}); rerun the command to retry them", err=True)
         raise typer.Exit(1)
+
+
+def run_experiment(name: str, overrides: list[str]) -> None:
+    from objdis.cli.agents import agents_settings
+    from objdis.experiments import tables
+
+    own, rest = split_own(overrides, ("launcher",))
+    launcher = own.get("launcher", "basic")
+    raw, s, grid = read_grid("experiment", name)
+    e = build(tables.ExperimentSettings, raw.get("experiment"), "experiment")
+    check_launcher(launcher)
+    cfg = load_config([first_value(o) for o in rest if not o.startswith(("hydra.", "hydra/"))])
+    out = Path(str(cfg.out_dir)) / e.name
+    if e.source == "agents":
+        from objdis.cli.agents import run_agents
+
+        a = agents_settings(cfg)
+        rows = e.rows or tuple(a.rows)
+        missing = [r for r in rows if r not in a.rows]
+        if missing:
+            raise UserError(f"experiment {name}: agents={a.profile} has no row {missing[0]!r}")
+        run_agents([*rest, f"agents.only=[{','.join(rows)}]"], "run")
+        jobs, rc = tables.agents_jobs(a, rows), 0
+    else:
+        jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher)
+    result, pictures = tables.build_table(e, jobs, profile=agents_settings(cfg).profile)
+    files = [atomic_write_text(out / "results.csv", result.to_csv(index=False))]
+    if grid:
+        files.append(atomic_write_text(out / "jobs.csv", jobs.to_csv(index=False)))
+    from objdis.media import write_png
+
+    for stem, img in pictures.items():
+        files.append(write_png(out / f"{stem}.png", img))
+    atomic_write_text(out / "experiment.json", tables.describe(e, overrides))
+    finish(f"experiment {e.name}", len(jobs), files, rc)

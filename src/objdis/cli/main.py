@@ -144,6 +144,17 @@ def ablate(overrides: list[str] = OVERRIDES):
     run_ablate(overrides or [])
 
 
+@app.command("experiment")
+def experiment(name: str = typer.Argument(..., help="an experiment of conf/experiment/, e.g. table_depth_noise"),
+               overrides: list[str] = OVERRIDES):
+    """A table of the paper (conf/experiment/<name>.yaml): its evaluations (a Hydra multirun, or the agents
+    pipeline's), then results.csv beside the paper's numbers and its picture in outputs/<name>/.
+    launcher=joblib runs the jobs in parallel; a rerun skips what is done."""
+    from objdis.cli.ablate import run_experiment
+
+    run_experiment(name, overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

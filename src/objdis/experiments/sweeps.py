@@ -58,10 +58,16 @@ def jobs(sweep_dir: Path, grid_keys: list[str]) -> list[Job]:
     return found
 
 
-def gather(sweep_dir: Path, grid_keys: list[str]) -> pd.DataFrame:
-    """One row per finished job (done.json and an eval summary.csv): grid values + the summary."""
+def gather(sweep_dir: Path, grid: dict[str, str]) -> pd.DataFrame:
+    """One row per finished job (done.json and an eval summary.csv): grid values + the summary, in the grid's
+    order (``grid``: key -> its comma-separated values, as in hydra.sweeper.params)."""
+    order = {k: [x.strip() for x in str(v).split(",")] for k, v in grid.items()}
+
+    def rank(j: Job) -> tuple:
+        return tuple(order[k].index(j.values[k]) if j.values.get(k) in order[k] else len(order[k]) for k in order)
+
     rows = []
-    for j in jobs(sweep_dir, grid_keys):
+    for j in sorted(jobs(sweep_dir, list(grid)), key=rank):
         summaries = sorted(j.folder.glob("eval-*/latest/summary.csv"))
         if not (j.folder / "done.json").is_file() or not summaries:
             continue

@@ -1,0 +1,146 @@
+"""The paper's tables from our runs, beside its numbers (`objdis experiment <name>`, conf/experiment/).
+
+An experiment's jobs are a table with one row per evaluation: its grid values (``eval.agent``, a noise
+preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...). A builder turns them into
+``results.csv`` (ours with 95% intervals, the paper's, the profile) and a picture:
+
+| table            | jobs                                           | results                                  |
+|------------------|------------------------------------------------|------------------------------------------|
+| main             | the agents' evaluations (rows 1-8, random, expert) | PU / SR / SRwD, EpLen, paper's           |
+| episode_lengths  | the agents' evaluations of ArmPointNav, m-VOLE | EpLen PU, EpLen success, SRwD, paper's   |
+| depth_noise      | eval.agent x depth_noise=none,redwood          | with noise, the relative drop, paper's   |
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+from objdis.errors import FieldError
+from objdis.experiments import paper
+
+TABLES = ("main", "episode_lengths", "depth_noise")
+METRICS = paper.METRICS
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    name: str
+    table: str  # the builder (TABLES)
+    title: str = ""
+    source: str = "grid"  # grid: the experiment's own multirun | agents: the agents pipeline's evaluations
+    rows: tuple[str, ...] = ()  # source=agents: the agents rows it reads (empty: all; objdis agents run trains them)
+
+    def __post_init__(self):
+        if self.table not in TABLES:
+            raise FieldError("table", f"must be one of {', '.join(TABLES)}, got {self.table!r}")
+        if self.source not in ("grid", "agents"):
+            raise FieldError("source", f"must be grid or agents, got {self.source!r}")
+
+
+def describe(e: ExperimentSettings, overrides: list[str]) -> str:
+    return json.dumps({"experiment": asdict(e), "command": " ".join(["objdis", "experiment", e.name, *overrides])},
+                      indent=1)
+
+
+def agents_jobs(a, rows: tuple[str, ...]) -> pd.DataFrame:
+    """The agents pipeline's evaluations of ``rows`` as jobs (eval.agent + the summary)."""
+    from objdis.experiments import agents as ag
+
+    out = []
+    for name in rows:
+        summary = ag.eval_summary(a, name)
+        if summary is not None:
+            out.append({"eval.agent": name, **pd.read_csv(summary).iloc[0].to_dict(),
+                        "paper_row": a.rows[name].paper_row, "label": ag.label(a, name)})
+    return pd.DataFrame(out)
+
+
+def ours(r, m: str) -> dict:
+    return {m: r[f"{m}_mean"], f"{m}_low": r[f"{m}_ci95_low"], f"{m}_high": r[f"{m}_ci95_high"]}
+
+
+def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str) -> tuple[pd.DataFrame, dict]:
+    """(results table, {file stem: picture}) of experiment ``e`` from its jobs."""
+    result, pictures = BUILDERS[e.table](e, jobs)
+    result.insert(0, "profile", profile)
+    return result, pictures
+
+
+def _main(e: ExperimentSettings, jobs: pd.DataFrame):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for _, r in jobs.iterrows():
+        ref = paper.main_row(int(r["paper_row"])) if _number(r.get("paper_row")) else {}
+        rows.append({"agent": r["eval.agent"], "label": r["label"], "paper_row": _number(r.get("paper_row")),
+                     "episodes": int(r["n"]), **{k: v for m in METRICS for k, v in ours(r, m).items()},
+                     "EpLen": r["ep_length_mean"], **{f"paper_{m}": ref.get(m, math.nan) for m in METRICS}})
+    t = pd.DataFrame(rows)
+    img = grouped_bars(e.title or "main table: SR (%)", list(t["label"]),
+                       {"ours SR": list(t["SR"]), "paper SR": list(t["paper_SR"])}, 100.0, "%")
+    return t, {"SR": img}
+
+
+def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for _, r in jobs.iterrows():
+        model = "armpointnav" if r["eval.agent"].startswith("armpointnav") else "mvole"
+        ref = paper.EPISODE_LENGTHS[model]
+        rows.append({"agent": r["eval.agent"], "label": r["label"], "EpLen_PU": r["eplen_pickup_mean"],
+                     "EpLen_success": r["eplen_success_mean"], **ours(r, "SRwD"),
+                     "paper_EpLen_PU": ref[0], "paper_EpLen_success": ref[1], "paper_SRwD": ref[2]})
+    t = pd.DataFrame(rows)
+    img = grouped_bars(e.title or "episode lengths (steps)", list(t["label"]),
+                       {"ours PU": list(t["EpLen_PU"]), "paper PU": list(t["paper_EpLen_PU"]),
+                        "ours success": list(t["EpLen_success"]), "paper success": list(t["paper_EpLen_success"])},
+                       200.0, "steps")
+    return t, {"episode_lengths": img}
+
+
+def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for agent, g in jobs.groupby("eval.agent", sort=False):
+        clean = g[g["depth_noise"] == "none"]
+        noisy = g[g["depth_noise"] == "redwood"]
+        if clean.empty or noisy.empty:
+            continue
+        c, n = clean.iloc[0], noisy.iloc[0]
+        model = agent.split("-")[0]
+        ref = paper.DEPTH_NOISE.get(model)
+        row = {"agent": agent}
+        for i, m in enumerate(METRICS):
+            row[f"{m}_clean"] = c[f"{m}_mean"]
+            row.update({f"{m}_noisy": n[f"{m}_mean"], f"{m}_noisy_low": n[f"{m}_ci95_low"],
+                        f"{m}_noisy_high": n[f"{m}_ci95_high"]})
+            row[f"{m}_drop_pct"] = relative_drop(c[f"{m}_mean"], n[f"{m}_mean"])
+            row[f"paper_{m}_noisy"] = ref[0][i] if ref else math.nan
+            row[f"paper_{m}_drop_pct"] = ref[1][i] if ref else math.nan
+        rows.append(row)
+    t = pd.DataFrame(rows)
+    img = grouped_bars(e.title or "depth noise: relative SR drop (%)", list(t["agent"]),
+                       {"ours": list(-t["SR_drop_pct"]), "paper": list(-t["paper_SR_drop_pct"])}, 100.0,
+                       "- drop %")
+    return t, {"SR_drop": img}
+
+
+def relative_drop(clean: float, noisy: float) -> float:
+    """(noisy - clean) / clean in percent; NaN when the clean rate is 0 (no drop to measure)."""
+    return 100.0 * (noisy - clean) / clean if clean > 0 else math.nan
+
+
+def _number(v) -> int | None:
+    if v is None or (isinstance(v, float) and (math.isnan(v))):
+        return None
+    return int(v) if np.isfinite(float(v)) else None
+
+
+BUILDERS = {"main": _main, "episode_lengths": _episode_lengths, "depth_noise": _depth_noise}

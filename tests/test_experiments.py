@@ -1,0 +1,61 @@
+"""`objdis experiment <name>`: every experiment config composes; the tables build from the tiny agents'
+evaluations with the paper's numbers beside ours; bad names -> one line, exit 2."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from objdis.cli.ablate import names, read_grid
+from objdis.cli.main import main
+from objdis.config import build, load_config
+from objdis.experiments import paper, tables
+
+
+def test_every_experiment_config_composes_and_names_a_table():
+    assert {"table_main", "table_episode_lengths", "table_depth_noise"} <= set(names("experiment"))
+    for name in names("experiment"):
+        raw, s, grid = read_grid("experiment", name)
+        e = build(tables.ExperimentSettings, raw.experiment, "experiment")
+        assert e.name == name and e.table in tables.TABLES
+        assert (e.source == "grid") == bool(grid) and (s is None) == (not grid)
+        for agents in ("cpu", "tiny"):
+            cfg = load_config([f"agents={agents}", f"+experiment={name}"])
+            wanted = list(e.rows) + [r for r in grid.get("eval.agent", "").split(",") if r]
+            assert set(wanted) <= set(cfg.agents.rows), (name, agents)
+
+
+def test_main_and_episode_length_tables_from_the_agents(tiny_agents):
+    out, args = tiny_agents
+    for name in ("table_main", "table_episode_lengths"):
+        assert main(["experiment", name, *args, f"out_dir={out}"]) == 0
+    t = pd.read_csv(out / "table_main" / "results.csv")
+    assert list(t["agent"])[:2] == ["mvole-gt", "mdm-gt"] and (t["episodes"] == 2).all()
+    assert t.loc[0, "paper_SR"] == paper.main_row(8)["SR"] and (t["profile"] == "tiny").all()
+    assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "experiment.json").is_file()
+    e = pd.read_csv(out / "table_episode_lengths" / "results.csv")
+    assert list(e["agent"]) == ["armpointnav-gt", "mvole-gt"]
+    assert list(e["paper_EpLen_success"]) == [paper.EPISODE_LENGTHS["armpointnav"][1], paper.EPISODE_LENGTHS["mvole"][1]]
+
+
+def test_depth_noise_table_from_its_grid(tiny_agents, tmp_path):
+    _, args = tiny_agents
+    assert main(["experiment", "table_depth_noise", *args, f"out_dir={tmp_path}", "launcher=joblib",
+                 "hydra.launcher.n_jobs=2"]) == 0
+    jobs = pd.read_csv(tmp_path / "table_depth_noise" / "jobs.csv")
+    assert len(jobs) == 6 and set(jobs["depth_noise"]) == {"none", "redwood"}
+    t = pd.read_csv(tmp_path / "table_depth_noise" / "results.csv")
+    assert list(t["agent"]) == ["mdm-gt", "locmdm-gt", "mvole-gt"]
+    assert t.loc[2, "paper_SR_drop_pct"] == paper.DEPTH_NOISE["mvole"][1][1]
+    assert (tmp_path / "table_depth_noise" / "SR_drop.png").is_file()
+
+
+def test_relative_drop():
+    assert tables.relative_drop(50.0, 25.0) == -50.0
+    assert pd.isna(tables.relative_drop(0.0, 0.0))
+
+
+def test_unknown_experiment_is_one_line_exit_2(capsys):
+    assert main(["experiment", "table_nope"]) == 2
+    err = capsys.readouterr().err
+    assert "experiment=table_nope: no such experiment" in err and err.count("\n") == 1
