@@ -4,7 +4,6 @@ evaluations with the paper's numbers beside ours; bad names -> one line, exit 2.
 from __future__ import annotations
 
 import pandas as pd
-import pytest
 
 from objdis.cli.ablate import names, read_grid
 from objdis.cli.main import main
