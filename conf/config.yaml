@@ -144,6 +144,11 @@ curves:                 # objdis curves: the snapshots of train-policy runs eval
   episodes: 50          # the first N tasks of the split (N drawn by eval.subset_seed when set), the same for every snapshot
   title: learning curves
 
+report:                 # objdis report: the experiments' and sweeps' results in out_dir as one Markdown report
+  dir: ${out_dir}/report  # report.md and each result's folder (results.csv, pictures) copied beside it
+  title: objdis results
+  names: []             # experiments / sweeps in this order (empty: every folder of out_dir with a results.csv)
+
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt
   device: cpu           # cpu | cuda

@@ -24,17 +24,26 @@ def test_every_experiment_config_composes_and_names_a_table():
             assert set(wanted) <= set(cfg.agents.rows), (name, agents)
 
 
-def test_main_and_episode_length_tables_from_the_agents(tiny_agents):
+def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agents, tmp_path):
     out, args = tiny_agents
     for name in ("table_main", "table_episode_lengths"):
         assert main(["experiment", name, *args, f"out_dir={out}"]) == 0
     t = pd.read_csv(out / "table_main" / "results.csv")
     assert list(t["agent"])[:2] == ["mvole-gt", "mdm-gt"] and (t["episodes"] == 2).all()
     assert t.loc[0, "paper_SR"] == paper.main_row(8)["SR"] and (t["profile"] == "tiny").all()
-    assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "experiment.json").is_file()
+    assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "run.json").is_file()
     e = pd.read_csv(out / "table_episode_lengths" / "results.csv")
     assert list(e["agent"]) == ["armpointnav-gt", "mvole-gt"]
     assert list(e["paper_EpLen_success"]) == [paper.EPISODE_LENGTHS["armpointnav"][1], paper.EPISODE_LENGTHS["mvole"][1]]
+    # the report: both tables, their pictures copied beside report.md
+    report = tmp_path / "report"
+    assert main(["report", f"out_dir={out}", f"report.dir={report}",
+                 "report.names=[table_main,table_episode_lengths]"]) == 0
+    text = (report / "report.md").read_text()
+    assert text.index("## table_main") < text.index("## table_episode_lengths")
+    assert "| agent | label | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
+    assert "](table_main/SR.png)" in text and (report / "table_main" / "SR.png").is_file()
+    assert main(["report", f"out_dir={out}", f"report.dir={report}", "report.names=[table_nope]"]) == 2
 
 
 def test_depth_noise_table_from_its_grid(tiny_agents, tmp_path):

@@ -7,9 +7,11 @@ runs `objdis agents run` for its rows instead of a grid."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import typer
@@ -113,11 +115,20 @@ def run_ablate(overrides: list[str]) -> None:
     launcher = own.get("launcher", "basic")
     s, grid = read_sweep(own["sweep"])
     check_launcher(launcher)
+    t0 = time.monotonic()
     table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher)
     files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
     for metric, img in pictures(table, s).items():
         files.append(write_png(out / f"{metric}.png", img))
+    files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0))
     finish(f"sweep {s.name}", len(table), files, rc)
+
+
+def write_run(out: Path, command: list[str], seconds: float) -> Path:
+    """run.json: the command that made the folder's results and how long it took (a rerun that skips finished
+    jobs takes less: the report shows the last run's)."""
+    return atomic_write_text(out / "run.json", json.dumps({"command": " ".join(command), "seconds": seconds},
+                                                          indent=1))
 
 
 def finish(what: str, jobs: int, files: list, rc: int) -> None:
@@ -133,6 +144,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
 
     own, rest = split_own(overrides, ("launcher",))
     launcher = own.get("launcher", "basic")
+    t0 = time.monotonic()
     raw, s, grid = read_grid("experiment", name)
     e = build(tables.ExperimentSettings, raw.get("experiment"), "experiment")
     check_launcher(launcher)
@@ -158,5 +170,5 @@ def run_experiment(name: str, overrides: list[str]) -> None:
 
     for stem, img in pictures.items():
         files.append(write_png(out / f"{stem}.png", img))
-    atomic_write_text(out / "experiment.json", tables.describe(e, overrides))
+    files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0))
     finish(f"experiment {e.name}", len(jobs), files, rc)

@@ -155,6 +155,15 @@ def experiment(name: str = typer.Argument(..., help="an experiment of conf/exper
     run_experiment(name, overrides or [])
 
 
+@app.command("report")
+def report(overrides: list[str] = OVERRIDES):
+    """Every experiment's and sweep's results in out_dir (results.csv + pictures) as one Markdown report,
+    report.dir/report.md, the files copied beside it."""
+    from objdis.cli.report import run_report
+
+    run_report(overrides or [])
+
+
 @app.command("config")
 def show_config(overrides: list[str] = OVERRIDES):
     """Print the composed config (after overrides), every key checked."""

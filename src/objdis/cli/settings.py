@@ -36,7 +36,8 @@ from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
 NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
-         "eval_seg", "model", "policy", "train_policy", "curves", "agents")  # each read by its own builder
+         "eval_seg", "model", "policy", "train_policy", "curves", "agents",
+         "report")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -394,4 +395,7 @@ def check_config(cfg: DictConfig) -> DictConfig:
     model_spec(cfg)
     build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")
     build(AgentsSettings, cfg.get("agents"), "agents")
+    from objdis.experiments.report import ReportSettings
+
+    build(ReportSettings, cfg.get("report"), "report")
     return cfg

@@ -13,9 +13,8 @@ preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...).
 
 from __future__ import annotations
 
-import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -40,11 +39,6 @@ class ExperimentSettings:
             raise FieldError("table", f"must be one of {', '.join(TABLES)}, got {self.table!r}")
         if self.source not in ("grid", "agents"):
             raise FieldError("source", f"must be grid or agents, got {self.source!r}")
-
-
-def describe(e: ExperimentSettings, overrides: list[str]) -> str:
-    return json.dumps({"experiment": asdict(e), "command": " ".join(["objdis", "experiment", e.name, *overrides])},
-                      indent=1)
 
 
 def agents_jobs(a, rows: tuple[str, ...]) -> pd.DataFrame:

@@ -1,0 +1,129 @@
+"""`objdis report`: every experiment's and sweep's results (``<out_dir>/<name>/results.csv`` and its PNGs)
+collected into one Markdown report, the files copied beside it so the folder stands alone (e.g. committed
+under docs/results/).
+
+Each section: what it is (the config's first comment line), how it was run (experiment.json / the sweep's
+command), the table (numbers to one decimal; ``*_low`` / ``*_high`` columns folded into ``mean [low, high]``)
+and its pictures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+HIDDEN = ("policy_sha256", "job", "profile")  # in the CSV, not in the report's tables
+
+
+@dataclass(frozen=True)
+class ReportSettings:
+    dir: str  # the report's folder: report.md, <name>/results.csv, <name>/*.png
+    title: str = "objdis results"
+    names: tuple[str, ...] = ()  # experiments and sweeps, in this order (empty: every one that has results)
+
+
+def hardware() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import os
+
+    return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}"
+
+
+def describe_config(conf: Path, group: str, name: str) -> str:
+    """The config's opening comment (what the experiment is), without the '#'."""
+    path = conf / group / f"{name}.yaml"
+    if not path.is_file():
+        return ""
+    lines = [ln[1:].strip() for ln in path.read_text().splitlines()[1:] if ln.startswith("#")]
+    return " ".join(lines)
+
+
+def fold_intervals(t: pd.DataFrame) -> pd.DataFrame:
+    """``X``, ``X_low``, ``X_high`` -> one column ``X`` written ``mean [low, high]``; other floats to 1 decimal."""
+    out = pd.DataFrame(index=t.index)
+    for c in t.columns:
+        if c.endswith(("_low", "_high")) or c in HIDDEN or c.endswith(("_ci95", "_ci95_low", "_ci95_high")):
+            continue
+        if f"{c}_low" in t.columns and f"{c}_high" in t.columns:
+            out[c] = [f"{_f(m)} [{_f(lo)}, {_f(hi)}]" for m, lo, hi in zip(t[c], t[f"{c}_low"], t[f"{c}_high"],
+                                                                            strict=True)]
+        elif pd.api.types.is_float_dtype(t[c]):
+            out[c] = [_f(v) for v in t[c]]
+        else:
+            out[c] = t[c].astype(str)
+    return out
+
+
+def _f(v) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{float(v):.1f}"
+
+
+def markdown_table(t: pd.DataFrame) -> str:
+    cols = list(t.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(str(v).replace("|", "/") for v in row) + " |" for row in t.itertuples(index=False)]
+    return "\n".join(lines)
+
+
+SWEEP_COLUMNS = ("PU_mean", "PU_ci95_low", "PU_ci95_high", "SR_mean", "SR_ci95_low", "SR_ci95_high", "SRwD_mean",
+                 "SRwD_ci95_low", "SRwD_ci95_high", "ep_length_mean", "n")
+
+
+def sweep_view(t: pd.DataFrame, grid_keys: list[str]) -> pd.DataFrame:
+    """A sweep's jobs as grid values + PU / SR / SRwD (with intervals), EpLen, episodes."""
+    keep = [k for k in grid_keys if k in t.columns] + [c for c in SWEEP_COLUMNS if c in t.columns]
+    v = t[keep].rename(columns=lambda c: c.replace("_mean", "").replace("_ci95", ""))
+    return v.rename(columns={"ep_length": "EpLen", "n": "episodes"})
+
+
+def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, list[Path]]:
+    """(the report's Markdown, the files copied into s.dir)."""
+    found = [p.parent.name for p in sorted(out_dir.glob("*/results.csv"))]
+    order = list(s.names) or sorted(found, key=lambda n: (not n.startswith("table_"), n))
+    missing = [n for n in order if n not in found]
+    if s.names and missing:
+        from objdis.errors import UserError
+
+        raise UserError(f"report.names: no results for {missing[0]!r} in {out_dir} (run objdis experiment / "
+                        f"objdis ablate for it first)")
+    dest = Path(s.dir)
+    copied: list[Path] = []
+    parts = [f"# {s.title}", "", f"Machine: {hardware()}.", ""]
+    for name in order:
+        src = out_dir / name
+        table = pd.read_csv(src / "results.csv")
+        group = "experiment" if (conf / "experiment" / f"{name}.yaml").is_file() else "sweep"
+        (dest / name).mkdir(parents=True, exist_ok=True)
+        for f in [src / "results.csv", *sorted(src.glob("*.png"))]:
+            if src.resolve() != (dest / name).resolve():
+                shutil.copyfile(f, dest / name / f.name)
+            copied.append(dest / name / f.name)
+        parts += [f"## {name}", "", describe_config(conf, group, name), ""]
+        meta = src / "run.json"
+        if meta.is_file():
+            m = json.loads(meta.read_text())
+            parts += [f"Command: `{m['command']}`" + (f" ({m['seconds'] / 60:.0f} min)" if "seconds" in m else ""), ""]
+        profile = table["profile"].iloc[0] if "profile" in table.columns and len(table) else None
+        if profile:
+            parts += [f"Profile: `{profile}`.", ""]
+        if group == "sweep":
+            keys = [c for c in table.columns if "." in c or c in ("depth_noise", "mask_corruption", "motion_noise")]
+            view = sweep_view(table, keys)
+        else:
+            view = table
+        parts += [markdown_table(fold_intervals(view)), ""]
+        parts += [f"![{name} {p.stem}]({name}/{p.name})" for p in sorted(src.glob("*.png"))] + [""]
+    return "\n".join(parts), copied
