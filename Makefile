@@ -5,7 +5,8 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
-.PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal clean
+.PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu \
+	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
 	@grep -E '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-12s\033[0m %s\n", $$1, $$2}'
@@ -63,6 +64,38 @@ learning-signal: setup ## ~1 h: m-VOLE (GT masks) on the tiny kitchens, staged i
 	$(VENV)/bin/objdis curves profile=tiny eval.workers=2 curves.episodes=100 \
 		'curves.runs=[outputs/train-policy/tiny-signal/mvole-gt-signed-dagger,outputs/train-policy/tiny-signal/mvole-gt-ppo]' \
 		'curves.labels=[dagger-signed,ppo]' 'curves.title=tiny m-VOLE GT'
+
+EXPERIMENTS = table_main table_episode_lengths table_depth_noise
+SWEEPS = mask_dropout partial_masks confusion motion_noise
+TINY_OUT = outputs/tiny
+
+agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true
+	$(VENV)/bin/objdis agents run agents=cpu
+
+reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
+	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
+	$(VENV)/bin/objdis train-seg profile=tiny resume=true out_dir=$(TINY_OUT)
+	$(VENV)/bin/objdis agents run agents=tiny out_dir=$(TINY_OUT) train_policy.progress=false
+	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
+	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
+	$(VENV)/bin/objdis report out_dir=$(TINY_OUT) report.title="objdis results (profile=tiny: a smoke test, not results)"
+
+reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is done): every experiment and sweep on the cpu agents, the report in docs/results/cpu/report/
+	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
+	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
+	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report report.title="objdis results (profile=cpu, 2 cores)"
+
+reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO 20M frames per row, SLURM launcher for the sweeps
+	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda
+	$(VENV)/bin/objdis agents run agents=paper
+	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
+	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
+	$(VENV)/bin/objdis report out_dir=outputs/paper report.title="objdis results (profile=paper)"
+
+LAUNCHER ?= submitit_slurm
 
 bench: setup ## env speed benchmark at 224x224 and 128x128
 	$(VENV)/bin/objdis bench env
