@@ -8,6 +8,7 @@ defaults:
   - depth_noise: none   # none | redwood
   - mask_corruption: none  # none | missing | partial | confusion
   - agents: cpu         # objdis agents: the trained rows of the main table (conf/agents/: cpu | tiny)
+  - object_set: all     # eval's task filter: all | seen | novel (the zero-shot table's objects, conf/object_set/)
   - model: mvole        # the policy: nomask | mdm | locmdm | mvole | armpointnav (conf/model/); mask=gt|pred picks its masks
   - profile: default
   - optional dataset_profile: ${dataset}_${profile}  # e.g. dataset_profile/tasks_tiny.yaml: a profile's dataset sizes
@@ -64,6 +65,7 @@ eval:
                         # perception settings and render size, except those this command overrides (noise, corruption)
   agent: null           # a row of the agents config (objdis agents): its shipped policy (agents.ship_dir/<row>.pt)
                         # or random / expert; replaces policy and checkpoint
+  categories: null      # a list: only the tasks whose source and destination are both of these (zero-shot table)
   sample: true          # a trained policy samples its actions (seeded); false: the most likely action
   videos: 0             # K: the first K tasks also as videos (episode_<k>.mp4: views, mask, estimate, top-down map)
 

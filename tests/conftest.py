@@ -94,10 +94,17 @@ def tiny_agents(tiny_tasks, stand_in_queries, tmp_path_factory):
     """(out_dir, overrides without out_dir): every row of agents=tiny trained (32 frames), shipped and evaluated
     once per test session, for the sweeps and experiments that evaluate them; its shipped files and evaluations
     stay where they are whatever out_dir a test adds. Tests must not change its files."""
+    import torch
+
     from objdis.cli.main import main
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
 
     out = tmp_path_factory.mktemp("tiny-agents")
-    args = ["agents=tiny", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}", "env.query_size=64",
+    torch.manual_seed(0)  # an untrained segmenter stands in for the predicted-mask rows'
+    seg_model.save(out / "segmenter.pt", ConditionalSegmenter(query_fusion="global"), query_size=64, trained={},
+                   half=True)
+    args = ["agents=tiny", f"segmenter.checkpoint={out / 'segmenter.pt'}", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}", "env.query_size=64",
             "policy.query_extractor=random", "env.max_steps=20", f"agents.ship_dir={out / 'ship'}",
             f"agents.out={out / 'agents'}"]
     assert main(["agents", "run", *args, f"out_dir={out}"]) == 0

@@ -18,13 +18,13 @@ def tiny_agents(tiny_tasks, stand_in_queries, out, *extra):
 
 def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, stand_in_queries, tmp_path,
                                                                   capsys):
-    args = tiny_agents(tiny_tasks, stand_in_queries, tmp_path)
+    args = tiny_agents(tiny_tasks, stand_in_queries, tmp_path, "agents.only=[mvole-gt,mdm-gt,random,expert]")
     assert main(["agents", "run", *args]) == 0
     ship = tmp_path / "agents" / "tiny" / "ship"
-    assert sorted(p.stem for p in ship.glob("*.pt")) == ["armpointnav-gt", "locmdm-gt", "mdm-gt", "mvole-gt", "nomask"]
+    assert sorted(p.stem for p in ship.glob("*.pt")) == ["mdm-gt", "mvole-gt"]
     table = pd.read_csv(ship / "results.csv")
-    assert list(table["row"]) == ["mvole-gt", "mdm-gt", "locmdm-gt", "nomask", "armpointnav-gt", "random", "expert"]
-    assert (table["episodes"] == 2).all() and (table.loc[:4, "frames"] == 32).all()
+    assert list(table["row"]) == ["mvole-gt", "mdm-gt", "random", "expert"]
+    assert (table["episodes"] == 2).all() and (table.loc[:1, "frames"] == 32).all()
     assert table.loc[0, "paper_SR"] == paper.main_row(8)["SR"]
     assert "train-policy profile=tiny model=mvole" in table.loc[0, "train_command"]
     readme = (ship / "README.md").read_text()
@@ -38,7 +38,7 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     stamp = (ship / "mvole-gt.pt").stat().st_mtime_ns
     assert main(["agents", "run", *args]) == 0
     said = capsys.readouterr().out
-    assert said.count("evaluated already") == 7 and "train-policy" not in said.split("wrote")[0]
+    assert said.count("evaluated already") == 4 and "train-policy" not in said.split("wrote")[0]
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp  # written once
     # eval agent=<row>: the row's shipped file (or its scripted policy), by name
     for agent, folder in (("mdm-gt", "eval-mdm-gt-test"), ("expert", "eval-expert-test")):

@@ -12,7 +12,8 @@ from objdis.experiments import paper, tables
 
 
 def test_every_experiment_config_composes_and_names_a_table():
-    assert {"table_main", "table_episode_lengths", "table_depth_noise"} <= set(names("experiment"))
+    assert {"table_main", "table_episode_lengths", "table_depth_noise", "table_zero_shot",
+            "table_reward_ablation"} <= set(names("experiment"))
     for name in names("experiment"):
         raw, s, grid = read_grid("experiment", name)
         e = build(tables.ExperimentSettings, raw.experiment, "experiment")

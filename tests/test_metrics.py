@@ -346,3 +346,12 @@ def test_summarize_recorder_rows():
 def test_summarize_unknown_group_column():
     with pytest.raises(KeyError):
         summarize(episodes(), by="room")
+
+
+def test_source_initially_visible_comes_from_the_reset_frame():
+    unsaid = {k: v for k, v in reset_info().items() if k != "source_visible"}
+    assert math.isnan(EpisodeRecorder(unsaid).result()["source_initially_visible"])  # not said: NaN
+    seen = EpisodeRecorder({**reset_info(), "source_visible": True})
+    seen.add(0.0, {"step": 1, "source_visible": False, "action": "RotateLeft"})
+    assert seen.result()["source_initially_visible"] == 1.0 and seen.result()["frames_source_visible"] == 0
+    assert EpisodeRecorder({**reset_info(), "source_visible": False}).result()["source_initially_visible"] == 0.0

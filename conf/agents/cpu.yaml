@@ -37,18 +37,45 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
   mvole-pred:
     paper_row: 4
     train: [model=mvole, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/mvole-gt.pt]
+            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/mvole-gt.pt"]
     note: "fine-tuned from mvole-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
     train: [model=locmdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/locmdm-gt.pt]
+            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/locmdm-gt.pt"]
     note: "fine-tuned from locmdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
     train: [model=mdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, init_from=docs/results/cpu/mdm-gt.pt]
+            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/mdm-gt.pt"]
     note: "fine-tuned from mdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+  mvole-gt-zs:                # the zero-shot table: trained on 6 categories only (env.categories), its own run folder
+    train: [model=mvole, mask=gt, trainer=dagger, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-dagger-zs"]
+    note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
+  locmdm-gt-zs:
+    train: [model=locmdm, mask=gt, trainer=dagger, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
+            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-dagger-zs"]
+    note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
+  mvole-gt-ppo:               # the reward ablation: PPO fine-tuning of mvole-gt with each reward (the control: original)
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+            train_policy.critic_warmup_frames=10000, reward=original, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-original"]
+    note: "reward ablation control: PPO 40k frames from mvole-gt (10k critic only), the full reward"
+  mvole-gt-ppo-no-exploration:
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+            train_policy.critic_warmup_frames=10000, reward=no_exploration,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_exploration"]
+    note: "reward ablation: PPO 40k frames from mvole-gt, no exploration reward"
+  mvole-gt-ppo-no-arm-control:
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+            train_policy.critic_warmup_frames=10000, reward=no_arm_control,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_arm_control"]
+    note: "reward ablation: PPO 40k frames from mvole-gt, no arm-control reward"
+  mvole-gt-ppo-no-visibility:
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+            train_policy.critic_warmup_frames=10000, reward=no_visibility,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_visibility"]
+    note: "reward ablation: PPO 40k frames from mvole-gt, no object-visibility reward"
   random:
     policy: random
   expert:

@@ -6,4 +6,4 @@ experiment:
   table: main
   title: "main table: SR (%)"
   source: agents
-  rows: []              # every row of the agents config (agents=cpu | tiny)
+  rows: [nomask, mdm-pred, locmdm-pred, mvole-pred, mdm-gt, locmdm-gt, armpointnav-gt, mvole-gt, random, expert]

@@ -162,7 +162,8 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         jobs, rc = tables.agents_jobs(a, rows), 0
     else:
         jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher)
-    result, pictures = tables.build_table(e, jobs, profile=agents_settings(cfg).profile)
+    a = agents_settings(cfg)
+    result, pictures = tables.build_table(e, jobs, profile=a.profile, agents=a)
     files = [atomic_write_text(out / "results.csv", result.to_csv(index=False))]
     if grid:
         files.append(atomic_write_text(out / "jobs.csv", jobs.to_csv(index=False)))

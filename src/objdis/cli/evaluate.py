@@ -6,6 +6,7 @@ from __future__ import annotations
 import typer
 
 from objdis.config import load_config
+from objdis.errors import UserError
 from objdis.runs import run_folder
 
 
@@ -20,7 +21,12 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     run_cfg, ev, env_cfg = eval_settings(cfg)  # every key checked, the dataset's manifest against the env
     if ev.agent is not None:
         ev = agent_policy(cfg, ev)
-    tasks = task_subset(load_tasks(ev.dataset_dir, ev.split), ev.episodes, ev.subset_seed)
+    tasks = load_tasks(ev.dataset_dir, ev.split)
+    if ev.categories is not None:  # e.g. the zero-shot table's seen / novel objects
+        tasks = [t for t in tasks if t.source in ev.categories and t.destination in ev.categories]
+        if not tasks:
+            raise UserError(f"eval.categories: no {ev.split} task has both objects among {list(ev.categories)}")
+    tasks = task_subset(tasks, ev.episodes, ev.subset_seed)
     env_source, policy, name = env_cfg, ev.policy, ev.policy
     if ev.checkpoint is not None:
         env_source, policy, name = trained_policy(cfg, overrides, ev, env_cfg)

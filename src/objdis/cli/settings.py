@@ -105,6 +105,7 @@ class EvalSettings:
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
     checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
     agent: str | None = None  # a row of the agents config (agents.rows): its shipped policy, or random / expert
+    categories: tuple[str, ...] | None = None  # only the tasks whose source and destination are both of these
     sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
     videos: int = 0  # the first K tasks also as videos (re-run and drawn)
 
@@ -114,6 +115,12 @@ class EvalSettings:
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
         at_least(self, 0, "random_prefix", "subset_seed")
+        if self.categories is not None:
+            from objdis.sim.objects import CATEGORIES
+
+            bad = [c for c in self.categories if c not in CATEGORIES]
+            if bad or len(set(self.categories)) < 2:
+                raise FieldError("categories", f"must name >= 2 of {', '.join(CATEGORIES)}, got {list(self.categories)}")
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,8 @@ preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...).
 | main             | the agents' evaluations (rows 1-8, random, expert) | PU / SR / SRwD, EpLen, paper's           |
 | episode_lengths  | the agents' evaluations of ArmPointNav, m-VOLE | EpLen PU, EpLen success, SRwD, paper's   |
 | depth_noise      | eval.agent x depth_noise=none,redwood          | with noise, the relative drop, paper's   |
+| zero_shot        | eval.agent x object_set=seen,novel             | PU / SR / SRwD per object set, paper's   |
+| reward_ablation  | the agents' evaluations of the reward rows     | PU / SR / SRwD per reward, paper's       |
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ import pandas as pd
 from objdis.errors import FieldError
 from objdis.experiments import paper
 
-TABLES = ("main", "episode_lengths", "depth_noise")
+TABLES = ("main", "episode_lengths", "depth_noise", "zero_shot", "reward_ablation")
+REWARDS = {"no_arm_control": (True, False, True), "no_exploration": (False, True, True),
+           "no_visibility": (True, True, False), "original": (True, True, True)}  # -> the paper's (exploration, arm, visibility)
 METRICS = paper.METRICS
 
 
@@ -58,14 +62,15 @@ def ours(r, m: str) -> dict:
     return {m: r[f"{m}_mean"], f"{m}_low": r[f"{m}_ci95_low"], f"{m}_high": r[f"{m}_ci95_high"]}
 
 
-def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str) -> tuple[pd.DataFrame, dict]:
-    """(results table, {file stem: picture}) of experiment ``e`` from its jobs."""
-    result, pictures = BUILDERS[e.table](e, jobs)
+def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str, agents=None) -> tuple[pd.DataFrame, dict]:
+    """(results table, {file stem: picture}) of experiment ``e`` from its jobs (``agents``: the AgentsSettings
+    the jobs' eval.agent names come from)."""
+    result, pictures = BUILDERS[e.table](e, jobs, agents)
     result.insert(0, "profile", profile)
     return result, pictures
 
 
-def _main(e: ExperimentSettings, jobs: pd.DataFrame):
+def _main(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     from objdis.experiments.bar_chart import grouped_bars
 
     rows = []
@@ -80,7 +85,7 @@ def _main(e: ExperimentSettings, jobs: pd.DataFrame):
     return t, {"SR": img}
 
 
-def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame):
+def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     from objdis.experiments.bar_chart import grouped_bars
 
     rows = []
@@ -98,7 +103,7 @@ def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame):
     return t, {"episode_lengths": img}
 
 
-def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame):
+def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     from objdis.experiments.bar_chart import grouped_bars
 
     rows = []
@@ -126,6 +131,47 @@ def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame):
     return t, {"SR_drop": img}
 
 
+def _zero_shot(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for _, r in jobs.iterrows():
+        model = r["eval.agent"].split("-")[0]
+        ref = paper.ZERO_SHOT.get((model, r["object_set"]), (math.nan,) * 3)
+        rows.append({"agent": r["eval.agent"], "object_set": r["object_set"], "episodes": int(r["n"]),
+                     **{k: v for m in METRICS for k, v in ours(r, m).items()},
+                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+    t = pd.DataFrame(rows)
+    groups = [f"{a} {o}" for a, o in zip(t["agent"], t["object_set"], strict=True)]
+    img = grouped_bars(e.title or "zero-shot: SR (%)", groups, {"ours": list(t["SR"]), "paper": list(t["paper_SR"])},
+                       100.0, "%")
+    return t, {"SR": img}
+
+
+def row_reward(agents, name: str) -> str:
+    """The reward preset a row trains with (its ``reward=`` override; the original's without one)."""
+    train = agents.rows[name].train if agents is not None and name in agents.rows else ()
+    return next((o.split("=", 1)[1] for o in train if o.startswith("reward=")), "original")
+
+
+def _reward_ablation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for _, r in jobs.iterrows():
+        reward = row_reward(agents, r["eval.agent"])
+        flags = REWARDS.get(reward)
+        ref = paper.REWARD_ABLATION.get(flags, (math.nan,) * 3)
+        rows.append({"agent": r["eval.agent"], "reward": reward,
+                     **dict(zip(("exploration", "arm_control", "visibility"), flags or (None,) * 3, strict=True)),
+                     "episodes": int(r["n"]), **{k: v for m in METRICS for k, v in ours(r, m).items()},
+                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+    t = pd.DataFrame(rows)
+    img = grouped_bars(e.title or "reward ablation: SR (%)", list(t["reward"]),
+                       {"ours": list(t["SR"]), "paper": list(t["paper_SR"])}, 100.0, "%")
+    return t, {"SR": img}
+
+
 def relative_drop(clean: float, noisy: float) -> float:
     """(noisy - clean) / clean in percent; NaN when the clean rate is 0 (no drop to measure)."""
     return 100.0 * (noisy - clean) / clean if clean > 0 else math.nan
@@ -137,4 +183,5 @@ def _number(v) -> int | None:
     return int(v) if np.isfinite(float(v)) else None
 
 
-BUILDERS = {"main": _main, "episode_lengths": _episode_lengths, "depth_noise": _depth_noise}
+BUILDERS = {"main": _main, "episode_lengths": _episode_lengths, "depth_noise": _depth_noise,
+            "zero_shot": _zero_shot, "reward_ablation": _reward_ablation}

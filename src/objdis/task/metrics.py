@@ -25,6 +25,8 @@ Per-episode columns (`EpisodeRecorder.result()`):
 | frames_source_visible          |               | number of step frames with the source visible (reset frame excluded)    |
 | frames_destination_visible     |               | the same for the destination                                            |
 | frac_source_visible            |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
+| source_initially_visible       |               | 1.0 if the source is visible in the reset frame, else 0.0 (NaN when the |
+|                                |               | reset info does not say)                                                |
 | frac_destination_visible       |               | frames_destination_visible / ep_length                                  |
 | frac_source_missed             |               | of the frames with the source visible, the share whose policy mask    |
 |                                |               | (`info["source_mask_pixels"]`, set by the perception stage) is empty: |
@@ -51,7 +53,7 @@ Summary columns (`summarize`), one row per group (group keys as columns) or one 
 
 Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
-percent_room_visited, return. A metric missing from
+source_initially_visible, percent_room_visited, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -78,6 +80,7 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "frac_destination_visible",
     "frac_source_missed",
     "frac_destination_missed",
+    "source_initially_visible",
     "percent_room_visited",
     "return",
 )
@@ -108,6 +111,8 @@ class EpisodeRecorder:
         self._missed = {"source": 0, "destination": 0}
         self._masked_frames = {"source": 0, "destination": 0}  # visible frames that carried a mask count
         self._eplen_pickup = float(reset_info.get("step", 0)) if reset_info.get("picked_up") else math.nan
+        seen = reset_info.get("source_visible")
+        self._initially_visible = math.nan if seen is None else float(bool(seen))
         self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
 
     def add(self, reward: float, info: Mapping) -> None:
@@ -173,6 +178,7 @@ class EpisodeRecorder:
             "frac_destination_visible": self._dst_frames / n if n else math.nan,
             **{f"frac_{r}_missed": self._missed[r] / self._masked_frames[r] if self._masked_frames[r] else math.nan
                for r in ("source", "destination")},
+            "source_initially_visible": self._initially_visible,
             "percent_room_visited": room,
             "return": self._return,
         }

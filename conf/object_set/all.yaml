@@ -1,0 +1,3 @@
+# @package eval
+# Every test task (no category filter).
+categories: null
