@@ -27,8 +27,8 @@ def test_every_experiment_config_composes_and_names_a_table():
 
 def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agents, tmp_path):
     out, args = tiny_agents
-    for name in ("table_main", "table_episode_lengths"):
-        assert main(["experiment", name, *args, f"out_dir={out}"]) == 0
+    for name in ("table_main", "table_episode_lengths"):  # (launcher settings are for grids: ignored here)
+        assert main(["experiment", name, *args, f"out_dir={out}", "launcher=joblib", "hydra.launcher.n_jobs=2"]) == 0
     t = pd.read_csv(out / "table_main" / "results.csv")
     assert list(t["agent"])[:2] == ["mvole-gt", "mdm-gt"] and (t["episodes"] == 2).all()
     assert t.loc[0, "paper_SR"] == paper.main_row(8)["SR"] and (t["profile"] == "tiny").all()

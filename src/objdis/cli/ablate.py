@@ -158,7 +158,8 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         missing = [r for r in rows if r not in a.rows]
         if missing:
             raise UserError(f"experiment {name}: agents={a.profile} has no row {missing[0]!r}")
-        run_agents([*rest, f"agents.only=[{','.join(rows)}]"], "run")
+        plain = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]  # (launcher settings: grids only)
+        run_agents([*plain, f"agents.only=[{','.join(rows)}]"], "run")
         jobs, rc = tables.agents_jobs(a, rows), 0
     else:
         jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher)
