@@ -68,3 +68,20 @@ def test_unknown_experiment_is_one_line_exit_2(capsys):
     assert main(["experiment", "table_nope"]) == 2
     err = capsys.readouterr().err
     assert "experiment=table_nope: no such experiment" in err and err.count("\n") == 1
+
+
+def test_zero_shot_and_reward_ablation_tables(tiny_agents, tmp_path):
+    out, args = tiny_agents
+    assert main(["experiment", "table_zero_shot", *args, f"out_dir={tmp_path}"]) == 0
+    z = pd.read_csv(tmp_path / "table_zero_shot" / "results.csv")
+    assert list(zip(z["agent"], z["object_set"], strict=True)) == [
+        ("locmdm-gt-zs", "seen"), ("locmdm-gt-zs", "novel"), ("mvole-gt-zs", "seen"), ("mvole-gt-zs", "novel")]
+    assert z.loc[3, "paper_SR"] == paper.ZERO_SHOT[("mvole", "novel")][1]
+    seen = set(paper.ZERO_SHOT_TRAIN)
+    for job in (tmp_path / "table_zero_shot" / "runs").glob("*object_set=novel*"):
+        eps = pd.read_csv(next(job.glob("eval-*/latest/episodes.csv")))
+        assert not (set(eps["source"]) | set(eps["destination"])) & seen  # novel objects only
+    assert main(["experiment", "table_reward_ablation", *args, f"out_dir={out}"]) == 0
+    r = pd.read_csv(out / "table_reward_ablation" / "results.csv")
+    assert list(r["reward"]) == ["no_arm_control", "no_exploration", "no_visibility", "original"]
+    assert list(r["paper_SR"]) == [0.0, 15.4, 53.6, 59.6]

@@ -43,3 +43,19 @@ def test_settings_out_of_range_name_their_field(kwargs, field):
     with pytest.raises(FieldError) as e:
         ImitationConfig(**kwargs)
     assert e.value.field == field
+
+
+def test_phase_accuracy_splits_the_search_from_the_located_states():
+    from objdis.train.imitation import phase_accuracy, target_known
+
+    signed = torch.tensor([[0.1, 0.2, 0.3, 1.0], [0.0, 0.0, 0.0, 0.0]])
+    assert target_known(signed).tolist() == [True, False]
+    unsigned = torch.tensor([[4.0, 4.0, 4.0], [0.5, 4.0, 4.0]])  # the original's unseen value, then a located one
+    assert target_known(unsigned).tolist() == [False, True]
+    logits = torch.tensor([[5.0, 0.0], [5.0, 0.0], [0.0, 5.0], [0.0, 5.0]])
+    labels = torch.tensor([0, 1, 1, NO_LABEL])
+    known = torch.tensor([True, False, False, True])
+    out = phase_accuracy(logits, labels, known)
+    assert out["accuracy_located"] == 1.0 and out["accuracy_search"] == 0.5  # (the unlabelled state left out)
+    assert out["share_search"] == 0.5 and out["share_located"] == 0.25
+    assert math.isnan(phase_accuracy(logits, labels, torch.zeros(4, dtype=torch.bool))["accuracy_located"])

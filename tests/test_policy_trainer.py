@@ -276,3 +276,27 @@ def test_snapshots_give_learning_curves(tiny_tasks, stand_in_queries, tmp_path):
     latest = tmp_path / "out" / "curves" / "latest"
     table = pd.read_csv(latest / "curves.csv")
     assert list(table["frames"]) == [32, 64] and set(table["run"]) == {"bc"} and (latest / "curves.png").is_file()
+
+
+def test_expert_envs_execute_the_experts_action_after_beta_is_0(tmp_path):
+    """imitation.expert_envs=K: the first K envs keep the expert's action when beta is 0 (demonstrations stay
+    in every rollout); the others act by the student's own samples."""
+    from objdis.policy.models import ModelSpec
+    from objdis.task.env import EnvConfig
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.imitation import ImitationConfig
+    from objdis.train.policy_trainer import Trainer, TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    torch.manual_seed(0)
+    s = TrainPolicySettings(out=str(tmp_path / "run"), trainer="dagger", frames=16 * 8 * 2, num_envs=8, seed=0,
+                            progress=False, ppo=PPOConfig(rollout=16),
+                            imitation=ImitationConfig(forcing_frames=0, anneal_frames=0, expert_envs=3))
+    spec = ModelSpec("mdm", image_size=36, hidden=32, embed=16, core="gru")
+    extractor = {"features": torch.randn(3, 16), "tag": "toy", "extractor": "toy", "bank": "toy"}
+    trainer = Trainer(s, spec, EnvStack(EnvConfig(), "unused"), extractor, in_process=True, env_factory=CueEnv)
+    trainer.run()
+    last = trainer.replay[-1]
+    assert trainer.beta() == 0.0
+    assert torch.equal(last["actions"][:, :3], last["labels"][:, :3])  # the expert's action 0, every step
+    assert (last["actions"][:, 3:] != last["labels"][:, 3:]).any()  # the student samples its own

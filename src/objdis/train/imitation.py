@@ -41,9 +41,12 @@ class ImitationConfig:
     replay: int = 1  # the last N rollouts are kept (1: the current one only, AllenAct's on-policy way;
     # more: DAgger's aggregated dataset, as a window: more gradient steps per frame collected)
     replay_sample: int | None = None  # rollouts of the window trained on per update (None: all of them)
+    expert_envs: int = 0  # dagger: the first K envs of every rank execute the expert's action the whole run, so
+    # demonstrations stay in every rollout once beta is 0 (a window of the student's own rollouts alone forgot
+    # them: measured on the cpu profile, docs/training.md); the recent-success metrics count the other envs
 
     def __post_init__(self):
-        at_least(self, 0, "forcing_frames", "anneal_frames")
+        at_least(self, 0, "forcing_frames", "anneal_frames", "expert_envs")
         at_least(self, 1, "epochs", "minibatches", "replay", "replay_sample")
         if not self.lr > 0:
             raise FieldError("lr", f"must be > 0, got {self.lr!r}")
@@ -62,6 +65,29 @@ def teacher_forcing_beta(trainer: str, frames: int, cfg: ImitationConfig) -> flo
     if cfg.anneal_frames == 0:
         return 0.0
     return cfg.beta_start * max(0.0, 1.0 - (frames - cfg.forcing_frames) / cfg.anneal_frames)
+
+
+def target_known(location: Tensor) -> Tensor:
+    """[...] bool: the estimator has located the current target (the policy observation's ``location``: the
+    signed form's validity flag, or the original's output differing from its unseen value [4, 4, 4])."""
+    from objdis.perception.locator import UNSEEN
+
+    if location.shape[-1] == 4:
+        return location[..., 3] > 0.5
+    return (location != UNSEEN).any(-1)
+
+
+def phase_accuracy(logits: Tensor, labels: Tensor, known: Tensor) -> dict[str, Tensor]:
+    """The accuracy on labelled states before the target is located (the search, where the privileged expert
+    knows what the agent cannot: the imitation gap) and after; NaN for a phase with no state."""
+    with torch.no_grad():
+        right = (logits.argmax(-1) == labels) & (labels >= 0)
+        out = {}
+        for name, phase in (("accuracy_search", ~known), ("accuracy_located", known)):
+            n = ((labels >= 0) & phase).sum()
+            out[name] = (right & phase).sum().float() / n if n > 0 else torch.tensor(float("nan"))
+            out[f"share_{name.split('_')[1]}"] = ((labels >= 0) & phase).float().mean()
+        return out
 
 
 def imitation_loss(logits: Tensor, labels: Tensor) -> dict[str, Tensor]:

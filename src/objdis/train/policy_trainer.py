@@ -43,7 +43,8 @@ from objdis.train.distributed import (
     broadcast_module,
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
-from objdis.train.imitation import ImitationConfig, imitation_loss, teacher_forcing_beta
+from objdis.train.imitation import (ImitationConfig, imitation_loss, phase_accuracy, target_known,
+                                    teacher_forcing_beta)
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
@@ -137,6 +138,8 @@ class Trainer:
         self.state = {"update": 0, "frames": 0, "seconds": 0.0, "episodes": 0}
         self.recent: deque = deque(maxlen=RECENT_EPISODES)
         self.replay: deque = deque(maxlen=s.imitation.replay)  # imitation: the rollouts trained on
+        self.expert_envs = min(s.imitation.expert_envs, s.num_envs) if s.trainer == "dagger" else 0
+        self.expert_envs_mask = torch.arange(s.num_envs, device=self.device) < self.expert_envs
         self.preemption = Preemption(self.dist)
 
     # ------------------------------------------------------------------ checkpoints
@@ -292,12 +295,17 @@ class Trainer:
             if beta > 0:
                 forced = torch.from_numpy(self.np_rng.random(n) < beta).to(self.device) & (lab >= 0)
                 action = torch.where(forced, lab, action)
+            if self.expert_envs:
+                action = torch.where(self.expert_envs_mask & (lab >= 0), lab, action)
             logp = dist.log_prob(action)
             obs, rewards, term, trunc, infos = envs.step(action.cpu().numpy())
             done = term | trunc
             labels = expert_labels(infos)
-            for i in infos:
+            for e, i in enumerate(infos):
                 if "final" in i:
+                    if e < self.expert_envs and self.expert_envs < n:  # the student's episodes only
+                        self.state["episodes"] += 1
+                        continue
                     f = i["final"]
                     self.recent.append({"success": float(bool(f.get("success"))),
                                         "picked_up": float(bool(f.get("picked_up"))),
@@ -334,6 +342,7 @@ class Trainer:
                                        s.ppo.gamma, s.ppo.gae_lambda)
         warmup = bool(s.init_from) and self.state["frames"] < s.critic_warmup_frames and not imitation
         sums: dict[str, float] = {}
+        counts: dict[str, int] = {}
         count = 0
         gen = torch.Generator().manual_seed(int(self.np_rng.integers(2**31)))
         if imitation:
@@ -348,7 +357,10 @@ class Trainer:
                 o = {k: v.to(self.device) for k, v in b["obs"].items()}
                 logits, values, _ = self.model(o, b["state0"].to(self.device), b["starts"].to(self.device))
                 if imitation:
-                    terms = imitation_loss(logits, b["labels"].to(self.device))
+                    labels = b["labels"].to(self.device)
+                    terms = imitation_loss(logits, labels)
+                    if "location" in o:  # (toy envs have none)
+                        terms.update(phase_accuracy(logits, labels, target_known(o["location"])))
                 else:
                     dist = Categorical(logits=logits)
                     actions = b["actions"].to(self.device)
@@ -367,9 +379,14 @@ class Trainer:
                 torch.nn.utils.clip_grad_norm_(self.model.parameters(), s.ppo.max_grad_norm)
                 self.optimizer.step()
                 for k, v in terms.items():
-                    sums[k] = sums.get(k, 0.0) + float(v.detach())
+                    v = float(v.detach())
+                    if not math.isnan(v):  # (a phase accuracy without states of its phase)
+                        sums[k] = sums.get(k, 0.0) + v
+                        counts[k] = counts.get(k, 0) + 1
                 count += 1
-        stats = {k: v / max(count, 1) for k, v in sums.items()}
+        stats = {k: v / counts[k] for k, v in sums.items()}
+        if "share_search" in stats:
+            stats.update({k: math.nan for k in ("accuracy_search", "accuracy_located") if k not in stats})
         stats["lr"] = lr
         stats["critic_warmup"] = float(warmup)
         return all_reduce_mean(stats, self.dist)
