@@ -43,8 +43,13 @@ from objdis.train.distributed import (
     broadcast_module,
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
-from objdis.train.imitation import (ImitationConfig, imitation_loss, phase_accuracy, target_known,
-                                    teacher_forcing_beta)
+from objdis.train.imitation import (
+    ImitationConfig,
+    imitation_loss,
+    phase_accuracy,
+    target_known,
+    teacher_forcing_beta,
+)
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
