@@ -30,8 +30,10 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
     for name in ("table_main", "table_episode_lengths"):  # (launcher settings are for grids: ignored here)
         assert main(["experiment", name, *args, f"out_dir={out}", "launcher=joblib", "hydra.launcher.n_jobs=2"]) == 0
     t = pd.read_csv(out / "table_main" / "results.csv")
-    assert list(t["agent"])[:2] == ["mvole-gt", "mdm-gt"] and (t["episodes"] == 2).all()
-    assert t.loc[0, "paper_SR"] == paper.main_row(8)["SR"] and (t["profile"] == "tiny").all()
+    assert list(t["agent"]) == ["nomask", "mdm-pred", "locmdm-pred", "mvole-pred", "mdm-gt", "locmdm-gt",
+                                "armpointnav-gt", "mvole-gt", "random", "expert"] and (t["episodes"] == 2).all()
+    assert list(t["paper_row"][:8]) == [1, 2, 3, 4, 5, 6, 7, 8] and (t["profile"] == "tiny").all()
+    assert t.loc[7, "paper_SR"] == paper.main_row(8)["SR"]
     assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "run.json").is_file()
     e = pd.read_csv(out / "table_episode_lengths" / "results.csv")
     assert list(e["agent"]) == ["armpointnav-gt", "mvole-gt"]

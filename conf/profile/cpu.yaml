@@ -30,4 +30,6 @@ train_policy:           # sized with `objdis bench train profile=cpu` (2 cores):
     anneal_frames: 40000
     replay: 48          # DAgger's aggregate as a window of 48 rollouts (49k frames), 8 drawn per update
     replay_sample: 8
+    expert_envs: 2      # 2 of the 8 envs keep the expert's action after beta is 0: without them the student's own
+                        # success on the train kitchens fell from 20% at beta 0 to 0% 20k frames later (m-VOLE GT)
     minibatches: 2
