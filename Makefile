@@ -65,7 +65,7 @@ learning-signal: setup ## ~1 h: m-VOLE (GT masks) on the tiny kitchens, staged i
 		'curves.runs=[outputs/train-policy/tiny-signal/mvole-gt-signed-dagger,outputs/train-policy/tiny-signal/mvole-gt-ppo]' \
 		'curves.labels=[dagger-signed,ppo]' 'curves.title=tiny m-VOLE GT'
 
-EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot table_reward_ablation
+EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot table_reward_ablation table_qualitative
 SWEEPS = mask_dropout partial_masks confusion motion_noise
 TINY_OUT = outputs/tiny
 

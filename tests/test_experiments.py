@@ -87,3 +87,13 @@ def test_zero_shot_and_reward_ablation_tables(tiny_agents, tmp_path):
     r = pd.read_csv(out / "table_reward_ablation" / "results.csv")
     assert list(r["reward"]) == ["no_arm_control", "no_exploration", "no_visibility", "original"]
     assert list(r["paper_SR"]) == [0.0, 15.4, 53.6, 59.6]
+
+
+def test_qualitative_numbers_from_the_agents(tiny_agents):
+    out, args = tiny_agents
+    assert main(["experiment", "table_qualitative", *args, f"out_dir={out}"]) == 0
+    t = pd.read_csv(out / "table_qualitative" / "results.csv")
+    assert list(t["quantity"].unique()) == [q[0] for q in tables.QUALITATIVE]
+    miss = t[t["quantity"] == "segmenter_miss_rate"]
+    assert list(miss["agent"]) == ["mvole-pred"] and miss["paper_pct"].iloc[0] == 70.5
+    assert t["ours_pct"].between(0, 100).all()  # every one measured (tiny: 2 episodes each)

@@ -11,6 +11,9 @@ preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...).
 | depth_noise      | eval.agent x depth_noise=none,redwood          | with noise, the relative drop, paper's   |
 | zero_shot        | eval.agent x object_set=seen,novel             | PU / SR / SRwD per object set, paper's   |
 | reward_ablation  | the agents' evaluations of the reward rows     | PU / SR / SRwD per reward, paper's       |
+| qualitative      | the agents' evaluations (GT and predicted m-VOLE) | the paper's numbers in its text: frames |
+|                  |                                                | with the source / destination visible,   |
+|                  |                                                | the segmenter's misses, initially visible |
 """
 
 from __future__ import annotations
@@ -24,7 +27,15 @@ import pandas as pd
 from objdis.errors import FieldError
 from objdis.experiments import paper
 
-TABLES = ("main", "episode_lengths", "depth_noise", "zero_shot", "reward_ablation")
+TABLES = ("main", "episode_lengths", "depth_noise", "zero_shot", "reward_ablation", "qualitative")
+QUALITATIVE = (  # (the paper's key, our summary column, what it is, which masks' rows)
+    ("source_visible_frames", "frac_source_visible_mean", "frames with the source visible", None),
+    ("destination_visible_frames", "frac_destination_visible_mean", "frames with the destination visible", None),
+    ("segmenter_miss_rate", "frac_source_missed_mean", "visible-source frames with no mask (predicted masks)",
+     "pred"),
+    ("source_initially_visible", "source_initially_visible_mean", "episodes whose source is visible at the start",
+     None),
+)
 REWARDS = {"no_arm_control": (True, False, True), "no_exploration": (False, True, True),
            "no_visibility": (True, True, False), "original": (True, True, True)}  # -> the paper's (exploration, arm, visibility)
 METRICS = paper.METRICS
@@ -172,6 +183,24 @@ def _reward_ablation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     return t, {"SR": img}
 
 
+def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    rows = []
+    for key, column, what, masks in QUALITATIVE:
+        for _, r in jobs.iterrows():
+            if masks is not None and not r["eval.agent"].endswith(f"-{masks}"):
+                continue
+            value = 100.0 * float(r[column]) if column in r and pd.notna(r[column]) else math.nan
+            rows.append({"quantity": key, "what": what, "agent": r["eval.agent"], "ours_pct": value,
+                         "paper_pct": paper.QUALITATIVE[key]})
+    t = pd.DataFrame(rows)
+    labels = [f"{q} ({a})" for q, a in zip(t["quantity"], t["agent"], strict=True)]
+    img = grouped_bars(e.title or "the paper's qualitative numbers (%)", labels,
+                       {"ours": list(t["ours_pct"]), "paper": list(t["paper_pct"])}, 100.0, "%", height=460)
+    return t, {"qualitative": img}
+
+
 def relative_drop(clean: float, noisy: float) -> float:
     """(noisy - clean) / clean in percent; NaN when the clean rate is 0 (no drop to measure)."""
     return 100.0 * (noisy - clean) / clean if clean > 0 else math.nan
@@ -184,4 +213,4 @@ def _number(v) -> int | None:
 
 
 BUILDERS = {"main": _main, "episode_lengths": _episode_lengths, "depth_noise": _depth_noise,
-            "zero_shot": _zero_shot, "reward_ablation": _reward_ablation}
+            "zero_shot": _zero_shot, "reward_ablation": _reward_ablation, "qualitative": _qualitative}
