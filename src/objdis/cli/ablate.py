@@ -86,9 +86,10 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
     cfg = check_config(load_config(checked))  # every override of the jobs, checked before any runs
     out = Path(str(cfg.out_dir)) / name
     passed = sorted({o.partition("=")[0].lstrip("+~") for o in ours} - set(grid))  # not in the job folders' names
+    rest = [o for o in rest if o.partition("=")[0] != "profile"] + [f"profile={a.profile}"]  # the agents' profile
     cmd = [sys.executable, "-m", "objdis.cli.sweep_app", "--multirun", f"+{group}={name}",
            f"hydra.sweep.dir={out / 'runs'}", "hydra.sweep.subdir=${hydra.job.override_dirname}",
-           f"hydra.job.config.override_dirname.exclude_keys=[{','.join([group, *passed])}]", *rest]
+           f"hydra.job.config.override_dirname.exclude_keys=[{','.join([group, 'profile', *passed])}]", *rest]
     if launcher != "basic":
         cmd.insert(4, f"hydra/launcher={launcher}")
     typer.echo(f"{group} {name}: {' x '.join(grid)} -> {out}")

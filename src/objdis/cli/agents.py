@@ -52,6 +52,7 @@ def run_agents(overrides: list[str], action: str) -> None:
     if action not in ("run", "table"):
         raise UserError(f"objdis agents {action}: unknown action; use run or table")
     eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
+    seg = str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)  # with this out_dir and profile
     runs, trainers = {}, {}
     for name in s.selected():
         row = s.rows[name]
@@ -79,12 +80,12 @@ def run_agents(overrides: list[str], action: str) -> None:
         if not ag.eval_done(s, name):
             from objdis.cli.evaluate import run_eval
 
-            typer.echo(f"{name}: {ag.command('eval', ag.eval_overrides(s, name), eval_extra)}")
-            run_eval(eval_extra + ag.eval_overrides(s, name))
+            typer.echo(f"{name}: {ag.command('eval', ag.eval_overrides(s, name, seg), eval_extra)}")
+            run_eval(eval_extra + ag.eval_overrides(s, name, seg))
             atomic_write_text(Path(s.out) / name / "done.json", json.dumps(ag.eval_key(s, name), indent=1))
         else:
             typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name)})")
-    write_table(s, runs, trainers, eval_extra)
+    write_table(s, runs, trainers, eval_extra, seg)
 
 
 def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
@@ -101,11 +102,11 @@ def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
     typer.echo(f"{name}: shipped {source} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 
 
-def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str]) -> None:
+def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str], segmenter: str | None = None) -> None:
     from objdis.experiments.line_chart import learning_curves
     from objdis.media import write_png
 
-    table = ag.results_table(s, runs, trainers, extra)
+    table = ag.results_table(s, runs, trainers, extra, segmenter)
     ship_dir = Path(s.ship_dir)
     ship_dir.mkdir(parents=True, exist_ok=True)
     if table.empty:

@@ -35,12 +35,13 @@ def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
     from objdis.experiments import agents as ag
 
     a = build(ag.AgentsSettings, cfg.agents, "agents")
-    out = [f"profile={a.profile}", *a.eval.overrides(), *[str(o) for o in cfg.sweep.eval]]
+    out = [f"profile={a.profile}", *a.eval.overrides(), *[str(o) for o in cfg.sweep.eval],
+           f"segmenter.checkpoint='{cfg.segmenter.checkpoint}'"]  # (its default follows out_dir, which the job moves)
     for o in task_overrides:
         if o.startswith(OWN_PREFIXES):
             continue
         key, _, value = o.partition("=")
-        if key == "out_dir":  # the job writes into its own folder
+        if key in ("out_dir", "profile"):  # the job writes into its own folder; the agents' profile is first
             continue
         if key in ("eval.agent", "agent") and value in a.rows:
             row = a.rows[value]

@@ -88,10 +88,13 @@ def shipped(s: AgentsSettings, name: str) -> Path:
     return Path(s.ship_dir) / f"{name}.pt"
 
 
-def eval_overrides(s: AgentsSettings, name: str) -> list[str]:
+def eval_overrides(s: AgentsSettings, name: str, segmenter: str | None = None) -> list[str]:
+    """The row's eval overrides; ``segmenter``: the segmenter file of a predicted-mask row, given explicitly
+    (its default path follows out_dir, which the eval's own out_dir would move)."""
     row = s.rows[name]
     who = f"policy={row.policy}" if row.policy else f"checkpoint={shipped(s, name)}"
-    return [f"profile={s.profile}", who, *s.eval.overrides(), f"out_dir={Path(s.out) / name}"]
+    seg = [f"segmenter.checkpoint={segmenter}"] if segmenter and "mask=pred" in row.train else []
+    return [f"profile={s.profile}", who, *s.eval.overrides(), *seg, f"out_dir={Path(s.out) / name}"]
 
 
 def command(verb: str, overrides: list[str], extra: list[str] = ()) -> str:
@@ -141,7 +144,7 @@ def eval_summary(s: AgentsSettings, name: str) -> Path | None:
 
 # ---------------------------------------------------------------------------------- the table
 def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict[str, str],
-                  extra: list[str] = ()) -> pd.DataFrame:
+                  extra: list[str] = (), segmenter: str | None = None) -> pd.DataFrame:
     """One row per selected agent with an evaluation: ours (PU/SR/SRwD with 95% intervals, EpLen), the
     training's frames and time, the trainer, the paper's numbers and the exact commands."""
     rows = []
@@ -168,7 +171,7 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
             r[f"paper_{m}"] = ref.get(m, math.nan)
         r["note"] = row.note
         r["train_command"] = command("train-policy", train_overrides(s, name), extra) if row.train else ""
-        r["eval_command"] = command("eval", eval_overrides(s, name), extra)
+        r["eval_command"] = command("eval", eval_overrides(s, name, segmenter), extra)
         rows.append(r)
     return pd.DataFrame(rows)
 
