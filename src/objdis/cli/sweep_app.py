@@ -36,7 +36,7 @@ def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
 
     a = build(ag.AgentsSettings, cfg.agents, "agents")
     out = [f"profile={a.profile}", *a.eval.overrides(), *[str(o) for o in cfg.sweep.eval],
-           f"segmenter.checkpoint='{cfg.segmenter.checkpoint}'"]  # (its default follows out_dir, which the job moves)
+           f"segmenter.checkpoint='{Path(str(cfg.segmenter.checkpoint)).resolve()}'"]  # (it follows out_dir: moved)
     for o in task_overrides:
         if o.startswith(OWN_PREFIXES):
             continue
