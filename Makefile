@@ -65,7 +65,8 @@ learning-signal: setup ## ~1 h: m-VOLE (GT masks) on the tiny kitchens, staged i
 		'curves.runs=[outputs/train-policy/tiny-signal/mvole-gt-signed-dagger,outputs/train-policy/tiny-signal/mvole-gt-ppo]' \
 		'curves.labels=[dagger-signed,ppo]' 'curves.title=tiny m-VOLE GT'
 
-EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot table_reward_ablation table_qualitative
+EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot table_reward_ablation table_qualitative \
+	table_segmentation
 SWEEPS = mask_dropout partial_masks confusion motion_noise
 TINY_OUT = outputs/tiny
 
@@ -78,19 +79,22 @@ reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents,
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=queries
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
 	$(VENV)/bin/objdis train-seg profile=tiny resume=true out_dir=$(TINY_OUT)
+	$(VENV)/bin/objdis train-seg profile=tiny resume=true out_dir=$(TINY_OUT) train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/tiny-category'
 	$(VENV)/bin/objdis agents run agents=tiny out_dir=$(TINY_OUT) train_policy.progress=false
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
 	$(VENV)/bin/objdis report out_dir=$(TINY_OUT) report.title="objdis results (profile=tiny: a smoke test, not results)"
 
 reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is done): every experiment and sweep on the cpu agents, the report in docs/results/cpu/report/
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/cpu-category'
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
 	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report report.title="objdis results (profile=cpu, 2 cores)"
 
 reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO 20M frames per row, SLURM launcher for the sweeps
-	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda
-	$(VENV)/bin/objdis agents run agents=paper
+	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper
+	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/paper-category'
+	$(VENV)/bin/objdis agents run agents=paper out_dir=outputs/paper
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
 	$(VENV)/bin/objdis report out_dir=outputs/paper report.title="objdis results (profile=paper)"

@@ -8,6 +8,7 @@ defaults:
   - depth_noise: none   # none | redwood
   - mask_corruption: none  # none | missing | partial | confusion
   - agents: cpu         # objdis agents: the trained rows of the main table (conf/agents/: cpu | tiny)
+  - segmenter_model: conditional  # the predicted masks' model: conditional | category (conf/segmenter_model/)
   - object_set: all     # eval's task filter: all | seen | novel (the zero-shot table's objects, conf/object_set/)
   - model: mvole        # the policy: nomask | mdm | locmdm | mvole | armpointnav (conf/model/); mask=gt|pred picks its masks
   - profile: default
@@ -85,6 +86,7 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
   query_fusion: spatial # spatial: the query's layer4 map beside the scene's (the original) | global: its mean
                         # | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
   query_class_weight: 0.0  # > 0: + the query trunk's category cross entropy, this weighted (beyond the paper)
+  condition: query      # query: an image of the object (the paper's) | category: its index (the detector stand-in)
   dropout: 0.5
   imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
   device: cpu           # cpu | cuda

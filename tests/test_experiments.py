@@ -97,3 +97,27 @@ def test_qualitative_numbers_from_the_agents(tiny_agents):
     miss = t[t["quantity"] == "segmenter_miss_rate"]
     assert list(miss["agent"]) == ["mvole-pred"] and miss["paper_pct"].iloc[0] == 70.5
     assert t["ours_pct"].between(0, 100).all()  # every one measured (tiny: 2 episodes each)
+
+
+def test_segmentation_table_evaluates_the_policy_with_each_mask_model(tiny_agents, tmp_path):
+    import torch
+
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    _, args = tiny_agents
+    args = [a for a in args if not a.startswith("segmenter.checkpoint=")]  # the group's paths, under out_dir
+    torch.manual_seed(0)
+    for folder, condition in (("tiny", "query"), ("tiny-category", "category")):
+        seg_model.save(tmp_path / "train-seg" / folder / "model.pt",
+                       ConditionalSegmenter(query_fusion="global", condition=condition), 64, {}, half=True)
+    assert main(["experiment", "table_segmentation", *args, f"out_dir={tmp_path}"]) == 0
+    t = pd.read_csv(tmp_path / "table_segmentation" / "results.csv")
+    assert list(t["masks"]) == ["category", "conditional"]
+    assert list(t["paper_SR"]) == [paper.SEGMENTATION["detector"][1], paper.SEGMENTATION["conditional"][1]]
+    import json
+
+    for job in (tmp_path / "table_segmentation" / "runs").glob("*segmenter_model=*"):
+        folder = "tiny-category" if "segmenter_model=category" in job.name else "tiny"
+        said = " ".join(json.loads((job / "done.json").read_text())["overrides"])
+        assert f"train-seg/{folder}/model.pt" in said  # each job evaluated with its own mask model

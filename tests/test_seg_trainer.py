@@ -202,3 +202,23 @@ def test_a_recorded_threshold_is_applied_and_only_shrinks_masks(straight, tmp_pa
     assert not (hi & ~lo).any()  # a higher threshold never adds a pixel
     prob = base.probabilities(frames, base.query_map(q))
     assert np.array_equal(hi[:, 0], prob > 0.9)
+
+
+def test_the_category_model_trains_loads_and_predicts_from_category_names(data, tmp_path):
+    """condition=category (the detector stand-in): no query trunk, the category's index conditions it."""
+    out = tmp_path / "category"
+    train_segmenter(settings(data, out, epochs=1, condition="category"), progress=False)
+    seg = Segmenter(out / "model.pt")
+    assert seg.condition == "category" and not hasattr(seg.model.query, "layer4")
+    frames = np.zeros((2, 64, 64, 3), np.uint8)
+    maps = seg.target_map(np.zeros((1, 64, 64, 3), np.uint8), ["Apple"])
+    assert maps.shape == (1, 512, 1, 1)
+    assert seg.predict(frames[:1], maps).shape == (1, 1, 64, 64)
+    other = seg.target_map(None, ["Pot"])
+    assert not torch.equal(maps, other)  # one learnt vector per category
+    with pytest.raises(ValueError, match="category model"):
+        from objdis.policy.query_features import _trunk
+
+        _trunk("segmenter", str(out / "model.pt"))
+    with pytest.raises(ValueError, match="query trunk"):
+        settings(data, out, condition="category", query_class_weight=1.0)

@@ -56,7 +56,8 @@ def _batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool)
         chunk = pairs[b:b + BATCH]
         qs = np.stack([bank.sample(ob.CATEGORIES[c], np.random.default_rng([seed, QUERY_STREAM, f, c]))
                        for f, c in chunk])
-        prob = segmenter.probabilities(data.rgb[[f for f, _ in chunk]], segmenter.query_map(qs))
+        prob = segmenter.probabilities(data.rgb[[f for f, _ in chunk]],
+                                       segmenter.target_map(qs, [ob.CATEGORIES[c] for _, c in chunk]))
         yield chunk, prob, np.stack([data.labels[f] == c + 1 for f, c in chunk])
 
 
@@ -111,7 +112,7 @@ def score_episodes(segmenter, env_cfg: EnvConfig, queries_dir: str, tasks, seed:
         for k, task in enumerate(tqdm(tasks, desc="objdis episodes", unit="episode", disable=not progress)):
             obs, info = env.reset(seed=seed + k, options={"task": task})
             policy.reset(env, obs, info)
-            maps = [segmenter.query_map(obs[f"query_{r}"][None]) for r in ("source", "destination")]
+            maps = [segmenter.target_map(obs[f"query_{r}"][None], [info[r]]) for r in ("source", "destination")]
             while True:
                 role = 1 if int(obs["pickup"][0]) else 0
                 true = obs[("source_mask", "destination_mask")[role]].astype(bool)

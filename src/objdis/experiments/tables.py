@@ -11,6 +11,7 @@ preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...).
 | depth_noise      | eval.agent x depth_noise=none,redwood          | with noise, the relative drop, paper's   |
 | zero_shot        | eval.agent x object_set=seen,novel             | PU / SR / SRwD per object set, paper's   |
 | reward_ablation  | the agents' evaluations of the reward rows     | PU / SR / SRwD per reward, paper's       |
+| segmentation     | eval.agent x segmenter_model=category,conditional | PU / SR / SRwD per mask source, paper's |
 | qualitative      | the agents' evaluations (GT and predicted m-VOLE) | the paper's numbers in its text: frames |
 |                  |                                                | with the source / destination visible,   |
 |                  |                                                | the segmenter's misses, initially visible |
@@ -27,7 +28,7 @@ import pandas as pd
 from objdis.errors import FieldError
 from objdis.experiments import paper
 
-TABLES = ("main", "episode_lengths", "depth_noise", "zero_shot", "reward_ablation", "qualitative")
+TABLES = ("main", "episode_lengths", "depth_noise", "zero_shot", "reward_ablation", "qualitative", "segmentation")
 QUALITATIVE = (  # (the paper's key, our summary column, what it is, which masks' rows)
     ("source_visible_frames", "frac_source_visible_mean", "frames with the source visible", None),
     ("destination_visible_frames", "frac_destination_visible_mean", "frames with the destination visible", None),
@@ -201,6 +202,24 @@ def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     return t, {"qualitative": img}
 
 
+def _segmentation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
+    from objdis.experiments.bar_chart import grouped_bars
+
+    names = {"category": "detector", "conditional": "conditional"}  # ours -> the paper's row
+    rows = []
+    for _, r in jobs.iterrows():
+        ref = paper.SEGMENTATION[names[r["segmenter_model"]]]
+        rows.append({"agent": r["eval.agent"], "masks": r["segmenter_model"],
+                     "paper_input": "MaskRCNN detection" if r["segmenter_model"] == "category" else
+                     "conditional segmentation", "episodes": int(r["n"]),
+                     **{k: v for m in METRICS for k, v in ours(r, m).items()},
+                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+    t = pd.DataFrame(rows)
+    img = grouped_bars(e.title or "segmentation input: SR (%)", list(t["masks"]),
+                       {"ours": list(t["SR"]), "paper": list(t["paper_SR"])}, 100.0, "%")
+    return t, {"SR": img}
+
+
 def relative_drop(clean: float, noisy: float) -> float:
     """(noisy - clean) / clean in percent; NaN when the clean rate is 0 (no drop to measure)."""
     return 100.0 * (noisy - clean) / clean if clean > 0 else math.nan
@@ -213,4 +232,5 @@ def _number(v) -> int | None:
 
 
 BUILDERS = {"main": _main, "episode_lengths": _episode_lengths, "depth_noise": _depth_noise,
-            "zero_shot": _zero_shot, "reward_ablation": _reward_ablation, "qualitative": _qualitative}
+            "zero_shot": _zero_shot, "reward_ablation": _reward_ablation, "qualitative": _qualitative,
+            "segmentation": _segmentation}

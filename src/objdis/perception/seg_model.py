@@ -36,6 +36,7 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     fc = model.fuse[2]
     buf = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
+                "condition": model.condition,
                 "query_size": int(query_size), "threshold": threshold, "state_dict": state, "trained": trained}, buf)
     atomic_write_bytes(path, buf.getvalue())
 
@@ -63,7 +64,8 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
         raise ValueError(f"{path} is not an objdis segmentation model (a {FORMAT!r} file from {COMMAND})")
     if d.get("version") != VERSION:
         raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
-    model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"])
+    model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"],
+                                 condition=d.get("condition", "query"))
     try:
         model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in d["state_dict"].items()})
     except RuntimeError as e:
@@ -87,6 +89,7 @@ class Segmenter:
         else:
             self.model, self.header = load(path, device)
         self.query_size = int(self.header["query_size"])
+        self.condition = self.model.condition  # query (an image of the object) | category (its name)
         self.threshold = float(threshold if threshold is not None else self.header.get("threshold") or 0.5)
 
     @torch.no_grad()
@@ -94,6 +97,18 @@ class Segmenter:
         """(B, 512, h, w) query-trunk maps of (B, q, q, 3) uint8 query images (any q: resized)."""
         q = np.stack([resize_query(np.asarray(im), self.query_size) for im in queries])
         return self.model.query_map(normalise(torch.from_numpy(q)).to(self.device))
+
+    @torch.no_grad()
+    def category_map(self, categories: list[str]) -> torch.Tensor:
+        """(B, 512, 1, 1) maps of the category model for category names."""
+        from objdis.sim.objects import CATEGORIES
+
+        index = torch.tensor([CATEGORIES.index(c) for c in categories], device=self.device)
+        return self.model.query_map(index)
+
+    def target_map(self, queries: np.ndarray, categories: list[str]) -> torch.Tensor:
+        """The map of what to segment: the query images' (query model) or the categories' (category model)."""
+        return self.category_map(categories) if self.condition == "category" else self.query_map(queries)
 
     @torch.no_grad()
     def predict(self, frames: np.ndarray, *query_maps: torch.Tensor) -> np.ndarray:

@@ -18,6 +18,10 @@ multiplicative: the bottleneck sees [scene, query, scene x query], and each skip
 2 sigmoid(W q + b) (W, b start at 0: a gate of 1, the plain skip). The original's fusion is additive (a 1x1
 conv of the concatenation) and its skips carry the scene alone, so the query can only choose the object at
 layer4's resolution while every scale adds object evidence of any category: its masks fire on other objects.
+
+``condition="category"`` (the detector stand-in of the paper's segmentation ablation; not conditional on an
+image) replaces the query trunk by a learnt 512-d embedding of each of the 12 categories: the model knows
+the categories at training time, as a detector does, and its "query" is the category's index.
 """
 
 from __future__ import annotations
@@ -33,6 +37,18 @@ UP_CHANNELS = (256, 128, 64, 64, 2)
 QUERY_FUSIONS = ("spatial", "global", "gated")
 SKIP_CHANNELS = {"layer3": 256, "layer2": 128, "layer1": 64, "conv1": 64}
 QUERY_CHANNELS = 512
+CONDITIONS = ("query", "category")
+
+
+class CategoryEmbedding(nn.Module):
+    """The category model's stand-in for the query trunk: ``features(index)`` -> {"layer4": (B, 512, 1, 1)}."""
+
+    def __init__(self, categories: int):
+        super().__init__()
+        self.embedding = nn.Embedding(categories, QUERY_CHANNELS)
+
+    def features(self, index: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {"layer4": self.embedding(index.long())[:, :, None, None]}
 
 
 class UpConv(nn.Module):
@@ -48,13 +64,21 @@ class UpConv(nn.Module):
 
 
 class ConditionalSegmenter(nn.Module):
-    def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial"):
+    def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial", condition: str = "query"):
         super().__init__()
         if query_fusion not in QUERY_FUSIONS:
             raise ValueError(f"query_fusion must be one of {QUERY_FUSIONS}, got {query_fusion!r}")
+        if condition not in CONDITIONS:
+            raise ValueError(f"condition must be one of {CONDITIONS}, got {condition!r}")
         self.query_fusion = query_fusion
+        self.condition = condition
         self.scene = ResNet18()
-        self.query = ResNet18()
+        if condition == "category":
+            from objdis.sim.objects import CATEGORIES
+
+            self.query = CategoryEmbedding(len(CATEGORIES))
+        else:
+            self.query = ResNet18()
         gated = query_fusion == "gated"
         self.fuse = nn.Sequential(nn.Conv2d(1536 if gated else 1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
         self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, c) for k, c in SKIP_CHANNELS.items()}) if gated \
@@ -66,7 +90,8 @@ class ConditionalSegmenter(nn.Module):
         self.up = nn.ModuleList(UpConv(ci, co, activate=co != 2) for ci, co in zip(cins, UP_CHANNELS, strict=True))
 
     def query_map(self, query: torch.Tensor) -> torch.Tensor:
-        """(B, 512, h, w): the query trunk's layer4 (compute once per episode, reuse every step)."""
+        """(B, 512, h, w): the query trunk's layer4 (compute once per episode, reuse every step); for the
+        category model ``query`` is (B,) category indices and the map is (B, 512, 1, 1)."""
         return self.query.features(query)["layer4"]
 
     def forward(self, scene: torch.Tensor, query: torch.Tensor | None = None,

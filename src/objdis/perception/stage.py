@@ -53,7 +53,7 @@ def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.nd
 
     def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         if int(info["step"]) == 0 or not maps:
-            maps[:] = [segmenter.query_map(obs[f"query_{role}"][None]) for role in ("source", "destination")]
+            maps[:] = [segmenter.target_map(obs[f"query_{role}"][None], [info[role]]) for role in ("source", "destination")]
         m = segmenter.predict(obs["rgb_gripper_free"][None], *maps)[0]
         return m[0], m[1]
 

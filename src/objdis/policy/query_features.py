@@ -71,6 +71,9 @@ def _trunk(extractor: str, segmenter_checkpoint: str | None) -> tuple[ResNet18, 
     from objdis.perception.seg_model import load
 
     model, header = load(segmenter_checkpoint)
+    if model.condition != "query":
+        raise ValueError(f"{segmenter_checkpoint} is a category model (no query trunk): the policy's query features "
+                         "come from a conditional segmenter's; set segmenter.checkpoint to one")
     return model.query.eval(), int(header["query_size"])
 
 

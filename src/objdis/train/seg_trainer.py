@@ -30,7 +30,13 @@ from objdis.perception import seg_model
 from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
-from objdis.perception.segmenter import QUERY_CHANNELS, QUERY_FUSIONS, ConditionalSegmenter, mask_of
+from objdis.perception.segmenter import (
+    CONDITIONS,
+    QUERY_CHANNELS,
+    QUERY_FUSIONS,
+    ConditionalSegmenter,
+    mask_of,
+)
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim.objects import CATEGORIES
 from objdis.task.queries import QueryBank
@@ -54,6 +60,8 @@ class SegTrainSettings:
     query_size: int = 224
     object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
     query_fusion: str = "spatial"
+    condition: str = "query"  # query (an image of the object: the paper's) | category (its index: the detector
+    # stand-in of the segmentation ablation, objdis.perception.segmenter)
     query_class_weight: float = 0.0  # > 0: + this x the cross entropy of the query's category from the query
     # trunk's pooled map (a training-only linear head; not the original's: it makes the query trunk tell the
     # 12 categories apart early, which the mask loss alone teaches slowly from scratch)
@@ -72,6 +80,9 @@ class SegTrainSettings:
         positive(self, "lr", "object_weight", "checkpoint_minutes")
         at_least(self, 0, "query_class_weight")
         one_of(self, "query_fusion", QUERY_FUSIONS)
+        one_of(self, "condition", CONDITIONS)
+        if self.condition == "category" and self.query_class_weight:
+            raise FieldError("query_class_weight", "is for the query trunk; the category model has none")
         one_of(self, "device", ("cpu", "cuda"))
         for key in ("crop", "query_size"):
             v = getattr(self, key)
@@ -90,6 +101,8 @@ class SegTrainSettings:
                                               "seed", "negative_share", "min_pixels", "object_weight")}
         if self.query_class_weight:  # (absent when 0: checkpoints from before the option resume)
             keys["query_class_weight"] = self.query_class_weight
+        if self.condition != "query":
+            keys["condition"] = self.condition
         return keys
 
 
@@ -104,8 +117,9 @@ def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tupl
         ts.append(target)
         cs.append(c)
     x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
-    q = normalise(torch.from_numpy(np.stack(qs))).to(device)
-    return x, q, torch.from_numpy(np.stack(ts)).long().to(device), torch.tensor(cs, device=device)
+    c = torch.tensor(cs, device=device)
+    q = c if s.condition == "category" else normalise(torch.from_numpy(np.stack(qs))).to(device)
+    return x, q, torch.from_numpy(np.stack(ts)).long().to(device), c
 
 
 @torch.no_grad()
@@ -117,15 +131,17 @@ def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, d
     for neg in (0.0, 1.0):
         sampling = PairSampling(None, 0.0, neg, s.min_pixels, s.query_size)
         for b in range(0, len(split), s.batch_size):
-            scenes, qs, ts = [], [], []
+            scenes, qs, ts, cs = [], [], [], []
             for i in range(b, min(b + s.batch_size, len(split))):
                 rng = np.random.default_rng([s.seed, 99991, int(neg), i])
-                scene, query, target, _ = draw_pair(split, i, queries, sampling, rng)
+                scene, query, target, c = draw_pair(split, i, queries, sampling, rng)
                 scenes.append(scene)
                 qs.append(query)
                 ts.append(target)
+                cs.append(c)
             x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
-            q = normalise(torch.from_numpy(np.stack(qs))).to(device)
+            q = torch.tensor(cs, device=device) if s.condition == "category" else \
+                normalise(torch.from_numpy(np.stack(qs))).to(device)
             pred = mask_of(model(x, q)).cpu().numpy()
             rows.append(pair_rows(*pair_counts(pred, np.stack(ts))))
     model.train()
@@ -175,11 +191,12 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     except ValueError as e:
         raise UserError(str(e)) from None
     torch.manual_seed(s.seed)
-    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion)
+    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition)
     if s.imagenet_weights:
         try:
             load_imagenet_weights(model.scene, s.imagenet_weights)
-            load_imagenet_weights(model.query, s.imagenet_weights)
+            if s.condition == "query":
+                load_imagenet_weights(model.query, s.imagenet_weights)
         except ValueError as e:
             raise UserError(f"train_seg.imagenet_weights: {e}") from None
     model.to(device).train()
