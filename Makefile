@@ -67,7 +67,7 @@ learning-signal: setup ## ~1 h: m-VOLE (GT masks) on the tiny kitchens, staged i
 
 EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot table_reward_ablation table_qualitative \
 	table_segmentation
-SWEEPS = mask_dropout partial_masks confusion motion_noise
+SWEEPS = mask_dropout partial_masks confusion motion_noise trajectory_divergence
 TINY_OUT = outputs/tiny
 
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated

@@ -107,17 +107,23 @@ ACTS = [rb.ACTION_INDEX[a] for a in ("MoveAhead", "RotateLeft", "MoveAhead", "Ro
                                      "MoveAhead", "RotateLeft", "MoveAhead", "RotateLeft", "MoveAhead")]
 
 
+ERRORS: dict = {}  # (noise, seed) -> the infos' belief_error of each step
+
+
 def run(noise: float, seed: int = 7) -> tuple[list, list, list]:
     env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("relative_agent_pose",),
                               motion_noise=noise))
     try:
         obs, info = env.reset(seed=seed)
         poses, beliefs, ok = [info["agent_pose"].copy()], [obs["relative_agent_pose"].copy()], []
+        errors = [info["belief_error"]]
         for a in ACTS:
             obs, *_, info = env.step(a)
             poses.append(info["agent_pose"].copy())
             beliefs.append(obs["relative_agent_pose"].copy())
             ok.append(info["action_success"])
+            errors.append(info["belief_error"])
+        ERRORS[(noise, seed)] = errors
     finally:
         env.close()
     return poses, beliefs, ok
@@ -145,6 +151,8 @@ def test_noisy_odometry_drifts_the_belief_but_not_the_robot_reproducibly():
     noisy = np.array(noisy_beliefs)
     drift = np.linalg.norm(noisy[:, [0, 2]] - truth[:, :2], axis=1)
     assert drift[0] == 0 and drift[-1] > 0.05  # the belief walks away from the truth
+    np.testing.assert_allclose(ERRORS[(1.0, 7)], drift, atol=1e-5)  # info["belief_error"] is that distance
+    assert max(ERRORS[(0.0, 7)]) < 1e-5
     np.testing.assert_array_equal(noisy, np.array(again_beliefs))  # same seed, same noise
     assert not np.allclose(noisy, np.array(other_beliefs))
 

@@ -12,7 +12,7 @@ from objdis.config import load_config
 
 
 def test_every_sweep_config_composes_with_both_agent_profiles():
-    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise"} <= set(names("sweep"))
+    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise", "trajectory_divergence"} <= set(names("sweep"))
     for name in names("sweep"):
         s, grid = read_sweep(name)
         assert s.name == name and grid

@@ -82,9 +82,11 @@ SWEEP_COLUMNS = ("PU_mean", "PU_ci95_low", "PU_ci95_high", "SR_mean", "SR_ci95_l
                  "SRwD_ci95_low", "SRwD_ci95_high", "ep_length_mean", "n")
 
 
-def sweep_view(t: pd.DataFrame, grid_keys: list[str]) -> pd.DataFrame:
-    """A sweep's jobs as grid values + PU / SR / SRwD (with intervals), EpLen, episodes."""
-    keep = [k for k in grid_keys if k in t.columns] + [c for c in SWEEP_COLUMNS if c in t.columns]
+def sweep_view(t: pd.DataFrame, grid_keys: list[str], metrics: tuple[str, ...] = ()) -> pd.DataFrame:
+    """A sweep's jobs as grid values + PU / SR / SRwD (with intervals), EpLen, episodes, and the sweep's own
+    continuous metrics (e.g. belief_error_final)."""
+    extra = [f"{m}_mean" for m in metrics if f"{m}_mean" in t.columns and f"{m}_mean" not in SWEEP_COLUMNS]
+    keep = [k for k in grid_keys if k in t.columns] + [c for c in SWEEP_COLUMNS if c in t.columns] + extra
     v = t[keep].rename(columns=lambda c: c.replace("_mean", "").replace("_ci95", ""))
     return v.rename(columns={"ep_length": "EpLen", "n": "episodes"})
 
@@ -120,8 +122,11 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
         if profile:
             parts += [f"Profile: `{profile}`.", ""]
         if group == "sweep":
-            keys = [c for c in table.columns if "." in c or c in ("depth_noise", "mask_corruption", "motion_noise")]
-            view = sweep_view(table, keys)
+            from omegaconf import OmegaConf
+
+            raw = OmegaConf.load(conf / "sweep" / f"{name}.yaml")
+            keys = [str(k) for k in raw.hydra.sweeper.params]
+            view = sweep_view(table, keys, tuple(raw.sweep.get("metrics", ())))
         else:
             view = table
         parts += [markdown_table(fold_intervals(view)), ""]

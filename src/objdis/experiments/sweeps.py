@@ -22,7 +22,7 @@ import pandas as pd
 
 from objdis.errors import FieldError
 
-METRICS = ("PU", "SR", "SRwD")
+METRICS = ("PU", "SR", "SRwD")  # rates in percent; any continuous metric of objdis.task.metrics plots too
 
 
 @dataclass(frozen=True)
@@ -35,9 +35,11 @@ class SweepSettings:
     eval: tuple[str, ...] = ()  # overrides every job's eval gets (split, episodes, a corruption preset, ...)
 
     def __post_init__(self):
+        from objdis.task.metrics import CONTINUOUS_METRICS
+
         for m in self.metrics:
-            if m not in METRICS:
-                raise FieldError("metrics", f"{m!r} is not one of {', '.join(METRICS)}")
+            if m not in METRICS + CONTINUOUS_METRICS:
+                raise FieldError("metrics", f"{m!r} is not one of {', '.join(METRICS + CONTINUOUS_METRICS)}")
 
 
 @dataclass
@@ -90,5 +92,7 @@ def pictures(table: pd.DataFrame, s: SweepSettings) -> dict[str, np.ndarray]:
         for label, t in groups:
             t = t.assign(_x=pd.to_numeric(t[s.x], errors="coerce")).sort_values("_x")
             series[str(label)] = (t["_x"].to_numpy(float), t[f"{m}_mean"].to_numpy(float))
-        out[m] = line_chart(f"{s.title or s.name}: {m} (%)", series, s.x, y_min=0.0, y_max=100.0)
+        rate = m in METRICS
+        out[m] = line_chart(f"{s.title or s.name}: {m}{' (%)' if rate else ''}", series, s.x, y_min=0.0,
+                            y_max=100.0 if rate else None)
     return out

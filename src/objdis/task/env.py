@@ -268,7 +268,8 @@ class ObjDisEnv(gym.Env):
         w.settle(self.cfg.settle_seconds)
         w.take_snapshot(exempt=(task.source, task.destination))
         w.magnet_object = task.source  # only the source is picked up (the original)
-        ep = Episode(task, w.object_index[task.source], w.object_index[task.destination], BeliefPose())
+        ep = Episode(task, w.object_index[task.source], w.object_index[task.destination], BeliefPose(),
+                     start=(w.state.x, w.state.y, w.state.yaw))
         ep.picked_up = w.try_pickup(task.source)
         for s in self.sensors:
             s.reset(task, self.np_random)

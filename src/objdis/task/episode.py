@@ -29,6 +29,7 @@ class Episode:
     source_index: int
     destination_index: int
     belief: BeliefPose
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the base's true (x, y, yaw) at reset: the belief's origin
     steps: int = 0
     picked_up: bool = False
     success: bool = False
@@ -88,7 +89,9 @@ def info_dict(w: World, ep: Episode, result: ActionResult | None, terms: dict | 
     """The step's privileged facts (metrics read them; no policy should)."""
     st, task = w.state, ep.task
     moved, disturbance = w.disturbance_report()
+    true = rb.world_to_agent(*ep.start, np.array([st.x, st.y, 0.0]))  # the true pose in the start frame
     info = {
+        "belief_error": float(math.hypot(true[0] - ep.belief.x, true[2] - ep.belief.z)),  # odometry drift (m)
         "task_id": task.task_id,
         "scene": task.scene,
         "source": task.source,

@@ -25,6 +25,9 @@ Per-episode columns (`EpisodeRecorder.result()`):
 | frames_source_visible          |               | number of step frames with the source visible (reset frame excluded)    |
 | frames_destination_visible     |               | the same for the destination                                            |
 | frac_source_visible            |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
+| belief_error_final             |               | the believed position's distance from the true one at the end (m): the  |
+|                                |               | odometry's drift (0 without motion noise; NaN when the infos lack it)   |
+| belief_error_mean              |               | the same, averaged over the episode's steps                             |
 | source_initially_visible       |               | 1.0 if the source is visible in the reset frame, else 0.0 (NaN when the |
 |                                |               | reset info does not say)                                                |
 | frac_destination_visible       |               | frames_destination_visible / ep_length                                  |
@@ -53,7 +56,7 @@ Summary columns (`summarize`), one row per group (group keys as columns) or one 
 
 Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
-source_initially_visible, percent_room_visited, return. A metric missing from
+source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -81,6 +84,8 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "frac_source_missed",
     "frac_destination_missed",
     "source_initially_visible",
+    "belief_error_final",
+    "belief_error_mean",
     "percent_room_visited",
     "return",
 )
@@ -111,6 +116,7 @@ class EpisodeRecorder:
         self._missed = {"source": 0, "destination": 0}
         self._masked_frames = {"source": 0, "destination": 0}  # visible frames that carried a mask count
         self._eplen_pickup = float(reset_info.get("step", 0)) if reset_info.get("picked_up") else math.nan
+        self._belief_errors: list[float] = []
         seen = reset_info.get("source_visible")
         self._initially_visible = math.nan if seen is None else float(bool(seen))
         self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
@@ -135,6 +141,8 @@ class EpisodeRecorder:
             self._succeeded[action] = self._succeeded.get(action, 0) + int(ok)
         self._failed += int(not ok)
         self._src_frames += int(bool(info.get("source_visible", False)))
+        if "belief_error" in info:
+            self._belief_errors.append(float(info["belief_error"]))
         self._dst_frames += int(bool(info.get("destination_visible", False)))
         for role in ("source", "destination"):
             if info.get(f"{role}_visible") and f"{role}_mask_pixels" in info:
@@ -179,6 +187,8 @@ class EpisodeRecorder:
             **{f"frac_{r}_missed": self._missed[r] / self._masked_frames[r] if self._masked_frames[r] else math.nan
                for r in ("source", "destination")},
             "source_initially_visible": self._initially_visible,
+            "belief_error_final": self._belief_errors[-1] if self._belief_errors else math.nan,
+            "belief_error_mean": float(np.mean(self._belief_errors)) if self._belief_errors else math.nan,
             "percent_room_visited": room,
             "return": self._return,
         }
