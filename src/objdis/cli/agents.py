@@ -29,19 +29,20 @@ def split_overrides(overrides: list[str]) -> tuple[list[str], list[str]]:
     return own, [o for o in overrides if o not in own]
 
 
-def train_run(s: ag.AgentsSettings, name: str, extra: list[str]):
-    """(train_policy.out, the frames the run ends at, trainer description) of a trained row."""
+def train_run(s: ag.AgentsSettings, name: str, extra: list[str], check: bool = True):
+    """(train_policy.out, the frames the run ends at, trainer description) of a trained row; ``check``: every
+    setting and dataset checked (the row is about to train), else only read (for the table)."""
     from objdis.cli.settings import train_policy_settings
     from objdis.cli.shorthands import policy_shorthands
 
     cfg = load_config(policy_shorthands(ag.train_overrides(s, name) + extra))
-    _, t, _, _ = train_policy_settings(cfg)
+    t = train_policy_settings(cfg)[1] if check else cfg.train_policy
     per_update = t.ppo.rollout * t.num_envs
     target = max(1, math.ceil(t.frames / per_update)) * per_update
     trainer = TRAINERS.get(t.trainer, t.trainer)
     if t.init_from:
-        trainer += f", from {Path(t.init_from).stem}"
-    return Path(t.out), target, trainer
+        trainer += f", from {Path(str(t.init_from)).stem}"
+    return Path(str(t.out)), target, trainer
 
 
 def run_agents(overrides: list[str], action: str) -> None:
@@ -54,13 +55,15 @@ def run_agents(overrides: list[str], action: str) -> None:
     eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
     seg = str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)  # with this out_dir and profile
     runs, trainers = {}, {}
+    for name in s.rows:  # every trained row's run folder, for the table and the learning curves
+        if s.rows[name].train:
+            runs[name], _, trainers[name] = train_run(s, name, extra, check=False)
     for name in s.selected():
         row = s.rows[name]
         if row.train:
-            out, target, trainers[name] = train_run(s, name, extra)
-            runs[name] = out
             if action == "table":
                 continue
+            out, target, trainers[name] = train_run(s, name, extra)
             if ag.trained_frames(out) < target:
                 if not s.train:
                     typer.echo(f"{name}: not trained ({ag.trained_frames(out):,} of {target:,} frames) and "
@@ -115,7 +118,7 @@ def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[st
     atomic_write_text(ship_dir / "results.csv", table.to_csv(index=False))
     readme = ship_dir / "README.md"
     atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table)))
-    trained = {ag.label(s, n): r for n, r in runs.items() if (r / "metrics.csv").is_file()}
+    trained = {n: r for n, r in runs.items() if (r / "metrics.csv").is_file()}  # (row names: labels repeat)
     files = [ship_dir / "results.csv", readme]
     if trained:
         write_png(ship_dir / "learning_curves.png", learning_curves(trained, f"{s.profile} agents"))
