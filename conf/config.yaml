@@ -140,6 +140,7 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
     minibatches: 1      # split over envs
     replay: 1           # the last N rollouts kept (1: on-policy, AllenAct's; >1: DAgger's aggregate, as a window)
     replay_sample: null # rollouts of the window trained on per update (null: all)
+    greedy: false       # dagger: the student executes its most likely action (false: a sample of its policy)
     expert_envs: 0      # dagger: the first K envs of a rank execute the expert's action the whole run (demonstrations
                         # stay in every rollout after beta is 0); the recent-success metrics count the other envs
 

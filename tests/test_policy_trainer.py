@@ -5,6 +5,7 @@ memory task that a recurrent policy solves and a memoryless one cannot."""
 from __future__ import annotations
 
 import csv
+import math
 import os
 import signal
 import subprocess
@@ -300,3 +301,27 @@ def test_expert_envs_execute_the_experts_action_after_beta_is_0(tmp_path):
     assert trainer.beta() == 0.0
     assert torch.equal(last["actions"][:, :3], last["labels"][:, :3])  # the expert's action 0, every step
     assert (last["actions"][:, 3:] != last["labels"][:, 3:]).any()  # the student samples its own
+
+
+@pytest.mark.parametrize("greedy", [True, False])
+def test_greedy_dagger_executes_the_students_most_likely_action(greedy, tmp_path):
+    """imitation.greedy: the executed action is the argmax, whose probability is at least 1/A; sampled
+    actions (the default) include less likely ones."""
+    from objdis.policy.models import ModelSpec
+    from objdis.task.env import EnvConfig
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.imitation import ImitationConfig
+    from objdis.train.policy_trainer import Trainer, TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    torch.manual_seed(0)
+    s = TrainPolicySettings(out=str(tmp_path / "run"), trainer="dagger", frames=16 * 8, num_envs=8, seed=0,
+                            progress=False, ppo=PPOConfig(rollout=16),
+                            imitation=ImitationConfig(forcing_frames=0, anneal_frames=0, greedy=greedy))
+    spec = ModelSpec("mdm", image_size=36, hidden=32, embed=16, core="gru")
+    extractor = {"features": torch.randn(3, 16), "tag": "toy", "extractor": "toy", "bank": "toy"}
+    trainer = Trainer(s, spec, EnvStack(EnvConfig(), "unused"), extractor, in_process=True, env_factory=CueEnv)
+    trainer.run()
+    logp = trainer.replay[-1]["logp"]
+    floor = -math.log(11) - 1e-5  # CueEnv has the 11 actions
+    assert bool((logp >= floor).all()) == greedy

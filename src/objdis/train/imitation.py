@@ -41,6 +41,7 @@ class ImitationConfig:
     replay: int = 1  # the last N rollouts are kept (1: the current one only, AllenAct's on-policy way;
     # more: DAgger's aggregated dataset, as a window: more gradient steps per frame collected)
     replay_sample: int | None = None  # rollouts of the window trained on per update (None: all of them)
+    greedy: bool = False  # dagger: the student executes its most likely action (not a sample of its policy)
     expert_envs: int = 0  # dagger: the first K envs of every rank execute the expert's action the whole run, so
     # demonstrations stay in every rollout once beta is 0 (a window of the student's own rollouts alone forgot
     # them: measured on the cpu profile, docs/training.md); the recent-success metrics count the other envs

@@ -295,7 +295,7 @@ class Trainer:
             o = {k: v.to(self.device) for k, v in rollout.obs_at(t).items()}
             logits, value, state = self.model(o, state, rollout.starts[t : t + 1].to(self.device))
             dist = Categorical(logits=logits[0])
-            action = dist.sample()
+            action = logits[0].argmax(-1) if s.trainer == "dagger" and s.imitation.greedy else dist.sample()
             lab = rollout.labels[t].to(self.device)
             if beta > 0:
                 forced = torch.from_numpy(self.np_rng.random(n) < beta).to(self.device) & (lab >= 0)
