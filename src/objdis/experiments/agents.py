@@ -51,11 +51,12 @@ class AgentsEval:
     episodes: int | None = 300
     subset_seed: int | None = 0
     workers: int = 2
+    sample: bool = True  # trained policies sample their actions (false: the most likely one)
 
     def overrides(self) -> list[str]:
         return [f"split={self.split}", f"episodes={'null' if self.episodes is None else self.episodes}",
                 f"eval.subset_seed={'null' if self.subset_seed is None else self.subset_seed}",
-                f"eval.workers={self.workers}"]
+                f"eval.workers={self.workers}", *([] if self.sample else ["eval.sample=false"])]
 
 
 @dataclass(frozen=True)
