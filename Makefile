@@ -69,6 +69,7 @@ EXPERIMENTS = table_main table_episode_lengths table_depth_noise table_zero_shot
 	table_segmentation
 SWEEPS = mask_dropout partial_masks confusion motion_noise trajectory_divergence
 TINY_OUT = outputs/tiny
+TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes: a smoke test of every step
 
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true
@@ -80,16 +81,16 @@ reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents,
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=seg
 	$(VENV)/bin/objdis train-seg profile=tiny resume=true out_dir=$(TINY_OUT)
 	$(VENV)/bin/objdis train-seg profile=tiny resume=true out_dir=$(TINY_OUT) train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/tiny-category'
-	$(VENV)/bin/objdis agents run agents=tiny out_dir=$(TINY_OUT) train_policy.progress=false
-	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
-	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=tiny out_dir=$(TINY_OUT) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
-	$(VENV)/bin/objdis report out_dir=$(TINY_OUT) report.title="objdis results (profile=tiny: a smoke test, not results)"
+	$(VENV)/bin/objdis agents run $(TINY_AGENTS) train_policy.progress=false
+	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e $(TINY_AGENTS) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
+	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s $(TINY_AGENTS) launcher=joblib hydra.launcher.n_jobs=2 || exit 1; done
+	$(VENV)/bin/objdis report out_dir=$(TINY_OUT) 'report.title="objdis results (profile=tiny: a smoke test, not results)"'
 
 reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is done): every experiment and sweep on the cpu agents, the report in docs/results/cpu/report/
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/cpu-category'
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
-	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report report.title="objdis results (profile=cpu, 2 cores)"
+	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report 'report.title="objdis results (profile=cpu, 2 cores)"'
 
 reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO 20M frames per row, SLURM launcher for the sweeps
 	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper
@@ -97,7 +98,7 @@ reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO
 	$(VENV)/bin/objdis agents run agents=paper out_dir=outputs/paper
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
-	$(VENV)/bin/objdis report out_dir=outputs/paper report.title="objdis results (profile=paper)"
+	$(VENV)/bin/objdis report out_dir=outputs/paper 'report.title="objdis results (profile=paper)"'
 
 LAUNCHER ?= submitit_slurm
 
