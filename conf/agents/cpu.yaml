@@ -1,5 +1,8 @@
 # @package agents
 # Issue 9: the paper's main table, rows 1-8, trained, shipped and evaluated on profile=cpu (2 cores).
+# Trainer: behaviour cloning of the privileged expert (trainer=bc; profile=cpu's replay window). Measured on
+# m-VOLE (GT): the DAgger stage (trainer=dagger) made the student worse than its teacher-forced self, with or
+# without imitation.expert_envs (docs/training.md).
 # `objdis agents run` goes down the rows: train-policy (resume=true; a finished run is skipped), the fp16
 # policy.pt copied once to ship_dir/<row>.pt, eval of that shipped file on the fixed test subset (skipped
 # when done for the same file and tasks), then the table in ship_dir/README.md. agents.only=[row,...] picks rows.
@@ -16,46 +19,46 @@ eval:                         # the same tasks for every row: 300 of the 1,110 t
 rows:                         # name -> paper_row (1-8, the paper's main table), train (train-policy overrides)
   mvole-gt:                   # or policy (random | expert: eval only); note: what differs from the paper
     paper_row: 8
-    train: [model=mvole, mask=gt, trainer=dagger]
-    note: "staged imitation (not PPO); signed location vector (cpu profile)"
+    train: [model=mvole, mask=gt, trainer=bc]
+    note: "behaviour cloning (not PPO); signed location vector (cpu profile)"
   armpointnav-gt:
     paper_row: 7
-    train: [model=armpointnav, mask=gt, trainer=dagger]
-    note: "staged imitation (not PPO); signed GT target vector (cpu profile)"
+    train: [model=armpointnav, mask=gt, trainer=bc]
+    note: "behaviour cloning (not PPO); signed GT target vector (cpu profile)"
   locmdm-gt:
     paper_row: 6
-    train: [model=locmdm, mask=gt, trainer=dagger]
-    note: "staged imitation (not PPO)"
+    train: [model=locmdm, mask=gt, trainer=bc]
+    note: "behaviour cloning (not PPO)"
   mdm-gt:
     paper_row: 5
-    train: [model=mdm, mask=gt, trainer=dagger]
-    note: "staged imitation (not PPO)"
+    train: [model=mdm, mask=gt, trainer=bc]
+    note: "behaviour cloning (not PPO)"
   nomask:
     paper_row: 1
-    train: [model=nomask, mask=gt, trainer=dagger]  # no mask input: the masks setting only feeds the labels' env
-    note: "staged imitation (not PPO)"
+    train: [model=nomask, mask=gt, trainer=bc]  # no mask input: the masks setting only feeds the labels' env
+    note: "behaviour cloning (not PPO)"
   mvole-pred:
     paper_row: 4
-    train: [model=mvole, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/mvole-gt.pt"]
+    train: [model=mvole, mask=pred, trainer=bc, train_policy.frames=40000,
+            "init_from=${agents.ship_dir}/mvole-gt.pt"]
     note: "fine-tuned from mvole-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
-    train: [model=locmdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/locmdm-gt.pt"]
+    train: [model=locmdm, mask=pred, trainer=bc, train_policy.frames=40000,
+            "init_from=${agents.ship_dir}/locmdm-gt.pt"]
     note: "fine-tuned from locmdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
-    train: [model=mdm, mask=pred, trainer=dagger, train_policy.frames=40000, train_policy.imitation.forcing_frames=0,
-            train_policy.imitation.anneal_frames=10000, "init_from=${agents.ship_dir}/mdm-gt.pt"]
+    train: [model=mdm, mask=pred, trainer=bc, train_policy.frames=40000,
+            "init_from=${agents.ship_dir}/mdm-gt.pt"]
     note: "fine-tuned from mdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-gt-zs:                # the zero-shot table: trained on 6 categories only (env.categories), its own run folder
-    train: [model=mvole, mask=gt, trainer=dagger, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-dagger-zs"]
+    train: [model=mvole, mask=gt, trainer=bc, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-zs"]
     note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
   locmdm-gt-zs:
-    train: [model=locmdm, mask=gt, trainer=dagger, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
-            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-dagger-zs"]
+    train: [model=locmdm, mask=gt, trainer=bc, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
+            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-bc-zs"]
     note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
   mvole-gt-ppo:               # the reward ablation: PPO fine-tuning of mvole-gt with each reward (the control: original)
     train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
