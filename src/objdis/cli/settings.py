@@ -115,12 +115,8 @@ class EvalSettings:
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
         at_least(self, 0, "random_prefix", "subset_seed")
-        if self.categories is not None:
-            from objdis.sim.objects import CATEGORIES
-
-            bad = [c for c in self.categories if c not in CATEGORIES]
-            if bad or len(set(self.categories)) < 2:
-                raise FieldError("categories", f"must name >= 2 of {', '.join(CATEGORIES)}, got {list(self.categories)}")
+        if self.categories is not None and (len(set(self.categories)) < 2 or set(self.categories) - set(CATEGORIES)):
+            raise FieldError("categories", f"must name >= 2 of {', '.join(CATEGORIES)}, got {list(self.categories)}")
 
 
 @dataclass(frozen=True)
@@ -390,19 +386,15 @@ def check_config(cfg: DictConfig) -> DictConfig:
     env_config(cfg)
     dataset_settings(cfg)
     perception_settings(cfg)
+    from objdis.experiments.agents import AgentsSettings
+    from objdis.experiments.report import ReportSettings
+    from objdis.train.policy_trainer import TrainPolicySettings
     from objdis.train.seg_trainer import SegTrainSettings
 
-    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),
-                      ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings),
-                      ("eval_seg", EvalSegSettings), ("policy", PolicySettings)):
-        build(cls, cfg.get(node), node)
-    from objdis.experiments.agents import AgentsSettings
-    from objdis.train.policy_trainer import TrainPolicySettings
-
     model_spec(cfg)
-    build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")
-    build(AgentsSettings, cfg.get("agents"), "agents")
-    from objdis.experiments.report import ReportSettings
-
-    build(ReportSettings, cfg.get("report"), "report")
+    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),
+                      ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings), ("eval_seg", EvalSegSettings),
+                      ("policy", PolicySettings), ("train_policy", TrainPolicySettings), ("agents", AgentsSettings),
+                      ("report", ReportSettings)):
+        build(cls, cfg.get(node), node)
     return cfg

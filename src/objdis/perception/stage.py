@@ -44,6 +44,14 @@ def gt_masks(gate: MaskGate) -> Callable[[dict, dict], tuple[np.ndarray, np.ndar
     return masks
 
 
+def target_map(segmenter, obs: dict, info: dict, role: str):
+    """What the segmenter is asked for: the episode's query image of ``role`` (a conditional segmenter) or
+    its category's name from the info (a category model, `condition == "category"`)."""
+    if getattr(segmenter, "condition", "query") == "category":
+        return segmenter.category_map([info[role]])
+    return segmenter.query_map(obs[f"query_{role}"][None])
+
+
 def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
     """The predicted-mask input: `segmenter` (an `objdis.perception.seg_model.Segmenter`) on the
     gripper-free frame (obs `rgb_gripper_free`) with the episode's query images (obs `query_source`,
@@ -53,7 +61,7 @@ def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.nd
 
     def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         if int(info["step"]) == 0 or not maps:
-            maps[:] = [segmenter.target_map(obs[f"query_{role}"][None], [info[role]]) for role in ("source", "destination")]
+            maps[:] = [target_map(segmenter, obs, info, role) for role in ("source", "destination")]
         m = segmenter.predict(obs["rgb_gripper_free"][None], *maps)[0]
         return m[0], m[1]
 

@@ -104,3 +104,12 @@ def imitation_loss(logits: Tensor, labels: Tensor) -> dict[str, Tensor]:
     with torch.no_grad():
         accuracy = (flat_logits[v].argmax(-1) == flat_labels[v]).float().mean()
     return {"loss": loss, "accuracy": accuracy, "labelled": v.float().mean()}
+
+
+def imitation_terms(logits: Tensor, labels: Tensor, obs: dict) -> dict[str, Tensor]:
+    """The update's terms: the imitation loss and accuracy, and the accuracy by phase when the observation
+    has the policy's ``location`` input (toy envs have none)."""
+    terms = imitation_loss(logits, labels)
+    if "location" in obs:
+        terms.update(phase_accuracy(logits, labels, target_known(obs["location"])))
+    return terms

@@ -43,13 +43,7 @@ from objdis.train.distributed import (
     broadcast_module,
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
-from objdis.train.imitation import (
-    ImitationConfig,
-    imitation_loss,
-    phase_accuracy,
-    target_known,
-    teacher_forcing_beta,
-)
+from objdis.train.imitation import ImitationConfig, imitation_terms, teacher_forcing_beta
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
@@ -362,10 +356,7 @@ class Trainer:
                 o = {k: v.to(self.device) for k, v in b["obs"].items()}
                 logits, values, _ = self.model(o, b["state0"].to(self.device), b["starts"].to(self.device))
                 if imitation:
-                    labels = b["labels"].to(self.device)
-                    terms = imitation_loss(logits, labels)
-                    if "location" in o:  # (toy envs have none)
-                        terms.update(phase_accuracy(logits, labels, target_known(o["location"])))
+                    terms = imitation_terms(logits, b["labels"].to(self.device), o)
                 else:
                     dist = Categorical(logits=logits)
                     actions = b["actions"].to(self.device)
