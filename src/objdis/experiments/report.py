@@ -87,7 +87,7 @@ def sweep_view(t: pd.DataFrame, grid_keys: list[str], metrics: tuple[str, ...] =
     continuous metrics (e.g. belief_error_final)."""
     extra = [f"{m}_mean" for m in metrics if f"{m}_mean" in t.columns and f"{m}_mean" not in SWEEP_COLUMNS]
     keep = [k for k in grid_keys if k in t.columns] + [c for c in SWEEP_COLUMNS if c in t.columns] + extra
-    v = t[keep].rename(columns=lambda c: c.replace("_mean", "").replace("_ci95", ""))
+    v = t[keep].rename(columns=lambda c: c.removesuffix("_mean").replace("_ci95", ""))
     return v.rename(columns={"ep_length": "EpLen", "n": "episodes"})
 
 
