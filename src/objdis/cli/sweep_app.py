@@ -22,6 +22,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from objdis.config import conf_dir
+from objdis.runs import atomic_write_text
 
 DONE = "done.json"
 OWN_PREFIXES = ("+sweep=", "sweep=", "+experiment=", "experiment=", "hydra.", "hydra/")
@@ -77,9 +78,7 @@ def job(cfg: DictConfig) -> None:
     rc = subprocess.run(cmd, env=env).returncode
     if rc != 0:
         raise RuntimeError(f"objdis eval exited {rc} for {out.name}")
-    tmp = marker.with_suffix(".tmp")
-    tmp.write_text(json.dumps(key, indent=1))
-    tmp.replace(marker)
+    atomic_write_text(marker, json.dumps(key, indent=1))
 
 
 def resolve_policy_file(overrides: list[str]) -> str | None:

@@ -13,7 +13,6 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 from dataclasses import dataclass, field
@@ -114,11 +113,10 @@ def trained_frames(run: Path) -> int:
 
 
 def sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
+    """The file's full sha256 (hex)."""
+    from objdis.policy.query_features import file_digest  # (torch behind it: not at config time)
+
+    return file_digest(path, n=64)
 
 
 def eval_key(s: AgentsSettings, name: str) -> dict:

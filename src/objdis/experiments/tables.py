@@ -74,6 +74,24 @@ def ours(r, m: str) -> dict:
     return {m: r[f"{m}_mean"], f"{m}_low": r[f"{m}_ci95_low"], f"{m}_high": r[f"{m}_ci95_high"]}
 
 
+def our_rates(r) -> dict:
+    """PU, SR, SRwD of a job with their 95% intervals."""
+    return {k: v for m in METRICS for k, v in ours(r, m).items()}
+
+
+def paper_rates(ref) -> dict:
+    """The paper's PU, SR, SRwD (``ref``: those three; None: NaN)."""
+    ref = ref or (math.nan,) * len(METRICS)
+    return {f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}
+
+
+def sr_picture(title: str, groups: list[str], t: pd.DataFrame, legend: tuple[str, str] = ("ours", "paper")) -> dict:
+    """{"SR": bars of our SR beside the paper's for each group}."""
+    from objdis.experiments.bar_chart import grouped_bars
+
+    return {"SR": grouped_bars(title, groups, {legend[0]: list(t["SR"]), legend[1]: list(t["paper_SR"])}, 100.0, "%")}
+
+
 def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str, agents=None) -> tuple[pd.DataFrame, dict]:
     """(results table, {file stem: picture}) of experiment ``e`` from its jobs (``agents``: the AgentsSettings
     the jobs' eval.agent names come from)."""
@@ -83,18 +101,14 @@ def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str, agents=
 
 
 def _main(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
-
     rows = []
     for _, r in jobs.iterrows():
-        ref = paper.main_row(int(r["paper_row"])) if _number(r.get("paper_row")) else {}
-        rows.append({"agent": r["eval.agent"], "label": r["label"], "paper_row": _number(r.get("paper_row")),
-                     "episodes": int(r["n"]), **{k: v for m in METRICS for k, v in ours(r, m).items()},
-                     "EpLen": r["ep_length_mean"], **{f"paper_{m}": ref.get(m, math.nan) for m in METRICS}})
+        n = _number(r.get("paper_row"))
+        ref = tuple(paper.main_row(n)[m] for m in METRICS) if n else None
+        rows.append({"agent": r["eval.agent"], "label": r["label"], "paper_row": n, "episodes": int(r["n"]),
+                     **our_rates(r), "EpLen": r["ep_length_mean"], **paper_rates(ref)})
     t = pd.DataFrame(rows)
-    img = grouped_bars(e.title or "main table: SR (%)", list(t["label"]),
-                       {"ours SR": list(t["SR"]), "paper SR": list(t["paper_SR"])}, 100.0, "%")
-    return t, {"SR": img}
+    return t, sr_picture(e.title or "main table: SR (%)", list(t["label"]), t, ("ours SR", "paper SR"))
 
 
 def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
@@ -144,20 +158,14 @@ def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
 
 
 def _zero_shot(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
-
     rows = []
     for _, r in jobs.iterrows():
-        model = r["eval.agent"].split("-")[0]
-        ref = paper.ZERO_SHOT.get((model, r["object_set"]), (math.nan,) * 3)
+        ref = paper.ZERO_SHOT.get((r["eval.agent"].split("-")[0], r["object_set"]))
         rows.append({"agent": r["eval.agent"], "object_set": r["object_set"], "episodes": int(r["n"]),
-                     **{k: v for m in METRICS for k, v in ours(r, m).items()},
-                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+                     **our_rates(r), **paper_rates(ref)})
     t = pd.DataFrame(rows)
     groups = [f"{a} {o}" for a, o in zip(t["agent"], t["object_set"], strict=True)]
-    img = grouped_bars(e.title or "zero-shot: SR (%)", groups, {"ours": list(t["SR"]), "paper": list(t["paper_SR"])},
-                       100.0, "%")
-    return t, {"SR": img}
+    return t, sr_picture(e.title or "zero-shot: SR (%)", groups, t)
 
 
 def row_reward(agents, name: str) -> str:
@@ -167,21 +175,15 @@ def row_reward(agents, name: str) -> str:
 
 
 def _reward_ablation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
-
     rows = []
     for _, r in jobs.iterrows():
         reward = row_reward(agents, r["eval.agent"])
         flags = REWARDS.get(reward)
-        ref = paper.REWARD_ABLATION.get(flags, (math.nan,) * 3)
         rows.append({"agent": r["eval.agent"], "reward": reward,
                      **dict(zip(("exploration", "arm_control", "visibility"), flags or (None,) * 3, strict=True)),
-                     "episodes": int(r["n"]), **{k: v for m in METRICS for k, v in ours(r, m).items()},
-                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+                     "episodes": int(r["n"]), **our_rates(r), **paper_rates(paper.REWARD_ABLATION.get(flags))})
     t = pd.DataFrame(rows)
-    img = grouped_bars(e.title or "reward ablation: SR (%)", list(t["reward"]),
-                       {"ours": list(t["SR"]), "paper": list(t["paper_SR"])}, 100.0, "%")
-    return t, {"SR": img}
+    return t, sr_picture(e.title or "reward ablation: SR (%)", list(t["reward"]), t)
 
 
 def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
@@ -203,21 +205,15 @@ def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
 
 
 def _segmentation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
-
     names = {"category": "detector", "conditional": "conditional"}  # ours -> the paper's row
     rows = []
     for _, r in jobs.iterrows():
-        ref = paper.SEGMENTATION[names[r["segmenter_model"]]]
         rows.append({"agent": r["eval.agent"], "masks": r["segmenter_model"],
                      "paper_input": "MaskRCNN detection" if r["segmenter_model"] == "category" else
                      "conditional segmentation", "episodes": int(r["n"]),
-                     **{k: v for m in METRICS for k, v in ours(r, m).items()},
-                     **{f"paper_{m}": ref[i] for i, m in enumerate(METRICS)}})
+                     **our_rates(r), **paper_rates(paper.SEGMENTATION[names[r["segmenter_model"]]])})
     t = pd.DataFrame(rows)
-    img = grouped_bars(e.title or "segmentation input: SR (%)", list(t["masks"]),
-                       {"ours": list(t["SR"]), "paper": list(t["paper_SR"])}, 100.0, "%")
-    return t, {"SR": img}
+    return t, sr_picture(e.title or "segmentation input: SR (%)", list(t["masks"]), t)
 
 
 def relative_drop(clean: float, noisy: float) -> float:
