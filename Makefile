@@ -41,10 +41,10 @@ quickstart: setup ## the pipeline end to end on the tiny profile: datasets, the 
 	$(VENV)/bin/objdis eval profile=tiny checkpoint=outputs/train-policy/tiny/mvole-gt-dagger/policy.pt split=test
 	$(VENV)/bin/objdis bench env profile=tiny
 
-datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks), the query images, the segmentation frames
+datasets: setup ## the full task dataset (30 kitchens, ~1,100 val and test tasks), the query images, the segmentation frames (profile=cpu: 8,000 train)
 	$(VENV)/bin/objdis gen-dataset dataset=tasks
 	$(VENV)/bin/objdis gen-dataset dataset=queries
-	$(VENV)/bin/objdis gen-dataset dataset=seg
+	$(VENV)/bin/objdis gen-dataset dataset=seg profile=cpu
 
 expert-test: datasets ## the privileged expert on the 1,110 test tasks (the solvability check)
 	$(VENV)/bin/objdis eval policy=expert split=test
@@ -72,7 +72,8 @@ TINY_OUT = outputs/tiny
 TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes: a smoke test of every step
 
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
-	$(VENV)/bin/objdis train-seg profile=cpu resume=true
+	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true
+	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis eval-seg profile=cpu
 	$(VENV)/bin/objdis agents run agents=cpu
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
@@ -93,14 +94,16 @@ reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is 
 	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report 'report.title="objdis results (profile=cpu, 2 cores)"'
 
 reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO 20M frames per row, SLURM launcher for the sweeps
-	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper
-	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/paper-category'
+	$(VENV)/bin/objdis gen-dataset dataset=seg paths.seg=$(PAPER_SEG)
+	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper paths.seg=$(PAPER_SEG)
+	$(VENV)/bin/objdis train-seg profile=paper resume=true train_seg.device=cuda out_dir=outputs/paper paths.seg=$(PAPER_SEG) train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/paper-category'
 	$(VENV)/bin/objdis agents run agents=paper out_dir=outputs/paper
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=paper out_dir=outputs/paper launcher=$(LAUNCHER) || exit 1; done
 	$(VENV)/bin/objdis report out_dir=outputs/paper 'report.title="objdis results (profile=paper)"'
 
 LAUNCHER ?= submitit_slurm
+PAPER_SEG = data/seg-paper  # the paper-scale segmentation frames (19,200 train), beside the cpu profile's data/seg
 
 bench: setup ## env speed benchmark at 224x224 and 128x128
 	$(VENV)/bin/objdis bench env

@@ -69,6 +69,7 @@ eval:
   categories: null      # a list: only the tasks whose source and destination are both of these (zero-shot table)
   sample: true          # a trained policy samples its actions (seeded); false: the most likely action
   videos: 0             # K: the first K tasks also as videos (episode_<k>.mp4: views, mask, estimate, top-down map)
+  paths: 0              # K: the first K tasks' true and believed paths on the map (paths.csv, paths_<k>.png)
 
 train_seg:              # objdis train-seg: the conditional segmenter (objdis.train.seg_trainer)
   out: ${out_dir}/train-seg/${profile_name}  # run folder: checkpoint.pt, model.pt, metrics.csv (resume=true continues it)

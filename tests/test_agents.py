@@ -7,6 +7,7 @@ import pandas as pd
 import pytest
 
 from objdis.cli.main import main
+from objdis.errors import UserError
 from objdis.experiments import agents as ag
 from objdis.experiments import paper
 
@@ -73,3 +74,35 @@ def test_agents_bad_input_is_one_line_exit_2(extra, message, capsys):
 def test_agents_unknown_action_is_exit_2(capsys):
     assert main(["agents", "train"]) == 2
     assert "use run or table" in capsys.readouterr().err
+
+
+def test_agents_ship_the_segmenter_once_with_its_threshold_and_every_row_reads_it(tmp_path, capsys):
+    import torch
+
+    from objdis.cli.agents import ship_segmenter
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    trained, target = tmp_path / "train-seg" / "model.pt", tmp_path / "ship" / "segmenter.pt"
+    with pytest.raises(UserError, match="run objdis train-seg profile=cpu resume=true, then objdis eval-seg"):
+        ship_segmenter(trained, target, "cpu")
+    torch.manual_seed(0)
+    seg_model.save(trained, ConditionalSegmenter(query_fusion="global"), query_size=64, trained={})
+    with pytest.raises(UserError, match="no mask threshold yet"):
+        ship_segmenter(trained, target, "cpu")
+    seg_model.set_threshold(trained, 0.8)
+    ship_segmenter(trained, target, "cpu")
+    assert seg_model.load(target)[1]["threshold"] == 0.8 and target.stat().st_size < 0.55 * trained.stat().st_size
+    stamp = target.stat().st_mtime_ns
+    seg_model.set_threshold(trained, 0.6)
+    ship_segmenter(trained, target, "cpu")  # written once
+    assert target.stat().st_mtime_ns == stamp
+    s = ag.AgentsSettings(rows={"a": ag.AgentRow(train=("model=mvole", "mask=pred"))}, segmenter=str(target))
+    assert f"segmenter.checkpoint={target}" in ag.train_overrides(s, "a")
+    assert f"segmenter.checkpoint={target}" in ag.eval_overrides(s, "a", str(target))
+
+
+def test_the_cpu_agents_read_the_shipped_segmenter():
+    from objdis.config import load_config
+
+    assert load_config(["agents=cpu"]).agents.segmenter == "docs/results/cpu/segmenter.pt"

@@ -108,6 +108,7 @@ ACTS = [rb.ACTION_INDEX[a] for a in ("MoveAhead", "RotateLeft", "MoveAhead", "Ro
 
 
 ERRORS: dict = {}  # (noise, seed) -> the infos' belief_error of each step
+BELIEVED: dict = {}  # (noise, seed) -> each step's (true x, y, believed x, y) in the world
 
 
 def run(noise: float, seed: int = 7) -> tuple[list, list, list]:
@@ -117,13 +118,16 @@ def run(noise: float, seed: int = 7) -> tuple[list, list, list]:
         obs, info = env.reset(seed=seed)
         poses, beliefs, ok = [info["agent_pose"].copy()], [obs["relative_agent_pose"].copy()], []
         errors = [info["belief_error"]]
+        world = [[*info["agent_pose"][:2], *info["belief_position"]]]
         for a in ACTS:
             obs, *_, info = env.step(a)
             poses.append(info["agent_pose"].copy())
             beliefs.append(obs["relative_agent_pose"].copy())
             ok.append(info["action_success"])
             errors.append(info["belief_error"])
+            world.append([*info["agent_pose"][:2], *info["belief_position"]])
         ERRORS[(noise, seed)] = errors
+        BELIEVED[(noise, seed)] = np.array(world)
     finally:
         env.close()
     return poses, beliefs, ok
@@ -153,6 +157,10 @@ def test_noisy_odometry_drifts_the_belief_but_not_the_robot_reproducibly():
     assert drift[0] == 0 and drift[-1] > 0.05  # the belief walks away from the truth
     np.testing.assert_allclose(ERRORS[(1.0, 7)], drift, atol=1e-5)  # info["belief_error"] is that distance
     assert max(ERRORS[(0.0, 7)]) < 1e-5
+    # info["belief_position"]: the belief in world coordinates (the true position without noise)
+    exact_world, noisy_world = BELIEVED[(0.0, 7)], BELIEVED[(1.0, 7)]
+    np.testing.assert_allclose(exact_world[:, 2:], exact_world[:, :2], atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm(noisy_world[:, 2:] - noisy_world[:, :2], axis=1), drift, atol=1e-5)
     np.testing.assert_array_equal(noisy, np.array(again_beliefs))  # same seed, same noise
     assert not np.allclose(noisy, np.array(other_beliefs))
 

@@ -222,3 +222,26 @@ def test_the_category_model_trains_loads_and_predicts_from_category_names(data, 
         _trunk("segmenter", str(out / "model.pt"))
     with pytest.raises(ValueError, match="query trunk"):
         settings(data, out, condition="category", query_class_weight=1.0)
+
+
+def test_a_shipped_file_leaves_out_the_unused_fc_layers_and_gives_the_same_masks(straight, tmp_path):
+    src = tmp_path / "model.pt"
+    src.write_bytes((straight[0] / "model.pt").read_bytes())
+    seg_model.set_threshold(src, 0.7)
+    header = seg_model.ship(src, tmp_path / "shipped.pt")
+    d = torch.load(tmp_path / "shipped.pt", weights_only=False)
+    assert d["dropped"] == ["scene.fc.", "query.fc."] and d["threshold"] == header["threshold"] == 0.7
+    assert not [k for k in d["state_dict"] if ".fc." in k]
+    assert all(v.dtype == torch.float16 for v in d["state_dict"].values() if v.is_floating_point())
+    full, shipped = Segmenter(src), Segmenter(tmp_path / "shipped.pt")
+    assert shipped.threshold == 0.7
+    rng = np.random.default_rng(1)
+    frames = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    q = rng.integers(0, 255, (2, 64, 64, 3), dtype=np.uint8)
+    a, b = full.predict(frames, full.query_map(q)), shipped.predict(frames, shipped.query_map(q))
+    assert (a == b).mean() > 0.99
+    # only the listed layers may be absent: a file missing another one is refused
+    del d["state_dict"]["fuse.0.weight"]
+    torch.save(d, tmp_path / "broken.pt")
+    with pytest.raises(ValueError, match="missing \\['fuse.0.weight'\\]"):
+        seg_model.load(tmp_path / "broken.pt")

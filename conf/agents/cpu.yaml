@@ -10,6 +10,8 @@ profile: cpu
 ship_dir: docs/results/cpu    # the weights behind the reported numbers (in git), results.csv, README.md's table
 out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out of git
 only: null                    # null: every row, in this order; or a list of row names
+segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
+                              # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
 train: true                   # false: no training (rows that are not trained yet are skipped)
 eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
   split: test

@@ -79,3 +79,11 @@ def write_png(path: str | Path, rgb: np.ndarray) -> Path:
     if not ok:
         raise RuntimeError(f"could not encode {path} as PNG")
     return atomic_write_bytes(path, png.tobytes())
+
+
+def read_png(path: str | Path) -> np.ndarray:
+    """An RGB (H, W, 3) uint8 picture from a PNG file (as write_png wrote it)."""
+    bgr = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if bgr is None:
+        raise ValueError(f"{path} is not a readable PNG")
+    return np.ascontiguousarray(bgr[..., ::-1])

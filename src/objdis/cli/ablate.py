@@ -107,7 +107,7 @@ def split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict, list[s
 
 
 def run_ablate(overrides: list[str]) -> None:
-    from objdis.experiments.sweeps import pictures
+    from objdis.experiments.sweeps import path_pictures, pictures
     from objdis.media import write_png
 
     own, rest = split_own(overrides, ("sweep", "launcher"))
@@ -119,7 +119,7 @@ def run_ablate(overrides: list[str]) -> None:
     t0 = time.monotonic()
     table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher)
     files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
-    for metric, img in pictures(table, s).items():
+    for metric, img in {**pictures(table, s), **path_pictures(table, out / "runs", s)}.items():
         files.append(write_png(out / f"{metric}.png", img))
     files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0))
     finish(f"sweep {s.name}", len(table), files, rc)

@@ -54,6 +54,10 @@ def run_agents(overrides: list[str], action: str) -> None:
         raise UserError(f"objdis agents {action}: unknown action; use run or table")
     eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
     seg = str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)  # with this out_dir and profile
+    if s.segmenter:
+        if action == "run":
+            ship_segmenter(Path(seg), Path(s.segmenter), s.profile)
+        seg = s.segmenter
     runs, trainers = {}, {}
     for name in s.rows:  # every trained row's run folder, for the table and the learning curves
         if s.rows[name].train:
@@ -103,6 +107,29 @@ def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(target, source.read_bytes())
     typer.echo(f"{name}: shipped {source} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
+
+
+def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
+    """agents.segmenter: the trained segmenter, fp16 without its unused layers, written once (its threshold
+    chosen by eval-seg first: the shipped file keeps it)."""
+    from objdis.perception import seg_model
+
+    if target.is_file():
+        return
+    if not trained.is_file():
+        raise UserError(f"the agents read the shipped segmenter {target}, which is not there yet, and there is no "
+                        f"trained one at {trained} to ship: run objdis train-seg profile={profile} resume=true, "
+                        f"then objdis eval-seg profile={profile} (it chooses the mask threshold)")
+    try:
+        _, header = seg_model.load(trained)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+    if header.get("threshold") is None:
+        raise UserError(f"{trained} has no mask threshold yet and the shipped file keeps it: run objdis eval-seg "
+                        f"profile={profile} first (it chooses one on the val split and records it)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    seg_model.ship(trained, target)
+    typer.echo(f"shipped the segmenter {trained} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 
 
 def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str], segmenter: str | None = None) -> None:

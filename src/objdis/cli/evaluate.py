@@ -33,7 +33,7 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     with run_folder(cfg, f"eval-{name}-{ev.split}") as run:
         report = evaluate_policy(env_source, policy, ev.split, tasks, run, seed=run_cfg.seed,
                                  workers=ev.workers, progress=progress, random_prefix=ev.random_prefix,
-                                 name=name, videos=ev.videos)
+                                 name=name, videos=ev.videos, paths=ev.paths)
     typer.echo(report.line())
     typer.echo(f"wrote {', '.join(str(f) for f in report.files)}")
 

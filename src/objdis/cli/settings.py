@@ -10,14 +10,14 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | eval    | EvalSettings                       | `objdis eval`                        |
 | bench   | BenchSettings                      | `objdis bench env`                   |
 | env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
-| dataset | TasksJob / QueriesJob / SegJob + settings |
+| dataset | TasksJob / QueriesJob / SegJob + settings | `objdis gen-dataset` (objdis.data.jobs) |
 | train_seg | SegTrainSettings (objdis.train.seg_trainer) | `objdis train-seg`                |
 | perception | PerceptionSettings (objdis.perception.settings) | demo, the estimator's users |
 | segmenter | SegmenterSettings                | the predicted-mask input, `objdis eval-seg` |
 | eval_seg  | EvalSegSettings                  | `objdis eval-seg`                    |
 | model     | ModelSpec (objdis.policy.models) | train-policy (eval reads the checkpoint's) |
 | policy    | PolicySettings                   | train-policy, eval of trained policies |
-| train_policy | TrainPolicySettings (objdis.train.policy_trainer) | `objdis train-policy`     | `objdis gen-dataset` (objdis.data.jobs)  |
+| train_policy | TrainPolicySettings (objdis.train.policy_trainer) | `objdis train-policy`     |
 """
 
 from __future__ import annotations
@@ -36,8 +36,7 @@ from objdis.task.policies import POLICIES
 
 ROOT_KEYS = ("seed", "scene", "source", "destination", "out_dir", "profile_name")
 NODES = ("paths", "env", "reward", "dataset", "perception", "demo", "eval", "bench", "train_seg", "segmenter",
-         "eval_seg", "model", "policy", "train_policy", "curves", "agents",
-         "report")  # each read by its own builder
+         "eval_seg", "model", "policy", "train_policy", "curves", "agents", "report")  # each read by its own builder
 
 
 @dataclass(frozen=True)
@@ -108,10 +107,11 @@ class EvalSettings:
     categories: tuple[str, ...] | None = None  # only the tasks whose source and destination are both of these
     sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
     videos: int = 0  # the first K tasks also as videos (re-run and drawn)
+    paths: int = 0  # the first K tasks' true and believed paths (re-run): paths.csv, paths_<k>.png
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
-        at_least(self, 0, "videos")
+        at_least(self, 0, "videos", "paths")
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
         at_least(self, 0, "random_prefix", "subset_seed")
@@ -191,7 +191,7 @@ def perception_settings(cfg: DictConfig):
 
 def segmenter_for(cfg: DictConfig, threshold: float | None = None):
     """The trained segmenter of ``segmenter.checkpoint`` (UserError saying how to make one)."""
-    from objdis.perception.seg_model import Segmenter
+    from objdis.perception.seg_model import open_segmenter
 
     s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
     if s.device == "cuda":
@@ -200,7 +200,7 @@ def segmenter_for(cfg: DictConfig, threshold: float | None = None):
         if not torch.cuda.is_available():
             raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
     try:
-        return Segmenter(s.checkpoint, s.device, threshold=threshold)
+        return open_segmenter(s.checkpoint, s.device, threshold=threshold)
     except ValueError as e:
         raise UserError(f"segmenter.checkpoint: {e}") from None
 
@@ -306,6 +306,7 @@ def query_features(cfg: DictConfig) -> dict:
 
 def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConfig | None = None):
     """The policy's env recipe (objdis.train.env_stack.EnvStack) from env, perception, segmenter, paths."""
+    from objdis.perception.seg_model import check_file
     from objdis.train.env_stack import EnvStack, SegmenterRef
 
     ec = ec or env_config(cfg)
@@ -313,11 +314,10 @@ def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConf
     seg = None
     if per.masks == "predicted":
         s = build(SegmenterSettings, cfg.get("segmenter"), "segmenter")
-        from pathlib import Path
-
-        if not Path(s.checkpoint).is_file():
-            raise UserError(f"perception.masks=predicted needs the trained segmenter: {s.checkpoint} does not "
-                            "exist (objdis train-seg, or set segmenter.checkpoint)")
+        try:
+            check_file(s.checkpoint)
+        except ValueError as e:
+            raise UserError(f"perception.masks=predicted needs a segmenter: {e}") from None
         seg = SegmenterRef(s.checkpoint, s.device)
     return EnvStack(ec, str(cfg.paths.queries), per, image_size, expert_labels, seg)
 

@@ -6,6 +6,7 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 | step    | done when                                                          | where                          |
 |---------|--------------------------------------------------------------------|--------------------------------|
 | train   | the run's metrics.csv reached its frames (train-policy's updates)  | train_policy.out of the row    |
+| segmenter | agents.segmenter exists (written once, fp16, from the trained segmenter.checkpoint) | ship_dir  |
 | ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it) | ship_dir           |
 | eval    | <out>/<row>/done.json names the same policy file (sha256) and tasks | <out>/<row>/eval-*/latest/     |
 | table   | always rebuilt: results.csv, learning_curves.png, README.md's table | ship_dir                       |
@@ -65,6 +66,8 @@ class AgentsSettings:
     out: str = "outputs/agents/cpu"
     only: tuple[str, ...] | None = None
     train: bool = True
+    segmenter: str | None = None  # the shipped segmenter (written once from segmenter.checkpoint) every row
+    #                               reads: the query features and the predicted masks (null: segmenter.checkpoint)
     eval: AgentsEval = field(default_factory=AgentsEval)
     rows: dict[str, AgentRow] = field(default_factory=dict)
 
@@ -81,7 +84,8 @@ class AgentsSettings:
 
 # ---------------------------------------------------------------------------------- commands of a row
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
-    return [f"profile={s.profile}", *s.rows[name].train, "resume=true"]
+    seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
+    return [f"profile={s.profile}", *s.rows[name].train, *seg, "resume=true"]
 
 
 def shipped(s: AgentsSettings, name: str) -> Path:

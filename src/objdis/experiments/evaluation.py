@@ -47,12 +47,13 @@ class EvalReport:
 
 def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: Path,
                     seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0,
-                    name: str | None = None, videos: int = 0, video_height: int = 224) -> EvalReport:
+                    name: str | None = None, videos: int = 0, video_height: int = 224, paths: int = 0) -> EvalReport:
     """Run ``policy`` (random | expert, or a `TrainedPolicyRef`) on ``tasks`` (the fixed set of ``split``)
     in the env of ``env_config`` (an EnvConfig, or a trained policy's EnvStack) and write FILES into
     ``run``; ``name`` labels the rows (default: the policy's name). ``videos`` = K: the first K tasks are run
     once more (same task and seed, in this process) and drawn: ``episode_<k>.mp4`` with the egocentric
-    views, the estimate (yellow cross) and the predicted mask when there is one, and the top-down map."""
+    views, the estimate (yellow cross) and the predicted mask when there is one, and the top-down map.
+    ``paths`` = K: the first K tasks re-run for their true and believed paths (objdis.experiments.paths)."""
     name = name or str(policy)
     t0 = time.perf_counter()
     n = max(1, min(int(workers), len(tasks)))
@@ -74,6 +75,10 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
     title = f"{name} on {split}: {len(df)} episodes"
     files.append(atomic_write_bytes(run / "summary.png", encode_png(summary_plot(row, df, title))))
     files += write_videos(env_config, policy, tasks[:videos], run, seed, video_height)
+    if paths:
+        from objdis.experiments.paths import write_paths
+
+        files += write_paths(env_config, policy, tasks[:paths], run, seed, 2 * video_height)
     return EvalReport(df, row, files, seconds)
 
 

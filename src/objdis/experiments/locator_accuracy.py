@@ -59,12 +59,12 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
     ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
     masks = None
     if segmenter is not None:
-        from objdis.perception.seg_model import Segmenter
+        from objdis.perception.seg_model import open_segmenter
         from objdis.perception.stage import predicted_masks
 
         ec = replace(ec, queries_dir=queries,
                      sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
-        masks = predicted_masks(Segmenter(segmenter))
+        masks = predicted_masks(open_segmenter(segmenter))
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles),
                             gate=MaskGate(enabled=gate), mask_source=masks)
     policy = make_policy("expert", seed)

@@ -6,6 +6,8 @@ picture (`objdis ablate sweep=<name>` calls :func:`gather` after the multirun).
 | results.csv        | one row per job: its grid values, the eval summary (PU / SR / SRwD with 95%    |
 |                    | intervals, EpLen, ...), the profile, the policy file and its trainer           |
 | <metric>.png       | the metric against ``sweep.x``, a line per ``sweep.series`` value              |
+| paths.png          | with ``eval.paths=K`` in ``sweep.eval``: each job's first episode, its true and |
+|                    | believed paths on the map, side by side (objdis.experiments.paths)             |
 
 The sweep config (``conf/sweep/<name>.yaml``) names its grid in ``hydra.sweeper.params`` and says in
 ``sweep.x`` / ``sweep.series`` which grid keys the picture's axis and lines are.
@@ -96,3 +98,18 @@ def pictures(table: pd.DataFrame, s: SweepSettings) -> dict[str, np.ndarray]:
         out[m] = line_chart(f"{s.title or s.name}: {m}{' (%)' if rate else ''}", series, s.x, y_min=0.0,
                             y_max=100.0 if rate else None)
     return out
+
+
+def path_pictures(table: pd.DataFrame, sweep_dir: Path, s: SweepSettings) -> dict[str, np.ndarray]:
+    """{"paths": every job's first path picture (eval.paths) side by side, captioned by its grid values}, or
+    {} when the jobs drew none."""
+    from objdis.experiments.paths import side_by_side
+    from objdis.media import read_png
+
+    found = []
+    for _, r in table.iterrows():
+        pictures = sorted((sweep_dir / str(r["job"])).glob("eval-*/latest/paths_000.png"))
+        if pictures:
+            caption = ", ".join(f"{k}={r[k]}" for k in (s.x, s.series) if k and k in r)
+            found.append((caption, read_png(pictures[-1])))
+    return {"paths": side_by_side(found)} if found else {}

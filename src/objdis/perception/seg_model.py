@@ -2,7 +2,8 @@
 
 File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
 query_fusion), the query size it was trained with, the mask threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with
-``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics).
+``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics). A shipped file
+(:func:`ship`: fp16, the trunks' unused ImageNet ``fc`` layers left out) lists what it left out in ``dropped``.
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
 :meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from objdis.perception.resnet import normalise
+from objdis.perception.resnet import ResNet18, normalise
 from objdis.perception.seg_data import resize_query
 from objdis.perception.segmenter import ConditionalSegmenter, mask_of, object_probability
 from objdis.runs import atomic_write_bytes
@@ -50,6 +51,24 @@ def set_threshold(path: str | Path, threshold: float) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def unused_prefixes(model: ConditionalSegmenter) -> list[str]:
+    """State-dict prefixes the segmenter never runs: each ResNet18 trunk's ImageNet classifier ``fc``."""
+    return [f"{name}.fc." for name, m in model.named_modules() if isinstance(m, ResNet18)]
+
+
+def ship(source: str | Path, target: str | Path) -> dict:
+    """Write the model at ``source`` to ``target`` for the repository: fp16 weights, the unused ``fc`` layers
+    left out (listed in ``dropped``), the header (threshold, training record) kept. Returns the header."""
+    model, header = load(source)
+    dropped = unused_prefixes(model)
+    state = {k: (v.half() if v.is_floating_point() else v).cpu() for k, v in model.state_dict().items()
+             if not any(k.startswith(p) for p in dropped)}
+    buf = io.BytesIO()
+    torch.save({**header, "state_dict": state, "dropped": dropped, "shipped_from": str(source)}, buf)
+    atomic_write_bytes(target, buf.getvalue())
+    return header
+
+
 def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, dict]:
     """(model in eval mode on ``device``, the file's header); ValueError saying what is wrong and what to
     do when the file is missing or not a segmenter of this version."""
@@ -66,10 +85,16 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
         raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
     model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"],
                                  condition=d.get("condition", "query"))
+    dropped = tuple(d.get("dropped", ()))  # a shipped file: these unused layers keep their fresh init
     try:
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in d["state_dict"].items()})
+        missing, unexpected = model.load_state_dict(
+            {k: v.float() if v.is_floating_point() else v for k, v in d["state_dict"].items()}, strict=not dropped)
     except RuntimeError as e:
         raise ValueError(f"{path}: the weights do not fit the segmenter ({str(e).splitlines()[0]})") from None
+    absent = [k for k in missing if not k.startswith(dropped)]
+    if unexpected or absent:
+        raise ValueError(f"{path}: the weights do not fit the segmenter (missing {absent[:3]}, unexpected "
+                         f"{unexpected[:3]}): retrain with {COMMAND}")
     header = {k: v for k, v in d.items() if k != "state_dict"}
     return model.to(device).eval(), header
 
@@ -124,3 +149,24 @@ class Segmenter:
         """(B, H, W) float32 object probabilities (for choosing a threshold)."""
         x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
         return object_probability(self.model(x, query_map=query_maps.to(self.device))).cpu().numpy()
+
+
+def check_file(path: str | Path) -> None:
+    """ValueError saying what to do when ``path`` is no segmenter this machine can run (missing; a Mask R-CNN
+    without torchvision). Cheap: the weights are not loaded."""
+    from objdis.perception import maskrcnn
+
+    if not Path(path).is_file():
+        raise ValueError(f"no segmentation model at {path}: train one with {COMMAND} (or set segmenter.checkpoint)")
+    if maskrcnn.is_maskrcnn_file(path):
+        maskrcnn.detection_builder()
+
+
+def open_segmenter(path: str | Path, device: str = "cpu", threshold: float | None = None):
+    """The segmenter of a model file: a Mask R-CNN (objdis.perception.maskrcnn) or a trained conditional or
+    category segmenter (:class:`Segmenter`); both give masks with the same interface."""
+    from objdis.perception import maskrcnn
+
+    if Path(path).is_file() and maskrcnn.is_maskrcnn_file(path):
+        return maskrcnn.MaskRCNNSegmenter(path, device, threshold)
+    return Segmenter(path, device, threshold=threshold)

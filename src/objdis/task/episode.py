@@ -85,6 +85,13 @@ def step_facts(w: World, ep: Episode, reward: RewardConfig, action_failed: bool,
     )
 
 
+def believed_position(ep: Episode) -> np.ndarray:
+    """The base position the odometry believes (world x, y): the belief pose from the episode's start."""
+    sx, sy, syaw = ep.start
+    c, s = math.cos(syaw), math.sin(syaw)  # the start frame: z forward = (c, s), x right = (s, -c)
+    return np.array([sx + ep.belief.z * c + ep.belief.x * s, sy + ep.belief.z * s - ep.belief.x * c])
+
+
 def info_dict(w: World, ep: Episode, result: ActionResult | None, terms: dict | None) -> dict:
     """The step's privileged facts (metrics read them; no policy should)."""
     st, task = w.state, ep.task
@@ -92,6 +99,7 @@ def info_dict(w: World, ep: Episode, result: ActionResult | None, terms: dict | 
     true = rb.world_to_agent(*ep.start, np.array([st.x, st.y, 0.0]))  # the true pose in the start frame
     info = {
         "belief_error": float(math.hypot(true[0] - ep.belief.x, true[2] - ep.belief.z)),  # odometry drift (m)
+        "belief_position": believed_position(ep),  # where the odometry puts the base (world x, y)
         "task_id": task.task_id,
         "scene": task.scene,
         "source": task.source,

@@ -54,10 +54,10 @@ class EnvStack:
         if self.perception.masks == "predicted":
             import torch
 
-            from objdis.perception.seg_model import Segmenter
+            from objdis.perception.seg_model import open_segmenter
 
             torch.set_num_threads(1)
-            seg = Segmenter(self.segmenter.checkpoint, self.segmenter.device, threshold=self.segmenter.threshold)
+            seg = open_segmenter(self.segmenter.checkpoint, self.segmenter.device, threshold=self.segmenter.threshold)
         env = create_env(replace(self.env, expert_labels=self.expert_labels))
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
 
