@@ -97,6 +97,13 @@ def test_qualitative_numbers_from_the_agents(tiny_agents):
     miss = t[t["quantity"] == "segmenter_miss_rate"]
     assert list(miss["agent"]) == ["mvole-pred"] and miss["paper_pct"].iloc[0] == 70.5
     assert t["ours_pct"].between(0, 100).all()  # every one measured (tiny: 2 episodes each)
+    # the qualitative figure: each row's first test task drawn over time (6 steps of egocentric views and map)
+    from objdis.media import read_png
+
+    for row in ("mvole-gt", "mvole-pred"):
+        strip = read_png(out / "table_qualitative" / f"strip_{row}.png")
+        one = read_png(next((out / "table_qualitative" / "strips" / row).glob("eval-*/latest/episode_000.png")))
+        assert strip.shape == one.shape and strip.shape[0] > 3 * strip.shape[1] / 4  # six views, one under another
 
 
 def test_segmentation_table_evaluates_the_policy_with_each_mask_model(tiny_agents, tmp_path):

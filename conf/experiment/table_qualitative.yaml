@@ -8,3 +8,5 @@ experiment:
   title: "the paper's qualitative numbers (%)"
   source: agents
   rows: [mvole-gt, mvole-pred]
+  strips: 1             # and the paper's qualitative figure: each row's first test task drawn over time
+                        # (strip_<row>.png: egocentric frames with the mask and the estimate, the top-down map)

@@ -162,8 +162,10 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         plain = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]  # (launcher settings: grids only)
         run_agents([*plain, f"agents.only=[{','.join(rows)}]"], "run")
         jobs, rc = tables.agents_jobs(a, rows), 0
+        strips = {f"strip_{r}": draw_strip(a, r, e.strips, plain, out / "strips" / r) for r in rows if e.strips}
     else:
         jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher)
+        strips = {}
     a = agents_settings(cfg)
     result, pictures = tables.build_table(e, jobs, profile=a.profile, agents=a)
     files = [atomic_write_text(out / "results.csv", result.to_csv(index=False))]
@@ -171,7 +173,27 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         files.append(atomic_write_text(out / "jobs.csv", jobs.to_csv(index=False)))
     from objdis.media import write_png
 
-    for stem, img in pictures.items():
+    for stem, img in {**pictures, **strips}.items():
         files.append(write_png(out / f"{stem}.png", img))
     files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0))
     finish(f"experiment {e.name}", len(jobs), files, rc)
+
+
+def draw_strip(a, row: str, episodes: int, overrides: list[str], out: Path):
+    """The row's first ``episodes`` test tasks drawn over time (objdis eval eval.videos): their strips, one
+    under the other (re-drawn only when missing)."""
+    import numpy as np
+
+    from objdis.cli.agents import agents_segmenter
+    from objdis.cli.evaluate import run_eval
+    from objdis.experiments import agents as ag
+    from objdis.media import read_png
+
+    found = sorted(out.glob("eval-*/latest/episode_*.png"))
+    if len(found) < episodes:
+        seg = agents_segmenter(a, [o for o in overrides if not o.startswith("agents")])
+        drop = ("out_dir=", "episodes=", "eval.workers=")
+        ov = [o for o in [*overrides, *ag.eval_overrides(a, row, seg)] if not o.startswith(drop)]
+        run_eval([*ov, f"episodes={episodes}", f"eval.videos={episodes}", "eval.workers=1", f"out_dir={out}"])
+        found = sorted(out.glob("eval-*/latest/episode_*.png"))
+    return np.concatenate([read_png(f) for f in found[:episodes]], axis=0)

@@ -53,11 +53,9 @@ def run_agents(overrides: list[str], action: str) -> None:
     if action not in ("run", "table"):
         raise UserError(f"objdis agents {action}: unknown action; use run or table")
     eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
-    seg = str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)  # with this out_dir and profile
-    if s.segmenter:
-        if action == "run":
-            ship_segmenter(Path(seg), Path(s.segmenter), s.profile)
-        seg = s.segmenter
+    if s.segmenter and action == "run":
+        ship_segmenter(Path(agents_segmenter(s, extra, trained=True)), Path(s.segmenter), s.profile)
+    seg = agents_segmenter(s, extra)
     runs, trainers = {}, {}
     for name in s.rows:  # every trained row's run folder, for the table and the learning curves
         if s.rows[name].train:
@@ -93,6 +91,14 @@ def run_agents(overrides: list[str], action: str) -> None:
         else:
             typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name)})")
     write_table(s, runs, trainers, eval_extra, seg)
+
+
+def agents_segmenter(s: ag.AgentsSettings, extra: list[str], trained: bool = False) -> str:
+    """The segmenter file the rows read: agents.segmenter (the shipped one) if set, else segmenter.checkpoint
+    with this profile and out_dir (``trained``: always the latter, the file a shipped one is made from)."""
+    if s.segmenter and not trained:
+        return s.segmenter
+    return str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)
 
 
 def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:

@@ -45,6 +45,9 @@ class EvalReport:
                 f"EpLen {formats.fixed(s.ep_length_mean, 1)}")
 
 
+STRIP_FRAMES = 6
+
+
 def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: Path,
                     seed: int = 0, workers: int = 1, progress: bool = True, random_prefix: int = 0,
                     name: str | None = None, videos: int = 0, video_height: int = 224, paths: int = 0) -> EvalReport:
@@ -83,11 +86,12 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
 
 
 def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int, height: int) -> list[Path]:
-    """One video per task, re-run in this process (see evaluate_policy)."""
+    """One video per task, re-run in this process (see evaluate_policy), and its strip of STRIP_FRAMES steps
+    (episode_<k>.png: the qualitative figure's egocentric frames, masks, estimate and map over time)."""
     if not tasks:
         return []
-    from objdis.experiments.demo import record_episode
-    from objdis.media import write_video
+    from objdis.experiments.demo import record_episode, strip
+    from objdis.media import write_png, write_video
     from objdis.train.evaluate import build_env, build_policy
 
     env = build_env(env_source, 0)
@@ -98,7 +102,7 @@ def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int
             ep = record_episode(env, agent, task, seed + k, height, env.unwrapped.cfg.max_steps)
             path = run / f"episode_{k:03d}.mp4"
             write_video(path, ep.views, 5)
-            out.append(path)
+            out += [path, write_png(run / f"episode_{k:03d}.png", strip(ep.views, STRIP_FRAMES))]
     finally:
         env.close()
     return out

@@ -49,6 +49,8 @@ class ExperimentSettings:
     title: str = ""
     source: str = "grid"  # grid: the experiment's own multirun | agents: the agents pipeline's evaluations
     rows: tuple[str, ...] = ()  # source=agents: the agents rows it reads (empty: all; objdis agents run trains them)
+    strips: int = 0  # source=agents: each row's first K tasks also drawn over time (strip_<row>.png: the paper's
+    #                  qualitative figure: egocentric frames with mask and estimate, the top-down map)
 
     def __post_init__(self):
         if self.table not in TABLES:
