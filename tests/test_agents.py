@@ -41,6 +41,19 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     said = capsys.readouterr().out
     assert said.count("evaluated already") == 4 and "train-policy" not in said.split("wrote")[0]
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp  # written once
+    # a fresh clone: the run folders are gone, the shipped files are in git: nothing is trained again, and the
+    # table keeps each row's frames and time from the shipped <row>.metrics.csv
+    import shutil
+
+    assert sorted(p.name for p in ship.glob("*.metrics.csv")) == ["mdm-gt.metrics.csv", "mvole-gt.metrics.csv"]
+    shutil.rmtree(tmp_path / "train-policy")
+    capsys.readouterr()
+    assert main(["agents", "run", *args]) == 0
+    said = capsys.readouterr().out
+    assert said.count("shipped already") == 2 and "train-policy profile" not in said
+    again = pd.read_csv(ship / "results.csv")
+    assert (again.loc[:1, "frames"] == 32).all() and (again["train_minutes"].iloc[:2] > 0).all()
+    assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp
     # eval agent=<row>: the row's shipped file (or its scripted policy), by name
     for agent, folder in (("mdm-gt", "eval-mdm-gt-test"), ("expert", "eval-expert-test")):
         assert main(["eval", "profile=tiny", *args, f"agent={agent}", "split=test", "episodes=1", "eval.workers=1"]) == 0

@@ -60,27 +60,8 @@ def run_agents(overrides: list[str], action: str) -> None:
     for name in s.rows:  # every trained row's run folder, for the table and the learning curves
         if s.rows[name].train:
             runs[name], _, trainers[name] = train_run(s, name, extra, check=False)
-    for name in s.selected():
-        row = s.rows[name]
-        if row.train:
-            if action == "table":
-                continue
-            out, target, trainers[name] = train_run(s, name, extra)
-            if ag.trained_frames(out) < target:
-                if not s.train:
-                    typer.echo(f"{name}: not trained ({ag.trained_frames(out):,} of {target:,} frames) and "
-                               "agents.train=false: skipped")
-                    continue
-                from objdis.cli.train_policy import run_train_policy
-
-                typer.echo(f"{name}: {ag.command('train-policy', ag.train_overrides(s, name), extra)}")
-                run_train_policy(ag.train_overrides(s, name) + extra)
-                if ag.trained_frames(out) < target:  # stopped by max_minutes: resume=true goes on next time
-                    typer.echo(f"{name}: training stopped at {ag.trained_frames(out):,} of {target:,} frames; "
-                               "run the command again to go on")
-                    continue
-            ship(s, name, out)
-        elif action == "table":
+    for name in s.selected() if action == "run" else ():
+        if s.rows[name].train and not trained_and_shipped(s, name, extra):
             continue
         if not ag.eval_done(s, name):
             from objdis.cli.evaluate import run_eval
@@ -93,6 +74,30 @@ def run_agents(overrides: list[str], action: str) -> None:
     write_table(s, runs, trainers, eval_extra, seg)
 
 
+def trained_and_shipped(s: ag.AgentsSettings, name: str, extra: list[str]) -> bool:
+    """Train the row (resuming its run) unless it is shipped already, then ship it; False when it is not
+    done training (agents.train=false, or stopped by train_policy.max_minutes: the same command goes on)."""
+    if ag.shipped(s, name).is_file():  # written once: remove it and its metrics to train and ship anew
+        typer.echo(f"{name}: shipped already ({ag.shipped(s, name)}): not trained again")
+        return True
+    out, target, _ = train_run(s, name, extra)
+    if ag.trained_frames(out) < target:
+        if not s.train:
+            typer.echo(f"{name}: not trained ({ag.trained_frames(out):,} of {target:,} frames) and "
+                       "agents.train=false: skipped")
+            return False
+        from objdis.cli.train_policy import run_train_policy
+
+        typer.echo(f"{name}: {ag.command('train-policy', ag.train_overrides(s, name), extra)}")
+        run_train_policy(ag.train_overrides(s, name) + extra)
+        if ag.trained_frames(out) < target:  # stopped by max_minutes: resume=true goes on next time
+            typer.echo(f"{name}: training stopped at {ag.trained_frames(out):,} of {target:,} frames; "
+                       "run the command again to go on")
+            return False
+    ship(s, name, out)
+    return True
+
+
 def agents_segmenter(s: ag.AgentsSettings, extra: list[str], trained: bool = False) -> str:
     """The segmenter file the rows read: agents.segmenter (the shipped one) if set, else segmenter.checkpoint
     with this profile and out_dir (``trained``: always the latter, the file a shipped one is made from)."""
@@ -102,17 +107,13 @@ def agents_segmenter(s: ag.AgentsSettings, extra: list[str], trained: bool = Fal
 
 
 def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
-    """ship_dir/<row>.pt: the run's fp16 policy.pt, copied once (a shipped file is never overwritten)."""
+    """ship_dir/<row>.pt: the run's fp16 policy.pt, and <row>.metrics.csv: its training's metrics (the table's
+    frames and time, the learning curves), copied once."""
     target = ag.shipped(s, name)
-    source = out / "policy.pt"
-    if target.exists():
-        if ag.sha256(target) != ag.sha256(source):
-            typer.echo(f"{name}: {target} is kept (written once); the retrained {source} differs: remove the "
-                       "shipped file to ship the new one")
-        return
     target.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(target, source.read_bytes())
-    typer.echo(f"{name}: shipped {source} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
+    atomic_write_bytes(ag.shipped_metrics(s, name), (out / "metrics.csv").read_bytes())
+    atomic_write_bytes(target, (out / "policy.pt").read_bytes())  # last: it marks the row shipped
+    typer.echo(f"{name}: shipped {out / 'policy.pt'} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 
 
 def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
@@ -151,7 +152,7 @@ def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[st
     atomic_write_text(ship_dir / "results.csv", table.to_csv(index=False))
     readme = ship_dir / "README.md"
     atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table)))
-    trained = {n: r for n, r in runs.items() if (r / "metrics.csv").is_file()}  # (row names: labels repeat)
+    trained = {n: r for n in runs if (r := ag.training_record(s, n, runs[n])) is not None}  # (row names: labels repeat)
     files = [ship_dir / "results.csv", readme]
     if trained:
         write_png(ship_dir / "learning_curves.png", learning_curves(trained, f"{s.profile} agents"))

@@ -7,7 +7,8 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 |---------|--------------------------------------------------------------------|--------------------------------|
 | train   | the run's metrics.csv reached its frames (train-policy's updates)  | train_policy.out of the row    |
 | segmenter | agents.segmenter exists (written once, fp16, from the trained segmenter.checkpoint) | ship_dir  |
-| ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it) | ship_dir           |
+| ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it), with its training's | |
+|         | metrics.csv as ship_dir/<row>.metrics.csv: a shipped row is not trained again (a fresh clone)  | ship_dir |
 | eval    | <out>/<row>/done.json names the same policy file (sha256) and tasks | <out>/<row>/eval-*/latest/     |
 | table   | always rebuilt: results.csv, learning_curves.png, README.md's table | ship_dir                       |
 """
@@ -92,6 +93,20 @@ def shipped(s: AgentsSettings, name: str) -> Path:
     return Path(s.ship_dir) / f"{name}.pt"
 
 
+def shipped_metrics(s: AgentsSettings, name: str) -> Path:
+    return Path(s.ship_dir) / f"{name}.metrics.csv"
+
+
+def training_record(s: AgentsSettings, name: str, run: Path | None) -> Path | None:
+    """The metrics.csv of the training behind the row: the shipped one beside a shipped policy (the run folder
+    may be gone, or retrained since), else the run folder's; None when neither exists."""
+    if shipped(s, name).is_file() and shipped_metrics(s, name).is_file():
+        return shipped_metrics(s, name)
+    if run is not None and (run / "metrics.csv").is_file():
+        return run / "metrics.csv"
+    return None
+
+
 def eval_overrides(s: AgentsSettings, name: str, segmenter: str | None = None) -> list[str]:
     """The row's eval overrides; ``segmenter``: the segmenter file of a predicted-mask row, given explicitly
     (its default path follows out_dir, which the eval's own out_dir would move)."""
@@ -162,9 +177,9 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
         for m in paper.METRICS:
             r.update({m: e[f"{m}_mean"], f"{m}_low": e[f"{m}_ci95_low"], f"{m}_high": e[f"{m}_ci95_high"]})
         r["EpLen"] = e["ep_length_mean"]
-        run = train_runs.get(name)
-        if run is not None and (run / "metrics.csv").is_file():
-            t = pd.read_csv(run / "metrics.csv")
+        record = training_record(s, name, train_runs.get(name))
+        if record is not None:
+            t = pd.read_csv(record)
             r["frames"] = int(t["frames"].iloc[-1])
             r["train_minutes"] = float((t["collect_s"] + t["update_s"]).sum()) / 60
         else:

@@ -74,8 +74,10 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
 
 
 def learning_curves(runs: dict[str, str | Path], title: str = "") -> np.ndarray:
-    """One panel per curve (success, return, loss vs frames), a line per run (label -> run folder)."""
-    tables = {label: pd.read_csv(Path(run) / "metrics.csv") for label, run in runs.items()}
+    """One panel per curve (success, return, loss vs frames), a line per run (label -> run folder, or its
+    metrics.csv under another name)."""
+    tables = {label: pd.read_csv(Path(run) if Path(run).suffix == ".csv" else Path(run) / "metrics.csv")
+              for label, run in runs.items()}
     panels = []
     for key, name, top in CURVES:
         series = {label: (t["frames"].to_numpy(float), pd.to_numeric(t[key], errors="coerce").to_numpy(float))
