@@ -245,3 +245,20 @@ def test_a_shipped_file_leaves_out_the_unused_fc_layers_and_gives_the_same_masks
     torch.save(d, tmp_path / "broken.pt")
     with pytest.raises(ValueError, match="missing \\['fuse.0.weight'\\]"):
         seg_model.load(tmp_path / "broken.pt")
+
+
+def test_eval_seg_on_a_shipped_file_keeps_its_threshold_and_bytes(straight, data, tmp_path, capsys):
+    from objdis.cli.main import main
+
+    src = tmp_path / "model.pt"
+    src.write_bytes((straight[0] / "model.pt").read_bytes())
+    seg_model.set_threshold(src, 0.7)
+    seg_model.ship(src, tmp_path / "shipped.pt")
+    before = (tmp_path / "shipped.pt").read_bytes()
+    seg, queries = data
+    assert main(["eval-seg", "profile=tiny", f"segmenter.checkpoint={tmp_path / 'shipped.pt'}", "eval_seg.episodes=0",
+                 f"paths.seg={seg}", f"paths.queries={queries}", f"out_dir={tmp_path}"]) == 0
+    said = capsys.readouterr().out
+    assert "shipped segmenter: its mask threshold 0.7 is used" in said and "recorded in" not in said
+    assert (tmp_path / "shipped.pt").read_bytes() == before
+    assert not list(tmp_path.glob("eval-seg/latest/thresholds.csv"))

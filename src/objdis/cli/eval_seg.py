@@ -18,7 +18,10 @@ def run_eval_seg(overrides: list[str], progress: bool = True) -> dict:
     cfg = load_config(overrides)
     run_cfg, seg, ev, env_cfg = eval_seg_settings(cfg)  # every key checked before any work
     segmenter = segmenter_for(cfg, ev.threshold)
-    choose = ev.choose_threshold and ev.threshold is None
+    shipped = bool(segmenter.header.get("dropped"))  # a shipped file (seg_model.ship) is written once: its own
+    choose = ev.choose_threshold and ev.threshold is None and not shipped  # threshold is kept, not chosen again
+    if shipped and ev.threshold is None:
+        typer.echo(f"{seg.checkpoint} is a shipped segmenter: its mask threshold {segmenter.threshold:g} is used")
     tasks = load_tasks(ev.dataset_dir, "test")[: ev.episodes] if ev.episodes else []
     with run_folder(cfg, "eval-seg") as run:
         report = evaluate_segmenter(segmenter, run, str(cfg.paths.seg), str(cfg.paths.queries), ev.split,
