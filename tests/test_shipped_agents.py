@@ -1,4 +1,5 @@
-"""Slow: every policy shipped under docs/results/cpu/ loads and runs on a few test tasks (issue 9).
+"""Slow: every policy shipped under docs/results/cpu/ loads and runs on a few test tasks (issue 9); the shipped
+segmenter loads and predicts (not slow).
 
 Needs the full datasets (`make datasets`): the shipped policies carry the query-feature table of the
 default query bank and refuse another. Run with `make test-slow`.
@@ -36,3 +37,24 @@ def test_shipped_policy_evaluates(policy, tmp_path):
     assert len(folders) == 1
     eps = pd.read_csv(folders[0] / "episodes.csv")
     assert len(eps) == 3 and eps["ep_length"].between(1, 30).all()
+
+
+SEGMENTER = ROOT / "docs" / "results" / "cpu" / "segmenter.pt"
+
+
+@pytest.mark.skipif(not SEGMENTER.is_file(), reason="no segmenter shipped yet")
+def test_the_shipped_segmenter_loads_with_its_threshold_and_predicts():
+    """Not slow: no dataset needed. The file the cpu agents read (agents.segmenter), under issue 9's 50 MB."""
+    import numpy as np
+
+    from objdis.config import load_config
+    from objdis.perception.seg_model import Segmenter
+
+    assert SEGMENTER.stat().st_size <= 50 * 2**20
+    assert load_config(["agents=cpu"]).agents.segmenter == str(SEGMENTER.relative_to(ROOT))
+    seg = Segmenter(SEGMENTER)
+    assert seg.header["dropped"] and seg.header["threshold"] == seg.threshold and seg.header["trained"]["epochs"] >= 1
+    rng = np.random.default_rng(0)
+    masks = seg.predict(rng.integers(0, 255, (1, 224, 224, 3), dtype=np.uint8),
+                        seg.query_map(rng.integers(0, 255, (1, 96, 96, 3), dtype=np.uint8)))
+    assert masks.shape == (1, 1, 224, 224) and masks.dtype == bool
