@@ -127,15 +127,11 @@ def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
         raise UserError(f"the agents read the shipped segmenter {target}, which is not there yet, and there is no "
                         f"trained one at {trained} to ship: run objdis train-seg profile={profile} resume=true, "
                         f"then objdis eval-seg profile={profile} (it chooses the mask threshold)")
-    try:
-        _, header = seg_model.load(trained)
-    except ValueError as e:
-        raise UserError(str(e)) from None
-    if header.get("threshold") is None:
-        raise UserError(f"{trained} has no mask threshold yet and the shipped file keeps it: run objdis eval-seg "
-                        f"profile={profile} first (it chooses one on the val split and records it)")
     target.parent.mkdir(parents=True, exist_ok=True)
-    seg_model.ship(trained, target)
+    try:
+        seg_model.ship(trained, target)
+    except ValueError as e:
+        raise UserError(f"{e} (objdis eval-seg profile={profile})") from None
     typer.echo(f"shipped the segmenter {trained} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 
 

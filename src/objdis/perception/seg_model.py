@@ -58,8 +58,12 @@ def unused_prefixes(model: ConditionalSegmenter) -> list[str]:
 
 def ship(source: str | Path, target: str | Path) -> dict:
     """Write the model at ``source`` to ``target`` for the repository: fp16 weights, the unused ``fc`` layers
-    left out (listed in ``dropped``), the header (threshold, training record) kept. Returns the header."""
+    left out (listed in ``dropped``), the header (threshold, training record) kept. Returns the header;
+    ValueError when the file is no segmenter or has no threshold yet (eval-seg chooses it)."""
     model, header = load(source)
+    if header.get("threshold") is None:
+        raise ValueError(f"{source} has no mask threshold yet and the shipped file keeps it: choose one with "
+                         "objdis eval-seg first (on the val split; it records it in the file)")
     dropped = unused_prefixes(model)
     state = {k: (v.half() if v.is_floating_point() else v).cpu() for k, v in model.state_dict().items()
              if not any(k.startswith(p) for p in dropped)}
