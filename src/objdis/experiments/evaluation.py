@@ -88,21 +88,14 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
 def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int, height: int) -> list[Path]:
     """One video per task, re-run in this process (see evaluate_policy), and its strip of STRIP_FRAMES steps
     (episode_<k>.png: the qualitative figure's egocentric frames, masks, estimate and map over time)."""
-    if not tasks:
-        return []
     from objdis.experiments.demo import record_episode, strip
     from objdis.media import write_png, write_video
-    from objdis.train.evaluate import build_env, build_policy
+    from objdis.train.evaluate import rerun_tasks
 
-    env = build_env(env_source, 0)
-    agent = build_policy(policy, seed)
-    out = []
-    try:
-        for k, task in enumerate(tasks):
-            ep = record_episode(env, agent, task, seed + k, height, env.unwrapped.cfg.max_steps)
-            path = run / f"episode_{k:03d}.mp4"
-            write_video(path, ep.views, 5)
-            out += [path, write_png(run / f"episode_{k:03d}.png", strip(ep.views, STRIP_FRAMES))]
-    finally:
-        env.close()
-    return out
+    def each(env, agent, k, task, task_seed):
+        ep = record_episode(env, agent, task, task_seed, height, env.unwrapped.cfg.max_steps)
+        path = run / f"episode_{k:03d}.mp4"
+        write_video(path, ep.views, 5)
+        return [path, write_png(run / f"episode_{k:03d}.png", strip(ep.views, STRIP_FRAMES))]
+
+    return [f for files in rerun_tasks(env_source, policy, tasks, seed, each) for f in files]

@@ -94,21 +94,16 @@ def write_paths(env_source, policy, tasks: Sequence[Task], run: Path, seed: int,
         return []
     from objdis.media import write_png
     from objdis.runs import atomic_write_text
-    from objdis.train.evaluate import build_env, build_policy
+    from objdis.train.evaluate import rerun_tasks
 
-    env = build_env(env_source, 0)
-    agent = build_policy(policy, seed)
-    tables, out = [], []
-    try:
+    def each(env, agent, k, task, task_seed):
         base = env.unwrapped
-        for k, task in enumerate(tasks):
-            paths, _ = record_paths(env, agent, task, seed + k, base.cfg.max_steps, episode=k)
-            tables.append(paths)
-            out.append(write_png(run / f"paths_{k:03d}.png", draw_paths(base.world, base.renderer, size, paths, task)))
-    finally:
-        env.close()
-    out.insert(0, atomic_write_text(run / "paths.csv", pd.concat(tables).to_csv(index=False)))
-    return out
+        paths, _ = record_paths(env, agent, task, task_seed, base.cfg.max_steps, episode=k)
+        return paths, write_png(run / f"paths_{k:03d}.png", draw_paths(base.world, base.renderer, size, paths, task))
+
+    done = rerun_tasks(env_source, policy, tasks, seed, each)
+    table = atomic_write_text(run / "paths.csv", pd.concat([paths for paths, _ in done]).to_csv(index=False))
+    return [table] + [png for _, png in done]
 
 
 def side_by_side(pictures: list[tuple[str, np.ndarray]], height: int = 360) -> np.ndarray:

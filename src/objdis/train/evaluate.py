@@ -86,6 +86,19 @@ def build_policy(policy, seed: int):
     return make_policy(policy, seed)
 
 
+def rerun_tasks(env_source, policy, tasks: Sequence[Task], seed: int, each: Callable) -> list:
+    """Re-run the first tasks of an evaluation in this process, one env and one policy for all of them:
+    ``each(env, agent, k, task, seed + k)`` for task k (the seed of task k in `evaluate_tasks`); its results."""
+    if not tasks:
+        return []
+    env = build_env(env_source, 0)
+    agent = build_policy(policy, seed)
+    try:
+        return [each(env, agent, k, task, seed + k) for k, task in enumerate(tasks)]
+    finally:
+        env.close()
+
+
 def run_chunk(args: tuple) -> list[tuple[int, dict]]:
     """A chunk of (index, task) pairs in one process (one env, one renderer, one policy): (index, row)
     pairs."""
