@@ -89,3 +89,63 @@ def test_a_failed_reach_leads_elsewhere(env):
     assert (env.task.source, env.task.destination) == ("Egg", "Apple")
     info, actions = run(env, env.task, Expert())
     assert info["picked_up"] and info["success"], info["step"]
+
+
+def _deviate_in(env, expert, phases, wrong) -> tuple[str, int] | None:
+    """Follow the expert (through ExpertLabels) until its phase is one of ``phases``, then take the arm action
+    ``wrong(label)`` instead of its label: (the phase after the resync, the next label), or None."""
+    from objdis.task.wrappers import ExpertLabels
+
+    labelled = ExpertLabels(env)
+    labelled.expert = expert
+    obs, info = labelled.reset(seed=1004)
+    for _ in range(199):
+        if expert.phase in phases:
+            a = wrong(info["expert_action"])
+            if a is None:
+                return None
+            obs, r, term, trunc, info = labelled.step(a)
+            return expert.phase, info["expert_action"]
+        obs, r, term, trunc, info = labelled.step(info["expert_action"])
+        if term or trunc:
+            return None
+    return None
+
+
+def _another_arm_action(label: int) -> int:
+    """A wrist step that is not the label (the student's typical slip while reaching)."""
+    return next(a for a in (rb.ACTIONS.index("MoveArmXP"), rb.ACTIONS.index("MoveArmXM")) if a != label)
+
+
+def test_a_wrong_wrist_step_while_reaching_is_corrected_not_answered_by_tucking(env):
+    """DAgger's labels after the student's slip: the expert goes on reaching from where the hand is. The first
+    version restarted from tucking the arm (resume_arm_phase=False), so the same state near the source had the
+    label "reach" in the expert's own episodes and "go home" after a deviation."""
+    from objdis.task.expert import REACH_PHASES, ExpertConfig
+
+    out = _deviate_in(env, Expert(), ("reach_over",), _another_arm_action)
+    assert out is not None, "the expert never reached over the source in this task"
+    phase, label = out
+    assert phase in REACH_PHASES, phase
+    old = _deviate_in(env, Expert(ExpertConfig(resume_arm_phase=False)), ("reach_over",), _another_arm_action)
+    assert old is not None and old[0] not in REACH_PHASES  # the test tells the two apart
+
+
+def test_the_expert_recovers_from_random_actions(env):
+    """A quarter of the actions uniformly random (labels re-planned after each): the expert still solves the
+    task, so its labels off its own path lead somewhere (4 of these 4; the first version, resume_arm_phase=False,
+    solved 2)."""
+    from objdis.task.wrappers import ExpertLabels
+
+    labelled = ExpertLabels(env)
+    rng = np.random.default_rng(3)
+    solved = 0
+    for seed in (1000, 1004, 1008, 1011):
+        obs, info = labelled.reset(seed=seed)
+        while True:
+            a = info["expert_action"] if rng.random() < 0.75 else int(rng.integers(len(rb.ACTIONS)))
+            obs, r, term, trunc, info = labelled.step(a)
+            if term or trunc:
+                solved += bool(info["success"])
+                break
+    assert solved >= 3, solved

@@ -35,6 +35,9 @@ from objdis.task.expert_planner import A, BasePlanner
 from objdis.task.views import ExpertView
 
 ARM_ACTIONS = [A[n] for n in rb.ACTIONS if n.startswith("MoveArm")]
+REACH_PHASES = ("reach_up", "reach_over", "reach_down")
+PLACE_PHASES = ("place_up", "place_over", "place_down")
+OVER_M = 0.04  # horizontally "over" a target: within the best a 5 cm wrist step can get (half its diagonal)
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,8 @@ class ExpertConfig:
     replan_wait: int = 4
     heuristic_weight: float = 1.5  # weighted A* (fast, near-optimal)
     max_tuck_lifts: int = 4  # arm-height raises a stuck tuck may use to lift the wrist clear (~27 cm)
+    resume_arm_phase: bool = True  # after another policy's action (DAgger), an arm phase goes on from the state
+    # (False: the first version's restart from tucking the arm, whose labels after a deviation sent the arm home)
 
 
 class Expert:
@@ -88,7 +93,25 @@ class Expert:
         self.plan = []
         self.blocked.clear()
         self.lifts = 0
-        self.phase = "carry_up" if self._held() else "tuck"
+        self.phase = self._resumed_phase() if self.cfg.resume_arm_phase else "carry_up" if self._held() else "tuck"
+
+    def _resumed_phase(self) -> str:
+        """After another policy's action: an arm phase at a base pose still in reach goes on from where the
+        hand is (over the target: down; else up, which hands over to over once high enough), so one wrong
+        wrist step is corrected, not answered by sending the arm home; anything else starts again from
+        tucking the arm (or lifting what it holds)."""
+        held = self._held()
+        src, dst, hand = self._positions()
+        target = dst if held else src
+        st = self.world.state
+        in_reach = self.planner.in_reach(st, target) and self.planner.key(st) not in self.bad_goals
+        if not held:
+            if self.phase in REACH_PHASES and in_reach:
+                return "reach_down" if np.hypot(*(hand - src)[:2]) <= OVER_M else "reach_up"
+            return "tuck"
+        if self.phase in PLACE_PHASES and in_reach:
+            return "place_down" if np.hypot(*(src - dst)[:2]) <= OVER_M else "place_up"
+        return "carry_up"
 
     def act(self, view: ExpertView | None = None) -> int:
         """The expert's action for the current state (always one of the 11)."""
