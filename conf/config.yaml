@@ -61,6 +61,8 @@ eval:
   workers: 2            # processes, one env each
   random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
                         # how well the expert recovers from states a learner leaves (issue 11)
+  expert_noise: 0.0     # policy=expert: each action uniformly random with this probability, the expert re-planning
+                        # after each: how well its DAgger labels lead back (docs/training.md)
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)
   checkpoint: null      # a trained policy (train-policy's policy.pt or checkpoint.pt; replaces eval.policy): its
                         # perception settings and render size, except those this command overrides (noise, corruption)

@@ -80,6 +80,8 @@ BAD_INPUTS = [
     (["eval", "workers=0"], "eval.workers: must be >= 1"),
     (["eval", "split=train"], "eval.split"),
     (["eval", "policy=nope"], "eval.policy"),
+    (["eval", "paths.tasks={tiny}", "eval.expert_noise=0.2"], "eval.expert_noise applies to policy=expert only"),
+    (["eval", "policy=expert", "eval.expert_noise=1.5"], "eval.expert_noise: must be 0.0..1.0"),
     (["eval", "env.width=0"], "env.width"),
     (["eval", "paths.tasks={missing}"], "eval.dataset_dir: no task dataset"),
     (["eval", "paths.tasks={tiny}", "env.kitchen_size=full"], "made for tiny kitchens"),  # profile=tiny forgotten

@@ -30,3 +30,19 @@ def test_the_expert_takes_over_after_random_actions():
     # the prefix changes the episodes, and the expert still gets 200 steps of its own
     assert not after["ep_length"].equals(plain["ep_length"])
     assert (after["ep_length"] <= 210).all()
+
+
+def test_the_noisy_expert_takes_random_actions_and_re_plans():
+    """eval.expert_noise: with p = 0 the expert's own episodes; with p = 0.25 other ones, still solved (its labels
+    lead back after a random action)."""
+    from objdis.task.policies import NoisyExpert
+
+    cfg = EnvConfig(kitchen_size="tiny", width=32, height=32)
+    tasks = tasks_of_a_tiny_kitchen(3)
+    plain = evaluate_tasks(cfg, "expert", tasks, seed=0)
+    same = evaluate_tasks(cfg, NoisyExpert(0.0), tasks, seed=0)
+    noisy = evaluate_tasks(cfg, NoisyExpert(0.25), tasks, seed=0)
+    assert same["ep_length"].tolist() == plain["ep_length"].tolist()
+    assert noisy["ep_length"].tolist() != plain["ep_length"].tolist()
+    assert noisy["SR"].sum() >= 2, noisy[["SR", "ep_length"]]
+

@@ -41,6 +41,14 @@ def positive(obj, *names: str) -> None:
             raise FieldError(name, f"must be > 0, got {v!r}")
 
 
+def between(obj, low: float, high: float, *names: str, unit: str = "") -> None:
+    """FieldError unless each field ``names`` of ``obj`` is in [low, high] (or None)."""
+    for name in names:
+        v = getattr(obj, name)
+        if v is not None and not low <= v <= high:
+            raise FieldError(name, f"must be {low}..{high}{unit}, got {v!r}")
+
+
 def one_of(obj, name: str, choices: tuple) -> None:
     """FieldError unless field ``name`` of ``obj`` is one of ``choices``."""
     v = getattr(obj, name)

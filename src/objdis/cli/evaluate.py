@@ -15,6 +15,7 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
     from objdis.cli.shorthands import eval_shorthands
     from objdis.experiments.evaluation import evaluate_policy
     from objdis.task.dataset import load_tasks, task_subset
+    from objdis.task.policies import NoisyExpert
 
     overrides = eval_shorthands(list(overrides))
     cfg = load_config(overrides)
@@ -28,6 +29,11 @@ def run_eval(overrides: list[str], progress: bool = True) -> None:
             raise UserError(f"eval.categories: no {ev.split} task has both objects among {list(ev.categories)}")
     tasks = task_subset(tasks, ev.episodes, ev.subset_seed)
     env_source, policy, name = env_cfg, ev.policy, ev.policy
+    if ev.expert_noise > 0:
+        if ev.policy != "expert" or ev.checkpoint is not None:
+            raise UserError("eval.expert_noise applies to policy=expert only (no checkpoint, no trained agent)")
+        policy = NoisyExpert(ev.expert_noise)
+        name = str(policy)
     if ev.checkpoint is not None:
         env_source, policy, name = trained_policy(cfg, overrides, ev, env_cfg)
     with run_folder(cfg, f"eval-{name}-{ev.split}") as run:

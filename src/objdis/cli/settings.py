@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from omegaconf import DictConfig
 
 from objdis.config import build
-from objdis.errors import FieldError, UserError, at_least, one_of
+from objdis.errors import FieldError, UserError, at_least, between, one_of
 from objdis.sim import scenes
 from objdis.sim.objects import CATEGORIES
 from objdis.task.env import EnvConfig
@@ -87,10 +87,8 @@ class DemoSettings:
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
         at_least(self, 1, "steps", "fps", "strip_frames")
-        if not 16 <= self.render <= MAX_IMAGE_SIDE:
-            raise FieldError("render", f"must be 16..{MAX_IMAGE_SIDE} px, got {self.render}")
-        if not 32 <= self.view_height <= MAX_IMAGE_SIDE:
-            raise FieldError("view_height", f"must be 32..{MAX_IMAGE_SIDE} px, got {self.view_height}")
+        between(self, 16, MAX_IMAGE_SIDE, "render", unit=" px")
+        between(self, 32, MAX_IMAGE_SIDE, "view_height", unit=" px")
 
 
 @dataclass(frozen=True)
@@ -102,6 +100,7 @@ class EvalSettings:
     subset_seed: int | None = None  # with episodes: N tasks drawn by this seed (None: the first N)
     workers: int = 2
     random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
+    expert_noise: float = 0.0  # policy=expert: each action uniformly random with this probability (it re-plans)
     checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
     agent: str | None = None  # a row of the agents config (agents.rows): its shipped policy, or random / expert
     categories: tuple[str, ...] | None = None  # only the tasks whose source and destination are both of these
@@ -111,10 +110,10 @@ class EvalSettings:
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
-        at_least(self, 0, "videos", "paths")
         one_of(self, "split", ("val", "test"))
         at_least(self, 1, "episodes", "workers")
-        at_least(self, 0, "random_prefix", "subset_seed")
+        at_least(self, 0, "random_prefix", "subset_seed", "videos", "paths")
+        between(self, 0.0, 1.0, "expert_noise")
         if self.categories is not None and (len(set(self.categories)) < 2 or set(self.categories) - set(CATEGORIES)):
             raise FieldError("categories", f"must name >= 2 of {', '.join(CATEGORIES)}, got {list(self.categories)}")
 

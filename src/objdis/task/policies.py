@@ -4,11 +4,16 @@
 |--------|------------------------------------------------------------------------------|
 | random | uniform over the 11 actions (the paper's floor), or a fixed action mix       |
 | expert | the privileged scripted planner (`objdis.task.expert`): a teacher and a check |
+
+`NoisyExpert(p)` (`objdis eval policy=expert eval.expert_noise=p`): the expert with each action uniformly
+random with probability p, re-planning after each (DAgger's resync): how well its labels lead back from the
+states a learner's slips leave.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -67,10 +72,45 @@ class ExpertPolicy:
         return self.expert.act(self.view)
 
 
+@dataclass(frozen=True)
+class NoisyExpert:
+    """A picklable reference to `NoisyExpertPolicy` (what evaluation's worker processes build)."""
+
+    noise: float
+
+    def __str__(self) -> str:
+        return f"expert-noise{self.noise:g}"
+
+
+class NoisyExpertPolicy(ExpertPolicy):
+    """The expert, each action replaced by a uniform random one with probability ``noise``."""
+
+    def __init__(self, seed: int = 0, noise: float = 0.0):
+        super().__init__(seed)
+        self.rng = np.random.default_rng(seed)
+        self.noise = float(noise)
+        self.deviated = False
+
+    def reset(self, env, obs, info) -> None:
+        super().reset(env, obs, info)
+        self.deviated = False
+
+    def act(self, obs, info) -> int:
+        if self.deviated:  # the last action was not the expert's: it re-plans from the state that left
+            self.expert.resync(self.view)
+        label = self.expert.act(self.view)
+        a = int(self.rng.integers(len(ACTIONS))) if self.rng.random() < self.noise else label
+        self.deviated = a != label
+        return a
+
+
 POLICIES = {"random": RandomPolicy, "expert": ExpertPolicy}
 
 
-def make_policy(name: str, seed: int = 0):
+def make_policy(name, seed: int = 0):
+    """A policy by name (random | expert), or a `NoisyExpert` reference."""
+    if isinstance(name, NoisyExpert):
+        return NoisyExpertPolicy(seed, name.noise)
     if name not in POLICIES:
         raise UserError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)} (trained models come with train-policy)")
     return POLICIES[name](seed)
