@@ -119,3 +119,45 @@ def test_the_cpu_agents_read_the_shipped_segmenter():
     from objdis.config import load_config
 
     assert load_config(["agents=cpu"]).agents.segmenter == "docs/results/cpu/segmenter.pt"
+
+
+def test_a_row_after_another_starts_from_its_shipped_policy_and_counts_its_training(tmp_path):
+    """agents rows as stages of one recipe (`after`): the second starts from the first's shipped file, and
+    the table counts both trainings; the first is labelled as such."""
+    from objdis.errors import FieldError
+
+    rows = {"m-bc": ag.AgentRow(train=("model=mvole", "mask=gt", "trainer=bc")),
+            "m": ag.AgentRow(paper_row=8, after="m-bc", train=("model=mvole", "mask=gt", "trainer=dagger")),
+            "m-ppo": ag.AgentRow(after="m", train=("model=mvole", "mask=gt", "trainer=ppo"))}
+    s = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows)
+    assert f"init_from={tmp_path / 'm-bc.pt'}" in ag.train_overrides(s, "m")
+    assert not any(o.startswith("init_from=") for o in ag.train_overrides(s, "m-bc"))
+    for name, frames, seconds in (("m-bc", 1000, 60.0), ("m", 300, 30.0), ("m-ppo", 50, 6.0)):
+        (tmp_path / f"{name}.pt").write_bytes(b"x")
+        pd.DataFrame({"frames": [frames // 2, frames], "collect_s": [seconds / 4] * 2,
+                      "update_s": [seconds / 4] * 2}).to_csv(tmp_path / f"{name}.metrics.csv", index=False)
+    assert ag.training_cost(s, "m-bc", {}) == (1000, 1.0)
+    assert ag.training_cost(s, "m", {}) == (1300, 1.5)
+    assert ag.training_cost(s, "m-ppo", {}) == (1350, 1.6)
+    assert ag.label(s, "m-bc") == "m-VOLE (GT mask): the first stage of m" and ag.label(s, "m") == "m-VOLE (GT mask)"
+    assert ag.label(s, "m-ppo") == "m-VOLE (GT mask)"
+    with pytest.raises(FieldError, match="rows.m.after: must name a row listed before it"):
+        ag.AgentsSettings(rows={"m": rows["m"], "m-bc": rows["m-bc"]})
+
+
+def test_the_cpu_rows_go_on_from_their_behaviour_cloning_stage():
+    from objdis.cli.agents import agents_settings
+    from objdis.config import load_config
+
+    s = agents_settings(load_config(["agents=cpu"]))
+    for name in ("mvole-gt", "armpointnav-gt", "locmdm-gt", "mdm-gt", "nomask"):
+        assert s.rows[name].after == f"{name}-bc" and "trainer=bc" in s.rows[f"{name}-bc"].train
+    assert [s.rows[n].after for n in ("mvole-pred", "locmdm-pred", "mdm-pred")] == ["mvole-gt", "locmdm-gt", "mdm-gt"]
+
+
+def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, capsys):
+    args = ["agents=cpu", "agents.only=[armpointnav-gt]", f"agents.ship_dir={tmp_path}", "agents.segmenter=null",
+            f"out_dir={tmp_path / 'out'}"]
+    assert main(["agents", "run", *args]) == 2
+    err = capsys.readouterr().err
+    assert "armpointnav-gt goes on from armpointnav-gt-bc, which is not shipped yet" in err and err.count("\n") == 1

@@ -1,8 +1,10 @@
 # @package agents
 # Issue 9: the paper's main table, rows 1-8, trained, shipped and evaluated on profile=cpu (2 cores).
-# Trainer: behaviour cloning of the privileged expert (trainer=bc; profile=cpu's replay window). Measured on
-# m-VOLE (GT): the DAgger stage (trainer=dagger) made the student worse than its teacher-forced self, with or
-# without imitation.expert_envs (docs/training.md).
+# Trainer: staged imitation of the privileged expert, two rows a model: <model>-bc, behaviour cloning (the expert
+# drives; 160k frames), then <model>, DAgger at a constant beta of 0.5 (the student's own sampled action executed
+# half the time, the expert's labels for every state; 40k frames) from the first stage's shipped policy (`after`).
+# Measured on m-VOLE (GT): BC alone SR 26.7%, then the DAgger stage 37.0% (docs/training.md, where the expert's
+# labels after a deviation were found to send the arm home: what had made DAgger collapse before).
 # `objdis agents run` goes down the rows: train-policy (resume=true; a finished run is skipped), the fp16
 # policy.pt copied once to ship_dir/<row>.pt, eval of that shipped file on the fixed test subset (skipped
 # when done for the same file and tasks), then the table in ship_dir/README.md. agents.only=[row,...] picks rows.
@@ -19,41 +21,77 @@ eval:                         # the same tasks for every row: 300 of the 1,110 t
   subset_seed: 0
   workers: 2
 rows:                         # name -> paper_row (1-8, the paper's main table), train (train-policy overrides)
-  mvole-gt:                   # or policy (random | expert: eval only); note: what differs from the paper
-    paper_row: 8
+  mvole-gt-bc:                # or policy (random | expert: eval only); after: the row it goes on from
     train: [model=mvole, mask=gt, trainer=bc]
-    note: "behaviour cloning (not PPO); signed location vector (cpu profile)"
+    note: "behaviour cloning alone, 160k frames; signed location vector (cpu profile)"
+  mvole-gt:
+    paper_row: 8
+    after: mvole-gt-bc
+    train: [model=mvole, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-mix40k"]
+    note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO; signed location vector (cpu profile)"
+  armpointnav-gt-bc:
+    train: [model=armpointnav, mask=gt, trainer=bc]
+    note: "behaviour cloning alone, 160k frames; signed GT target vector (cpu profile)"
   armpointnav-gt:
     paper_row: 7
-    train: [model=armpointnav, mask=gt, trainer=bc]
-    note: "behaviour cloning (not PPO); signed GT target vector (cpu profile)"
+    after: armpointnav-gt-bc
+    train: [model=armpointnav, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/armpointnav-gt-bc-mix40k"]
+    note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO; signed GT target vector (cpu profile)"
+  locmdm-gt-bc:
+    train: [model=locmdm, mask=gt, trainer=bc]
+    note: "behaviour cloning alone, 160k frames"
   locmdm-gt:
     paper_row: 6
-    train: [model=locmdm, mask=gt, trainer=bc]
-    note: "behaviour cloning (not PPO)"
+    after: locmdm-gt-bc
+    train: [model=locmdm, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-bc-mix40k"]
+    note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
+  mdm-gt-bc:
+    train: [model=mdm, mask=gt, trainer=bc]
+    note: "behaviour cloning alone, 160k frames"
   mdm-gt:
     paper_row: 5
-    train: [model=mdm, mask=gt, trainer=bc]
-    note: "behaviour cloning (not PPO)"
+    after: mdm-gt-bc
+    train: [model=mdm, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-bc-mix40k"]
+    note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
+  nomask-bc:
+    train: [model=nomask, mask=gt, trainer=bc]  # no mask input: the masks setting only feeds the labels' env
+    note: "behaviour cloning alone, 160k frames"
   nomask:
     paper_row: 1
-    train: [model=nomask, mask=gt, trainer=bc]  # no mask input: the masks setting only feeds the labels' env
-    note: "behaviour cloning (not PPO)"
+    after: nomask-bc
+    train: [model=nomask, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/nomask-bc-mix40k"]
+    note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
   mvole-pred:
     paper_row: 4
-    train: [model=mvole, mask=pred, trainer=bc, train_policy.frames=40000,
-            "init_from=${agents.ship_dir}/mvole-gt.pt"]
-    note: "fine-tuned from mvole-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+    after: mvole-gt
+    train: [model=mvole, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k"]
+    note: "fine-tuned from mvole-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
-    train: [model=locmdm, mask=pred, trainer=bc, train_policy.frames=40000,
-            "init_from=${agents.ship_dir}/locmdm-gt.pt"]
-    note: "fine-tuned from locmdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+    after: locmdm-gt
+    train: [model=locmdm, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-mix40k"]
+    note: "fine-tuned from locmdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
-    train: [model=mdm, mask=pred, trainer=bc, train_policy.frames=40000,
-            "init_from=${agents.ship_dir}/mdm-gt.pt"]
-    note: "fine-tuned from mdm-gt with predicted masks, 40k frames (cpu profile; the paper trains from scratch)"
+    after: mdm-gt
+    train: [model=mdm, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
+            "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
+    note: "fine-tuned from mdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-gt-zs:                # the zero-shot table: trained on 6 categories only (env.categories), its own run folder
     train: [model=mvole, mask=gt, trainer=bc, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-zs"]
@@ -63,21 +101,25 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
             "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-bc-zs"]
     note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
   mvole-gt-ppo:               # the reward ablation: PPO fine-tuning of mvole-gt with each reward (the control: original)
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+    after: mvole-gt
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
             train_policy.critic_warmup_frames=10000, reward=original, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-original"]
     note: "reward ablation control: PPO 40k frames from mvole-gt (10k critic only), the full reward"
   mvole-gt-ppo-no-exploration:
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+    after: mvole-gt
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
             train_policy.critic_warmup_frames=10000, reward=no_exploration,
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_exploration"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no exploration reward"
   mvole-gt-ppo-no-arm-control:
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+    after: mvole-gt
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
             train_policy.critic_warmup_frames=10000, reward=no_arm_control,
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_arm_control"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no arm-control reward"
   mvole-gt-ppo-no-visibility:
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000, "init_from=${agents.ship_dir}/mvole-gt.pt",
+    after: mvole-gt
+    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
             train_policy.critic_warmup_frames=10000, reward=no_visibility,
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_visibility"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no object-visibility reward"

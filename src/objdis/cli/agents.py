@@ -80,6 +80,10 @@ def trained_and_shipped(s: ag.AgentsSettings, name: str, extra: list[str]) -> bo
     if ag.shipped(s, name).is_file():  # written once: remove it and its metrics to train and ship anew
         typer.echo(f"{name}: shipped already ({ag.shipped(s, name)}): not trained again")
         return True
+    after = s.rows[name].after
+    if after is not None and not ag.shipped(s, after).is_file():
+        raise UserError(f"agents row {name} goes on from {after}, which is not shipped yet ({ag.shipped(s, after)}): "
+                        f"run objdis agents run 'agents.only=[{after},{name}]'")
     out, target, _ = train_run(s, name, extra)
     if ag.trained_frames(out) < target:
         if not s.train:

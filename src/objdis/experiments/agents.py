@@ -36,6 +36,8 @@ class AgentRow:
     train: tuple[str, ...] = ()  # train-policy overrides (model=, mask=, trainer=, ...)
     policy: str | None = None  # random | expert: a row that is only evaluated
     note: str = ""  # where the row differs from the paper's protocol
+    after: str | None = None  # the row this one's training goes on from (its shipped policy: init_from): a stage
+    #                           of one recipe, so the table counts that row's frames and time in this one's
 
     def __post_init__(self):
         if (self.policy is None) == (not self.train):
@@ -75,6 +77,10 @@ class AgentsSettings:
     def __post_init__(self):
         if not self.rows:
             raise FieldError("rows", "list at least one row")
+        names = list(self.rows)
+        for k, (name, row) in enumerate(self.rows.items()):
+            if row.after is not None and row.after not in names[:k]:
+                raise FieldError(f"rows.{name}.after", f"must name a row listed before it, got {row.after!r}")
         for name in self.only or ():
             if name not in self.rows:
                 raise FieldError("only", f"no row {name!r}; rows: {', '.join(self.rows)}")
@@ -86,7 +92,9 @@ class AgentsSettings:
 # ---------------------------------------------------------------------------------- commands of a row
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
     seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
-    return [f"profile={s.profile}", *s.rows[name].train, *seg, "resume=true"]
+    after = s.rows[name].after
+    start = [f"init_from={shipped(s, after)}"] if after else []
+    return [f"profile={s.profile}", *s.rows[name].train, *start, *seg, "resume=true"]
 
 
 def shipped(s: AgentsSettings, name: str) -> Path:
@@ -177,13 +185,7 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
         for m in paper.METRICS:
             r.update({m: e[f"{m}_mean"], f"{m}_low": e[f"{m}_ci95_low"], f"{m}_high": e[f"{m}_ci95_high"]})
         r["EpLen"] = e["ep_length_mean"]
-        record = training_record(s, name, train_runs.get(name))
-        if record is not None:
-            t = pd.read_csv(record)
-            r["frames"] = int(t["frames"].iloc[-1])
-            r["train_minutes"] = float((t["collect_s"] + t["update_s"]).sum()) / 60
-        else:
-            r["frames"], r["train_minutes"] = 0, math.nan
+        r["frames"], r["train_minutes"] = training_cost(s, name, train_runs)
         ref = paper.main_row(row.paper_row) if row.paper_row else {}
         for m in paper.METRICS:
             r[f"paper_{m}"] = ref.get(m, math.nan)
@@ -194,16 +196,39 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
     return pd.DataFrame(rows)
 
 
+def training_cost(s: AgentsSettings, name: str, train_runs: dict[str, Path]) -> tuple[int, float]:
+    """(frames, minutes of collection + updates) of the row's training, with those of the rows it goes on from
+    (``after``); (0, nan) when the row has no training record."""
+    record = training_record(s, name, train_runs.get(name))
+    if record is None:
+        return 0, math.nan
+    t = pd.read_csv(record)
+    frames, minutes = int(t["frames"].iloc[-1]), float((t["collect_s"] + t["update_s"]).sum()) / 60
+    after = s.rows[name].after
+    if after is not None:
+        before = training_cost(s, after, train_runs)
+        frames, minutes = frames + before[0], minutes + before[1]
+    return frames, minutes
+
+
 def label(s: AgentsSettings, name: str) -> str:
     row = s.rows[name]
     if row.policy:
         return row.policy
-    model = next((o.split("=", 1)[1] for o in row.train if o.startswith("model=")), name)
-    masks = next((o.split("=", 1)[1] for o in row.train if o.startswith("mask=")), "")
+    model, masks = _model_and_masks(row, name)
     shown = paper.PAPER_NAMES.get(model, model)
-    if model == "nomask":
-        return shown
-    return f"{shown} ({'GT mask' if masks == 'gt' else 'predicted mask'})"
+    if model != "nomask":
+        shown = f"{shown} ({'GT mask' if masks == 'gt' else 'predicted mask'})"
+    # a row of no paper row that a paper row of the same model and masks goes on from: its first stage
+    stage_of = None if row.paper_row else next(
+        (n for n, r in s.rows.items() if r.after == name and r.paper_row and _model_and_masks(r, n) == (model, masks)),
+        None)
+    return f"{shown}: the first stage of {stage_of}" if stage_of else shown
+
+
+def _model_and_masks(row: AgentRow, name: str) -> tuple[str, str]:
+    model = next((o.split("=", 1)[1] for o in row.train if o.startswith("model=")), name)
+    return model, next((o.split("=", 1)[1] for o in row.train if o.startswith("mask=")), "")
 
 
 def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
