@@ -93,18 +93,19 @@ class Expert:
         self.plan = []
         self.blocked.clear()
         self.lifts = 0
-        self.phase = self._resumed_phase() if self.cfg.resume_arm_phase else "carry_up" if self._held() else "tuck"
+        self.phase = self._resumed_phase()
 
     def _resumed_phase(self) -> str:
         """After another policy's action: an arm phase at a base pose still in reach goes on from where the
         hand is (over the target: down; else up, which hands over to over once high enough), so one wrong
         wrist step is corrected, not answered by sending the arm home; anything else starts again from
-        tucking the arm (or lifting what it holds)."""
+        tucking the arm (or lifting what it holds), as every resync did without ``resume_arm_phase``."""
         held = self._held()
         src, dst, hand = self._positions()
         target = dst if held else src
         st = self.world.state
-        in_reach = self.planner.in_reach(st, target) and self.planner.key(st) not in self.bad_goals
+        in_reach = (self.cfg.resume_arm_phase and self.planner.in_reach(st, target)
+                    and self.planner.key(st) not in self.bad_goals)
         if not held:
             if self.phase in REACH_PHASES and in_reach:
                 return "reach_down" if np.hypot(*(hand - src)[:2]) <= OVER_M else "reach_up"
