@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from objdis.cli.gen_dataset import run_gen_dataset
-from objdis.errors import DataError
+from objdis.data.seg_frames import SegSettings
+from objdis.errors import DataError, FieldError
 from objdis.perception.seg_data import PairSampling, SegSplit, draw_pair, load_split
 from objdis.sim import objects as ob
 from objdis.sim import scenes
@@ -104,3 +105,9 @@ def test_negative_pairs_have_empty_targets_and_skip_tiny_objects():
         assert target.sum() == 0
         cats.add(ob.CATEGORIES[c])
     assert "Mug" not in cats and "Egg" not in cats and len(cats) >= 8
+
+
+@pytest.mark.parametrize("field,value", [("move_share", -0.1), ("aimed_share", 1.5)])
+def test_shares_outside_zero_to_one_name_the_field(field, value):
+    with pytest.raises(FieldError, match=f"{field}: must be 0..1, got {value}"):
+        SegSettings(**{field: value})

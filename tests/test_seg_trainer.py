@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from objdis.cli.gen_dataset import run_gen_dataset
-from objdis.errors import UserError
+from objdis.errors import FieldError, UserError
 from objdis.perception import seg_model
 from objdis.perception.seg_model import Segmenter
 from objdis.perception.stage import predicted_masks
@@ -262,3 +262,9 @@ def test_eval_seg_on_a_shipped_file_keeps_its_threshold_and_bytes(straight, data
     assert "shipped segmenter: its mask threshold 0.7 is used" in said and "recorded in" not in said
     assert (tmp_path / "shipped.pt").read_bytes() == before
     assert not list(tmp_path.glob("eval-seg/latest/thresholds.csv"))
+
+
+@pytest.mark.parametrize("field,value", [("target_crop_share", 1.1), ("negative_share", -0.5), ("dropout", 2.0)])
+def test_shares_outside_zero_to_one_name_the_field(field, value):
+    with pytest.raises(FieldError, match=f"{field}: must be 0..1, got {value}"):
+        SegTrainSettings(out="o", data_dir="d", queries_dir="q", **{field: value})

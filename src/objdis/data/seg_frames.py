@@ -42,7 +42,7 @@ import numpy as np
 from tqdm import tqdm
 
 from objdis.data import r5
-from objdis.errors import FieldError, at_least, one_of
+from objdis.errors import FieldError, at_least, between, one_of
 from objdis.parallel import run_jobs
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
@@ -87,9 +87,7 @@ class SegSettings:
             raise FieldError("frames_per_kitchen", f"must be [train, val, test] counts >= 0, got {list(self.frames_per_kitchen)}")
         if not 32 <= self.size <= 640 or self.size % 32:
             raise FieldError("size", f"must be a multiple of 32 in 32..640 px (the segmenter's stride), got {self.size}")
-        for key in ("move_share", "aimed_share"):
-            if not 0 <= getattr(self, key) <= 1:
-                raise FieldError(key, f"must be in [0, 1], got {getattr(self, key)}")
+        between(self, 0, 1, "move_share", "aimed_share")
         if not 0 < self.distance[0] <= self.distance[1]:
             raise FieldError("distance", f"must be [near, far] with 0 < near <= far, got {list(self.distance)}")
 

@@ -24,7 +24,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from objdis.errors import FieldError, at_least
+from objdis.errors import FieldError, at_least, between
 
 NO_LABEL = -1  # a state the expert has no answer for (masked out of the loss)
 
@@ -51,8 +51,7 @@ class ImitationConfig:
         at_least(self, 1, "epochs", "minibatches", "replay", "replay_sample")
         if not self.lr > 0:
             raise FieldError("lr", f"must be > 0, got {self.lr!r}")
-        if not 0 <= self.beta_start <= 1:
-            raise FieldError("beta_start", f"must be in [0, 1], got {self.beta_start!r}")
+        between(self, 0, 1, "beta_start")
 
 
 def teacher_forcing_beta(trainer: str, frames: int, cfg: ImitationConfig) -> float:

@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from objdis.errors import FieldError, at_least, positive
+from objdis.errors import FieldError, at_least, between, positive
 
 ADVANTAGE_EPS = 1e-5  # added to the advantages' standard deviation when normalising them
 
@@ -70,8 +70,7 @@ class PPOConfig:
         positive(self, "lr", "clip", "max_grad_norm")
         if not 0 < self.gamma <= 1:
             raise FieldError("gamma", f"must be in (0, 1], got {self.gamma!r}")
-        if not 0 <= self.gae_lambda <= 1:
-            raise FieldError("gae_lambda", f"must be in [0, 1], got {self.gae_lambda!r}")
+        between(self, 0, 1, "gae_lambda")
         for key in ("linear_lr_decay", "clipped_value_loss", "normalize_advantages"):
             if not isinstance(getattr(self, key), bool):
                 raise FieldError(key, f"must be true or false, got {getattr(self, key)!r}")

@@ -25,7 +25,7 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from objdis.errors import FieldError, UserError, at_least, one_of, positive
+from objdis.errors import FieldError, UserError, at_least, between, one_of, positive
 from objdis.perception import seg_model
 from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, load_split
@@ -88,9 +88,7 @@ class SegTrainSettings:
             v = getattr(self, key)
             if v is not None and (v < 32 or v % 32):
                 raise FieldError(key, f"must be a multiple of 32 px (the trunk's stride), got {v}")
-        for key in ("target_crop_share", "negative_share", "dropout"):
-            if not 0 <= getattr(self, key) <= 1:
-                raise FieldError(key, f"must be in [0, 1], got {getattr(self, key)}")
+        between(self, 0, 1, "target_crop_share", "negative_share", "dropout")
 
     def sampling(self) -> PairSampling:
         return PairSampling(self.crop, self.target_crop_share, self.negative_share, self.min_pixels, self.query_size)
