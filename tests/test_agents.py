@@ -155,6 +155,29 @@ def test_the_cpu_rows_go_on_from_their_behaviour_cloning_stage():
     assert [s.rows[n].after for n in ("mvole-pred", "locmdm-pred", "mdm-pred")] == ["mvole-gt", "locmdm-gt", "mdm-gt"]
 
 
+def test_a_recipe_is_put_before_the_rows_own_overrides_and_must_exist():
+    from objdis.errors import FieldError
+
+    recipes = {"stage2": ("trainer=dagger", "train_policy.frames=40960")}
+    rows = {"m": ag.AgentRow(recipe="stage2", train=("model=mvole", "train_policy.frames=100"))}
+    over = ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows=rows), "m")
+    assert over[:5] == ["profile=cpu", "trainer=dagger", "train_policy.frames=40960", "model=mvole",
+                        "train_policy.frames=100"]  # the row's own override comes last: it wins
+    assert ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows={"r": ag.AgentRow(recipe="stage2")}), "r")
+    with pytest.raises(FieldError, match="rows.m.recipe: no recipe 'stage2'; recipes: none"):
+        ag.AgentsSettings(rows=rows)
+
+
+def test_the_cpu_second_stages_share_one_recipe():
+    from objdis.cli.agents import agents_settings
+    from objdis.config import load_config
+
+    s = agents_settings(load_config(["agents=cpu"]))
+    second = [n for n, r in s.rows.items() if r.recipe == "dagger-mix40k"]
+    assert len(second) == 8 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
+    assert all(not any(o.startswith("trainer=") for o in s.rows[n].train) for n in second)
+
+
 def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, capsys):
     args = ["agents=cpu", "agents.only=[armpointnav-gt]", f"agents.ship_dir={tmp_path}", "agents.segmenter=null",
             f"out_dir={tmp_path / 'out'}"]

@@ -20,16 +20,22 @@ eval:                         # the same tasks for every row: 300 of the 1,110 t
   episodes: 300
   subset_seed: 0
   workers: 2
+recipes:                      # name -> train-policy overrides several rows share (a row's recipe, before its train)
+  dagger-mix40k:              # the second stage: DAgger at a constant beta of 0.5, 40k frames
+    [trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
+     train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0]
+  ppo-finetune40k:            # the reward ablation: PPO fine-tuning, 40k frames, the first 10k critic only
+    [trainer=ppo, train_policy.frames=40000, train_policy.critic_warmup_frames=10000]
 rows:                         # name -> paper_row (1-8, the paper's main table), train (train-policy overrides)
-  mvole-gt-bc:                # or policy (random | expert: eval only); after: the row it goes on from
+  mvole-gt-bc:                # or policy (random | expert: eval only); after: the row it goes on from;
+                              # recipe: a recipe's overrides, put before the row's train
     train: [model=mvole, mask=gt, trainer=bc]
     note: "behaviour cloning alone, 160k frames; signed location vector (cpu profile)"
   mvole-gt:
     paper_row: 8
     after: mvole-gt-bc
-    train: [model=mvole, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO; signed location vector (cpu profile)"
   armpointnav-gt-bc:
     train: [model=armpointnav, mask=gt, trainer=bc]
@@ -37,9 +43,8 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
   armpointnav-gt:
     paper_row: 7
     after: armpointnav-gt-bc
-    train: [model=armpointnav, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/armpointnav-gt-bc-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=armpointnav, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/armpointnav-gt-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO; signed GT target vector (cpu profile)"
   locmdm-gt-bc:
     train: [model=locmdm, mask=gt, trainer=bc]
@@ -47,9 +52,8 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
   locmdm-gt:
     paper_row: 6
     after: locmdm-gt-bc
-    train: [model=locmdm, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-bc-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=locmdm, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
   mdm-gt-bc:
     train: [model=mdm, mask=gt, trainer=bc]
@@ -57,9 +61,8 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
   mdm-gt:
     paper_row: 5
     after: mdm-gt-bc
-    train: [model=mdm, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-bc-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=mdm, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
   nomask-bc:
     train: [model=nomask, mask=gt, trainer=bc]  # no mask input: the masks setting only feeds the labels' env
@@ -67,30 +70,26 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
   nomask:
     paper_row: 1
     after: nomask-bc
-    train: [model=nomask, mask=gt, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/nomask-bc-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=nomask, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/nomask-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
   mvole-pred:
     paper_row: 4
     after: mvole-gt
-    train: [model=mvole, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k"]
     note: "fine-tuned from mvole-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
     after: locmdm-gt
-    train: [model=locmdm, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=locmdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-mix40k"]
     note: "fine-tuned from locmdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
     after: mdm-gt
-    train: [model=mdm, mask=pred, trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,
-            train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0,
-            "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
+    recipe: dagger-mix40k
+    train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
     note: "fine-tuned from mdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-gt-zs:                # the zero-shot table: trained on 6 categories only (env.categories), its own run folder
     train: [model=mvole, mask=gt, trainer=bc, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
@@ -102,26 +101,23 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     note: "zero-shot: trained on Apple, Bread, Tomato, Lettuce, Pot, Mug; GT masks (the paper: predicted)"
   mvole-gt-ppo:               # the reward ablation: PPO fine-tuning of mvole-gt with each reward (the control: original)
     after: mvole-gt
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
-            train_policy.critic_warmup_frames=10000, reward=original, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-original"]
+    recipe: ppo-finetune40k
+    train: [model=mvole, mask=gt, reward=original, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-original"]
     note: "reward ablation control: PPO 40k frames from mvole-gt (10k critic only), the full reward"
   mvole-gt-ppo-no-exploration:
     after: mvole-gt
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
-            train_policy.critic_warmup_frames=10000, reward=no_exploration,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_exploration"]
+    recipe: ppo-finetune40k
+    train: [model=mvole, mask=gt, reward=no_exploration, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_exploration"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no exploration reward"
   mvole-gt-ppo-no-arm-control:
     after: mvole-gt
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
-            train_policy.critic_warmup_frames=10000, reward=no_arm_control,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_arm_control"]
+    recipe: ppo-finetune40k
+    train: [model=mvole, mask=gt, reward=no_arm_control, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_arm_control"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no arm-control reward"
   mvole-gt-ppo-no-visibility:
     after: mvole-gt
-    train: [model=mvole, mask=gt, trainer=ppo, train_policy.frames=40000,
-            train_policy.critic_warmup_frames=10000, reward=no_visibility,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_visibility"]
+    recipe: ppo-finetune40k
+    train: [model=mvole, mask=gt, reward=no_visibility, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo-no_visibility"]
     note: "reward ablation: PPO 40k frames from mvole-gt, no object-visibility reward"
   random:
     policy: random

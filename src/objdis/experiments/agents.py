@@ -34,14 +34,15 @@ TABLE_START, TABLE_END = "<!-- agents-table: start (objdis agents table writes t
 class AgentRow:
     paper_row: int | None = None  # 1-8: the paper's main-table row this reproduces
     train: tuple[str, ...] = ()  # train-policy overrides (model=, mask=, trainer=, ...)
+    recipe: str | None = None  # a named override list of AgentsSettings.recipes, put before train
     policy: str | None = None  # random | expert: a row that is only evaluated
     note: str = ""  # where the row differs from the paper's protocol
     after: str | None = None  # the row this one's training goes on from (its shipped policy: init_from): a stage
     #                           of one recipe, so the table counts that row's frames and time in this one's
 
     def __post_init__(self):
-        if (self.policy is None) == (not self.train):
-            raise FieldError("train", "give a row either train overrides or policy (random | expert)")
+        if (self.policy is None) == (not self.train and self.recipe is None):
+            raise FieldError("train", "give a row either train overrides (or a recipe) or policy (random | expert)")
         if self.policy is not None and self.policy not in ("random", "expert"):
             raise FieldError("policy", f"must be random or expert, got {self.policy!r}")
         if self.paper_row is not None and self.paper_row not in paper.MAIN:
@@ -72,6 +73,8 @@ class AgentsSettings:
     segmenter: str | None = None  # the shipped segmenter (written once from segmenter.checkpoint) every row
     #                               reads: the query features and the predicted masks (null: segmenter.checkpoint)
     eval: AgentsEval = field(default_factory=AgentsEval)
+    recipes: dict[str, tuple[str, ...]] = field(default_factory=dict)  # name -> train-policy overrides that
+    #                                                                     several rows share (a row's recipe)
     rows: dict[str, AgentRow] = field(default_factory=dict)
 
     def __post_init__(self):
@@ -81,6 +84,9 @@ class AgentsSettings:
         for k, (name, row) in enumerate(self.rows.items()):
             if row.after is not None and row.after not in names[:k]:
                 raise FieldError(f"rows.{name}.after", f"must name a row listed before it, got {row.after!r}")
+            if row.recipe is not None and row.recipe not in self.recipes:
+                raise FieldError(f"rows.{name}.recipe", f"no recipe {row.recipe!r}; recipes: "
+                                 f"{', '.join(self.recipes) or 'none'}")
         for name in self.only or ():
             if name not in self.rows:
                 raise FieldError("only", f"no row {name!r}; rows: {', '.join(self.rows)}")
@@ -92,9 +98,10 @@ class AgentsSettings:
 # ---------------------------------------------------------------------------------- commands of a row
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
     seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
-    after = s.rows[name].after
-    start = [f"init_from={shipped(s, after)}"] if after else []
-    return [f"profile={s.profile}", *s.rows[name].train, *start, *seg, "resume=true"]
+    row = s.rows[name]
+    recipe = s.recipes[row.recipe] if row.recipe else ()
+    start = [f"init_from={shipped(s, row.after)}"] if row.after else []
+    return [f"profile={s.profile}", *recipe, *row.train, *start, *seg, "resume=true"]
 
 
 def shipped(s: AgentsSettings, name: str) -> Path:
