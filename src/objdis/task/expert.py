@@ -61,7 +61,7 @@ class ExpertConfig:
 
 class Expert:
     """`reset(view)` at the start of an episode, then `act()` every step; `resync()` when another
-    policy acted (DAgger)."""
+    policy acted (DAgger), or `label_after(action taken)` every step, which resyncs when needed."""
 
     def __init__(self, cfg: ExpertConfig | None = None):
         self.cfg = cfg or ExpertConfig()
@@ -85,6 +85,16 @@ class Expert:
         self.wait = 0
         self.lifts = 0
         self.phase = "tuck"
+        self.last_label: int | None = None
+
+    def label_after(self, taken: int | None, view: ExpertView | None = None) -> int:
+        """The label for the state after the action ``taken`` was executed (None: the episode's first state),
+        re-planning first (`resync`) when ``taken`` was not the last label: DAgger's labels and a noisy expert
+        both come from here."""
+        if taken is not None and int(taken) != self.last_label:
+            self.resync(view)
+        self.last_label = self.act(view)
+        return self.last_label
 
     def resync(self, view: ExpertView | None = None) -> None:
         """Someone else acted (DAgger): forget the plan and pick the phase from the state."""

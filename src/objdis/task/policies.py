@@ -89,19 +89,16 @@ class NoisyExpertPolicy(ExpertPolicy):
         super().__init__(seed)
         self.rng = np.random.default_rng(seed)
         self.noise = float(noise)
-        self.deviated = False
+        self.taken: int | None = None
 
     def reset(self, env, obs, info) -> None:
         super().reset(env, obs, info)
-        self.deviated = False
+        self.taken = None
 
     def act(self, obs, info) -> int:
-        if self.deviated:  # the last action was not the expert's: it re-plans from the state that left
-            self.expert.resync(self.view)
-        label = self.expert.act(self.view)
-        a = int(self.rng.integers(len(ACTIONS))) if self.rng.random() < self.noise else label
-        self.deviated = a != label
-        return a
+        label = self.expert.label_after(self.taken, self.view)  # re-plans when the last action was not its own
+        self.taken = int(self.rng.integers(len(ACTIONS))) if self.rng.random() < self.noise else label
+        return self.taken
 
 
 POLICIES = {"random": RandomPolicy, "expert": ExpertPolicy}

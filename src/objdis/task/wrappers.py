@@ -42,21 +42,17 @@ class ExpertLabels(gym.Wrapper):
     def __init__(self, env: gym.Env, config: ExpertConfig | None = None):
         super().__init__(env)
         self.expert = Expert(config)
-        self.label: int | None = None
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
         view = self.env.unwrapped.expert_view()
         self.expert.reset(view)
-        info["expert_action"] = self.label = self.expert.act(view)
+        info["expert_action"] = self.expert.label_after(None, view)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        view = self.env.unwrapped.expert_view()
-        if int(action) != self.label:
-            self.expert.resync(view)
-        info["expert_action"] = self.label = self.expert.act(view)
+        info["expert_action"] = self.expert.label_after(action, self.env.unwrapped.expert_view())
         return obs, reward, terminated, truncated, info
 
 
