@@ -145,6 +145,17 @@ def test_a_row_after_another_starts_from_its_shipped_policy_and_counts_its_train
         ag.AgentsSettings(rows={"m": rows["m"], "m-bc": rows["m-bc"]})
 
 
+def test_learning_curves_leave_out_a_run_still_training(tmp_path):
+    rows = {"done": ag.AgentRow(train=("model=mvole",)), "partial": ag.AgentRow(train=("model=mdm",))}
+    s = ag.AgentsSettings(ship_dir=str(tmp_path / "ship"), rows=rows)
+    runs = {n: tmp_path / n for n in rows}
+    for run in runs.values():
+        run.mkdir()
+        pd.DataFrame({"frames": [10], "collect_s": [1.0], "update_s": [1.0]}).to_csv(run / "metrics.csv", index=False)
+    assert ag.curve_records(s, ["done"], runs) == {"done": runs["done"] / "metrics.csv"}
+    assert ag.curve_records(s, ["done", "random"], runs) == {"done": runs["done"] / "metrics.csv"}
+
+
 def test_the_cpu_rows_go_on_from_their_behaviour_cloning_stage():
     from objdis.cli.agents import agents_settings
     from objdis.config import load_config

@@ -152,7 +152,7 @@ def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[st
     atomic_write_text(ship_dir / "results.csv", table.to_csv(index=False))
     readme = ship_dir / "README.md"
     atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table)))
-    trained = {n: r for n in runs if (r := ag.training_record(s, n, runs[n])) is not None}  # (row names: labels repeat)
+    trained = ag.curve_records(s, list(table["row"]), runs)
     files = [ship_dir / "results.csv", readme]
     if trained:
         write_png(ship_dir / "learning_curves.png", learning_curves(trained, f"{s.profile} agents"))
