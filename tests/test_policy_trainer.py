@@ -79,6 +79,28 @@ def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stan
     assert result["frames"] == 64 and [int(x["update"]) for x in rows(out)] == [1, 2]
 
 
+def test_ppo_from_init_from_moves_only_the_critic_during_its_warmup(tiny_tasks, stand_in_queries, tmp_path):
+    """PIRLNav's critic warm-up (train_policy.critic_warmup_frames): PPO from an imitation policy first trains
+    only the critic (as the cpu reward-ablation rows do), then everything."""
+    start = tmp_path / "bc"
+    run_train_policy(tiny(tiny_tasks, stand_in_queries, start, "trainer=bc", "train_policy.frames=32"),
+                     progress=False, in_process=True)
+    before = weights(start / "policy.pt")
+    runs = {}
+    for warm in (64, 0):
+        runs[warm] = tmp_path / f"ppo-{warm}"
+        run_train_policy(tiny(tiny_tasks, stand_in_queries, runs[warm], "trainer=ppo", "train_policy.frames=64",
+                              f"init_from={start / 'policy.pt'}", f"train_policy.critic_warmup_frames={warm}"),
+                         progress=False, in_process=True)
+        assert [float(r["critic_warmup"]) for r in rows(runs[warm])] == ([1.0, 1.0] if warm else [0.0, 0.0])
+    after = {warm: weights(run / "policy.pt") for warm, run in runs.items()}
+    critic = [k for k in before if k.startswith("critic.")]
+    assert critic and len(critic) < len(before)
+    assert all(torch.equal(after[64][k], before[k]) for k in before if k not in critic)
+    assert any(not torch.equal(after[64][k], before[k]) for k in critic)
+    assert any(not torch.equal(after[0][k], before[k]) for k in before if k not in critic)
+
+
 def test_the_same_seed_trains_the_same_weights(tiny_tasks, stand_in_queries, tmp_path):
     runs = []
     for k, seed in enumerate((0, 0, 1)):

@@ -367,9 +367,9 @@ class Trainer:
                         terms["loss"] = s.ppo.value_coef * terms["value_loss"]
                 self.optimizer.zero_grad(set_to_none=False)
                 terms["loss"].backward()
-                if warmup:
+                if warmup:  # (the actor's head has no gradient from the value loss: None until it had one)
                     for name, p in self.model.named_parameters():
-                        if not name.startswith("critic."):
+                        if not name.startswith("critic.") and p.grad is not None:
                             p.grad.zero_()
                 all_reduce_gradients(self.model, self.dist)
                 torch.nn.utils.clip_grad_norm_(self.model.parameters(), s.ppo.max_grad_norm)
