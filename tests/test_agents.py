@@ -175,6 +175,9 @@ def test_a_recipe_is_put_before_the_rows_own_overrides_and_must_exist():
     assert over[:5] == ["profile=cpu", "trainer=dagger", "train_policy.frames=40960", "model=mvole",
                         "train_policy.frames=100"]  # the row's own override comes last: it wins
     assert ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows={"r": ag.AgentRow(recipe="stage2")}), "r")
+    labelled = ag.AgentsSettings(recipes={"gt-mvole": ("model=mvole", "mask=gt")},
+                                 rows={"x": ag.AgentRow(recipe="gt-mvole", train=("trainer=bc",))})
+    assert ag.label(labelled, "x") == "m-VOLE (GT mask)"  # model and mask read from the recipe too
     with pytest.raises(FieldError, match="rows.m.recipe: no recipe 'stage2'; recipes: none"):
         ag.AgentsSettings(rows=rows)
 

@@ -228,20 +228,23 @@ def label(s: AgentsSettings, name: str) -> str:
     row = s.rows[name]
     if row.policy:
         return row.policy
-    model, masks = _model_and_masks(row, name)
+    model, masks = _model_and_masks(s, name)
     shown = paper.PAPER_NAMES.get(model, model)
     if model != "nomask":
         shown = f"{shown} ({'GT mask' if masks == 'gt' else 'predicted mask'})"
     # a row of no paper row that a paper row of the same model and masks goes on from: its first stage
     stage_of = None if row.paper_row else next(
-        (n for n, r in s.rows.items() if r.after == name and r.paper_row and _model_and_masks(r, n) == (model, masks)),
+        (n for n, r in s.rows.items() if r.after == name and r.paper_row and _model_and_masks(s, n) == (model, masks)),
         None)
     return f"{shown}: the first stage of {stage_of}" if stage_of else shown
 
 
-def _model_and_masks(row: AgentRow, name: str) -> tuple[str, str]:
-    model = next((o.split("=", 1)[1] for o in row.train if o.startswith("model=")), name)
-    return model, next((o.split("=", 1)[1] for o in row.train if o.startswith("mask=")), "")
+def _model_and_masks(s: AgentsSettings, name: str) -> tuple[str, str]:
+    """The row's model= and mask= (the last given, its recipe's first: as train_overrides orders them)."""
+    row = s.rows[name]
+    given = [*(s.recipes[row.recipe] if row.recipe else ()), *row.train]
+    model = next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("model=")), name)
+    return model, next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("mask=")), "")
 
 
 def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
