@@ -43,3 +43,16 @@ def test_png_round_trip(tmp_path):
     write_png(tmp_path / "a.png", img)
     back = cv2.imread(str(tmp_path / "a.png"))[..., ::-1]
     assert np.array_equal(back, img)
+
+
+def test_a_line_charts_legend_wraps_into_rows_and_the_plot_keeps_its_size():
+    from objdis.experiments.line_chart import line_chart
+
+    x = np.arange(5.0)
+    one = line_chart("t", {"a": (x, x)}, "frames")
+    many = line_chart("t", {f"armpointnav-gt-bc-mix40k-{i}": (x, x * i) for i in range(8)}, "frames")
+    assert one.shape == (320, 460, 3) and many.shape[1] == 460 and many.shape[0] > 320
+    rows = (many.shape[0] - 320) // 14 + 1
+    assert rows >= 4  # eight ~170 px names on a 392 px line: two a row
+    right = many[:44 + 14 * (rows - 1) - 2, 460 - 12:]  # the legend band, past the plot's right edge: empty
+    assert (right == 255).all()

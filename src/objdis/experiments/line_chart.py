@@ -32,9 +32,20 @@ def _nice_max(v: float) -> float:
 
 def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_label: str, y_min: float | None = None,
                y_max: float | None = None, width: int = 460, height: int = 320) -> np.ndarray:
-    """(height, width, 3) uint8 RGB: a line per series (x, y), axes with 5 ticks each, a legend."""
+    """(height, width, 3) uint8 RGB: a line per series (x, y), axes with 5 ticks each, a legend (wrapped into
+    as many rows as it needs; the image grows by those rows, the plot keeps its size)."""
+    x0, x1 = 56, width - 12
+    legend, lx, row = [], x0, 0  # (name, x, row) of each entry
+    for name in series:
+        (w, _), _ = cv2.getTextSize(name, cv2.FONT_HERSHEY_SIMPLEX, 0.34, 1)
+        if lx > x0 and lx + 14 + w > x1:
+            lx, row = x0, row + 1
+        legend.append((name, lx, row))
+        lx += w + 28
+    extra = 14 * row
+    height += extra
     img = np.full((height, width, 3), 255, np.uint8)
-    x0, x1, y0, y1 = 56, width - 12, 44, height - 40
+    y0, y1 = 44 + extra, height - 40
     text(img, title, (width // 2, 18), 0.48, align="center")
     xs = [x for x, _ in series.values() if len(x)]
     ys = [y[np.isfinite(y)] for _, y in series.values() if len(y)]
@@ -57,8 +68,7 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
         text(img, f"{xv / 1000:.0f}k" if xmax >= 5000 else f"{xv:g}", (xx, y1 + 14), 0.33, align="center")
     cv2.rectangle(img, (x0, y0), (x1, y1), INK, 1)
     text(img, x_label, (x1, height - 8), 0.35, align="right")
-    lx = x0
-    for j, (name, (x, y)) in enumerate(series.items()):
+    for j, ((name, (x, y)), (_, lx, row)) in enumerate(zip(series.items(), legend, strict=True)):
         colour = PALETTE[j % len(PALETTE)]
         ok = np.isfinite(y)
         pts = np.array([px(a, b) for a, b in zip(x[ok], y[ok], strict=True)], np.int32)
@@ -66,10 +76,8 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
             cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
         elif len(pts) == 1:
             cv2.circle(img, tuple(int(v) for v in pts[0]), 3, colour, -1)
-        cv2.rectangle(img, (lx, 28), (lx + 10, 36), colour, -1)
-        text(img, name, (lx + 14, 36), 0.34)
-        (w, _), _ = cv2.getTextSize(name, cv2.FONT_HERSHEY_SIMPLEX, 0.34, 1)
-        lx += w + 28
+        cv2.rectangle(img, (lx, 28 + 14 * row), (lx + 10, 36 + 14 * row), colour, -1)
+        text(img, name, (lx + 14, 36 + 14 * row), 0.34)
     return img
 
 
