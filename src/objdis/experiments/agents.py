@@ -98,10 +98,15 @@ class AgentsSettings:
 # ---------------------------------------------------------------------------------- commands of a row
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
     seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
+    after = s.rows[name].after
+    start = [f"init_from={shipped(s, after)}"] if after else []
+    return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, "resume=true"]
+
+
+def row_overrides(s: AgentsSettings, name: str) -> list[str]:
+    """The row's own train-policy overrides: its recipe's, then its train (which win where both set a key)."""
     row = s.rows[name]
-    recipe = s.recipes[row.recipe] if row.recipe else ()
-    start = [f"init_from={shipped(s, row.after)}"] if row.after else []
-    return [f"profile={s.profile}", *recipe, *row.train, *start, *seg, "resume=true"]
+    return [*(s.recipes[row.recipe] if row.recipe else ()), *row.train]
 
 
 def shipped(s: AgentsSettings, name: str) -> Path:
@@ -241,8 +246,7 @@ def label(s: AgentsSettings, name: str) -> str:
 
 def _model_and_masks(s: AgentsSettings, name: str) -> tuple[str, str]:
     """The row's model= and mask= (the last given, its recipe's first: as train_overrides orders them)."""
-    row = s.rows[name]
-    given = [*(s.recipes[row.recipe] if row.recipe else ()), *row.train]
+    given = row_overrides(s, name)
     model = next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("model=")), name)
     return model, next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("mask=")), "")
 
