@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from objdis.experiments.bar_chart import GRID, INK, PALETTE, side_by_side, text
+from objdis.experiments.bar_chart import FONT, GRID, INK, PALETTE, side_by_side, text
 
 CURVES = (("success_recent", "success (last 100 episodes)", 1.0), ("return_recent", "return (last 100 episodes)", None),
           ("loss", "loss", None))
@@ -37,7 +37,7 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
     x0, x1 = 56, width - 12
     legend, lx, row = [], x0, 0  # (name, x, row) of each entry
     for name in series:
-        (w, _), _ = cv2.getTextSize(name, cv2.FONT_HERSHEY_SIMPLEX, 0.34, 1)
+        (w, _), _ = cv2.getTextSize(name, FONT, 0.34, 1)
         if lx > x0 and lx + 14 + w > x1:
             lx, row = x0, row + 1
         legend.append((name, lx, row))
