@@ -156,6 +156,18 @@ def test_learning_curves_leave_out_a_run_still_training(tmp_path):
     assert ag.curve_records(s, ["done", "random"], runs) == {"done": runs["done"] / "metrics.csv"}
 
 
+def test_learning_curves_put_each_stage_in_its_own_row_of_panels(tmp_path):
+    rows = {"m-bc": ag.AgentRow(train=("model=mvole", "trainer=bc")),
+            "a-bc": ag.AgentRow(train=("model=armpointnav", "trainer=bc")),
+            "m": ag.AgentRow(after="m-bc", recipe="mix", train=("model=mvole",)),
+            "m-ppo": ag.AgentRow(after="m", train=("model=mvole", "trainer=ppo"))}
+    s = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, recipes={"mix": ("trainer=dagger",)})
+    records = {n: tmp_path / f"{n}.csv" for n in rows}
+    assert ag.curve_groups(s, records) == {
+        "trainer=bc": {"m-bc": records["m-bc"], "a-bc": records["a-bc"]}, "mix": {"m": records["m"]},
+        "trainer=ppo": {"m-ppo": records["m-ppo"]}}
+
+
 def test_the_cpu_rows_go_on_from_their_behaviour_cloning_stage():
     from objdis.cli.agents import agents_settings
     from objdis.config import load_config

@@ -56,3 +56,18 @@ def test_a_line_charts_legend_wraps_into_rows_and_the_plot_keeps_its_size():
     assert rows >= 4  # eight ~170 px names on a 392 px line: two a row
     right = many[:44 + 14 * (rows - 1) - 2, 460 - 12:]  # the legend band, past the plot's right edge: empty
     assert (right == 255).all()
+
+
+def test_a_bar_charts_legend_wraps_too_and_its_bars_keep_their_height():
+    from objdis.experiments.bar_chart import grouped_bars
+
+    one = grouped_bars("t", ["g"], {"a": [50.0]}, 100.0)
+    many = grouped_bars("t", ["g"], {f"a long series name {i}": [50.0] for i in range(6)}, 100.0)
+    assert one.shape == (380, 560, 3) and many.shape[1] == 560 and many.shape[0] > 380
+    extra = many.shape[0] - 380
+
+    def bar_rows(img):  # rows of the plot a bar colours (not white, not grid grey), below the legend band
+        painted = (img[:, 48:550] != 255).any(axis=2) & ~(img[:, 48:550] == (210, 210, 210)).all(axis=2)
+        return int(painted[60 + extra:-80].any(axis=1).sum())
+
+    assert abs(bar_rows(many) - bar_rows(one)) <= 1

@@ -140,6 +140,7 @@ def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
 
 
 def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str], segmenter: str | None = None) -> None:
+    from objdis.experiments.bar_chart import one_above_another
     from objdis.experiments.line_chart import learning_curves
     from objdis.media import write_png
 
@@ -155,7 +156,8 @@ def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[st
     trained = ag.curve_records(s, list(table["row"]), runs)
     files = [ship_dir / "results.csv", readme]
     if trained:
-        write_png(ship_dir / "learning_curves.png", learning_curves(trained, f"{s.profile} agents"))
+        write_png(ship_dir / "learning_curves.png", one_above_another(
+            [learning_curves(runs_of, stage) for stage, runs_of in ag.curve_groups(s, trained).items()]))
         files.append(ship_dir / "learning_curves.png")
     typer.echo(f"wrote {', '.join(str(f) for f in files)}")
 

@@ -229,6 +229,18 @@ def curve_records(s: AgentsSettings, evaluated: list[str], train_runs: dict[str,
     return {n: r for n in evaluated if n in train_runs and (r := training_record(s, n, train_runs[n])) is not None}
 
 
+def curve_groups(s: AgentsSettings, records: dict[str, Path]) -> dict[str, dict[str, Path]]:
+    """The learning curves' panels, one row of them a stage: rows grouped by their recipe, or their trainer=
+    where they have none (the first stages), so that runs of one frames axis share a chart."""
+    groups: dict[str, dict[str, Path]] = {}
+    for name, record in records.items():
+        recipe = s.rows[name].recipe
+        trainer = next((o.split("=", 1)[1] for o in reversed(row_overrides(s, name)) if o.startswith("trainer=")),
+                       "the profile's trainer")
+        groups.setdefault(recipe or f"trainer={trainer}", {})[name] = record
+    return groups
+
+
 def label(s: AgentsSettings, name: str) -> str:
     row = s.rows[name]
     if row.policy:

@@ -10,7 +10,9 @@ import numpy as np
 
 FONT = cv2.FONT_HERSHEY_SIMPLEX
 INK, GRID, WHITE = (30, 30, 30), (210, 210, 210), (255, 255, 255)
-PALETTE = ((70, 120, 200), (230, 140, 40), (70, 170, 90), (200, 70, 70), (140, 100, 190))  # RGB
+PALETTE = ((70, 120, 200), (230, 140, 40), (70, 170, 90), (200, 70, 70), (140, 100, 190),  # RGB: ten that
+           (140, 90, 70), (220, 120, 190), (120, 120, 120), (180, 180, 40), (40, 180, 200))  # tell apart
+LEGEND_ROW = 14  # px a legend row takes
 
 
 def text(img, s: str, org, scale: float = 0.42, colour=INK, align: str = "left", thick: int = 1) -> None:
@@ -20,13 +22,40 @@ def text(img, s: str, org, scale: float = 0.42, colour=INK, align: str = "left",
     cv2.putText(img, s, (int(x), int(y)), FONT, scale, colour, thick, cv2.LINE_AA)
 
 
+def legend_layout(names, x0: int, x1: int, scale: float) -> tuple[list[tuple[int, int]], int]:
+    """(x, row) of each legend entry (a swatch, then its name), wrapped into rows between x0 and x1, and the
+    number of rows (at least 1)."""
+    out, lx, row = [], x0, 0
+    for name in names:
+        (w, _), _ = cv2.getTextSize(name, FONT, scale, 1)
+        if lx > x0 and lx + 14 + w > x1:
+            lx, row = x0, row + 1
+        out.append((lx, row))
+        lx += w + 28
+    return out, row + 1
+
+
+def draw_legend(img, names, layout: list[tuple[int, int]], top: int, scale: float) -> None:
+    """The swatches (PALETTE's colours, in order) and names of :func:`legend_layout`'s entries, the first row's
+    swatch from y = top to its name's baseline at top + 9."""
+    for j, (name, (lx, row)) in enumerate(zip(names, layout, strict=True)):
+        y = top + LEGEND_ROW * row
+        cv2.rectangle(img, (lx, y), (lx + 10, y + 9), PALETTE[j % len(PALETTE)], -1)
+        text(img, name, (lx + 14, y + 9), scale)
+
+
 def grouped_bars(title: str, groups: list[str], series: dict[str, list[float]], y_max: float,
                  y_label: str = "", reference: tuple[float, str] | None = None, width: int = 560,
                  height: int = 380) -> np.ndarray:
     """(height, width, 3) uint8 RGB: for each group a bar per series (NaN: no bar), a legend, an optional
-    dashed reference line with its label (e.g. the paper's number)."""
+    dashed reference line with its label (e.g. the paper's number). The legend wraps into as many rows as it
+    needs: the image grows by those rows, the plot keeps its size."""
+    x0, x1 = 48, width - 10
+    layout, rows = legend_layout(series, x0, x1, 0.36)
+    extra = LEGEND_ROW * (rows - 1)
+    height += extra
     img = np.full((height, width, 3), 255, np.uint8)
-    x0, x1, y0, y1 = 48, width - 10, 44, height - 78
+    y0, y1 = 44 + extra, height - 78
     text(img, title, (width // 2, 20), 0.5, align="center")
     for k in range(6):
         v = y_max * k / 5
@@ -60,12 +89,7 @@ def grouped_bars(title: str, groups: list[str], series: dict[str, list[float]], 
         for x in range(x0, x1, 12):
             cv2.line(img, (x, y), (min(x + 6, x1), y), INK, 1)
         text(img, label, (x1 - 2, y - 4), 0.36, align="right")
-    lx = x0
-    for j, name in enumerate(series):
-        cv2.rectangle(img, (lx, 28), (lx + 10, 38), PALETTE[j % len(PALETTE)], -1)
-        text(img, name, (lx + 14, 38), 0.36)
-        (w, _), _ = cv2.getTextSize(name, FONT, 0.36, 1)
-        lx += w + 30
+    draw_legend(img, list(series), layout, 28, 0.36)
     return img
 
 
@@ -73,3 +97,9 @@ def side_by_side(panels: list[np.ndarray]) -> np.ndarray:
     h = max(p.shape[0] for p in panels)
     padded = [np.pad(p, ((0, h - p.shape[0]), (0, 0), (0, 0)), constant_values=255) for p in panels]
     return np.concatenate(padded, axis=1)
+
+
+def one_above_another(panels: list[np.ndarray]) -> np.ndarray:
+    w = max(p.shape[1] for p in panels)
+    padded = [np.pad(p, ((0, 0), (0, w - p.shape[1]), (0, 0)), constant_values=255) for p in panels]
+    return np.concatenate(padded, axis=0)

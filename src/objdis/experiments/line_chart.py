@@ -14,7 +14,16 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from objdis.experiments.bar_chart import FONT, GRID, INK, PALETTE, side_by_side, text
+from objdis.experiments.bar_chart import (
+    GRID,
+    INK,
+    LEGEND_ROW,
+    PALETTE,
+    draw_legend,
+    legend_layout,
+    side_by_side,
+    text,
+)
 
 CURVES = (("success_recent", "success (last 100 episodes)", 1.0), ("return_recent", "return (last 100 episodes)", None),
           ("loss", "loss", None))
@@ -35,14 +44,8 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
     """(height, width, 3) uint8 RGB: a line per series (x, y), axes with 5 ticks each, a legend (wrapped into
     as many rows as it needs; the image grows by those rows, the plot keeps its size)."""
     x0, x1 = 56, width - 12
-    legend, lx, row = [], x0, 0  # (name, x, row) of each entry
-    for name in series:
-        (w, _), _ = cv2.getTextSize(name, FONT, 0.34, 1)
-        if lx > x0 and lx + 14 + w > x1:
-            lx, row = x0, row + 1
-        legend.append((name, lx, row))
-        lx += w + 28
-    extra = 14 * row
+    legend, rows = legend_layout(series, x0, x1, 0.34)
+    extra = LEGEND_ROW * (rows - 1)
     height += extra
     img = np.full((height, width, 3), 255, np.uint8)
     y0, y1 = 44 + extra, height - 40
@@ -68,7 +71,7 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
         text(img, f"{xv / 1000:.0f}k" if xmax >= 5000 else f"{xv:g}", (xx, y1 + 14), 0.33, align="center")
     cv2.rectangle(img, (x0, y0), (x1, y1), INK, 1)
     text(img, x_label, (x1, height - 8), 0.35, align="right")
-    for j, ((name, (x, y)), (_, lx, row)) in enumerate(zip(series.items(), legend, strict=True)):
+    for j, (x, y) in enumerate(series.values()):
         colour = PALETTE[j % len(PALETTE)]
         ok = np.isfinite(y)
         pts = np.array([px(a, b) for a, b in zip(x[ok], y[ok], strict=True)], np.int32)
@@ -76,8 +79,7 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
             cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
         elif len(pts) == 1:
             cv2.circle(img, tuple(int(v) for v in pts[0]), 3, colour, -1)
-        cv2.rectangle(img, (lx, 28 + 14 * row), (lx + 10, 36 + 14 * row), colour, -1)
-        text(img, name, (lx + 14, 36 + 14 * row), 0.34)
+    draw_legend(img, list(series), legend, 28, 0.34)
     return img
 
 
