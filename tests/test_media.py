@@ -71,3 +71,12 @@ def test_a_bar_charts_legend_wraps_too_and_its_bars_keep_their_height():
         return int(painted[60 + extra:-80].any(axis=1).sum())
 
     assert abs(bar_rows(many) - bar_rows(one)) <= 1
+
+
+def test_a_bar_charts_group_names_get_the_room_they_need():
+    from objdis.experiments.bar_chart import grouped_bars
+
+    short = grouped_bars("t", ["a", "b"], {"s": [1.0, 2.0]}, 2.0)
+    long = grouped_bars("t", ["a", "ArmPointNav (GT mask), the first stage"], {"s": [1.0, 2.0]}, 2.0)
+    assert short.shape == (380, 560, 3) and long.shape[0] > 380
+    assert (long[380:] != 255).any()  # past where the short chart ends, the long name goes on

@@ -49,13 +49,16 @@ def grouped_bars(title: str, groups: list[str], series: dict[str, list[float]], 
                  height: int = 380) -> np.ndarray:
     """(height, width, 3) uint8 RGB: for each group a bar per series (NaN: no bar), a legend, an optional
     dashed reference line with its label (e.g. the paper's number). The legend wraps into as many rows as it
-    needs: the image grows by those rows, the plot keeps its size."""
+    needs, and the group names (written upwards under their bars) get the room their longest needs: the image
+    grows by both, the plot keeps its size."""
     x0, x1 = 48, width - 10
     layout, rows = legend_layout(series, x0, x1, 0.36)
     extra = LEGEND_ROW * (rows - 1)
-    height += extra
+    longest = max((cv2.getTextSize(g, FONT, 0.36, 1)[0][0] for g in groups), default=0) + 4
+    below = max(78, longest + 8)
+    height += extra + below - 78
     img = np.full((height, width, 3), 255, np.uint8)
-    y0, y1 = 44 + extra, height - 78
+    y0, y1 = 44 + extra, height - below
     text(img, title, (width // 2, 20), 0.5, align="center")
     for k in range(6):
         v = y_max * k / 5
@@ -77,12 +80,11 @@ def grouped_bars(title: str, groups: list[str], series: dict[str, list[float]], 
             cv2.rectangle(img, (int(left), int(top)), (int(left + bar) - 1, y1), colour, -1)
     for i, g in enumerate(groups):
         cx = int(x0 + (i + 0.5) * slot)
-        label = np.full((18, 120, 3), 255, np.uint8)
-        text(label, g, (118, 13), 0.36, align="right")
-        rot = cv2.rotate(label, cv2.ROTATE_90_COUNTERCLOCKWISE)[:, :, :]  # (120, 18)
-        h = min(rot.shape[0], height - y1 - 4)
-        img[y1 + 4:y1 + 4 + h, max(cx - 9, 0):max(cx - 9, 0) + 18] = np.minimum(
-            img[y1 + 4:y1 + 4 + h, max(cx - 9, 0):max(cx - 9, 0) + 18], rot[:h])
+        label = np.full((18, longest, 3), 255, np.uint8)
+        text(label, g, (longest - 2, 13), 0.36, align="right")
+        rot = cv2.rotate(label, cv2.ROTATE_90_COUNTERCLOCKWISE)  # (longest, 18): the name's end at the top
+        left = min(max(cx - 9, 0), width - 18)
+        img[y1 + 4:y1 + 4 + longest, left:left + 18] = np.minimum(img[y1 + 4:y1 + 4 + longest, left:left + 18], rot)
     if reference is not None:
         v, label = reference
         y = int(round(y1 - (y1 - y0) * min(v / y_max, 1.0)))
