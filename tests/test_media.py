@@ -80,3 +80,15 @@ def test_a_bar_charts_group_names_get_the_room_they_need():
     long = grouped_bars("t", ["a", "ArmPointNav (GT mask), the first stage"], {"s": [1.0, 2.0]}, 2.0)
     assert short.shape == (380, 560, 3) and long.shape[0] > 380
     assert (long[380:] != 255).any()  # past where the short chart ends, the long name goes on
+
+
+def test_learning_curves_draw_the_imitation_agreement_panel_only_for_runs_that_log_it(tmp_path):
+    import pandas as pd
+
+    from objdis.experiments.line_chart import learning_curves
+
+    base = {"frames": [1, 2], "success_recent": [0.1, 0.2], "return_recent": [1.0, 2.0], "loss": [2.0, 1.0]}
+    pd.DataFrame(base).to_csv(tmp_path / "ppo.csv", index=False)
+    pd.DataFrame({**base, "accuracy": [0.5, 0.7]}).to_csv(tmp_path / "bc.csv", index=False)
+    assert learning_curves({"p": tmp_path / "ppo.csv"}).shape[1] == 3 * 460
+    assert learning_curves({"b": tmp_path / "bc.csv"}).shape[1] == 4 * 460

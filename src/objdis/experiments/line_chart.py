@@ -25,7 +25,9 @@ from objdis.experiments.bar_chart import (
     text,
 )
 
-CURVES = (("success_recent", "success (last 100 episodes)", 1.0), ("return_recent", "return (last 100 episodes)", None),
+CURVES = (("success_recent", "success (last 100 episodes, as run)", 1.0),  # imitation: the expert runs a beta share
+          ("return_recent", "return (last 100 episodes)", None),
+          ("accuracy", "agreement with the expert's labels", 1.0),  # imitation runs only
           ("loss", "loss", None))
 
 
@@ -84,14 +86,16 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
 
 
 def learning_curves(runs: dict[str, str | Path], title: str = "") -> np.ndarray:
-    """One panel per curve (success, return, loss vs frames), a line per run (label -> run folder, or its
-    metrics.csv under another name)."""
+    """One panel per curve (success, return, the imitation runs' agreement with the expert, loss vs frames) that
+    some run logs, a line per run (label -> run folder, or its metrics.csv under another name)."""
     tables = {label: pd.read_csv(Path(run) if Path(run).suffix == ".csv" else Path(run) / "metrics.csv")
               for label, run in runs.items()}
     panels = []
     for key, name, top in CURVES:
         series = {label: (t["frames"].to_numpy(float), pd.to_numeric(t[key], errors="coerce").to_numpy(float))
                   for label, t in tables.items() if key in t}
+        if not series:
+            continue
         panels.append(line_chart(f"{title}{': ' if title else ''}{name}", series, "frames",
                                  y_min=0.0 if top else None, y_max=top))
     return side_by_side(panels)
