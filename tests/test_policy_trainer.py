@@ -1,5 +1,5 @@
 """Layer 4: the policy trainer -- a few tiny updates of every trainer through the CLI, identical runs from
-one seed, resume after SIGKILL, DD-PPO on 2 gloo ranks with torchrun, the bad-input contract, and a
+one seed, resume after SIGKILL, a checkpoint on SIGTERM, DD-PPO on 2 gloo ranks with torchrun, the bad-input contract, and a
 memory task that a recurrent policy solves and a memoryless one cannot."""
 
 from __future__ import annotations
@@ -145,6 +145,32 @@ def test_resume_after_sigkill_continues_from_the_last_checkpoint(tiny_tasks, sta
     assert result["frames"] == (done + 2) * 32 and result["update"] == done + 2
     frames = [int(x["frames"]) for x in r]
     assert frames == sorted(frames)
+
+
+def test_sigterm_between_checkpoints_saves_the_updates_done_and_exits_130(tiny_tasks, stand_in_queries, tmp_path):
+    """No checkpoint is due for an hour, so all that survives SIGTERM is what the handler saves: every update
+    whose metrics row was written, and the resumed run numbers on from there."""
+    out = tmp_path / "run"
+    args = tiny(tiny_tasks, stand_in_queries, out, "trainer=bc", "train_policy.frames=100000",
+                "train_policy.checkpoint_minutes=60", "train_policy.progress=false")
+    p = objdis_process("train-policy", *args)
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and p.poll() is None:
+            if (out / "metrics.csv").exists() and len(rows(out)) >= 2:
+                break
+            time.sleep(0.2)
+        assert p.poll() is None and not (out / "checkpoint.pt").exists(), p.communicate()[1][-2000:]
+        p.send_signal(signal.SIGTERM)
+        _, err = p.communicate(timeout=120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130 and "objdis: aborted" in err and "Traceback" not in err, err[-2000:]
+    done = checkpoint.read(out / "checkpoint.pt")["trainer_state"]["update"]
+    assert done >= 2 and [int(x["update"]) for x in rows(out)] == list(range(1, done + 1))
+    run_train_policy([*args[:-1], "resume=true", f"train_policy.frames={(done + 1) * 32}"], progress=False)
+    assert [int(x["update"]) for x in rows(out)] == list(range(1, done + 2))
 
 
 def test_dd_ppo_on_two_gloo_ranks_keeps_the_weights_identical(tiny_tasks, stand_in_queries, tmp_path):

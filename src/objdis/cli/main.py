@@ -176,12 +176,22 @@ def show_config(overrides: list[str] = OVERRIDES):
 ABORTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
 
 
+def _terminated(signum, frame):
+    raise KeyboardInterrupt  # SIGTERM (kill, a job scheduler, a session's end) ends a command as Ctrl-C does
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code: 0 ok; 2 bad input (one line on stderr, no traceback);
-    130 Ctrl-C (one line, "objdis: aborted"); a bug keeps its traceback and exits 1."""
+    130 Ctrl-C or SIGTERM (one line, "objdis: aborted"; a training run saves its last updates first);
+    a bug keeps its traceback and exits 1."""
+    import signal
+    import threading
+
     from objdis.runs import finish_open_runs
 
     result, ok = None, False
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminated) if main_thread else None
     try:
         result = app(args=argv, standalone_mode=False)
         ok = result in (None, 0)
@@ -200,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
         ok = result == 0
     finally:  # run folders of commands that made theirs with make_run_dir: latest, or removed when empty
         finish_open_runs(succeeded=ok)
+        if main_thread:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
     if result == ABORTED:  # typer turns a KeyboardInterrupt inside a command into Exit(130)
         typer.echo("objdis: aborted", err=True)
         return ABORTED

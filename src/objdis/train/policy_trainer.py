@@ -47,6 +47,7 @@ from objdis.train.imitation import ImitationConfig, imitation_terms, teacher_for
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
+from objdis.train.run_header import differs_from, rng_state, run_header
 
 TRAINERS = ("ppo", "bc", "dagger")
 RECENT_EPISODES = 100  # episodes the "recent" success rate and return average over
@@ -92,32 +93,6 @@ def _select(batch: dict, envs: torch.Tensor) -> dict:
     return out
 
 
-def _rng_state(np_rng: np.random.Generator) -> dict:
-    return {"torch": torch.get_rng_state(), "numpy": np_rng.bit_generator.state}
-
-
-def _checkpoint_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
-    return {"spec": asdict(spec), "perception": asdict(stack.perception), "image_size": stack.image_size,
-            "render": [stack.env.width, stack.env.height], "kitchen_size": stack.env.kitchen_size,
-            "query_extractor": {k: extractor[k] for k in ("tag", "extractor", "bank")},
-            "trainer": s.trainer, "frames": state["frames"], "seconds": state["seconds"],
-            "settings": {"trainer": s.trainer, "num_envs": s.num_envs, "ppo": asdict(s.ppo),
-                         "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed}}
-
-
-def _same_run(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvStack) -> str | None:
-    """What differs between a checkpoint's run and these settings (None: the same run)."""
-    checks = {"model": (saved["spec"], asdict(spec)), "trainer": (saved["settings"]["trainer"], s.trainer),
-              "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
-              "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
-              "num_envs": (saved["settings"]["num_envs"], s.num_envs),
-              "perception": (saved["perception"], asdict(stack.perception))}
-    for name, (a, b) in checks.items():
-        if a != b:
-            return name
-    return None
-
-
 class Trainer:
     def __init__(self, s: TrainPolicySettings, spec: ModelSpec, stack: EnvStack, extractor: dict,
                  dist_info: DistInfo | None = None, in_process: bool = False, env_factory=None):
@@ -143,7 +118,7 @@ class Trainer:
 
     # ------------------------------------------------------------------ checkpoints
     def header(self) -> dict:
-        return _checkpoint_header(self.spec, self.stack, self.s, self.extractor, self.state)
+        return run_header(self.spec, self.stack, self.s, self.extractor, self.state)
 
     def rank_checksums(self) -> list[float]:
         """Every rank's sum of its weights (DD-PPO keeps the ranks' weights identical: the checkpoint
@@ -162,7 +137,7 @@ class Trainer:
         if not self.dist.is_main:
             return
         self.state["rank_checksums"] = checksums
-        extra = {"optimizer": self.optimizer.state_dict(), "rng": _rng_state(self.np_rng),
+        extra = {"optimizer": self.optimizer.state_dict(), "rng": rng_state(self.np_rng),
                  "trainer_state": {**self.state, "recent": list(self.recent)}}
         ckpt.save(self.out / "checkpoint.pt", self.header(), self.model, extra)
         ckpt.save(self.out / "policy.pt", self.header(), self.model, half=True)
@@ -176,7 +151,7 @@ class Trainer:
                 d = ckpt.read(path)
             except ValueError as e:
                 raise UserError(f"resume=true: {e}") from None
-            differs = _same_run(d, self.spec, s, self.stack)
+            differs = differs_from(d, self.spec, s, self.stack)
             if differs:
                 raise UserError(f"resume=true: {path} was trained with other {differs} settings; resume with "
                                 f"the run's own settings or start a new run (another train_policy.out)")
@@ -232,40 +207,50 @@ class Trainer:
             last_ckpt = time.monotonic()
             started = time.monotonic()
             done_updates = 0
-            while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
-                t0 = time.monotonic()
-                rollout.begin(obs, starts, labels, state)
-                torch.set_num_threads(s.collect_threads or self.update_threads)
-                obs, starts, labels, state, collected = self.collect(envs, rollout, state)
-                t1 = time.monotonic()
-                torch.set_num_threads(self.update_threads)
-                stats = self.update(rollout, total_updates)
-                t2 = time.monotonic()
-                frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
-                self.state["frames"] += frames
-                self.state["update"] += 1
-                self.state["seconds"] += t2 - t0
-                done_updates += 1
-                row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
-                if s.snapshot_frames and self.dist.is_main and \
-                        self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
-                    ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
-                              self.model, half=True)
-                if log is not None:
-                    log.write(row)
-                if bar is not None:
-                    bar.update(frames)
-                    bar.set_postfix(fps=f"{row['fps']:.0f}", success=f"{row['success_recent']:.2f}",
-                                    loss=f"{row['loss']:.3f}")
-                out_of_time = s.max_minutes is not None and time.monotonic() - started > 60 * s.max_minutes
-                due = time.monotonic() - last_ckpt > 60 * s.checkpoint_minutes
-                # decided together: a checkpoint gathers every rank's weights, and all ranks stop together
-                decide = all_reduce_mean({"save": float(due or out_of_time), "stop": float(out_of_time)}, self.dist)
-                if decide["save"] > 0:
+            saved, stepping = self.state["update"], False
+            try:
+                while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
+                    t0 = time.monotonic()
+                    rollout.begin(obs, starts, labels, state)
+                    torch.set_num_threads(s.collect_threads or self.update_threads)
+                    obs, starts, labels, state, collected = self.collect(envs, rollout, state)
+                    t1 = time.monotonic()
+                    torch.set_num_threads(self.update_threads)
+                    stepping = True  # from here to the metrics row, weights and counters disagree
+                    stats = self.update(rollout, total_updates)
+                    t2 = time.monotonic()
+                    frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
+                    self.state["frames"] += frames
+                    self.state["update"] += 1
+                    self.state["seconds"] += t2 - t0
+                    done_updates += 1
+                    row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
+                    if s.snapshot_frames and self.dist.is_main and \
+                            self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
+                        ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
+                                  self.model, half=True)
+                    if log is not None:
+                        log.write(row)
+                    stepping = False
+                    if bar is not None:
+                        bar.update(frames)
+                        bar.set_postfix(fps=f"{row['fps']:.0f}", success=f"{row['success_recent']:.2f}",
+                                        loss=f"{row['loss']:.3f}")
+                    out_of_time = s.max_minutes is not None and time.monotonic() - started > 60 * s.max_minutes
+                    due = time.monotonic() - last_ckpt > 60 * s.checkpoint_minutes
+                    # decided together: a checkpoint gathers every rank's weights, and all ranks stop together
+                    decide = all_reduce_mean({"save": float(due or out_of_time), "stop": float(out_of_time)}, self.dist)
+                    if decide["save"] > 0:
+                        self.save()
+                        saved = self.state["update"]
+                        last_ckpt = time.monotonic()
+                    if decide["stop"] > 0:
+                        break
+            except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (objdis.cli.main): keep the updates done since the
+                # last checkpoint, unless it came mid-update (one process: a checkpoint is a collective)
+                if self.dist.world_size == 1 and not stepping and self.state["update"] > saved:
                     self.save()
-                    last_ckpt = time.monotonic()
-                if decide["stop"] > 0:
-                    break
+                raise
             self.save()
         finally:
             if bar is not None:

@@ -1,0 +1,42 @@
+"""The header a training run writes into its checkpoint and policy file (what rebuilds the policy and its env,
+and the settings a resume must share), and the check a resume makes against it."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from typing import TYPE_CHECKING
+
+import numpy as np
+import torch
+
+from objdis.policy.models import ModelSpec
+
+if TYPE_CHECKING:
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.policy_trainer import TrainPolicySettings
+
+
+def rng_state(np_rng: np.random.Generator) -> dict:
+    return {"torch": torch.get_rng_state(), "numpy": np_rng.bit_generator.state}
+
+
+def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
+    return {"spec": asdict(spec), "perception": asdict(stack.perception), "image_size": stack.image_size,
+            "render": [stack.env.width, stack.env.height], "kitchen_size": stack.env.kitchen_size,
+            "query_extractor": {k: extractor[k] for k in ("tag", "extractor", "bank")},
+            "trainer": s.trainer, "frames": state["frames"], "seconds": state["seconds"],
+            "settings": {"trainer": s.trainer, "num_envs": s.num_envs, "ppo": asdict(s.ppo),
+                         "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed}}
+
+
+def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvStack) -> str | None:
+    """What differs between a checkpoint's run and these settings (None: the same run)."""
+    checks = {"model": (saved["spec"], asdict(spec)), "trainer": (saved["settings"]["trainer"], s.trainer),
+              "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
+              "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
+              "num_envs": (saved["settings"]["num_envs"], s.num_envs),
+              "perception": (saved["perception"], asdict(stack.perception))}
+    for name, (a, b) in checks.items():
+        if a != b:
+            return name
+    return None
