@@ -118,18 +118,25 @@ def objdis_process(*args, **kw):
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
+def wait_for_updates(p, out: Path, n: int, checkpoint_too: bool, timeout: float = 240) -> None:
+    """Until the running training ``p`` has written ``n`` metrics rows (and a checkpoint, if asked); it must
+    still be running then."""
+    deadline = time.time() + timeout
+    while time.time() < deadline and p.poll() is None:
+        if (out / "metrics.csv").exists() and len(rows(out)) >= n and \
+                (not checkpoint_too or (out / "checkpoint.pt").exists()):
+            break
+        time.sleep(0.2)
+    assert p.poll() is None, p.communicate()[1][-2000:]
+
+
 def test_resume_after_sigkill_continues_from_the_last_checkpoint(tiny_tasks, stand_in_queries, tmp_path):
     out = tmp_path / "run"
     args = tiny(tiny_tasks, stand_in_queries, out, "trainer=dagger", "train_policy.frames=100000",
                 "train_policy.checkpoint_minutes=0.0001", "train_policy.progress=false")
     p = objdis_process("train-policy", *args)
     try:
-        deadline = time.time() + 240
-        while time.time() < deadline and p.poll() is None:
-            if (out / "metrics.csv").exists() and len(rows(out)) >= 3 and (out / "checkpoint.pt").exists():
-                break
-            time.sleep(0.5)
-        assert p.poll() is None, p.communicate()[1][-2000:]
+        wait_for_updates(p, out, 3, checkpoint_too=True)
         os.kill(p.pid, signal.SIGKILL)  # the learner dies at once; its env worker notices and exits
         p.wait(30)
     finally:
@@ -155,12 +162,8 @@ def test_sigterm_between_checkpoints_saves_the_updates_done_and_exits_130(tiny_t
                 "train_policy.checkpoint_minutes=60", "train_policy.progress=false")
     p = objdis_process("train-policy", *args)
     try:
-        deadline = time.time() + 240
-        while time.time() < deadline and p.poll() is None:
-            if (out / "metrics.csv").exists() and len(rows(out)) >= 2:
-                break
-            time.sleep(0.2)
-        assert p.poll() is None and not (out / "checkpoint.pt").exists(), p.communicate()[1][-2000:]
+        wait_for_updates(p, out, 2, checkpoint_too=False)
+        assert not (out / "checkpoint.pt").exists()
         p.send_signal(signal.SIGTERM)
         _, err = p.communicate(timeout=120)
     finally:
