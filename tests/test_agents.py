@@ -6,7 +6,9 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from objdis.cli.agents import agents_settings
 from objdis.cli.main import main
+from objdis.config import load_config
 from objdis.errors import UserError
 from objdis.experiments import agents as ag
 from objdis.experiments import paper
@@ -46,13 +48,20 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     import shutil
 
     assert sorted(p.name for p in ship.glob("*.metrics.csv")) == ["mdm-gt.metrics.csv", "mvole-gt.metrics.csv"]
+    # ... and the eval folders are gone too: each row's shipped <row>.eval.json keeps its summary (no eval rerun)
+    assert sorted(p.name for p in ship.glob("*.eval.json")) == [f"{r}.eval.json" for r in
+                                                                ("expert", "mdm-gt", "mvole-gt", "random")]
     shutil.rmtree(tmp_path / "train-policy")
+    for row in ("mvole-gt", "mdm-gt", "random", "expert"):
+        shutil.rmtree(tmp_path / "agents" / "tiny" / row)
     capsys.readouterr()
     assert main(["agents", "run", *args]) == 0
     said = capsys.readouterr().out
     assert said.count("shipped already") == 2 and "train-policy profile" not in said
+    assert said.count("evaluated already") == 4 and "eval profile" not in said.split("wrote")[0]
     again = pd.read_csv(ship / "results.csv")
     assert (again.loc[:1, "frames"] == 32).all() and (again["train_minutes"].iloc[:2] > 0).all()
+    pd.testing.assert_frame_equal(again.drop(columns="train_minutes"), table.drop(columns="train_minutes"))
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp
     # eval agent=<row>: the row's shipped file (or its scripted policy), by name
     for agent, folder in (("mdm-gt", "eval-mdm-gt-test"), ("expert", "eval-expert-test")):
@@ -61,6 +70,10 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     capsys.readouterr()
     assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2
     assert "eval.agent: no row 'nope'" in capsys.readouterr().err
+    s = agents_settings(load_config(args))
+    # a row's record is of its shipped file: another file (retrained, shipped anew) is evaluated again
+    (ship / "mdm-gt.pt").write_bytes((ship / "mvole-gt.pt").read_bytes())
+    assert not ag.eval_done(s, "mdm-gt") and ag.eval_done(s, "mvole-gt")
 
 
 def test_agents_table_keeps_the_readme_text_around_its_block(tmp_path):

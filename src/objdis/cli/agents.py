@@ -63,14 +63,17 @@ def run_agents(overrides: list[str], action: str) -> None:
     for name in s.selected() if action == "run" else ():
         if s.rows[name].train and not trained_and_shipped(s, name, extra):
             continue
+        said = ag.command("eval", ag.eval_overrides(s, name, seg), eval_extra)
         if not ag.eval_done(s, name):
             from objdis.cli.evaluate import run_eval
 
-            typer.echo(f"{name}: {ag.command('eval', ag.eval_overrides(s, name, seg), eval_extra)}")
+            typer.echo(f"{name}: {said}")
             run_eval(eval_extra + ag.eval_overrides(s, name, seg))
             atomic_write_text(Path(s.out) / name / "done.json", json.dumps(ag.eval_key(s, name), indent=1))
         else:
-            typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name)})")
+            typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name) or ag.shipped_eval(s, name)})")
+        if ag.shipped_eval_row(s, name) is None:  # the record in git: a fresh clone's table keeps the row
+            atomic_write_text(ag.shipped_eval(s, name), ag.eval_record(s, name, ag.eval_summary(s, name), said))
     write_table(s, runs, trainers, eval_extra, seg)
 
 

@@ -10,6 +10,7 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 | ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it), with its training's | |
 |         | metrics.csv as ship_dir/<row>.metrics.csv: a shipped row is not trained again (a fresh clone)  | ship_dir |
 | eval    | <out>/<row>/done.json names the same policy file (sha256) and tasks | <out>/<row>/eval-*/latest/     |
+|         | or the shipped ship_dir/<row>.eval.json does (its summary row, kept in git: a fresh clone's table) | ship_dir |
 | table   | always rebuilt: results.csv, learning_curves.png, README.md's table | ship_dir                       |
 """
 
@@ -166,18 +167,54 @@ def eval_key(s: AgentsSettings, name: str) -> dict:
 
 
 def eval_done(s: AgentsSettings, name: str) -> bool:
+    """The row is evaluated for its shipped file and tasks: its eval folder says so, or its shipped record."""
     marker = Path(s.out) / name / "done.json"
-    if not marker.is_file() or eval_summary(s, name) is None:
-        return False
-    try:
-        return json.loads(marker.read_text()) == eval_key(s, name)
-    except (json.JSONDecodeError, FileNotFoundError):
-        return False
+    if marker.is_file() and eval_summary(s, name) is not None and _read_json(marker) == eval_key(s, name):
+        return True
+    return shipped_eval_row(s, name) is not None
 
 
 def eval_summary(s: AgentsSettings, name: str) -> Path | None:
     found = sorted((Path(s.out) / name).glob(f"eval-*-{s.eval.split}/latest/summary.csv"))
     return found[-1] if found else None
+
+
+def shipped_eval(s: AgentsSettings, name: str) -> Path:
+    """ship_dir/<row>.eval.json: the key of the row's evaluation and its summary row, kept beside the policy."""
+    return Path(s.ship_dir) / f"{name}.eval.json"
+
+
+def eval_record(s: AgentsSettings, name: str, summary: Path, command_line: str) -> str:
+    """The shipped record of an evaluation just done (the JSON text of ship_dir/<row>.eval.json)."""
+    row = {k: (None if isinstance(v, float) and math.isnan(v) else v)
+           for k, v in pd.read_csv(summary).iloc[0].to_dict().items()}
+    return json.dumps({"key": eval_key(s, name), "eval_command": command_line, "summary": row}, indent=1)
+
+
+def shipped_eval_row(s: AgentsSettings, name: str) -> dict | None:
+    """The summary row of the shipped record when it is of the same policy file and tasks, else None."""
+    record = _read_json(shipped_eval(s, name))
+    if not isinstance(record, dict) or record.get("key") != eval_key(s, name):
+        return None
+    return {k: (math.nan if v is None else v) for k, v in record["summary"].items()}
+
+
+def eval_row(s: AgentsSettings, name: str) -> dict | None:
+    """The row's evaluation summary (one row of summary.csv as a dict): its eval folder's when there is one,
+    else the shipped record's (a fresh clone); None when the row is not evaluated."""
+    summary = eval_summary(s, name)
+    if summary is not None:
+        return pd.read_csv(summary).iloc[0].to_dict()
+    if shipped(s, name).is_file() or s.rows[name].policy:
+        return shipped_eval_row(s, name)
+    return None
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, FileNotFoundError):
+        return None
 
 
 # ---------------------------------------------------------------------------------- the table
@@ -187,10 +224,9 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
     training's frames and time, the trainer, the paper's numbers and the exact commands."""
     rows = []
     for name in s.rows:
-        summary = eval_summary(s, name)
-        if summary is None:
+        e = eval_row(s, name)
+        if e is None:
             continue
-        e = pd.read_csv(summary).iloc[0]
         row = s.rows[name]
         r = {"row": name, "paper_row": row.paper_row, "trainer": trainers.get(name, "-" if row.policy else "?"),
              "episodes": int(e["n"])}

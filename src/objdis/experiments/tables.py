@@ -65,10 +65,9 @@ def agents_jobs(a, rows: tuple[str, ...]) -> pd.DataFrame:
 
     out = []
     for name in rows:
-        summary = ag.eval_summary(a, name)
+        summary = ag.eval_row(a, name)
         if summary is not None:
-            out.append({"eval.agent": name, **pd.read_csv(summary).iloc[0].to_dict(),
-                        "paper_row": a.rows[name].paper_row, "label": ag.label(a, name)})
+            out.append({"eval.agent": name, **summary, "paper_row": a.rows[name].paper_row, "label": ag.label(a, name)})
     return pd.DataFrame(out)
 
 
