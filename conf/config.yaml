@@ -108,7 +108,7 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
   trainer: ppo          # ppo (the paper's) | bc | dagger (imitation of the privileged expert: beyond the paper)
   frames: 20000000      # env frames (the paper's 20M)
   num_envs: 20          # envs per rank (the original's 20)
-  workers: null         # env processes per rank (null: one per env)
+  workers: null         # env processes per rank (null: one per env; 0: in this process, no spawn start-up)
   device: cpu           # cpu | cuda
   threads: null         # the update's torch threads (null: torch's default)
   collect_threads: 1    # torch threads while the env workers step (1: leave the cores to them)

@@ -67,6 +67,7 @@ def test_resume_after_an_epoch_gives_the_uninterrupted_weights(straight, data, t
     assert same(weights(out), weights(straight[0]))
 
 
+@pytest.mark.slow  # (27 s) the fast layer: test_segmenter's gated fusion learns the two-squares task
 def test_gated_fusion_with_the_query_class_loss_trains_and_resumes(data, tmp_path):
     kw = dict(query_fusion="gated", query_class_weight=1.0)
     straight_out, out = tmp_path / "straight", tmp_path / "run"

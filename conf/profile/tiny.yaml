@@ -38,7 +38,7 @@ model:                  # the network at a size that trains in seconds (tests, q
   embed: 64
 train_policy:
   num_envs: 2
-  workers: 1
+  workers: 0             # the envs step in this process: no spawn start-up (~2.5 s a run)
   frames: 128
   checkpoint_minutes: 1.0
   ppo:

@@ -56,17 +56,25 @@ def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = 
     Unknown keys, groups or options raise UserError with Hydra's one-line reason.
     """
     from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
+    from hydra.initialize import get_gh_backup, restore_gh_from_backup
 
     for o in overrides:
         if "=" not in o:
             raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
+    running = get_gh_backup() if GlobalHydra.instance().is_initialized() else None  # inside a Hydra app's
+    if running is not None:                                                           # job (objdis ablate's):
+        GlobalHydra.instance().clear()                                                # its state put back after
     try:
         with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3", job_name="objdis"):
             cfg = compose(config_name=config_name, overrides=list(overrides))
     except (HydraException, OmegaConfBaseException) as e:
         msg = str(e).strip().splitlines()[0]
         raise UserError(f"bad config override: {msg}") from None
+    finally:
+        if running is not None:
+            restore_gh_from_backup(running)
     OmegaConf.set_readonly(cfg, False)
     return cfg
 

@@ -252,7 +252,7 @@ def run_bench_train(overrides: list[str]) -> None:
     run = make_run_dir(cfg, "bench-train")
     env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout, int(cfg.seed))
     train = training_fps(s, spec, stack, extractor, updates)
-    workers = s.workers or s.num_envs
+    workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
     row = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
            "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
            "env_only_fps": env["fps"], "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],

@@ -3,7 +3,7 @@ with whichever launcher is chosen (basic, joblib, submitit_slurm / submitit_loca
 
     python -m objdis.cli.sweep_app --multirun +sweep=<name> [hydra/launcher=joblib] [overrides]
 
-A job is one `objdis eval` in a fresh process (the sweep's constant ``sweep.eval`` overrides, the job's grid
+A job is one `objdis eval` in the job's process (the sweep's constant ``sweep.eval`` overrides, the job's grid
 values, the pass-through overrides) writing into the job's folder; a job whose ``done.json`` matches what
 it would run is skipped, so a sweep cut off halfway continues where it stopped. `objdis ablate` is the way
 in: it checks the names and overrides first and gathers the results afterwards (objdis.experiments.sweeps).
@@ -12,9 +12,6 @@ in: it checks the names and overrides first and gathers the results afterwards (
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import hydra
@@ -72,12 +69,14 @@ def job(cfg: DictConfig) -> None:
                 return
         except json.JSONDecodeError:
             pass
-    cmd = [sys.executable, "-m", "objdis", "eval", *overrides, f"out_dir='{out}'"]  # (quoted: = and , in it)
+    from objdis.cli.evaluate import run_eval
+    from objdis.errors import UserError
+
     print(f"[sweep] {out.name}: objdis eval {' '.join(overrides)}", flush=True)
-    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-    rc = subprocess.run(cmd, env=env).returncode
-    if rc != 0:
-        raise RuntimeError(f"objdis eval exited {rc} for {out.name}")
+    try:  # in this process: the job's process has its imports already (a fresh one cost ~4 s a job)
+        run_eval([*overrides, f"out_dir='{out}'"])  # (quoted: = and , in the folder's name)
+    except UserError as e:
+        raise RuntimeError(f"objdis eval for {out.name}: {e}") from None
     atomic_write_text(marker, json.dumps(key, indent=1))
 
 

@@ -60,7 +60,7 @@ class TrainPolicySettings:
     trainer: str = "ppo"
     frames: int = 20_000_000  # env frames over all ranks (the paper's 20M)
     num_envs: int = 20  # envs per rank (the original's 20)
-    workers: int | None = None  # env processes per rank (None: one per env)
+    workers: int | None = None  # env processes per rank (None: one per env; 0: the envs step in this process)
     seed: int = 0
     device: str = "cpu"
     threads: int | None = None  # torch threads of the update (None: torch's default)
@@ -79,8 +79,8 @@ class TrainPolicySettings:
     def __post_init__(self):
         one_of(self, "trainer", TRAINERS)
         one_of(self, "device", ("cpu", "cuda"))
-        at_least(self, 1, "frames", "num_envs", "workers", "threads", "collect_threads")
-        at_least(self, 0, "seed", "critic_warmup_frames")
+        at_least(self, 1, "frames", "num_envs", "threads", "collect_threads")
+        at_least(self, 0, "seed", "critic_warmup_frames", "workers")
         at_least(self, 1, "snapshot_frames")
         positive(self, "checkpoint_minutes", "max_minutes")
 
@@ -190,8 +190,8 @@ class Trainer:
         frames_per_update = s.ppo.rollout * s.num_envs * self.dist.world_size
         total_updates = max(1, math.ceil(s.frames / frames_per_update))
         seed = s.seed + self.dist.rank * SEED_STRIDE + self.state["update"] * SEED_STRIDE * 64
-        envs = VecEnv(self.env_factory, s.num_envs, s.workers, info_keys=INFO_KEYS,
-                      seed=seed, in_process=self.in_process)
+        envs = VecEnv(self.env_factory, s.num_envs, s.workers or None, info_keys=INFO_KEYS,
+                      seed=seed, in_process=self.in_process or s.workers == 0)
         bar = None
         try:
             obs = envs.reset()
