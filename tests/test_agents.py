@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from objdis.cli.agents import agents_settings
+from objdis.cli.agents import agents_settings, run_agents
 from objdis.cli.main import main
 from objdis.config import load_config
 from objdis.errors import UserError
@@ -71,6 +71,20 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2
     assert "eval.agent: no row 'nope'" in capsys.readouterr().err
     s = agents_settings(load_config(args))
+    # a record backfilled with the table's columns only ("partial") does for the table, not for an experiment
+    # that reads other summary columns: run_agents(full=True) evaluates that row again and records it in full
+    import json
+
+    record = json.loads((ship / "mvole-gt.eval.json").read_text())
+    kept = {k: v for k, v in record["summary"].items() if k.startswith(("n", "PU", "SR", "ep_length_mean"))}
+    (ship / "mvole-gt.eval.json").write_text(json.dumps({**record, "summary": kept, "partial": True}))
+    assert ag.eval_done(s, "mvole-gt") and not ag.eval_done(s, "mvole-gt", full=True)
+    capsys.readouterr()
+    run_agents(args, "run", full=True)
+    said = capsys.readouterr().out
+    assert said.count("evaluated already") == 3 and "mvole-gt: objdis eval" in said
+    again = json.loads((ship / "mvole-gt.eval.json").read_text())
+    assert "partial" not in again and set(record["summary"]) == set(again["summary"])
     # a row's record is of its shipped file: another file (retrained, shipped anew) is evaluated again
     (ship / "mdm-gt.pt").write_bytes((ship / "mvole-gt.pt").read_bytes())
     assert not ag.eval_done(s, "mdm-gt") and ag.eval_done(s, "mvole-gt")

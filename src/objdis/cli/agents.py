@@ -45,7 +45,9 @@ def train_run(s: ag.AgentsSettings, name: str, extra: list[str], check: bool = T
     return Path(str(t.out)), target, trainer
 
 
-def run_agents(overrides: list[str], action: str) -> None:
+def run_agents(overrides: list[str], action: str, full: bool = False) -> None:
+    """``full``: a row whose shipped record holds only the table's columns is evaluated again (an experiment
+    reads other summary columns)."""
     overrides = list(overrides)
     own, extra = split_overrides(overrides)
     cfg = load_config(overrides)
@@ -64,15 +66,17 @@ def run_agents(overrides: list[str], action: str) -> None:
         if s.rows[name].train and not trained_and_shipped(s, name, extra):
             continue
         said = ag.command("eval", ag.eval_overrides(s, name, seg), eval_extra)
-        if not ag.eval_done(s, name):
+        if not ag.eval_done(s, name, full):
             from objdis.cli.evaluate import run_eval
 
             typer.echo(f"{name}: {said}")
             run_eval(eval_extra + ag.eval_overrides(s, name, seg))
             atomic_write_text(Path(s.out) / name / "done.json", json.dumps(ag.eval_key(s, name), indent=1))
         else:
-            typer.echo(f"{name}: evaluated already ({ag.eval_summary(s, name) or ag.shipped_eval(s, name)})")
-        if ag.shipped_eval_row(s, name) is None:  # the record in git: a fresh clone's table keeps the row
+            where = ag.eval_summary(s, name) if ag.eval_folder_done(s, name) else ag.shipped_eval(s, name)
+            typer.echo(f"{name}: evaluated already ({where})")
+        if ag.eval_folder_done(s, name) and ag.shipped_eval_row(s, name, full=True) is None:
+            # the record in git (of that folder's summary): a fresh clone's table keeps the row
             atomic_write_text(ag.shipped_eval(s, name), ag.eval_record(s, name, ag.eval_summary(s, name), said))
     write_table(s, runs, trainers, eval_extra, seg)
 

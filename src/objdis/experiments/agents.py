@@ -166,12 +166,16 @@ def eval_key(s: AgentsSettings, name: str) -> dict:
     return {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
 
 
-def eval_done(s: AgentsSettings, name: str) -> bool:
-    """The row is evaluated for its shipped file and tasks: its eval folder says so, or its shipped record."""
+def eval_done(s: AgentsSettings, name: str, full: bool = False) -> bool:
+    """The row is evaluated for its shipped file and tasks: its eval folder says so, or its shipped record
+    (``full``: a record with every summary column, not one backfilled with the table's columns only)."""
+    return eval_folder_done(s, name) or shipped_eval_row(s, name, full) is not None
+
+
+def eval_folder_done(s: AgentsSettings, name: str) -> bool:
+    """The row's eval folder (out of git) holds the evaluation of its shipped file and tasks."""
     marker = Path(s.out) / name / "done.json"
-    if marker.is_file() and eval_summary(s, name) is not None and _read_json(marker) == eval_key(s, name):
-        return True
-    return shipped_eval_row(s, name) is not None
+    return marker.is_file() and eval_summary(s, name) is not None and _read_json(marker) == eval_key(s, name)
 
 
 def eval_summary(s: AgentsSettings, name: str) -> Path | None:
@@ -191,23 +195,23 @@ def eval_record(s: AgentsSettings, name: str, summary: Path, command_line: str) 
     return json.dumps({"key": eval_key(s, name), "eval_command": command_line, "summary": row}, indent=1)
 
 
-def shipped_eval_row(s: AgentsSettings, name: str) -> dict | None:
-    """The summary row of the shipped record when it is of the same policy file and tasks, else None."""
+def shipped_eval_row(s: AgentsSettings, name: str, full: bool = False) -> dict | None:
+    """The summary row of the shipped record when it is of the same policy file and tasks (``full``: and has
+    every summary column: ``partial`` marks a record backfilled with the table's columns only), else None."""
     record = _read_json(shipped_eval(s, name))
-    if not isinstance(record, dict) or record.get("key") != eval_key(s, name):
+    if not isinstance(record, dict) or record.get("key") != eval_key(s, name) or (full and record.get("partial")):
         return None
     return {k: (math.nan if v is None else v) for k, v in record["summary"].items()}
 
 
 def eval_row(s: AgentsSettings, name: str) -> dict | None:
-    """The row's evaluation summary (one row of summary.csv as a dict): its eval folder's when there is one,
-    else the shipped record's (a fresh clone); None when the row is not evaluated."""
-    summary = eval_summary(s, name)
-    if summary is not None:
-        return pd.read_csv(summary).iloc[0].to_dict()
-    if shipped(s, name).is_file() or s.rows[name].policy:
-        return shipped_eval_row(s, name)
-    return None
+    """The row's evaluation summary (one row of summary.csv as a dict) of its shipped file and tasks: its eval
+    folder's when that is of them, else the shipped record's (a fresh clone); None when not evaluated."""
+    if not (shipped(s, name).is_file() or s.rows[name].policy):
+        return None
+    if eval_folder_done(s, name):
+        return pd.read_csv(eval_summary(s, name)).iloc[0].to_dict()
+    return shipped_eval_row(s, name)
 
 
 def _read_json(path: Path):
