@@ -217,6 +217,8 @@ def test_a_recipe_is_put_before_the_rows_own_overrides_and_must_exist():
     labelled = ag.AgentsSettings(recipes={"gt-mvole": ("model=mvole", "mask=gt")},
                                  rows={"x": ag.AgentRow(recipe="gt-mvole", train=("trainer=bc",))})
     assert ag.label(labelled, "x") == "m-VOLE (GT mask)"  # model and mask read from the recipe too
+    named = ag.AgentsSettings(rows={"y": ag.AgentRow(train=("model=mvole", "mask=gt"), label="m-VOLE (no gate)")})
+    assert ag.label(named, "y") == "m-VOLE (no gate)"  # a row beyond the paper names itself
     with pytest.raises(FieldError, match="rows.m.recipe: no recipe 'stage2'; recipes: none"):
         ag.AgentsSettings(rows=rows)
 
@@ -227,7 +229,8 @@ def test_the_cpu_second_stages_share_one_recipe():
 
     s = agents_settings(load_config(["agents=cpu"]))
     second = [n for n, r in s.rows.items() if r.recipe == "dagger-mix40k"]
-    assert len(second) == 8 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
+    # the 8 main rows (4 GT second stages, 3 predicted-mask rows, No-Mask) and the improvement row (mvole-gt-nogate)
+    assert len(second) == 9 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
     assert all(not any(o.startswith("trainer=") for o in s.rows[n].train) for n in second)
 
 

@@ -91,6 +91,13 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     recipe: dagger-mix40k
     train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
     note: "fine-tuned from mdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+  mvole-gt-nogate:            # beyond the paper (an improvement behind config, not a paper row): the GT-mask gate off
+    after: mvole-gt-bc
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=gt, perception.gate.enabled=false,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-mix40k-nogate"]
+    label: "m-VOLE (GT mask, no gate)"
+    note: "beyond the paper: BC 160k (gated), then DAgger 40k at beta 0.5 with the GT-mask gate off (the mask not zeroed beyond 1.5 m or under 20 px), in training and in its evaluation"
   mvole-gt-zs:                # the zero-shot table: trained on 6 categories only (env.categories), its own run folder
     train: [model=mvole, mask=gt, trainer=bc, "env.categories=[Apple,Bread,Tomato,Lettuce,Pot,Mug]",
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-bc-zs"]

@@ -38,6 +38,7 @@ class AgentRow:
     recipe: str | None = None  # a named override list of AgentsSettings.recipes, put before train
     policy: str | None = None  # random | expert: a row that is only evaluated
     note: str = ""  # where the row differs from the paper's protocol
+    label: str | None = None  # the name in tables and charts (None: from its model and masks, e.g. m-VOLE (GT mask))
     after: str | None = None  # the row this one's training goes on from (its shipped policy: init_from): a stage
     #                           of one recipe, so the table counts that row's frames and time in this one's
 
@@ -283,6 +284,8 @@ def curve_groups(s: AgentsSettings, records: dict[str, Path]) -> dict[str, dict[
 
 def label(s: AgentsSettings, name: str) -> str:
     row = s.rows[name]
+    if row.label:
+        return row.label
     if row.policy:
         return row.policy
     model, masks = _model_and_masks(s, name)
