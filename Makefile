@@ -20,8 +20,10 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install objdis with its dependencies (torch 2.13.0 CPU)
 
-test: setup ## run the test suite (fast layers; slow checks: make test-slow)
-	$(PY) -m pytest -q -p no:cacheprovider; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing"; exit 1; fi; exit $$rc
+# pytest-xdist workers of make test (0: one process); a test file's tests, and the tiny agents' tests, stay on one worker
+PYTEST_WORKERS ?= 2
+test: setup ## run the test suite (fast layers, on PYTEST_WORKERS=2 pytest-xdist workers; slow checks: make test-slow)
+	$(PY) -m pytest -q -p no:cacheprovider -n $(PYTEST_WORKERS) --dist loadgroup; rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest collected no tests: failing"; exit 1; fi; exit $$rc
 
 test-slow: setup ## run the slow-marked checks too
 	$(PY) -m pytest -q -m "slow or not slow"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+if os.environ.get("PYTEST_XDIST_WORKER"):  # pytest-xdist: a worker per core, one torch thread each (set before
+    os.environ.setdefault("OMP_NUM_THREADS", "1")  # torch is imported; an oversubscribed update runs ~10x slower)
 
 import mujoco  # noqa: E402
 import pytest  # noqa: E402
@@ -109,3 +111,12 @@ def tiny_agents(tiny_tasks, stand_in_queries, tmp_path_factory):
             f"agents.out={out / 'agents'}"]
     assert main(["agents", "run", *args, f"out_dir={out}"]) == 0
     return out, args
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (`make test` runs two workers, --dist loadgroup): a test file's tests stay on one
+    worker (its module fixtures are built once), and every test of the session-wide tiny agents on one worker
+    (they are trained and evaluated once, not once a worker)."""
+    for item in items:
+        group = "tiny_agents" if "tiny_agents" in getattr(item, "fixturenames", ()) else item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(group))
