@@ -136,6 +136,10 @@ def test_in_process_and_workers_agree_for_the_same_seed_and_actions():
     actions = np.random.default_rng(0).integers(5, size=(2 * LENGTH + 2, 3))
     with VecEnv(make_fake, 3, info_keys=KEYS, seed=11, in_process=True) as here:
         ref = rollout(here, actions)
+    with VecEnv(make_fake, 3, workers=0, info_keys=KEYS, seed=11) as none:  # workers 0: in this process too
+        assert none.in_process and not none.processes
+    with pytest.raises(ValueError, match="workers must be >= 0"):
+        VecEnv(make_fake, 3, workers=-1)
     with VecEnv(make_fake, 3, workers=2, info_keys=KEYS, seed=11) as there:
         got = rollout(there, actions)
     for k in ("image", "vector"):

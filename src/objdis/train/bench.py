@@ -26,8 +26,7 @@ from objdis.train.env_stack import INFO_KEYS, build_env, expert_labels
 def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
     from objdis.train.vec_env import VecEnv
 
-    with VecEnv(functools.partial(build_env, stack), num_envs, workers or None, info_keys=INFO_KEYS, seed=seed,
-                in_process=workers == 0) as envs:  # workers 0: in this process, as the trainer does
+    with VecEnv(functools.partial(build_env, stack), num_envs, workers, info_keys=INFO_KEYS, seed=seed) as envs:
         envs.reset()
         labels = expert_labels(envs.reset_infos)
         for _ in range(5):  # warm-up: kitchens loaded, caches filled

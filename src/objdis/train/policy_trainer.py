@@ -190,8 +190,8 @@ class Trainer:
         frames_per_update = s.ppo.rollout * s.num_envs * self.dist.world_size
         total_updates = max(1, math.ceil(s.frames / frames_per_update))
         seed = s.seed + self.dist.rank * SEED_STRIDE + self.state["update"] * SEED_STRIDE * 64
-        envs = VecEnv(self.env_factory, s.num_envs, s.workers or None, info_keys=INFO_KEYS,
-                      seed=seed, in_process=self.in_process or s.workers == 0)
+        envs = VecEnv(self.env_factory, s.num_envs, s.workers, info_keys=INFO_KEYS,
+                      seed=seed, in_process=self.in_process)
         bar = None
         try:
             obs = envs.reset()

@@ -78,7 +78,7 @@ class VecEnv:
     """`num_envs` envs from `make_env(index)` over `workers` spawned processes (see the module's docstring).
 
     make_env: picklable (e.g. a functools.partial of a module-level function), called in the worker.
-    workers: processes (default and at most num_envs); each owns a contiguous block of envs.
+    workers: processes (default and at most num_envs); each owns a contiguous block of envs (0: in_process).
     info_keys: the info entries sent back per env and step (small values only).
     seed: env i's first reset uses seed + i, later ones a seed from a generator seeded by (seed, i).
     in_process: no processes, same API and results (tests, debugging).
@@ -91,8 +91,9 @@ class VecEnv:
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
         workers = num_envs if workers is None else workers
-        if workers < 1:
-            raise ValueError(f"workers must be >= 1, got {workers}")
+        if workers < 0:
+            raise ValueError(f"workers must be >= 0, got {workers}")
+        in_process = in_process or workers == 0
         seed = operator.index(seed)
         if seed < 0:
             raise ValueError(f"seed must be a non-negative int, got {seed}")
