@@ -1,0 +1,94 @@
+"""Where an agent's episodes fail: the search, the pickup, or the delivery.
+
+    python -m objdis.experiments.failure_modes <row or episodes.csv> [...] [out=<csv>]
+
+reads each evaluation's per-episode table (`episodes.csv`, columns of `objdis.task.metrics`) and prints
+one line an agent: the share of episodes whose source was never in view (the search failed), in view but
+never picked up (the arm failed), picked up but not delivered, and delivered; the arm actions an
+episode; the median step of the pickup; SR split by whether the source was in view at the start. A row
+name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
+Reading of docs/results/cpu/README.md quotes these numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+ARM_PREFIX = "count_MoveArm"
+
+
+def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
+    """Shares in percent of all episodes, plus per-episode means; NaN where a column is missing."""
+    n = len(episodes)
+    if n == 0:
+        raise ValueError("no episodes: the table is empty")
+    seen = episodes["frames_source_visible"] > 0
+    picked = episodes["PU"] > 0
+    success = episodes["SR"] > 0
+    arm_cols = [c for c in episodes.columns if c.startswith(ARM_PREFIX)]
+    out = {
+        "episodes": float(n),
+        "never_seen": 100.0 * float((~seen & ~picked).mean()),
+        "seen_not_picked": 100.0 * float((seen & ~picked).mean()),
+        "picked_not_delivered": 100.0 * float((picked & ~success).mean()),
+        "delivered": 100.0 * float(success.mean()),
+        "arm_actions": float(episodes[arm_cols].sum(axis=1).mean()) if arm_cols else math.nan,
+        "median_pickup_step": float(episodes["eplen_pickup"].median()) if picked.any() else math.nan,
+    }
+    if "source_initially_visible" in episodes:
+        initially = episodes["source_initially_visible"] > 0
+        for name, rows in (("SR_source_in_view_at_start", initially), ("SR_source_not_in_view_at_start", ~initially)):
+            out[name] = 100.0 * float(success[rows].mean()) if rows.any() else math.nan
+    return out
+
+
+def episodes_path(arg: str, agents_out: Path = Path("outputs/agents/cpu")) -> Path:
+    """An episodes.csv path as given, or a row's latest test evaluation under agents_out."""
+    path = Path(arg)
+    if path.suffix == ".csv":
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: no such file")
+        return path
+    found = sorted((agents_out / arg).glob("eval-*-test/latest/episodes.csv"))
+    if not found:
+        raise FileNotFoundError(f"no test evaluation of row {arg!r} under {agents_out}/{arg}/ "
+                                f"(run `objdis agents run 'agents.only=[{arg}]'`, or give an episodes.csv)")
+    return found[-1]
+
+
+def main(argv: list[str]) -> int:
+    out = None
+    names = []
+    for arg in argv:
+        if arg.startswith("out="):
+            out = Path(arg.split("=", 1)[1])
+        else:
+            names.append(arg)
+    if not names:
+        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
+        return 2
+    rows = []
+    for name in names:
+        try:
+            path = episodes_path(name)
+        except FileNotFoundError as err:
+            print(f"objdis: {err}", file=sys.stderr)
+            return 2
+        rows.append({"agent": name, **failure_modes(pd.read_csv(path))})
+    table = pd.DataFrame(rows).set_index("agent")
+    with pd.option_context("display.width", 200, "display.max_columns", 20):
+        print(table.round(1).to_string())
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_suffix(out.suffix + ".tmp")
+        table.to_csv(tmp)
+        tmp.replace(out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

@@ -1,0 +1,57 @@
+"""The failure-mode breakdown quoted in the agents' Reading, on a hand-made episodes table."""
+
+import math
+
+import pandas as pd
+import pytest
+
+from objdis.experiments.failure_modes import episodes_path, failure_modes, main
+
+
+def table():
+    # never seen; seen, not picked; picked, not delivered; delivered (twice)
+    return pd.DataFrame({
+        "frames_source_visible": [0, 5, 9, 3, 7],
+        "PU": [0.0, 0.0, 1.0, 1.0, 1.0],
+        "SR": [0.0, 0.0, 0.0, 1.0, 1.0],
+        "eplen_pickup": [math.nan, math.nan, 40.0, 20.0, 60.0],
+        "source_initially_visible": [0.0, 1.0, 0.0, 1.0, 0.0],
+        "count_MoveArmX": [0, 4, 2, 1, 3],
+        "count_MoveArmHeightP": [0, 6, 0, 1, 1],
+        "count_MoveAhead": [50, 10, 10, 10, 10],
+    })
+
+
+def test_shares_sum_to_100_and_match_the_hand_count():
+    f = failure_modes(table())
+    assert f["episodes"] == 5
+    assert (f["never_seen"], f["seen_not_picked"], f["picked_not_delivered"], f["delivered"]) == (20.0, 20.0, 20.0, 40.0)
+    assert f["arm_actions"] == pytest.approx((0 + 10 + 2 + 2 + 4) / 5)
+    assert f["median_pickup_step"] == 40.0
+    assert f["SR_source_in_view_at_start"] == 50.0
+    assert f["SR_source_not_in_view_at_start"] == pytest.approx(100 / 3)
+
+
+def test_a_pickup_without_a_visible_frame_is_not_a_search_failure():
+    t = table()
+    t.loc[2, "frames_source_visible"] = 0  # picked up blind (e.g. seen only in the reset frame)
+    f = failure_modes(t)
+    assert f["never_seen"] == 20.0 and f["picked_not_delivered"] == 20.0
+
+
+def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
+    with pytest.raises(ValueError, match="no episodes"):
+        failure_modes(table().iloc[:0])
+    with pytest.raises(FileNotFoundError, match="no test evaluation of row 'nope'"):
+        episodes_path("nope", agents_out=tmp_path)
+    assert main([str(tmp_path / "missing.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+def test_main_writes_the_table(tmp_path):
+    src = tmp_path / "episodes.csv"
+    table().to_csv(src, index=False)
+    out = tmp_path / "modes" / "modes.csv"
+    assert main([str(src), f"out={out}"]) == 0
+    written = pd.read_csv(out, index_col="agent")
+    assert written.loc[str(src), "delivered"] == 40.0
