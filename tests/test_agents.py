@@ -71,16 +71,26 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2
     assert "eval.agent: no row 'nope'" in capsys.readouterr().err
     s = agents_settings(load_config(args))
-    # a record backfilled with the table's columns only ("partial") does for the table, not for an experiment
-    # that reads other summary columns: run_agents(full=True) evaluates that row again and records it in full
+    # a record backfilled with the table's columns only ("partial") serves a caller reading those columns (the
+    # main table), not one reading others (the episode lengths): that caller evaluates the row again, in full
     import json
 
+    from objdis.experiments.tables import summary_columns
+
     record = json.loads((ship / "mvole-gt.eval.json").read_text())
+    from objdis.experiments.tables import AGENT_COLUMNS
+
+    for table, columns in AGENT_COLUMNS.items():  # an evaluation's record holds what each table reads
+        assert set(columns) <= set(record["summary"]), table
     kept = {k: v for k, v in record["summary"].items() if k.startswith(("n", "PU", "SR", "ep_length_mean"))}
     (ship / "mvole-gt.eval.json").write_text(json.dumps({**record, "summary": kept, "partial": True}))
-    assert ag.eval_done(s, "mvole-gt") and not ag.eval_done(s, "mvole-gt", full=True)
+    assert ag.eval_done(s, "mvole-gt") and ag.eval_done(s, "mvole-gt", summary_columns("main"))
+    assert not ag.eval_done(s, "mvole-gt", summary_columns("episode_lengths"))
+    assert not ag.eval_done(s, "mvole-gt", None)  # None: every column
     capsys.readouterr()
-    run_agents(args, "run", full=True)
+    run_agents(args, "run", columns=summary_columns("main"))
+    assert "mvole-gt: objdis eval" not in capsys.readouterr().out
+    run_agents(args, "run", columns=summary_columns("episode_lengths"))
     said = capsys.readouterr().out
     assert said.count("evaluated already") == 3 and "mvole-gt: objdis eval" in said
     again = json.loads((ship / "mvole-gt.eval.json").read_text())

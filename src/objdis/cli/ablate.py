@@ -160,7 +160,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         if missing:
             raise UserError(f"experiment {name}: agents={a.profile} has no row {missing[0]!r}")
         plain = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]  # (launcher settings: grids only)
-        run_agents([*plain, f"agents.only=[{','.join(rows)}]"], "run", full=True)  # every summary column
+        run_agents([*plain, f"agents.only=[{','.join(rows)}]"], "run", columns=tables.summary_columns(e.table))
         jobs, rc = tables.agents_jobs(a, rows), 0
         strips = {f"strip_{r}": draw_strip(a, r, e.strips, plain, out / "strips" / r) for r in rows if e.strips}
     else:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Collection
 from pathlib import Path
 
 import typer
@@ -45,9 +46,9 @@ def train_run(s: ag.AgentsSettings, name: str, extra: list[str], check: bool = T
     return Path(str(t.out)), target, trainer
 
 
-def run_agents(overrides: list[str], action: str, full: bool = False) -> None:
-    """``full``: a row whose shipped record holds only the table's columns is evaluated again (an experiment
-    reads other summary columns)."""
+def run_agents(overrides: list[str], action: str, columns: Collection[str] | None = ()) -> None:
+    """``columns``: the summary columns the caller reads besides the table's (None: every column); a row whose
+    shipped record was backfilled without them is evaluated again (an experiment reading e.g. EpLen PU)."""
     overrides = list(overrides)
     own, extra = split_overrides(overrides)
     cfg = load_config(overrides)
@@ -66,7 +67,7 @@ def run_agents(overrides: list[str], action: str, full: bool = False) -> None:
         if s.rows[name].train and not trained_and_shipped(s, name, extra):
             continue
         said = ag.command("eval", ag.eval_overrides(s, name, seg), eval_extra)
-        if not ag.eval_done(s, name, full):
+        if not ag.eval_done(s, name, columns):
             from objdis.cli.evaluate import run_eval
 
             typer.echo(f"{name}: {said}")
@@ -75,7 +76,7 @@ def run_agents(overrides: list[str], action: str, full: bool = False) -> None:
         else:
             where = ag.eval_summary(s, name) if ag.eval_folder_done(s, name) else ag.shipped_eval(s, name)
             typer.echo(f"{name}: evaluated already ({where})")
-        if ag.eval_folder_done(s, name) and ag.shipped_eval_row(s, name, full=True) is None:
+        if ag.eval_folder_done(s, name) and ag.shipped_eval_row(s, name, columns=None) is None:
             # the record in git (of that folder's summary): a fresh clone's table keeps the row
             atomic_write_text(ag.shipped_eval(s, name), ag.eval_record(s, name, ag.eval_summary(s, name), said))
     write_table(s, runs, trainers, eval_extra, seg)

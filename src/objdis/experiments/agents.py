@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -167,10 +168,10 @@ def eval_key(s: AgentsSettings, name: str) -> dict:
     return {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
 
 
-def eval_done(s: AgentsSettings, name: str, full: bool = False) -> bool:
+def eval_done(s: AgentsSettings, name: str, columns: Collection[str] | None = ()) -> bool:
     """The row is evaluated for its shipped file and tasks: its eval folder says so, or its shipped record
-    (``full``: a record with every summary column, not one backfilled with the table's columns only)."""
-    return eval_folder_done(s, name) or shipped_eval_row(s, name, full) is not None
+    holding the summary ``columns`` the caller reads (see :func:`shipped_eval_row`)."""
+    return eval_folder_done(s, name) or shipped_eval_row(s, name, columns) is not None
 
 
 def eval_folder_done(s: AgentsSettings, name: str) -> bool:
@@ -196,11 +197,15 @@ def eval_record(s: AgentsSettings, name: str, summary: Path, command_line: str) 
     return json.dumps({"key": eval_key(s, name), "eval_command": command_line, "summary": row}, indent=1)
 
 
-def shipped_eval_row(s: AgentsSettings, name: str, full: bool = False) -> dict | None:
-    """The summary row of the shipped record when it is of the same policy file and tasks (``full``: and has
-    every summary column: ``partial`` marks a record backfilled with the table's columns only), else None."""
+def shipped_eval_row(s: AgentsSettings, name: str, columns: Collection[str] | None = ()) -> dict | None:
+    """The summary row of the shipped record when it is of the same policy file and tasks and serves a caller
+    reading the summary ``columns`` (None: every column), else None. A record written by an evaluation holds
+    every column; one marked ``partial`` (backfilled with the agents table's columns only) serves only callers
+    whose columns it holds."""
     record = _read_json(shipped_eval(s, name))
-    if not isinstance(record, dict) or record.get("key") != eval_key(s, name) or (full and record.get("partial")):
+    if not isinstance(record, dict) or record.get("key") != eval_key(s, name):
+        return None
+    if record.get("partial") and (columns is None or not set(columns) <= set(record["summary"])):
         return None
     return {k: (math.nan if v is None else v) for k, v in record["summary"].items()}
 

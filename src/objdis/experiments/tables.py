@@ -40,6 +40,13 @@ QUALITATIVE = (  # (the paper's key, our summary column, what it is, which masks
 REWARDS = {"no_arm_control": (True, False, True), "no_exploration": (False, True, True),
            "no_visibility": (True, True, False), "original": (True, True, True)}  # -> the paper's (exploration, arm, visibility)
 METRICS = paper.METRICS
+RATE_COLUMNS = ("n", *(f"{m}_{k}" for m in METRICS for k in ("mean", "ci95_low", "ci95_high")))
+AGENT_COLUMNS = {  # table (source=agents) -> the eval summary columns its builder reads
+    "main": (*RATE_COLUMNS, "ep_length_mean"),
+    "reward_ablation": RATE_COLUMNS,
+    "episode_lengths": (*RATE_COLUMNS, "eplen_pickup_mean", "eplen_success_mean"),
+    "qualitative": tuple(column for _, column, _, _ in QUALITATIVE),
+}
 
 
 @dataclass(frozen=True)
@@ -57,6 +64,12 @@ class ExperimentSettings:
             raise FieldError("table", f"must be one of {', '.join(TABLES)}, got {self.table!r}")
         if self.source not in ("grid", "agents"):
             raise FieldError("source", f"must be grid or agents, got {self.source!r}")
+
+
+def summary_columns(table: str) -> tuple[str, ...] | None:
+    """The eval summary columns the table's builder reads from the agents' evaluations (None: not known, so
+    every column): a shipped record holding them serves it without evaluating the row again."""
+    return AGENT_COLUMNS.get(table)
 
 
 def agents_jobs(a, rows: tuple[str, ...]) -> pd.DataFrame:
