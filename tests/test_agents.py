@@ -250,3 +250,8 @@ def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, cap
     assert main(["agents", "run", *args]) == 2
     err = capsys.readouterr().err
     assert "armpointnav-gt goes on from armpointnav-gt-bc, which is not shipped yet" in err and err.count("\n") == 1
+    # agents.train=false (an experiment over what is done): the row is skipped, nothing trains
+    assert main(["agents", "run", *args, "agents.train=false"]) == 0
+    said = capsys.readouterr().out
+    assert "armpointnav-gt: not trained (0 of" in said and "agents.train=false: skipped" in said
+    assert not (tmp_path / "armpointnav-gt.pt").exists()

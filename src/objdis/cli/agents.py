@@ -89,10 +89,10 @@ def trained_and_shipped(s: ag.AgentsSettings, name: str, extra: list[str]) -> bo
         typer.echo(f"{name}: shipped already ({ag.shipped(s, name)}): not trained again")
         return True
     after = s.rows[name].after
-    if after is not None and not ag.shipped(s, after).is_file():
+    if after is not None and not ag.shipped(s, after).is_file() and s.train:
         raise UserError(f"agents row {name} goes on from {after}, which is not shipped yet ({ag.shipped(s, after)}): "
                         f"run objdis agents run 'agents.only=[{after},{name}]'")
-    out, target, _ = train_run(s, name, extra)
+    out, target, _ = train_run(s, name, extra, check=s.train)  # (agents.train=false: nothing starts)
     if ag.trained_frames(out) < target:
         if not s.train:
             typer.echo(f"{name}: not trained ({ag.trained_frames(out):,} of {target:,} frames) and "
