@@ -34,6 +34,9 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
                                 "armpointnav-gt", "mvole-gt", "random", "expert"] and (t["episodes"] == 2).all()
     assert list(t["paper_row"][:8]) == [1, 2, 3, 4, 5, 6, 7, 8] and (t["profile"] == "tiny").all()
     assert t.loc[7, "paper_SR"] == paper.main_row(8)["SR"]
+    # how each agent was trained, from the agents table: after its label, the trained rows' frames positive
+    assert list(t.columns[t.columns.get_loc("label") + 1:][:3]) == ["trainer", "frames", "train_minutes"]
+    assert (t["frames"][:8] > 0).all() and t.loc[9, "trainer"] == "-" and t.loc[7, "trainer"] != "-"
     assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "run.json").is_file()
     e = pd.read_csv(out / "table_episode_lengths" / "results.csv")
     assert list(e["agent"]) == ["armpointnav-gt", "mvole-gt"]
@@ -44,7 +47,7 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
                  "report.names=[table_main,table_episode_lengths]"]) == 0
     text = (report / "report.md").read_text()
     assert text.index("## table_main") < text.index("## table_episode_lengths")
-    assert "| agent | label | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
+    assert "| agent | label | trainer | frames | train_minutes | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
     assert "](table_main/SR.png)" in text and (report / "table_main" / "SR.png").is_file()
     assert main(["report", f"out_dir={out}", f"report.dir={report}", "report.names=[table_nope]"]) == 2
 

@@ -2,7 +2,8 @@
 
 An experiment's jobs are a table with one row per evaluation: its grid values (``eval.agent``, a noise
 preset, ...) and the eval summary's columns (``PU_mean``, ``PU_ci95_low``, ...). A builder turns them into
-``results.csv`` (ours with 95% intervals, the paper's, the profile) and a picture:
+``results.csv`` (ours with 95% intervals, the paper's, the profile, and each agent's trainer, frames and
+minutes of training from the agents table) and a picture:
 
 | table            | jobs                                           | results                                  |
 |------------------|------------------------------------------------|------------------------------------------|
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -110,8 +112,30 @@ def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str, agents=
     """(results table, {file stem: picture}) of experiment ``e`` from its jobs (``agents``: the AgentsSettings
     the jobs' eval.agent names come from)."""
     result, pictures = BUILDERS[e.table](e, jobs, agents)
+    result = with_training(result, agents)
     result.insert(0, "profile", profile)
     return result, pictures
+
+
+TRAINING = ("trainer", "frames", "train_minutes")
+
+
+def with_training(result: pd.DataFrame, agents=None) -> pd.DataFrame:
+    """The result with how each row's agent was trained (its trainer, frames and minutes of training, from the
+    agents table ``<agents.ship_dir>/results.csv``) after the agent's columns; as it was when there is none."""
+    if agents is None or "agent" not in result.columns:
+        return result
+    path = Path(str(agents.ship_dir)) / "results.csv"
+    if not path.is_file():
+        return result
+    trained = pd.read_csv(path).set_index("row")
+    if not set(TRAINING) <= set(trained.columns):
+        return result
+    result = result.copy()
+    at = result.columns.get_loc("label" if "label" in result.columns else "agent") + 1
+    for i, column in enumerate(TRAINING):
+        result.insert(at + i, column, [trained[column].get(a, math.nan) for a in result["agent"]])
+    return result
 
 
 def _main(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
