@@ -46,6 +46,10 @@ def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
         episodes_path("nope", agents_out=tmp_path)
     assert main([str(tmp_path / "missing.csv")]) == 2
     assert "no such file" in capsys.readouterr().err
+    other = tmp_path / "other.csv"
+    pd.DataFrame({"x": [1]}).to_csv(other, index=False)
+    assert main([str(other)]) == 2
+    assert "not an episodes.csv of objdis eval" in capsys.readouterr().err
 
 
 def test_main_writes_the_table(tmp_path):

@@ -47,8 +47,9 @@ def train_run(s: ag.AgentsSettings, name: str, extra: list[str], check: bool = T
 
 
 def run_agents(overrides: list[str], action: str, columns: Collection[str] | None = ()) -> None:
-    """``columns``: the summary columns the caller reads besides the table's (None: every column); a row whose
-    shipped record was backfilled without them is evaluated again (an experiment reading e.g. EpLen PU)."""
+    """``columns``: the eval summary columns the caller reads (None: every column; empty: the agents table's,
+    which every record holds); a row whose shipped record was backfilled without them is evaluated again (an
+    experiment reading e.g. EpLen PU)."""
     overrides = list(overrides)
     own, extra = split_overrides(overrides)
     cfg = load_config(overrides)

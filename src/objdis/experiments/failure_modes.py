@@ -22,7 +22,8 @@ ARM_PREFIX = "count_MoveArm"
 
 
 def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
-    """Shares in percent of all episodes, plus per-episode means; NaN where a column is missing."""
+    """Shares in percent of all episodes, plus per-episode means (NaN where an optional column, the arm action
+    counts or the initial visibility, is missing). KeyError when a required column is missing."""
     n = len(episodes)
     if n == 0:
         raise ValueError("no episodes: the table is empty")
@@ -78,7 +79,11 @@ def main(argv: list[str]) -> int:
         except FileNotFoundError as err:
             print(f"objdis: {err}", file=sys.stderr)
             return 2
-        rows.append({"agent": name, **failure_modes(pd.read_csv(path))})
+        try:
+            rows.append({"agent": name, **failure_modes(pd.read_csv(path))})
+        except KeyError as err:
+            print(f"objdis: {path}: no column {err}: not an episodes.csv of objdis eval", file=sys.stderr)
+            return 2
     table = pd.DataFrame(rows).set_index("agent")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(1).to_string())
