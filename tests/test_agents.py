@@ -75,11 +75,9 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     # main table), not one reading others (the episode lengths): that caller evaluates the row again, in full
     import json
 
-    from objdis.experiments.tables import summary_columns
+    from objdis.experiments.tables import AGENT_COLUMNS, summary_columns
 
     record = json.loads((ship / "mvole-gt.eval.json").read_text())
-    from objdis.experiments.tables import AGENT_COLUMNS
-
     for table, columns in AGENT_COLUMNS.items():  # an evaluation's record holds what each table reads
         assert set(columns) <= set(record["summary"]), table
     kept = {k: v for k, v in record["summary"].items() if k.startswith(("n", "PU", "SR", "ep_length_mean"))}

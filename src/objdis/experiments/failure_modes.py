@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from objdis.runs import atomic_write_text
+
 ARM_PREFIX = "count_MoveArm"
 
 
@@ -88,10 +90,7 @@ def main(argv: list[str]) -> int:
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.round(1).to_string())
     if out is not None:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(out.suffix + ".tmp")
-        table.to_csv(tmp)
-        tmp.replace(out)
+        atomic_write_text(out, table.to_csv())
     return 0
 
 
