@@ -59,3 +59,12 @@ def test_main_writes_the_table(tmp_path):
     assert main([str(src), f"out={out}"]) == 0
     written = pd.read_csv(out, index_col="agent")
     assert written.loc[str(src), "delivered"] == 40.0
+
+
+def test_a_row_name_reads_its_latest_test_evaluation(tmp_path):
+    for folder in ("eval-20261201-test", "eval-20261205-test", "eval-20261209-val"):
+        d = tmp_path / "mvole-gt" / folder / "latest"
+        d.mkdir(parents=True)
+        table().to_csv(d / "episodes.csv", index=False)
+    assert episodes_path("mvole-gt", agents_out=tmp_path) == (
+        tmp_path / "mvole-gt" / "eval-20261205-test" / "latest" / "episodes.csv")

@@ -181,7 +181,12 @@ def eval_folder_done(s: AgentsSettings, name: str) -> bool:
 
 
 def eval_summary(s: AgentsSettings, name: str) -> Path | None:
-    found = sorted((Path(s.out) / name).glob(f"eval-*-{s.eval.split}/latest/summary.csv"))
+    return latest_eval_file(Path(s.out), name, s.eval.split, "summary.csv")
+
+
+def latest_eval_file(out: Path, name: str, split: str, filename: str) -> Path | None:
+    """``filename`` of the row's latest evaluation on ``split`` under ``out`` (<out>/<row>/eval-*-<split>/latest/)."""
+    found = sorted((out / name).glob(f"eval-*-{split}/latest/{filename}"))
     return found[-1] if found else None
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from objdis.experiments.agents import latest_eval_file
 from objdis.runs import atomic_write_text
 
 ARM_PREFIX = "count_MoveArm"
@@ -56,11 +57,11 @@ def episodes_path(arg: str, agents_out: Path = Path("outputs/agents/cpu")) -> Pa
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no such file")
         return path
-    found = sorted((agents_out / arg).glob("eval-*-test/latest/episodes.csv"))
-    if not found:
+    found = latest_eval_file(agents_out, arg, "test", "episodes.csv")
+    if found is None:
         raise FileNotFoundError(f"no test evaluation of row {arg!r} under {agents_out}/{arg}/ "
                                 f"(run `objdis agents run 'agents.only=[{arg}]'`, or give an episodes.csv)")
-    return found[-1]
+    return found
 
 
 def main(argv: list[str]) -> int:
