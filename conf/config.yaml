@@ -90,6 +90,8 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
                         # | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
   query_class_weight: 0.0  # > 0: + the query trunk's category cross entropy, this weighted (beyond the paper)
   condition: query      # query: an image of the object (the paper's) | category: its index (the detector stand-in)
+  queries_per_scene: 1  # K > 1: each frame with K queries through one scene-trunk pass (beyond the paper: the same
+                        # scene must give a different mask for each query; the original draws one pair per frame)
   dropout: 0.5
   imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
   device: cpu           # cpu | cuda

@@ -111,3 +111,25 @@ def test_negative_pairs_have_empty_targets_and_skip_tiny_objects():
 def test_shares_outside_zero_to_one_name_the_field(field, value):
     with pytest.raises(FieldError, match=f"{field}: must be 0..1, got {value}"):
         SegSettings(**{field: value})
+
+
+def test_a_frame_with_k_queries_takes_its_positives_then_absent_categories_under_one_crop():
+    from objdis.perception.seg_data import draw_pairs
+
+    split = _split()
+    s = PairSampling(crop=64, target_crop_share=1.0, negative_share=0.0, query_size=96)
+    mug = ob.CATEGORIES.index("Mug")
+    for k in range(30):
+        scene, queries, targets, cats = draw_pairs(split, 0, _Bank(), s, np.random.default_rng(k), 4)
+        assert scene.shape == (64, 64, 3) and queries.shape == (4, 96, 96, 3) and targets.shape == (4, 64, 64)
+        assert cats[0] == mug and targets[0].sum() > 0  # the one positive first, the crop placed on it
+        assert len(set(cats.tolist())) == 4 and ob.CATEGORIES.index("Egg") not in cats  # 1 px band: neither
+        assert all(int(q[0, 0, 0]) == c for q, c in zip(queries, cats, strict=True))  # each its own query
+        assert targets[1:].sum() == 0  # absent categories: empty targets
+        # the target is the crop (and flip) of the scene it came with: the Mug's columns in the scene's pixels
+        cols = scene[0, :, 0].astype(int)
+        assert set(cols[np.flatnonzero(targets[0].any(0))]) <= set(range(150, 170))
+    s = PairSampling(crop=None, negative_share=1.0)
+    _, _, targets, cats = draw_pairs(split, 0, _Bank(), s, np.random.default_rng(0), 12)
+    assert mug not in cats[:10].tolist() and targets[:10].sum() == 0  # the 10 absent ones first at share 1
+    assert cats[10] == mug and cats[11] in cats[:11]  # then the positive, then a repeat: nothing else is left

@@ -103,6 +103,37 @@ def test_resume_part_way_through_an_epoch_loses_nothing(straight, data, tmp_path
     assert same(weights(out), weights(straight[0]))
 
 
+def test_k_queries_per_scene_decode_each_pair_as_its_own_forward_pass_would(data, tmp_path):
+    s = settings(data, tmp_path / "run", queries_per_scene=3)
+    train = seg_trainer.load_split(s.data_dir, "train")
+    queries = seg_trainer.QueryBank(s.queries_dir)
+    x, q, y, c = seg_trainer._batch(train, queries, np.arange(2), s, 0, torch.device("cpu"))
+    assert x.shape[0] == 2 and q.shape[0] == y.shape[0] == c.shape[0] == 6
+    model = seg_trainer.ConditionalSegmenter(query_fusion="global").eval()
+    features = {k: v.repeat_interleave(3, dim=0) for k, v in model.scene.features(x).items()}
+    with torch.no_grad():
+        batched = model.decode(features, model.query_map(q))
+        for i in range(6):  # pair i is scene i // 3 with its own query: the scene-major order the targets have
+            assert torch.allclose(batched[i:i + 1], model(x[i // 3:i // 3 + 1], q[i:i + 1]), atol=1e-5)
+    for i in range(2):  # the targets are of the pairs' own categories, in the scene's own crop
+        again = seg_trainer.draw_pairs(train, i, queries, s.sampling(), np.random.default_rng([s.seed, 0, i]), 3)
+        assert torch.equal(y[3 * i:3 * i + 3], torch.from_numpy(again[2]).long())
+        assert c[3 * i:3 * i + 3].tolist() == again[3].tolist()
+
+
+@pytest.mark.slow  # (~20 s) K queries a scene: trains, resumes part-way to the same weights, K is part of the run
+def test_k_queries_per_scene_train_and_resume(data, tmp_path):
+    straight_out, out = tmp_path / "straight", tmp_path / "run"
+    train_segmenter(settings(data, straight_out, queries_per_scene=3), progress=False)
+    train_segmenter(settings(data, out, epochs=1, queries_per_scene=3), progress=False)
+    train_segmenter(settings(data, out, resume=True, queries_per_scene=3), progress=False)
+    assert same(weights(out), weights(straight_out))
+    with pytest.raises(UserError, match="other settings"):
+        train_segmenter(settings(data, out, resume=True, epochs=3), progress=False)
+    with pytest.raises(FieldError, match="queries_per_scene: must be at most 12"):
+        settings(data, out, queries_per_scene=13)
+
+
 def test_resume_with_other_settings_or_a_broken_checkpoint_is_refused(straight, data, tmp_path):
     out = tmp_path / "run"
     train_segmenter(settings(data, out, epochs=1), progress=False)

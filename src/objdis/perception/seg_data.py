@@ -121,12 +121,42 @@ def draw_pair(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.ran
         c = int(pos[rng.integers(len(pos))])
     else:
         c = int(neg[rng.integers(len(neg))]) if len(neg) else int(rng.integers(len(ob.CATEGORIES)))
-    rgb = split.rgb[frame]
-    target = (split.labels[frame] == c + 1).astype(np.uint8)
+    rgb, (target,) = _crop_and_flip(split.rgb[frame], [(split.labels[frame] == c + 1).astype(np.uint8)], s, rng)
+    return rgb, _query(queries, c, s, rng), target, c
+
+
+def draw_pairs(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.random.Generator, k: int
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One frame with ``k`` queries (``train_seg.queries_per_scene``; not the original's, which draws one):
+    (scene (c, c, 3), queries (k, q, q, 3), targets (k, c, c), category indices (k,)). Each slot is one of
+    the frame's positives not drawn yet, or with ``negative_share`` (or when none is left) an absent category
+    not drawn yet; the crop is placed on the first slot's object as :func:`draw_pair` places it. The same
+    scene then has to give a different mask for each query: the query, not objectness, decides the mask."""
+    pix = split.pixels[frame]
+    pos = list(rng.permutation(np.flatnonzero(pix >= s.min_pixels)))
+    neg = list(rng.permutation(np.flatnonzero(pix == 0)))
+    cats = []
+    for _ in range(k):
+        if pos and (not neg or rng.random() >= s.negative_share):
+            cats.append(int(pos.pop()))
+        elif neg:
+            cats.append(int(neg.pop()))
+        else:  # every category drawn or in the 1..min_pixels-1 band: repeat one at random
+            cats.append(int(rng.choice(cats)) if cats else int(rng.integers(len(ob.CATEGORIES))))
+    masks = [(split.labels[frame] == c + 1).astype(np.uint8) for c in cats]
+    rgb, targets = _crop_and_flip(split.rgb[frame], masks, s, rng)
+    return (rgb, np.stack([_query(queries, c, s, rng) for c in cats]), np.stack(targets),
+            np.array(cats, dtype=np.int64))
+
+
+def _crop_and_flip(rgb: np.ndarray, targets: list[np.ndarray], s: PairSampling, rng: np.random.Generator
+                   ) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The random crop (placed on targets[0]'s object with ``target_crop_share``) and horizontal flip,
+    the same for the scene and every target."""
     size = rgb.shape[0]
     if s.crop is not None and s.crop < size:
         hi = size - s.crop
-        ys, xs = np.nonzero(target)
+        ys, xs = np.nonzero(targets[0])
         if len(ys) and rng.random() < s.target_crop_share:
             k = int(rng.integers(len(ys)))
             y0 = int(np.clip(ys[k] - rng.integers(s.crop), 0, hi))
@@ -134,10 +164,15 @@ def draw_pair(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.ran
         else:
             y0, x0 = int(rng.integers(hi + 1)), int(rng.integers(hi + 1))
         rgb = rgb[y0:y0 + s.crop, x0:x0 + s.crop]
-        target = target[y0:y0 + s.crop, x0:x0 + s.crop]
+        targets = [t[y0:y0 + s.crop, x0:x0 + s.crop] for t in targets]
     if rng.random() < 0.5:
-        rgb, target = rgb[:, ::-1], target[:, ::-1]
+        rgb, targets = rgb[:, ::-1], [t[:, ::-1] for t in targets]
+    return np.ascontiguousarray(rgb), [np.ascontiguousarray(t) for t in targets]
+
+
+def _query(queries, c: int, s: PairSampling, rng: np.random.Generator) -> np.ndarray:
+    """A query image of category ``c`` (one of its query instances), at ``query_size``, flipped at random."""
     query = resize_query(queries.sample(ob.CATEGORIES[c], rng), s.query_size)
     if rng.random() < 0.5:
         query = query[:, ::-1]
-    return np.ascontiguousarray(rgb), np.ascontiguousarray(query), np.ascontiguousarray(target), c
+    return np.ascontiguousarray(query)

@@ -28,7 +28,7 @@ from tqdm import tqdm
 from objdis.errors import FieldError, UserError, at_least, between, one_of, positive
 from objdis.perception import seg_model
 from objdis.perception.resnet import load_imagenet_weights, normalise
-from objdis.perception.seg_data import PairSampling, draw_pair, load_split
+from objdis.perception.seg_data import PairSampling, draw_pair, draw_pairs, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
 from objdis.perception.segmenter import (
     CONDITIONS,
@@ -65,6 +65,9 @@ class SegTrainSettings:
     query_class_weight: float = 0.0  # > 0: + this x the cross entropy of the query's category from the query
     # trunk's pooled map (a training-only linear head; not the original's: it makes the query trunk tell the
     # 12 categories apart early, which the mask loss alone teaches slowly from scratch)
+    queries_per_scene: int = 1  # K > 1: each frame with K queries (its positives, then absent categories) through one
+    # scene-trunk pass (not the original's one pair per frame: the same scene must give a different mask for each
+    # query, and K pairs cost one scene pass: seg_data.draw_pairs)
     dropout: float = 0.5
     imagenet_weights: str | None = None  # a local torchvision resnet18 state dict for both trunks
     device: str = "cpu"
@@ -75,7 +78,10 @@ class SegTrainSettings:
     resume: bool = False
 
     def __post_init__(self):
-        at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames")
+        at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames", "queries_per_scene")
+        if self.queries_per_scene > len(CATEGORIES):
+            raise FieldError("queries_per_scene", f"must be at most {len(CATEGORIES)} (the categories), "
+                                                  f"got {self.queries_per_scene}")
         at_least(self, 0, "seed")
         positive(self, "lr", "object_weight", "checkpoint_minutes")
         at_least(self, 0, "query_class_weight")
@@ -101,23 +107,31 @@ class SegTrainSettings:
             keys["query_class_weight"] = self.query_class_weight
         if self.condition != "query":
             keys["condition"] = self.condition
+        if self.queries_per_scene != 1:
+            keys["queries_per_scene"] = self.queries_per_scene
         return keys
 
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
+    """Scenes (B, 3, c, c) and, for B x K pairs (K = queries_per_scene, scene-major), queries (B K, 3, q, q)
+    (category indices for the category model), targets (B K, c, c) and category indices (B K,)."""
     scenes, qs, ts, cs = [], [], [], []
     sampling = s.sampling()
     for i in idx:
         rng = np.random.default_rng([s.seed, epoch, int(i)])
-        scene, query, target, c = draw_pair(split, int(i), queries, sampling, rng)
+        if s.queries_per_scene == 1:
+            scene, query, target, c = draw_pair(split, int(i), queries, sampling, rng)
+            query, target, c = query[None], target[None], np.array([c])
+        else:
+            scene, query, target, c = draw_pairs(split, int(i), queries, sampling, rng, s.queries_per_scene)
         scenes.append(scene)
         qs.append(query)
         ts.append(target)
         cs.append(c)
     x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
-    c = torch.tensor(cs, device=device)
-    q = c if s.condition == "category" else normalise(torch.from_numpy(np.stack(qs))).to(device)
-    return x, q, torch.from_numpy(np.stack(ts)).long().to(device), c
+    c = torch.from_numpy(np.concatenate(cs)).to(device)
+    q = c if s.condition == "category" else normalise(torch.from_numpy(np.concatenate(qs))).to(device)
+    return x, q, torch.from_numpy(np.concatenate(ts)).long().to(device), c
 
 
 @torch.no_grad()
@@ -222,7 +236,10 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             idx = order[step * s.batch_size:(step + 1) * s.batch_size]
             x, q, y, c = _batch(train, queries, idx, s, epoch, device)
             qmap = model.query_map(q)
-            loss = F.cross_entropy(model(x, query_map=qmap), y, weight=weight)
+            features = model.scene.features(x)
+            if s.queries_per_scene > 1:  # one scene pass, K decodes (the gradients of the K pairs add up)
+                features = {k: v.repeat_interleave(s.queries_per_scene, dim=0) for k, v in features.items()}
+            loss = F.cross_entropy(model.decode(features, qmap), y, weight=weight)
             if head is not None:
                 loss = loss + s.query_class_weight * F.cross_entropy(head(qmap.mean(dim=(2, 3))), c)
             opt.zero_grad(set_to_none=True)
