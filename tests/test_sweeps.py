@@ -1,7 +1,12 @@
 """`objdis ablate sweep=...`: sweeps are Hydra multiruns of evals of the agents' shipped policies; finished
-jobs are skipped on a rerun; results.csv and pictures gathered; bad names and overrides -> one line, exit 2."""
+jobs are skipped on a rerun; the point of no corruption takes the agent's shipped evaluation, which evaluating
+it gives number for number; results.csv and pictures gathered; bad names and overrides -> one line, exit 2."""
 
 from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -33,8 +38,15 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
     table = pd.read_csv(out / "mask_dropout" / "results.csv")
     assert sorted(table["perception.corruption.p"]) == [0.0, 1.0] and (table["n"] == 2).all()
     assert (out / "mask_dropout" / "SR.png").is_file()
+    # every mask kept is the agent's own test evaluation: its shipped record, not evaluated again
+    kept = table[table["perception.corruption.p"] == 1.0].iloc[0]
+    assert kept["evaluation"].startswith("reused") and "mvole-gt.eval.json" in kept["evaluation"]
+    assert table[table["perception.corruption.p"] == 0.0].iloc[0]["evaluation"] == "run"
+    record = json.loads(Path(kept["evaluation"].split(" ", 1)[1]).read_text())["summary"]
+    assert same_summary(kept, record)
+    assert not same_summary(table[table["perception.corruption.p"] == 0.0].iloc[0], record)  # (it can tell)
     # a job cut off before it finished has no done.json: the rerun runs it and skips the other
-    jobs = sorted((out / "mask_dropout" / "runs").glob("*corruption.p=1.0*"))
+    jobs = sorted((out / "mask_dropout" / "runs").glob("*corruption.p=0.0*"))
     assert len(jobs) == 1
     (jobs[0] / "done.json").unlink()
     capfd.readouterr()
@@ -42,6 +54,43 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
     said = capfd.readouterr().out
     assert said.count("done already, skipped") == 1 and said.count("objdis eval") == 1
     assert len(pd.read_csv(out / "mask_dropout" / "results.csv")) == 2
+    # reuse=false evaluates the identity point: the same numbers as the record it took
+    assert main([*sweep, "reuse=false"]) == 0
+    said = capfd.readouterr().out
+    assert said.count("done already, skipped") == 1 and said.count("objdis eval") == 1
+    again = pd.read_csv(out / "mask_dropout" / "results.csv")
+    again = again[again["perception.corruption.p"] == 1.0].iloc[0]
+    assert again["evaluation"] == "run" and same_summary(again, record)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("group,name", [("sweep", n) for n in names("sweep") if read_sweep(n)[0].identity]
+                         + [("experiment", "table_depth_noise")])
+def test_every_identity_point_evaluates_as_the_agents_record(group, name, tiny_agents, tmp_path):
+    """The claim behind reusing a record: at ``sweep.identity`` the job's eval (its sweep overrides included)
+    gives the agent's own test evaluation, number for number."""
+    from objdis.cli.ablate import read_grid
+    from objdis.cli.evaluate import run_eval
+
+    _, s, grid = read_grid(group, name)
+    (key, value), = s.identity.items()
+    agent = grid["eval.agent"].split(",")[0]
+    _, args = tiny_agents
+    ship = Path(next(a for a in args if a.startswith("agents.ship_dir=")).split("=", 1)[1])
+    record = json.loads((ship / f"{agent}.eval.json").read_text())
+    ov = [o for o in record["eval_command"].split()[2:] if not o.startswith("out_dir=")]
+    run_eval([*ov, *s.eval, f"{key}={value}", f"out_dir={tmp_path}"], progress=False)
+    got = pd.read_csv(next(tmp_path.glob("eval-*/latest/summary.csv"))).iloc[0]
+    assert same_summary(got, record["summary"]), name
+
+
+def same_summary(row, record: dict) -> bool:
+    """Every metric of an eval summary row equal to the record's (NaN = None = NaN)."""
+    def value(v):
+        return None if v is None or (isinstance(v, float) and math.isnan(v)) else v
+
+    metrics = [k for k in record if k.endswith(("_mean", "_ci95", "_low", "_high")) or k == "n"]
+    return bool(metrics) and all(value(row[k]) == value(record[k]) for k in metrics)
 
 
 @pytest.mark.parametrize("argv,message", [
@@ -49,6 +98,7 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
     (["ablate"], "name the sweep"),
     (["ablate", "sweep=mask_dropout", "launcher=pbs"], "launcher=pbs: use one of"),
     (["ablate", "sweep=mask_dropout", "eval.nope=1"], "eval.nope"),
+    (["ablate", "sweep=mask_dropout", "reuse=maybe"], "reuse=maybe: use reuse=true"),
 ])
 def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):
     assert main(argv) == 2

@@ -8,6 +8,7 @@ experiment:
 sweep:
   name: table_depth_noise
   eval: []              # the agents' profile and test tasks (agents.eval)
+  identity: {depth_noise: none}  # no noise: the agent's own test evaluation (its record reused)
 hydra:
   sweeper:
     params:

@@ -8,6 +8,7 @@ sweep:
   series: eval.agent
   metrics: [SR, PU, SRwD]
   eval: [mask_corruption=confusion]  # + the agents' profile and test tasks (agents.eval)
+  identity: {perception.corruption.p: 0.0}  # no mask replaced: the agent's own test evaluation (its record reused)
 hydra:
   sweeper:
     params:

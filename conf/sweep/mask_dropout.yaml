@@ -8,6 +8,7 @@ sweep:
   series: eval.agent
   metrics: [SR, PU, SRwD]
   eval: [mask_corruption=missing]  # + the agents' profile and test tasks (agents.eval)
+  identity: {perception.corruption.p: 1.0}  # every mask kept: the agent's own test evaluation (its record reused)
 hydra:
   sweeper:
     params:

@@ -9,6 +9,7 @@ sweep:
   series: eval.agent
   metrics: [SR, PU, SRwD]
   eval: []  # the agents' profile and test tasks (agents.eval)
+  identity: {env.motion_noise: 0.0}  # no noise (as trained): the agent's own test evaluation (its record reused)
 hydra:
   sweeper:
     params:

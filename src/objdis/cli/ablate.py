@@ -72,8 +72,9 @@ def check_launcher(launcher: str) -> None:
                 from None
 
 
-def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: str):
-    """The multirun of ``grid`` (finished jobs skipped), gathered: (results table, output folder, exit code)."""
+def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: str, reuse: bool = True):
+    """The multirun of ``grid`` (finished jobs skipped; with ``reuse``, the jobs at ``sweep.identity`` take the
+    agent's shipped evaluation), gathered: (results table, output folder, exit code)."""
     from objdis.cli.agents import agents_settings
     from objdis.cli.settings import check_config
     from objdis.cli.shorthands import eval_shorthands
@@ -89,9 +90,12 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
     rest = [o for o in rest if o.partition("=")[0] != "profile"] + [f"profile={a.profile}"]  # the agents' profile
     cmd = [sys.executable, "-m", "objdis.cli.sweep_app", "--multirun", f"+{group}={name}",
            f"hydra.sweep.dir={out / 'runs'}", "hydra.sweep.subdir=${hydra.job.override_dirname}",
-           f"hydra.job.config.override_dirname.exclude_keys=[{','.join([group, 'profile', *passed])}]", *rest]
+           f"hydra.job.config.override_dirname.exclude_keys=[{','.join([group, 'profile', 'sweep.reuse', *passed])}]",
+           *rest]
     if launcher != "basic":
         cmd.insert(4, f"hydra/launcher={launcher}")
+    if not reuse:
+        cmd.append("++sweep.reuse=false")
     typer.echo(f"{group} {name}: {' x '.join(grid)} -> {out}")
     rc = subprocess.run(cmd, env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}).returncode
     table = gather(out / "runs", grid)
@@ -99,6 +103,14 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
         typer.echo(f"objdis: {group} {name}: no job finished (exit {rc}); see {out / 'runs'}", err=True)
         raise typer.Exit(1)
     return table, out, rc
+
+
+def reuse_option(own: dict) -> bool:
+    value = own.get("reuse", "true").lower()
+    if value not in ("true", "false"):
+        raise UserError(f"reuse={own['reuse']}: use reuse=true (the identity points take the agent's shipped "
+                        "evaluation) or reuse=false (evaluate them)")
+    return value == "true"
 
 
 def split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict, list[str]]:
@@ -110,14 +122,14 @@ def run_ablate(overrides: list[str]) -> None:
     from objdis.experiments.sweeps import path_pictures, pictures
     from objdis.media import write_png
 
-    own, rest = split_own(overrides, ("sweep", "launcher"))
+    own, rest = split_own(overrides, ("sweep", "launcher", "reuse"))
     if "sweep" not in own:
         raise UserError(f"name the sweep: objdis ablate sweep=<name>; sweeps: {', '.join(names('sweep'))}")
     launcher = own.get("launcher", "basic")
     s, grid = read_sweep(own["sweep"])
     check_launcher(launcher)
     t0 = time.monotonic()
-    table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher)
+    table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher, reuse_option(own))
     files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
     for metric, img in {**pictures(table, s), **path_pictures(table, out / "runs", s)}.items():
         files.append(write_png(out / f"{metric}.png", img))
@@ -143,8 +155,8 @@ def run_experiment(name: str, overrides: list[str]) -> None:
     from objdis.cli.agents import agents_settings
     from objdis.experiments import tables
 
-    own, rest = split_own(overrides, ("launcher",))
-    launcher = own.get("launcher", "basic")
+    own, rest = split_own(overrides, ("launcher", "reuse"))
+    launcher, reuse = own.get("launcher", "basic"), reuse_option(own)
     t0 = time.monotonic()
     raw, s, grid = read_grid("experiment", name)
     e = build(tables.ExperimentSettings, raw.get("experiment"), "experiment")
@@ -164,7 +176,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         jobs, rc = tables.agents_jobs(a, rows), 0
         strips = {f"strip_{r}": draw_strip(a, r, e.strips, plain, out / "strips" / r) for r in rows if e.strips}
     else:
-        jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher)
+        jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher, reuse)
         strips = {}
     a = agents_settings(cfg)
     result, pictures = tables.build_table(e, jobs, profile=a.profile, agents=a)

@@ -137,8 +137,9 @@ def agents(action: str = typer.Argument(..., help="run | table"), overrides: lis
 @app.command("ablate")
 def ablate(overrides: list[str] = OVERRIDES):
     """A sweep (conf/sweep/<name>.yaml) as a Hydra multirun: `objdis ablate sweep=mask_dropout
-    [launcher=basic|joblib|submitit_local|submitit_slurm]`; results.csv and pictures in outputs/<sweep>/.
-    Finished jobs are skipped, so an interrupted sweep continues where it stopped."""
+    [launcher=basic|joblib|submitit_local|submitit_slurm] [reuse=false]`; results.csv and pictures in
+    outputs/<sweep>/. Finished jobs are skipped, so an interrupted sweep continues where it stopped; the point
+    of no corruption (sweep.identity) takes the agent's shipped test evaluation unless reuse=false."""
     from objdis.cli.ablate import run_ablate
 
     run_ablate(overrides or [])
@@ -149,7 +150,8 @@ def experiment(name: str = typer.Argument(..., help="an experiment of conf/exper
                overrides: list[str] = OVERRIDES):
     """A table of the paper (conf/experiment/<name>.yaml): its evaluations (a Hydra multirun, or the agents
     pipeline's), then results.csv beside the paper's numbers and its picture in outputs/<name>/.
-    launcher=joblib runs the jobs in parallel; a rerun skips what is done."""
+    launcher=joblib runs the jobs in parallel; a rerun skips what is done; reuse=false evaluates the no-noise
+    point too instead of taking the agent's shipped test evaluation."""
     from objdis.cli.ablate import run_experiment
 
     run_experiment(name, overrides or [])

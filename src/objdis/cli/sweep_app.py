@@ -5,8 +5,12 @@ with whichever launcher is chosen (basic, joblib, submitit_slurm / submitit_loca
 
 A job is one `objdis eval` in the job's process (the sweep's constant ``sweep.eval`` overrides, the job's grid
 values, the pass-through overrides) writing into the job's folder; a job whose ``done.json`` matches what
-it would run is skipped, so a sweep cut off halfway continues where it stopped. `objdis ablate` is the way
-in: it checks the names and overrides first and gathers the results afterwards (objdis.experiments.sweeps).
+it would run is skipped, so a sweep cut off halfway continues where it stopped. A job at the sweep's
+``sweep.identity`` point (e.g. masks kept with p=1, no motion noise) is the agent's own test evaluation: it
+takes the row's shipped record (agents.ship_dir/<row>.eval.json) instead of evaluating it again, when that
+record is of the same policy file and tasks and every other override of the job was in the record's command
+(``sweep.reuse=false``: evaluate it anyway). `objdis ablate` is the way in: it checks the names and overrides
+first and gathers the results afterwards (objdis.experiments.sweeps).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from objdis.config import conf_dir
 from objdis.runs import atomic_write_text
 
 DONE = "done.json"
-OWN_PREFIXES = ("+sweep=", "sweep=", "+experiment=", "experiment=", "hydra.", "hydra/")
+OWN_PREFIXES = ("+sweep=", "sweep=", "++sweep.", "+experiment=", "experiment=", "hydra.", "hydra/")
 
 
 def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
@@ -61,6 +65,9 @@ def job(cfg: DictConfig) -> None:
     overrides = job_overrides(cfg, list(hc.overrides.task))
     policy_file = resolve_policy_file(overrides)
     key = done_key(overrides, policy_file)
+    record = shipped_equivalent(cfg, list(hc.overrides.task), list(hc.sweeper.params or {}))
+    if record is not None:
+        key["reused_from"] = str(record[0])
     marker = out / DONE
     if marker.is_file():
         try:
@@ -69,6 +76,14 @@ def job(cfg: DictConfig) -> None:
                 return
         except json.JSONDecodeError:
             pass
+    if record is not None:
+        import pandas as pd
+
+        path, summary = record
+        print(f"[sweep] {out.name}: the agent's own test evaluation, reused from {path}", flush=True)
+        atomic_write_text(out / "eval-reused" / "latest" / "summary.csv", pd.DataFrame([summary]).to_csv(index=False))
+        atomic_write_text(marker, json.dumps(key, indent=1))
+        return
     from objdis.cli.evaluate import run_eval
     from objdis.errors import UserError
 
@@ -78,6 +93,46 @@ def job(cfg: DictConfig) -> None:
     except UserError as e:
         raise RuntimeError(f"objdis eval for {out.name}: {e}") from None
     atomic_write_text(marker, json.dumps(key, indent=1))
+
+
+def shipped_equivalent(cfg: DictConfig, task_overrides: list[str], grid_keys: list[str]) -> tuple[Path, dict] | None:
+    """(record file, its summary row) when this job is the row's own test evaluation: every grid key is
+    ``eval.agent`` or a ``sweep.identity`` key at its identity value; the row's shipped record is of its current
+    policy file and tasks (what the agents table trusts); every pass-through override (not the grid's, not the
+    sweep's, not agents.*) appears verbatim in the record's eval command. Else None: the job evaluates."""
+    from objdis.experiments import agents as ag
+
+    identity = {str(k): str(v) for k, v in (cfg.sweep.get("identity") or {}).items()}
+    if not identity or not cfg.sweep.get("reuse", True):
+        return None
+    values = dict(o.partition("=")[::2] for o in task_overrides if not o.startswith(OWN_PREFIXES))
+    row = values.get("eval.agent")
+    if any(k != "eval.agent" and k not in identity for k in grid_keys) or not all(
+            same_value(values.get(k), v) for k, v in identity.items()):
+        return None
+    from objdis.config import build
+
+    a = build(ag.AgentsSettings, cfg.agents, "agents")
+    if row not in a.rows:
+        return None
+    summary = ag.shipped_eval_row(a, row, columns=None)
+    if summary is None:
+        return None
+    command = json.loads(ag.shipped_eval(a, row).read_text()).get("eval_command", "").split()
+    passed = [o for o in task_overrides if not o.startswith(OWN_PREFIXES) and o.partition("=")[0] not in grid_keys
+              and not o.startswith(("agents", "out_dir=", "profile="))]
+    if any(o not in command for o in passed):
+        return None
+    return ag.shipped_eval(a, row), summary
+
+
+def same_value(given: str | None, identity: str) -> bool:
+    if given is None:
+        return False
+    try:
+        return float(given) == float(identity)
+    except ValueError:
+        return given == identity
 
 
 def resolve_policy_file(overrides: list[str]) -> str | None:

@@ -35,6 +35,9 @@ class SweepSettings:
     series: str | None = None  # the grid key whose values are the picture's lines
     metrics: tuple[str, ...] = ("SR",)
     eval: tuple[str, ...] = ()  # overrides every job's eval gets (split, episodes, a corruption preset, ...)
+    identity: dict[str, float | str] = field(default_factory=dict)  # grid key -> the value at which a job is the agent's
+    # own test evaluation (no corruption, no noise): such a job takes the row's shipped record (objdis.cli.sweep_app;
+    # `objdis ablate ... reuse=false` evaluates it anyway)
 
     def __post_init__(self):
         from objdis.task.metrics import CONTINUOUS_METRICS
@@ -77,7 +80,8 @@ def gather(sweep_dir: Path, grid: dict[str, str]) -> pd.DataFrame:
             continue
         s = pd.read_csv(summaries[-1]).iloc[0].to_dict()
         done = json.loads((j.folder / "done.json").read_text())
-        rows.append({**j.values, **s, "job": j.folder.name, "policy_sha256": done.get("policy_sha256")})
+        rows.append({**j.values, **s, "job": j.folder.name, "policy_sha256": done.get("policy_sha256"),
+                     "evaluation": f"reused {done['reused_from']}" if done.get("reused_from") else "run"})
     return pd.DataFrame(rows)
 
 
