@@ -65,7 +65,7 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
 
 @pytest.mark.slow
 @pytest.mark.parametrize("group,name", [("sweep", n) for n in names("sweep") if read_sweep(n)[0].identity]
-                         + [("experiment", "table_depth_noise")])
+                         + [("experiment", "table_depth_noise"), ("experiment", "table_segmentation")])
 def test_every_identity_point_evaluates_as_the_agents_record(group, name, tiny_agents, tmp_path):
     """The claim behind reusing a record: at ``sweep.identity`` the job's eval (its sweep overrides included)
     gives the agent's own test evaluation, number for number."""
@@ -104,3 +104,19 @@ def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and err.count("\n") == 1
+
+
+def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
+    from objdis.cli.sweep_app import job_segmenter
+    from objdis.config import build
+    from objdis.experiments.agents import AgentsSettings
+
+    cfg = load_config(["agents=cpu", "+sweep=mask_dropout"])
+    a = build(AgentsSettings, cfg.agents, "agents")
+    assert a.segmenter and job_segmenter(cfg, a, ["eval.agent=mvole-pred"]) == a.segmenter
+    assert job_segmenter(cfg, a, ["segmenter_model=conditional"]) == a.segmenter
+    category = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter_model=category"])
+    assert job_segmenter(category, a, ["segmenter_model=category"]) == str(category.segmenter.checkpoint)
+    assert "category" in str(category.segmenter.checkpoint)
+    named = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter.checkpoint=/x/seg.pt"])
+    assert job_segmenter(named, a, ["segmenter.checkpoint=/x/seg.pt"]) == "/x/seg.pt"

@@ -11,6 +11,7 @@ experiment:
 sweep:
   name: table_segmentation
   eval: []              # the agents' profile and test tasks (agents.eval)
+  identity: {segmenter_model: conditional}  # the row's own segmenter: its own test evaluation (record reused)
 hydra:
   sweeper:
     params:

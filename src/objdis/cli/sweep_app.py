@@ -38,7 +38,7 @@ def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
 
     a = build(ag.AgentsSettings, cfg.agents, "agents")
     out = [f"profile={a.profile}", *a.eval.overrides(), *[str(o) for o in cfg.sweep.eval],
-           f"segmenter.checkpoint='{Path(str(cfg.segmenter.checkpoint)).resolve()}'"]  # (it follows out_dir: moved)
+           f"segmenter.checkpoint='{Path(job_segmenter(cfg, a, task_overrides)).resolve()}'"]  # (out_dir moves)
     for o in task_overrides:
         if o.startswith(OWN_PREFIXES):
             continue
@@ -50,6 +50,18 @@ def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
             o = f"eval.policy={row.policy}" if row.policy else f"eval.checkpoint={ag.shipped(a, value).resolve()}"
         out.append(o)
     return out
+
+
+def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
+    """The segmenter file of the job's predicted masks: the agents' shipped one (agents.segmenter, what their
+    rows were trained and evaluated with) for the conditional segmenter, unless the job names a file or another
+    segmenter model (the segmentation table's category arm); else the composed segmenter.checkpoint."""
+    given = dict(o.partition("=")[::2] for o in [*task_overrides, *map(str, cfg.sweep.eval)])
+    given = {k.lstrip("+~"): v for k, v in given.items()}
+    if a.segmenter and "segmenter.checkpoint" not in given and given.get("segmenter_model", "conditional") == \
+            "conditional":
+        return str(a.segmenter)
+    return str(cfg.segmenter.checkpoint)
 
 
 def done_key(overrides: list[str], policy_file: str | None) -> dict:
