@@ -86,6 +86,7 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
   min_pixels: 4         # a positive pair's object covers at least this many pixels at 224
   query_size: 224       # px of the query image (the original's 224)
   object_weight: 1.0    # cross-entropy weight of the object class (1: the original's plain loss)
+  dice_weight: 0.0      # > 0: + this x a soft Dice loss per pair (beyond the paper: overlap whatever the size)
   query_fusion: spatial # spatial: the query's layer4 map beside the scene's (the original) | global: its mean
                         # | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
   query_class_weight: 0.0  # > 0: + the query trunk's category cross entropy, this weighted (beyond the paper)

@@ -300,3 +300,41 @@ def test_eval_seg_on_a_shipped_file_keeps_its_threshold_and_bytes(straight, data
 def test_shares_outside_zero_to_one_name_the_field(field, value):
     with pytest.raises(FieldError, match=f"{field}: must be 0..1, got {value}"):
         SegTrainSettings(out="o", data_dir="d", queries_dir="q", **{field: value})
+
+
+def test_the_dice_loss_against_its_analytic_values():
+    big = 30.0  # logits this far apart: softmax probabilities 1 and 0 to float precision
+
+    def logits(obj):  # (N, H, W) bool -> (N, 2, H, W): the object class where obj
+        o = torch.as_tensor(obj, dtype=torch.float32)
+        return torch.stack([(1 - o) * big, o * big], dim=1)
+
+    y = torch.zeros(1, 4, 4, dtype=torch.long)
+    y[0, :2, :2] = 1  # 4 object pixels
+    assert seg_trainer.dice_loss(logits(y.bool()), y) == pytest.approx(0.0, abs=1e-6)
+    none = torch.zeros(1, 4, 4, dtype=torch.long)
+    assert seg_trainer.dice_loss(logits(none.bool()), none) == pytest.approx(0.0, abs=1e-6)  # absent, none marked
+    everything = torch.ones(1, 4, 4, dtype=torch.bool)
+    assert seg_trainer.dice_loss(logits(everything), none) == pytest.approx(1 - 1 / 17)  # absent, all 16 marked
+    half = torch.zeros(1, 4, 4, dtype=torch.bool)
+    half[0, :2, :] = True  # 8 marked, 4 of them on the object: 1 - (2*4 + 1) / (8 + 4 + 1)
+    assert seg_trainer.dice_loss(logits(half), y) == pytest.approx(1 - 9 / 13)
+    both = seg_trainer.dice_loss(logits(torch.cat([half, everything])), torch.cat([y, none]))
+    assert both == pytest.approx(((1 - 9 / 13) + (1 - 1 / 17)) / 2)  # the mean over pairs
+    uniform = torch.zeros(1, 2, 4, 4, requires_grad=True)  # p = 0.5 everywhere: the gradient lowers the
+    seg_trainer.dice_loss(uniform, y).backward()  # object logit off the object and raises it on it
+    g = uniform.grad[0, 1]
+    assert (g[:2, :2] < 0).all() and (g[2:, :] > 0).all()
+
+
+def test_the_dice_weight_is_checked_and_part_of_a_run(data, tmp_path):
+    with pytest.raises(FieldError, match="dice_weight"):
+        settings(data, tmp_path, dice_weight=-1.0)
+    assert "dice_weight" not in settings(data, tmp_path).model_keys()  # (runs from before the option resume)
+    assert settings(data, tmp_path, dice_weight=1.0).model_keys()["dice_weight"] == 1.0
+    out = tmp_path / "dice"
+    train_segmenter(settings(data, out, epochs=1, dice_weight=1.0), progress=False)
+    _, header = seg_model.load(out / "model.pt")
+    assert header["trained"]["settings"]["dice_weight"] == 1.0
+    with pytest.raises(UserError, match="other settings"):  # the loss weight is part of the run
+        train_segmenter(settings(data, out, epochs=2, resume=True), progress=False)

@@ -59,6 +59,9 @@ class SegTrainSettings:
     min_pixels: int = 4
     query_size: int = 224
     object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
+    dice_weight: float = 0.0  # > 0: + this x the soft Dice loss of each pair's object probability (not the
+    # original's: it scores the overlap whatever the object's size, so small objects count without the object
+    # weight's push to mark a blob around them; an absent category's pair asks for no object pixel)
     query_fusion: str = "spatial"
     condition: str = "query"  # query (an image of the object: the paper's) | category (its index: the detector
     # stand-in of the segmentation ablation, objdis.perception.segmenter)
@@ -84,7 +87,7 @@ class SegTrainSettings:
                                                   f"got {self.queries_per_scene}")
         at_least(self, 0, "seed")
         positive(self, "lr", "object_weight", "checkpoint_minutes")
-        at_least(self, 0, "query_class_weight")
+        at_least(self, 0, "query_class_weight", "dice_weight")
         one_of(self, "query_fusion", QUERY_FUSIONS)
         one_of(self, "condition", CONDITIONS)
         if self.condition == "category" and self.query_class_weight:
@@ -109,7 +112,18 @@ class SegTrainSettings:
             keys["condition"] = self.condition
         if self.queries_per_scene != 1:
             keys["queries_per_scene"] = self.queries_per_scene
+        if self.dice_weight:
+            keys["dice_weight"] = self.dice_weight
         return keys
+
+
+def dice_loss(logits: torch.Tensor, target: torch.Tensor, smooth: float = 1.0) -> torch.Tensor:
+    """Mean over pairs of 1 - (2 |P Y| + s) / (|P| + |Y| + s), P the object class's softmax probability of each
+    pixel (logits (N, 2, H, W)), Y the target mask (N, H, W); s = 1 keeps an empty target defined: it then
+    asks for P = 0 everywhere (1 - 1 / (|P| + 1))."""
+    p = logits.float().softmax(dim=1)[:, 1].flatten(1)
+    y = target.float().flatten(1)
+    return (1 - (2 * (p * y).sum(1) + smooth) / (p.sum(1) + y.sum(1) + smooth)).mean()
 
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
@@ -239,7 +253,10 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             features = model.scene.features(x)
             if s.queries_per_scene > 1:  # one scene pass, K decodes (the gradients of the K pairs add up)
                 features = {k: v.repeat_interleave(s.queries_per_scene, dim=0) for k, v in features.items()}
-            loss = F.cross_entropy(model.decode(features, qmap), y, weight=weight)
+            logits = model.decode(features, qmap)
+            loss = F.cross_entropy(logits, y, weight=weight)
+            if s.dice_weight:
+                loss = loss + s.dice_weight * dice_loss(logits, y)
             if head is not None:
                 loss = loss + s.query_class_weight * F.cross_entropy(head(qmap.mean(dim=(2, 3))), c)
             opt.zero_grad(set_to_none=True)
