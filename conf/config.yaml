@@ -105,6 +105,9 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
 policy:                 # what every trained policy reads besides its model's inputs (objdis.policy)
   query_extractor: segmenter  # the frozen query feature: segmenter (the trained segmenter's query trunk,
                         # segmenter.checkpoint) | random (a fixed-seed untrained ResNet18: tests, a control)
+  query_segmenter: null # the segmenter file of those features (null: segmenter.checkpoint); set it when a policy's
+                        # masks come from another segmenter than its query features (a predicted-mask row fine-tuned
+                        # from a GT-mask policy: train_policy.init_from must have the same features)
 
 train_policy:           # objdis train-policy (objdis.train.policy_trainer); model=..., mask=gt|pred, trainer=...
   out: ${out_dir}/train-policy/${profile_name}/${model.name}-${perception.masks}-${train_policy.trainer}

@@ -151,3 +151,21 @@ def test_eval_keeps_the_policys_perception_but_takes_the_commands_noise(stand_in
     assert (stack.env.width, stack.env.height, stack.image_size) == (96, 96, 64)  # its render and input size
     plain = trained_policy_stack(load_config(overrides[::2]), overrides[::2], header, EnvConfig(kitchen_size="tiny"))
     assert not plain.perception.depth_noise.enabled
+
+
+def test_the_query_features_come_from_policy_query_segmenter_when_set(stand_in_queries, tmp_path):
+    from objdis.cli.settings import query_features
+    from objdis.config import load_config
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+    from objdis.policy.query_features import extractor_tag
+
+    torch.manual_seed(0)
+    seg = tmp_path / "features-segmenter.pt"
+    seg_model.save(seg, ConditionalSegmenter(query_fusion="global"), query_size=64, trained={}, half=True)
+    base = ["profile=tiny", f"paths.queries={stand_in_queries}", "policy.query_extractor=segmenter"]
+    masks_only = str(tmp_path / "masks-segmenter.pt")  # (not even a file: the features never read it)
+    got = query_features(load_config([*base, f"segmenter.checkpoint={masks_only}", f"policy.query_segmenter={seg}"]))
+    assert got["tag"] == extractor_tag("segmenter", str(seg))
+    same = query_features(load_config([*base, f"segmenter.checkpoint={seg}"]))  # unset: segmenter.checkpoint's
+    assert same["tag"] == got["tag"] and torch.equal(same["features"], got["features"])

@@ -202,6 +202,12 @@ def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path
                      progress=False, in_process=True)
     (tmp_path / "corrupt.pt").write_bytes((run / "policy.pt").read_bytes()[:1000])
     torch.save({"format": "something-else"}, tmp_path / "foreign.pt")
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    seg = tmp_path / "segmenter.pt"
+    torch.manual_seed(0)
+    seg_model.save(seg, ConditionalSegmenter(query_fusion="global"), query_size=64, trained={}, half=True)
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "checkpoint.pt").write_bytes(b"not a checkpoint")
@@ -215,6 +221,8 @@ def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path
         ([f"train_policy.out={run}", "resume=true", "model=mdm"], "other model settings"),
         ([f"train_policy.out={tmp_path / 'b'}", f"init_from={tmp_path / 'corrupt.pt'}"], "not a readable policy"),
         ([f"train_policy.out={tmp_path / 'c'}", f"init_from={run / 'policy.pt'}"], "is model mvole"),
+        ([f"train_policy.out={tmp_path / 'f'}", f"init_from={run / 'policy.pt'}", "policy.query_extractor=segmenter",
+          f"segmenter.checkpoint={seg}"], "was trained with query features random-seed0"),
         ([f"train_policy.out={tmp_path / 'd'}", "policy.query_extractor=segmenter",
           f"segmenter.checkpoint={tmp_path / 'none.pt'}"], "train-seg"),
         ([f"train_policy.out={tmp_path / 'e'}", "mask=pred", f"segmenter.checkpoint={tmp_path / 'none.pt'}"],

@@ -167,6 +167,8 @@ class EvalSegSettings:
 @dataclass(frozen=True)
 class PolicySettings:
     query_extractor: str = "segmenter"  # segmenter | random (objdis.policy.query_features)
+    query_segmenter: str | None = None  # the segmenter file whose query trunk gives the features (None:
+    # segmenter.checkpoint): set it when the masks come from another segmenter than the features
 
     def __post_init__(self):
         one_of(self, "query_extractor", ("segmenter", "random"))
@@ -294,7 +296,7 @@ def query_features(cfg: DictConfig) -> dict:
     from objdis.policy.query_features import load_or_compute
 
     p = build(PolicySettings, cfg.get("policy"), "policy")
-    seg = cfg.segmenter.checkpoint if p.query_extractor == "segmenter" else None
+    seg = (p.query_segmenter or cfg.segmenter.checkpoint) if p.query_extractor == "segmenter" else None
     try:
         return load_or_compute(cfg.paths.queries, p.query_extractor, seg)
     except FileNotFoundError as e:

@@ -172,6 +172,10 @@ class Trainer:
                 src = ckpt.build_model(d, s.init_from)
             except ValueError as e:
                 raise UserError(f"train_policy.init_from: {e}") from None
+            if d["query_extractor"]["tag"] != self.extractor["tag"]:
+                raise UserError(f"train_policy.init_from: {s.init_from} was trained with query features "
+                                f"{d['query_extractor']['tag']}, this run's are {self.extractor['tag']}: set "
+                                "policy.query_segmenter (or policy.query_extractor) to what it was trained with")
             if d["spec"] != asdict(self.spec):
                 raise UserError(f"train_policy.init_from: {s.init_from} is model {d['spec']['name']} "
                                 f"({d['spec']}), this run trains {asdict(self.spec)}")
