@@ -9,8 +9,8 @@ it would run is skipped, so a sweep cut off halfway continues where it stopped. 
 ``sweep.identity`` point (e.g. masks kept with p=1, no motion noise) is the agent's own test evaluation: it
 takes the row's shipped record (agents.ship_dir/<row>.eval.json) instead of evaluating it again, when that
 record is of the same policy file and tasks and every other override of the job was in the record's command
-(``sweep.reuse=false``: evaluate it anyway). `objdis ablate` is the way in: it checks the names and overrides
-first and gathers the results afterwards (objdis.experiments.sweeps).
+(`objdis ablate ... reuse=false`: evaluate it anyway). `objdis ablate` is the way in: it checks the names and
+overrides first and gathers the results afterwards (objdis.experiments.sweeps).
 """
 
 from __future__ import annotations
