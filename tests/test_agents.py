@@ -150,6 +150,39 @@ def test_agents_ship_the_segmenter_once_with_its_threshold_and_every_row_reads_i
     assert f"segmenter.checkpoint={target}" in ag.eval_overrides(s, "a", str(target))
 
 
+def test_predicted_mask_rows_can_take_their_masks_from_another_segmenter(tmp_path, capsys):
+    """agents.mask_segmenter: a predicted-mask row's masks (train and eval) from that file, its query features
+    still from agents.segmenter; GT-mask rows unchanged; its evaluation is keyed by the masks' file too."""
+    from objdis.errors import FieldError
+
+    seg, masks = tmp_path / "segmenter.pt", tmp_path / "masks.pt"
+    seg.write_bytes(b"features")
+    masks.write_bytes(b"masks")
+    rows = {"g": ag.AgentRow(train=("model=mvole", "mask=gt")), "p": ag.AgentRow(train=("model=mvole", "mask=pred"))}
+    s = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, segmenter=str(seg), mask_segmenter=str(masks))
+    assert f"segmenter.checkpoint={masks}" in ag.train_overrides(s, "p")
+    assert f"policy.query_segmenter={seg}" in ag.train_overrides(s, "p")
+    assert f"segmenter.checkpoint={seg}" in ag.train_overrides(s, "g")
+    assert not any(o.startswith("policy.query_segmenter") for o in ag.train_overrides(s, "g"))
+    assert f"segmenter.checkpoint={masks}" in ag.eval_overrides(s, "p", str(seg))
+    assert not any(o.startswith("segmenter.") for o in ag.eval_overrides(s, "g", str(seg)))
+    (tmp_path / "p.pt").write_bytes(b"policy")
+    (tmp_path / "g.pt").write_bytes(b"policy")
+    key = ag.eval_key(s, "p")
+    assert key["masks"] == ag.sha256(masks) and "masks" not in ag.eval_key(s, "g")
+    masks.write_bytes(b"better masks")
+    assert ag.eval_key(s, "p") != key  # another masks file: the row's record no longer serves
+    plain = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, segmenter=str(seg))
+    assert "masks" not in ag.eval_key(plain, "p") and f"segmenter.checkpoint={seg}" in ag.train_overrides(plain, "p")
+    with pytest.raises(FieldError, match="mask_segmenter"):
+        ag.AgentsSettings(rows=rows, mask_segmenter=str(masks))
+    capsys.readouterr()
+    assert main(["agents", "run", "agents=cpu", "agents.train=false", "agents.only=[mvole-gt]",
+                 f"agents.mask_segmenter={tmp_path / 'none.pt'}"]) == 2
+    err = capsys.readouterr().err
+    assert "agents.mask_segmenter_from" in err and err.count("\n") == 1
+
+
 def test_the_cpu_agents_read_the_shipped_segmenter():
     from objdis.config import load_config
 

@@ -120,3 +120,7 @@ def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
     assert "category" in str(category.segmenter.checkpoint)
     named = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter.checkpoint=/x/seg.pt"])
     assert job_segmenter(named, a, ["segmenter.checkpoint=/x/seg.pt"]) == "/x/seg.pt"
+    from dataclasses import replace
+
+    better = replace(a, mask_segmenter="/x/masks.pt")  # the predicted-mask rows' own masks file
+    assert job_segmenter(cfg, better, ["eval.agent=mvole-pred"]) == "/x/masks.pt"

@@ -14,6 +14,9 @@ out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out 
 only: null                    # null: every row, in this order; or a list of row names
 segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
                               # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
+mask_segmenter: null          # a shipped file: the predicted-mask rows' masks from it instead (their query features stay
+                              # segmenter's, as their GT-mask parents learnt them)
+mask_segmenter_from: null     # the trained model.pt mask_segmenter is shipped from once (eval-seg chose its threshold)
 train: true                   # false: no training (rows that are not trained yet are skipped)
 eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
   split: test

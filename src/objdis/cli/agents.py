@@ -59,6 +59,11 @@ def run_agents(overrides: list[str], action: str, columns: Collection[str] | Non
     eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
     if s.segmenter and action == "run":
         ship_segmenter(Path(agents_segmenter(s, extra, trained=True)), Path(s.segmenter), s.profile)
+    if s.mask_segmenter and action == "run" and not Path(s.mask_segmenter).is_file():
+        if not s.mask_segmenter_from:
+            raise UserError(f"agents.mask_segmenter: {s.mask_segmenter} does not exist: set "
+                            "agents.mask_segmenter_from to the trained model.pt to ship it from")
+        ship_segmenter(Path(s.mask_segmenter_from), Path(s.mask_segmenter), s.profile)
     seg = agents_segmenter(s, extra)
     runs, trainers = {}, {}
     for name in s.rows:  # every trained row's run folder, for the table and the learning curves

@@ -75,6 +75,10 @@ class AgentsSettings:
     train: bool = True
     segmenter: str | None = None  # the shipped segmenter (written once from segmenter.checkpoint) every row
     #                               reads: the query features and the predicted masks (null: segmenter.checkpoint)
+    mask_segmenter: str | None = None  # beyond that, the predicted-mask rows' masks from this shipped segmenter
+    #   (null: segmenter's); their query features stay segmenter's (policy.query_segmenter): the ones the GT-mask
+    #   policies they go on from learnt with
+    mask_segmenter_from: str | None = None  # the trained model.pt mask_segmenter is shipped from (once)
     eval: AgentsEval = field(default_factory=AgentsEval)
     recipes: dict[str, tuple[str, ...]] = field(default_factory=dict)  # name -> train-policy overrides that
     #                                                                     several rows share (a row's recipe)
@@ -93,14 +97,23 @@ class AgentsSettings:
         for name in self.only or ():
             if name not in self.rows:
                 raise FieldError("only", f"no row {name!r}; rows: {', '.join(self.rows)}")
+        if self.mask_segmenter and not self.segmenter:
+            raise FieldError("mask_segmenter", "needs agents.segmenter (the file of the rows' query features)")
 
     def selected(self) -> list[str]:
         return [n for n in self.rows if self.only is None or n in self.only]
 
 
 # ---------------------------------------------------------------------------------- commands of a row
+def predicted(s: AgentsSettings, name: str) -> bool:
+    """The row's policy reads predicted masks (mask=pred)."""
+    return "mask=pred" in row_overrides(s, name)
+
+
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
     seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
+    if s.mask_segmenter and predicted(s, name):
+        seg = [f"segmenter.checkpoint={s.mask_segmenter}", f"policy.query_segmenter={s.segmenter}"]
     after = s.rows[name].after
     start = [f"init_from={shipped(s, after)}"] if after else []
     return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, "resume=true"]
@@ -135,7 +148,8 @@ def eval_overrides(s: AgentsSettings, name: str, segmenter: str | None = None) -
     (its default path follows out_dir, which the eval's own out_dir would move)."""
     row = s.rows[name]
     who = f"policy={row.policy}" if row.policy else f"checkpoint={shipped(s, name)}"
-    seg = [f"segmenter.checkpoint={segmenter}"] if segmenter and "mask=pred" in row.train else []
+    segmenter = s.mask_segmenter or segmenter
+    seg = [f"segmenter.checkpoint={segmenter}"] if segmenter and predicted(s, name) else []
     return [f"profile={s.profile}", who, *s.eval.overrides(), *seg, f"out_dir={Path(s.out) / name}"]
 
 
@@ -165,7 +179,10 @@ def eval_key(s: AgentsSettings, name: str) -> dict:
     """What an evaluation of the row depends on: the policy file's hash (or the scripted policy) and tasks."""
     row = s.rows[name]
     who = row.policy if row.policy else sha256(shipped(s, name))
-    return {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
+    key = {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
+    if s.mask_segmenter and predicted(s, name):  # (its masks' file is not the policy's: a change re-evaluates)
+        key["masks"] = sha256(Path(s.mask_segmenter))
+    return key
 
 
 def eval_done(s: AgentsSettings, name: str, columns: Collection[str] | None = ()) -> bool:
