@@ -167,8 +167,7 @@ class EvalSegSettings:
 @dataclass(frozen=True)
 class PolicySettings:
     query_extractor: str = "segmenter"  # segmenter | random (objdis.policy.query_features)
-    query_segmenter: str | None = None  # the segmenter file whose query trunk gives the features (None:
-    # segmenter.checkpoint): set it when the masks come from another segmenter than the features
+    query_segmenter: str | None = None  # the features' segmenter file (None: segmenter.checkpoint, the masks')
 
     def __post_init__(self):
         one_of(self, "query_extractor", ("segmenter", "random"))
