@@ -172,6 +172,8 @@ def test_predicted_mask_rows_can_take_their_masks_from_another_segmenter(tmp_pat
     assert key["masks"] == ag.sha256(masks) and "masks" not in ag.eval_key(s, "g")
     masks.write_bytes(b"better masks")
     assert ag.eval_key(s, "p") != key  # another masks file: the row's record no longer serves
+    masks.unlink()
+    assert ag.eval_key(s, "p")["masks"] == "missing"  # (the table still lists the rows; nothing matches it)
     plain = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, segmenter=str(seg))
     assert "masks" not in ag.eval_key(plain, "p") and f"segmenter.checkpoint={seg}" in ag.train_overrides(plain, "p")
     with pytest.raises(FieldError, match="mask_segmenter"):

@@ -181,7 +181,7 @@ def eval_key(s: AgentsSettings, name: str) -> dict:
     who = row.policy if row.policy else sha256(shipped(s, name))
     key = {"policy": who, "eval": s.eval.overrides(), "profile": s.profile}
     if s.mask_segmenter and predicted(s, name):  # (its masks' file is not the policy's: a change re-evaluates)
-        key["masks"] = sha256(Path(s.mask_segmenter))
+        key["masks"] = sha256(Path(s.mask_segmenter)) if Path(s.mask_segmenter).is_file() else "missing"
     return key
 
 
