@@ -29,14 +29,12 @@ DONE = "done.json"
 OWN_PREFIXES = ("+sweep=", "sweep=", "++sweep.", "+experiment=", "experiment=", "hydra.", "hydra/")
 
 
-def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
+def job_overrides(cfg: DictConfig, a, task_overrides: list[str]) -> list[str]:
     """The eval command's overrides of this job: the agents' profile and test tasks (the same as the agents
     table's), the sweep's constant ones, then the job's own (its grid values and the pass-through ones), with
     ``eval.agent=<row>`` resolved to the row's shipped file (the job's out_dir moves ${out_dir}-relative paths)."""
-    from objdis.config import build
     from objdis.experiments import agents as ag
 
-    a = build(ag.AgentsSettings, cfg.agents, "agents")
     out = [f"profile={a.profile}", *a.eval.overrides(), *[str(o) for o in cfg.sweep.eval],
            f"segmenter.checkpoint='{Path(job_segmenter(cfg, a, task_overrides)).resolve()}'"]  # (out_dir moves)
     for o in task_overrides:
@@ -54,8 +52,9 @@ def job_overrides(cfg: DictConfig, task_overrides: list[str]) -> list[str]:
 
 def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
     """The segmenter file of the job's predicted masks: the agents' shipped one (agents.mask_segmenter or
-    agents.segmenter, what their rows were trained and evaluated with) for the conditional segmenter, unless the job names a file or another
-    segmenter model (the segmentation table's category arm); else the composed segmenter.checkpoint."""
+    agents.segmenter, what their rows were trained and evaluated with) for the conditional segmenter, unless
+    the job names a file or another segmenter model (the segmentation table's category arm); else the composed
+    segmenter.checkpoint."""
     given = dict(o.partition("=")[::2] for o in [*task_overrides, *map(str, cfg.sweep.eval)])
     given = {k.lstrip("+~"): v for k, v in given.items()}
     if a.segmenter and "segmenter.checkpoint" not in given and given.get("segmenter_model", "conditional") == \
@@ -74,10 +73,14 @@ def done_key(overrides: list[str], policy_file: str | None) -> dict:
 def job(cfg: DictConfig) -> None:
     hc = HydraConfig.get()
     out = Path(hc.runtime.output_dir)
-    overrides = job_overrides(cfg, list(hc.overrides.task))
+    from objdis.config import build
+    from objdis.experiments.agents import AgentsSettings
+
+    a = build(AgentsSettings, cfg.agents, "agents")
+    overrides = job_overrides(cfg, a, list(hc.overrides.task))
     policy_file = resolve_policy_file(overrides)
     key = done_key(overrides, policy_file)
-    record = shipped_equivalent(cfg, list(hc.overrides.task), list(hc.sweeper.params or {}))
+    record = shipped_equivalent(cfg, a, list(hc.overrides.task), list(hc.sweeper.params or {}))
     if record is not None:
         key["reused_from"] = str(record[0])
     marker = out / DONE
@@ -107,7 +110,8 @@ def job(cfg: DictConfig) -> None:
     atomic_write_text(marker, json.dumps(key, indent=1))
 
 
-def shipped_equivalent(cfg: DictConfig, task_overrides: list[str], grid_keys: list[str]) -> tuple[Path, dict] | None:
+def shipped_equivalent(cfg: DictConfig, a, task_overrides: list[str], grid_keys: list[str]) \
+        -> tuple[Path, dict] | None:
     """(record file, its summary row) when this job is the row's own test evaluation: every grid key is
     ``eval.agent`` or a ``sweep.identity`` key at its identity value; the row's shipped record is of its current
     policy file and tasks (what the agents table trusts); every pass-through override (not the grid's, not the
@@ -122,9 +126,6 @@ def shipped_equivalent(cfg: DictConfig, task_overrides: list[str], grid_keys: li
     if any(k != "eval.agent" and k not in identity for k in grid_keys) or not all(
             same_value(values.get(k), v) for k, v in identity.items()):
         return None
-    from objdis.config import build
-
-    a = build(ag.AgentsSettings, cfg.agents, "agents")
     if row not in a.rows:
         return None
     summary = ag.shipped_eval_row(a, row, columns=None)

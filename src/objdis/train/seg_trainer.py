@@ -36,6 +36,7 @@ from objdis.perception.segmenter import (
     QUERY_FUSIONS,
     ConditionalSegmenter,
     mask_of,
+    object_probability,
 )
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim.objects import CATEGORIES
@@ -121,7 +122,7 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, smooth: float = 1.0) -
     """Mean over pairs of 1 - (2 |P Y| + s) / (|P| + |Y| + s), P the object class's softmax probability of each
     pixel (logits (N, 2, H, W)), Y the target mask (N, H, W); s = 1 keeps an empty target defined: it then
     asks for P = 0 everywhere (1 - 1 / (|P| + 1))."""
-    p = logits.float().softmax(dim=1)[:, 1].flatten(1)
+    p = object_probability(logits.float()).flatten(1)
     y = target.float().flatten(1)
     return (1 - (2 * (p * y).sum(1) + smooth) / (p.sum(1) + y.sum(1) + smooth)).mean()
 
