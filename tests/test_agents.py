@@ -179,10 +179,16 @@ def test_predicted_mask_rows_can_take_their_masks_from_another_segmenter(tmp_pat
     with pytest.raises(FieldError, match="mask_segmenter"):
         ag.AgentsSettings(rows=rows, mask_segmenter=str(masks))
     capsys.readouterr()
-    assert main(["agents", "run", "agents=cpu", "agents.train=false", "agents.only=[mvole-gt]",
-                 f"agents.mask_segmenter={tmp_path / 'none.pt'}"]) == 2
+    missing = [f"agents.mask_segmenter={tmp_path / 'none.pt'}", f"agents.ship_dir={tmp_path / 'ship'}"]
+    assert main(["agents", "run", "agents=cpu", "agents.train=false", "agents.only=[mvole-gt]", *missing,
+                 "agents.mask_segmenter_from=null"]) == 2
     err = capsys.readouterr().err
     assert "agents.mask_segmenter_from" in err and err.count("\n") == 1
+    assert main(["agents", "run", "agents=cpu", "agents.train=false", "agents.only=[mvole-gt]", *missing,
+                 f"agents.mask_segmenter_from={tmp_path / 'untrained' / 'model.pt'}"]) == 2
+    err = capsys.readouterr().err
+    assert "untrained" in err and "objdis train-seg" in err and err.count("\n") == 1
+    assert not (tmp_path / "none.pt").exists() and not (tmp_path / "ship").exists()
 
 
 def test_the_cpu_agents_read_the_shipped_segmenter():
@@ -279,7 +285,7 @@ def test_the_cpu_second_stages_share_one_recipe():
 
 def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, capsys):
     args = ["agents=cpu", "agents.only=[armpointnav-gt]", f"agents.ship_dir={tmp_path}", "agents.segmenter=null",
-            f"out_dir={tmp_path / 'out'}"]
+            "agents.mask_segmenter=null", f"out_dir={tmp_path / 'out'}"]
     assert main(["agents", "run", *args]) == 2
     err = capsys.readouterr().err
     assert "armpointnav-gt goes on from armpointnav-gt-bc, which is not shipped yet" in err and err.count("\n") == 1

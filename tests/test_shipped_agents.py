@@ -31,7 +31,8 @@ def test_shipped_policy_evaluates(policy, tmp_path):
         assert (ROOT / needed).exists(), f"{needed} is missing: run `make datasets` first"
     assert policy.stat().st_size <= 8 * 2**20, f"{policy.name} is over 8 MB"
     rc = main(["eval", f"checkpoint={policy}", "split=test", "episodes=3", "eval.subset_seed=0",
-               "eval.workers=1", "env.max_steps=30", f"paths.data={ROOT / 'data'}", f"out_dir={tmp_path}"])
+               "eval.workers=1", "env.max_steps=30", f"paths.data={ROOT / 'data'}", f"out_dir={tmp_path}",
+               *masks_segmenter(policy)])
     assert rc == 0
     folders = list(tmp_path.glob("eval-*-test/latest"))
     assert len(folders) == 1
@@ -39,20 +40,35 @@ def test_shipped_policy_evaluates(policy, tmp_path):
     assert len(eps) == 3 and eps["ep_length"].between(1, 30).all()
 
 
-SEGMENTER = ROOT / "docs" / "results" / "cpu" / "segmenter.pt"
+def masks_segmenter(policy: Path) -> list[str]:
+    """A predicted-mask policy's masks: the segmenter file its row was trained and evaluated with (the agents'
+    mask_segmenter, else their segmenter), as `objdis agents` passes it."""
+    from objdis.config import load_config
+    from objdis.policy import checkpoint
+
+    _, header = checkpoint.load(policy)
+    if header["perception"]["masks"] != "predicted":
+        return []
+    a = load_config(["agents=cpu"]).agents
+    return [f"segmenter.checkpoint={ROOT / (a.mask_segmenter or a.segmenter)}"]
 
 
-@pytest.mark.skipif(not SEGMENTER.is_file(), reason="no segmenter shipped yet")
-def test_the_shipped_segmenter_loads_with_its_threshold_and_predicts():
-    """Not slow: no dataset needed. The file the cpu agents read (agents.segmenter), under issue 9's 50 MB."""
+SEGMENTERS = sorted((ROOT / "docs" / "results" / "cpu").glob("segmenter*.pt"))
+
+
+@pytest.mark.parametrize("segmenter", SEGMENTERS, ids=[p.stem for p in SEGMENTERS])
+def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter):
+    """Not slow: no dataset needed. The files the cpu agents read (agents.segmenter: query features and masks;
+    agents.mask_segmenter: the predicted-mask rows' masks), each under issue 9's 50 MB."""
     import numpy as np
 
     from objdis.config import load_config
     from objdis.perception.seg_model import Segmenter
 
-    assert SEGMENTER.stat().st_size <= 50 * 2**20
-    assert load_config(["agents=cpu"]).agents.segmenter == str(SEGMENTER.relative_to(ROOT))
-    seg = Segmenter(SEGMENTER)
+    assert segmenter.stat().st_size <= 50 * 2**20
+    a = load_config(["agents=cpu"]).agents
+    assert str(segmenter.relative_to(ROOT)) in (a.segmenter, a.mask_segmenter)
+    seg = Segmenter(segmenter)
     assert seg.header["dropped"] and seg.header["threshold"] == seg.threshold and seg.header["trained"]["epochs"] >= 1
     rng = np.random.default_rng(0)
     masks = seg.predict(rng.integers(0, 255, (1, 224, 224, 3), dtype=np.uint8),

@@ -107,12 +107,16 @@ def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):
 
 
 def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
+    from dataclasses import replace
+
     from objdis.cli.sweep_app import job_segmenter
     from objdis.config import build
     from objdis.experiments.agents import AgentsSettings
 
     cfg = load_config(["agents=cpu", "+sweep=mask_dropout"])
-    a = build(AgentsSettings, cfg.agents, "agents")
+    shipped = build(AgentsSettings, cfg.agents, "agents")
+    assert shipped.mask_segmenter and job_segmenter(cfg, shipped, ["eval.agent=mvole-pred"]) == shipped.mask_segmenter
+    a = replace(shipped, mask_segmenter=None)  # no masks file of their own: the predicted masks read agents.segmenter
     assert a.segmenter and job_segmenter(cfg, a, ["eval.agent=mvole-pred"]) == a.segmenter
     assert job_segmenter(cfg, a, ["segmenter_model=conditional"]) == a.segmenter
     category = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter_model=category"])
@@ -120,7 +124,5 @@ def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
     assert "category" in str(category.segmenter.checkpoint)
     named = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter.checkpoint=/x/seg.pt"])
     assert job_segmenter(named, a, ["segmenter.checkpoint=/x/seg.pt"]) == "/x/seg.pt"
-    from dataclasses import replace
-
     better = replace(a, mask_segmenter="/x/masks.pt")  # the predicted-mask rows' own masks file
     assert job_segmenter(cfg, better, ["eval.agent=mvole-pred"]) == "/x/masks.pt"

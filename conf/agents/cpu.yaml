@@ -14,9 +14,10 @@ out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out 
 only: null                    # null: every row, in this order; or a list of row names
 segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
                               # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
-mask_segmenter: null          # a shipped file: the predicted-mask rows' masks from it instead (their query features stay
-                              # segmenter's, as their GT-mask parents learnt them)
-mask_segmenter_from: null     # the trained model.pt mask_segmenter is shipped from once (eval-seg chose its threshold)
+mask_segmenter: docs/results/cpu/segmenter-masks.pt  # the predicted-mask rows' masks from this shipped file instead
+                              # (their query features stay segmenter's, as their GT-mask parents learnt them); null: segmenter's
+mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once
+                              # (eval-seg chose its threshold): the segmenter trial of README Measured, 5 epochs
 train: true                   # false: no training (rows that are not trained yet are skipped)
 eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
   split: test
