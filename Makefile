@@ -76,7 +76,14 @@ TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
 	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true
 	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis eval-seg profile=cpu
+	test -f docs/results/cpu/segmenter-masks.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
+	test -f docs/results/cpu/segmenter-masks.pt || $(VENV)/bin/objdis eval-seg profile=cpu \
+		segmenter.checkpoint=outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
 	$(VENV)/bin/objdis agents run agents=cpu
+
+# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured)
+MASKS_SEG = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.query_class_weight=1.0 \
+	train_seg.dice_weight=1.0 train_seg.epochs=5 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
