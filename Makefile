@@ -81,9 +81,10 @@ agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu
 		segmenter.checkpoint=outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
 	$(VENV)/bin/objdis agents run agents=cpu
 
-# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured)
-MASKS_SEG = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.query_class_weight=1.0 \
-	train_seg.dice_weight=1.0 train_seg.epochs=5 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
+# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured), and
+# the segmentation table's category segmenter (the detector stand-in) trained the same way, less the query loss
+SEG_TRIAL = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 train_seg.epochs=5
+MASKS_SEG = $(SEG_TRIAL) train_seg.query_class_weight=1.0 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
@@ -97,7 +98,10 @@ reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents,
 	$(VENV)/bin/objdis report out_dir=$(TINY_OUT) 'report.title="objdis results (profile=tiny: a smoke test, not results)"'
 
 reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is done): every experiment and sweep on the cpu agents, the report in docs/results/cpu/report/
-	$(VENV)/bin/objdis train-seg profile=cpu resume=true train_seg.condition=category 'train_seg.out=$${out_dir}/train-seg/cpu-category'
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(SEG_TRIAL) train_seg.condition=category \
+		'train_seg.out=$${out_dir}/train-seg/cpu-category'
+	test -f outputs/eval-seg/cpu-category.done || ($(VENV)/bin/objdis eval-seg profile=cpu segmenter_model=category \
+		&& touch outputs/eval-seg/cpu-category.done)
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
 	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report 'report.title="objdis results (profile=cpu, 2 cores)"'
