@@ -5,6 +5,7 @@ memory task that a recurrent policy solves and a memoryless one cannot."""
 from __future__ import annotations
 
 import csv
+import hashlib
 import math
 import os
 import signal
@@ -58,7 +59,7 @@ def test_a_few_tiny_updates_through_the_cli(trainer, model, tiny_tasks, stand_in
     assert list((out / "tb").glob("events.out.tfevents.*"))
 
 
-def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stand_in_queries, tmp_path):
+def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stand_in_queries, tmp_path, capsys):
     """mask=pred: the segmenter runs in the workers (its query sensors not listed twice); a run started from
     init_from goes on from its own checkpoint under resume=true (as `objdis agents run` calls it)."""
     from objdis.perception import seg_model
@@ -77,6 +78,21 @@ def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stan
     assert checkpoint.load(out / "policy.pt")[1]["frames"] == 32
     result = run_train_policy([*args, "train_policy.frames=64"], progress=False, in_process=True)
     assert result["frames"] == 64 and [int(x["update"]) for x in rows(out)] == [1, 2]
+    # the policy file names its masks' segmenter; an eval without that file says which one to give
+    header = checkpoint.load(out / "policy.pt")[1]
+    assert header["masks_segmenter"] == {"file": str(seg), "sha256": hashlib.sha256(seg.read_bytes()).hexdigest()}
+    assert checkpoint.load(gt / "policy.pt")[1]["masks_segmenter"] is None
+    capsys.readouterr()
+    evaluate = ["eval", "profile=tiny", f"checkpoint={out / 'policy.pt'}", "split=test", "episodes=1",
+                "eval.workers=1", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}",
+                "env.max_steps=3", f"out_dir={tmp_path / 'eval'}"]
+    assert main([*evaluate, f"segmenter.checkpoint={tmp_path / 'gone.pt'}"]) == 2
+    err = capsys.readouterr().err
+    assert f"segmenter.checkpoint={seg}" in err and err.count("\n") == 1
+    other = tmp_path / "other.pt"
+    seg_model.save(other, ConditionalSegmenter(query_fusion="global"), query_size=64, trained={}, half=True)
+    assert main([*evaluate, f"segmenter.checkpoint={other}"]) == 0
+    assert f"not from the segmenter {out / 'policy.pt'} was trained with ({seg})" in capsys.readouterr().err
 
 
 def test_ppo_from_init_from_moves_only_the_critic_during_its_warmup(tiny_tasks, stand_in_queries, tmp_path):

@@ -88,6 +88,19 @@ def trained_policy(cfg, overrides: list[str], ev, env_cfg):
         raise UserError(f"eval.checkpoint: {ev.checkpoint} was trained with another query bank than "
                         f"{cfg.paths.queries} (its rows differ): regenerate it with objdis gen-dataset dataset=queries "
                         "and the policy's profile, or set paths.queries")
-    stack = trained_policy_stack(cfg, overrides, header, env_cfg)
+    trained = header.get("masks_segmenter")  # a predicted-mask policy's masks (policy files since 2026-12-20)
+    try:
+        stack = trained_policy_stack(cfg, overrides, header, env_cfg)
+    except UserError as e:
+        if trained and "needs a segmenter" in str(e):
+            raise UserError(f"{e}; {ev.checkpoint} was trained with the masks of {trained['file']}: "
+                            f"segmenter.checkpoint={trained['file']}") from None
+        raise
+    if trained and stack.segmenter is not None:
+        from objdis.train.run_header import masks_segmenter
+
+        if masks_segmenter(stack)["sha256"] != trained["sha256"]:  # on purpose in the segmentation table
+            typer.echo(f"note: the masks come from {stack.segmenter.checkpoint}, not from the segmenter "
+                       f"{ev.checkpoint} was trained with ({trained['file']})", err=True)
     name = f"{header['spec']['name']}-{stack.perception.masks}"
     return stack, TrainedPolicyRef(str(ev.checkpoint), ev.sample), name

@@ -3,7 +3,10 @@ and the settings a resume must share), and the check a resume makes against it."
 
 from __future__ import annotations
 
+import functools
+import hashlib
 from dataclasses import asdict
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -20,10 +23,27 @@ def rng_state(np_rng: np.random.Generator) -> dict:
     return {"torch": torch.get_rng_state(), "numpy": np_rng.bit_generator.state}
 
 
+@functools.lru_cache(maxsize=4)
+def file_sha256(path: str, mtime_ns: int, size: int) -> str:
+    """(cached per file version: the header is written at every checkpoint)"""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def masks_segmenter(stack: EnvStack) -> dict | None:
+    """A predicted-mask run's masks: the segmenter file (path as given, sha256); None for GT masks. `objdis eval`
+    names it when the policy is evaluated without a segmenter file."""
+    if stack.segmenter is None:
+        return None
+    p = Path(stack.segmenter.checkpoint)
+    st = p.stat()
+    return {"file": str(p), "sha256": file_sha256(str(p.resolve()), st.st_mtime_ns, st.st_size)}
+
+
 def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
     return {"spec": asdict(spec), "perception": asdict(stack.perception), "image_size": stack.image_size,
             "render": [stack.env.width, stack.env.height], "kitchen_size": stack.env.kitchen_size,
             "query_extractor": {k: extractor[k] for k in ("tag", "extractor", "bank")},
+            "masks_segmenter": masks_segmenter(stack),
             "trainer": s.trainer, "frames": state["frames"], "seconds": state["seconds"],
             "settings": {"trainer": s.trainer, "num_envs": s.num_envs, "ppo": asdict(s.ppo),
                          "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed}}
