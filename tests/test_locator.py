@@ -225,3 +225,50 @@ def test_restart_reaches_the_roles_it_names(roles, dest):
         env.close()
     with pytest.raises(ValueError, match="restart_roles"):
         LocatorConfig(restart_roles="destination")
+
+
+def test_the_seen_gate_judges_a_mask_by_its_own_pixels_and_depth():
+    """gate.predicted (beyond the paper): the GT gate's thresholds on a predicted mask, from its points."""
+    gate = MaskGate(predicted=True)
+    mask = np.zeros((224, 224), bool)
+    mask[:5, :4] = True  # 20 px
+    assert gate.keep_seen(mask, np.full(20, 1.4))
+    assert not gate.keep_seen(mask, np.r_[np.full(11, 1.6), np.full(9, 0.5)])  # median 1.6 m
+    assert gate.keep_seen(mask, np.r_[np.full(9, 3.0), np.full(11, 0.5)])  # far false alarms in the minority
+    small = np.zeros((224, 224), bool)
+    small[:19, :1] = True
+    assert not gate.keep_seen(small, np.full(19, 0.5))
+    assert not gate.keep_seen(np.zeros((224, 224), bool), np.zeros(0))
+    assert MaskGate(enabled=False, predicted=True).keep_seen(small, np.full(19, 9.0))
+
+
+def test_in_the_env_the_seen_gate_agrees_with_the_gt_gate_on_gt_masks():
+    """The raw instance masks through the seen gate (their own depth) and through the original's gate (the
+    object's true distance): the same decision except near the 1.5 m border (surface points lie in front of
+    the centre); a mask far beyond it is always zeroed, a big near one always kept."""
+    from objdis.perception.stage import LocationEstimates
+    from objdis.task.env import EnvConfig, ObjDisEnv
+
+    def raw(obs, info):
+        return obs["source_mask"].astype(bool), obs["destination_mask"].astype(bool)
+
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)), mask_source=raw,
+                            seen_gate=MaskGate(predicted=True))
+    gate, rng, decisions = MaskGate(), np.random.default_rng(0), []
+    try:
+        for seed in range(6):
+            obs, info = env.reset(seed=seed)
+            for _ in range(40):
+                obs, *_, info = env.step(int(rng.integers(0, 3)) + 8)  # MoveAhead / RotateRight / RotateLeft
+                mask = obs["source_mask"].astype(bool)
+                if mask.any():
+                    d = math.dist(info["agent_pose"][:2], info["source_position"][:2])
+                    decisions.append((d, int(mask.sum()), gate.keep(mask, info["agent_pose"][:2],
+                                      info["source_position"][:2]), bool(env.last_masks[0].any())))
+    finally:
+        env.close()
+    assert len(decisions) >= 30
+    d, px, gt, seen = (np.array(c) for c in zip(*decisions, strict=True))
+    assert (gt == seen).mean() >= 0.9
+    assert not seen[d > 1.8].any() and seen[(d < 1.2) & (px >= 2 * gate.min_pixels_at(96, 96))].all()
+    assert (d > 1.8).any() and ((d < 1.2) & (px >= 2 * gate.min_pixels_at(96, 96))).any()

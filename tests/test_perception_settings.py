@@ -98,3 +98,35 @@ def test_predicted_masks_replace_the_gt_masks_and_corruption_applies_to_them(sta
         gone.close()
     with pytest.raises(ValueError, match="segmenter"):
         wrap(_env(), PerceptionSettings(masks="predicted"))
+
+
+def test_gate_predicted_gates_predicted_masks_by_their_own_depth(stand_in_queries):
+    """perception.gate.predicted=true (beyond the paper): the predicted masks go through the seen gate; GT masks
+    keep the original's gate alone. A whole-frame mask of a tiny kitchen is mostly farther than 1.5 m."""
+    from dataclasses import asdict
+
+    from objdis.perception.gate import MaskGate
+    from objdis.train.run_header import with_defaults
+
+    s = PerceptionSettings(masks="predicted", gate=MaskGate(predicted=True))
+    assert perception_settings(load_config(["perception.masks=predicted", "perception.gate.predicted=true"])) == s
+    sensors = (*EnvConfig().sensors, *s.sensors())
+    plain = wrap(_env(sensors=sensors, queries_dir=str(stand_in_queries)), PerceptionSettings(masks="predicted"),
+                 _EverywhereSegmenter())
+    gated = wrap(_env(sensors=sensors, queries_dir=str(stand_in_queries)), s, _EverywhereSegmenter())
+    try:
+        assert plain.seen_gate is None and gated.seen_gate == s.gate
+        assert wrap(_env(), PerceptionSettings(gate=MaskGate(predicted=True))).seen_gate is None
+        kept = {"plain": 0, "gated": 0}
+        for seed in range(5):
+            for name, env in (("plain", plain), ("gated", gated)):
+                obs, _ = env.reset(seed=seed)
+                kept[name] += bool(obs["source_mask"].any())
+        assert kept["plain"] == 5 and kept["gated"] < 5
+    finally:
+        plain.close()
+        gated.close()
+    # a run saved before the option existed resumes: its perception settings read with the new key's default
+    old = asdict(PerceptionSettings())
+    del old["gate"]["predicted"]
+    assert with_defaults(old, asdict(PerceptionSettings())) == asdict(PerceptionSettings())

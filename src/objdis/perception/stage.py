@@ -72,9 +72,10 @@ class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
                  mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
                  corruption: MaskCorruption | None = None, write_masks: bool = False, seed: int = 0,
-                 depth_noise: RedwoodDepthNoise | None = None):
-        """`mask_source`: the masks (GT through `gate` by default); `corruption` is applied to them,
-        whichever they are. `write_masks`: the masks the estimator used replace the observations'
+                 depth_noise: RedwoodDepthNoise | None = None, seen_gate: MaskGate | None = None):
+        """`mask_source`: the masks (GT through `gate` by default); `seen_gate`: a gate on `mask_source`'s
+        masks judged from their own depth (`MaskGate.keep_seen`: predicted masks); `corruption` is applied
+        to them, whichever they are. `write_masks`: the masks the estimator used replace the observations'
         `source_mask` / `destination_mask`, so the policy sees what the estimator sees. `depth_noise`:
         the observation's `depth` (the policy's) becomes noisy; the estimator reads the clean depth
         (the original)."""
@@ -86,6 +87,7 @@ class LocationEstimates(gym.Wrapper):
         self.config = config or LocatorConfig()
         self.write_masks = write_masks
         self.masks = mask_source or gt_masks(gate or MaskGate())
+        self.seen_gate = seen_gate
         self.corruption = corruption if corruption is not None and corruption.kind != "none" else None
         self.depth_noise = depth_noise
         self.rng = np.random.default_rng(seed)
@@ -108,6 +110,16 @@ class LocationEstimates(gym.Wrapper):
         obs, r, term, trunc, info = self.env.step(action)
         return self.add_estimates(obs, info), r, term, trunc, info
 
+    def gate_seen(self, mask: np.ndarray, depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
+                  pose: tuple[float, float, float]) -> np.ndarray:
+        """``mask`` through the seen gate: its points' horizontal distance from the agent (the camera's pose
+        relative to the body is known; the distance does not depend on the body's pose)."""
+        if not mask.any():
+            return mask
+        pts = world_to_agent(*pose, backproject(depth, mask, K, camera_pose))
+        keep = self.seen_gate.keep_seen(mask, np.hypot(pts[:, 0], pts[:, 2]))
+        return mask if keep else np.zeros_like(mask)
+
     def add_estimates(self, obs: dict, info: dict) -> dict:
         """The observations of a step with the estimates added (updates the locators: call once a step)."""
         belief = belief_of(obs["relative_agent_pose"])
@@ -118,6 +130,8 @@ class LocationEstimates(gym.Wrapper):
         hand = obs["hand_position"].astype(np.float64)
         outs = []
         masks = self.masks(obs, info)
+        if self.seen_gate is not None:
+            masks = tuple(self.gate_seen(m, depth, K, info["camera_pose"], true_pose) for m in masks)
         if self.corruption is not None:
             ids = self.env.unwrapped.world.object_index
             masks = tuple(self.corruption.apply(m, obs.get("segmentation"), ids[info[role]] + 1, self.rng)

@@ -55,8 +55,21 @@ def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: En
               "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
               "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
               "num_envs": (saved["settings"]["num_envs"], s.num_envs),
-              "perception": (saved["perception"], asdict(stack.perception))}
+              "perception": (with_defaults(saved["perception"], asdict(type(stack.perception)())),
+                             asdict(stack.perception))}
     for name, (a, b) in checks.items():
         if a != b:
             return name
     return None
+
+
+def with_defaults(saved: dict, defaults: dict) -> dict:
+    """A saved settings dict with the keys added since (e.g. perception.gate.predicted) at their defaults,
+    so a run started before a new option resumes."""
+    out = dict(saved)
+    for k, v in defaults.items():
+        if k not in out:
+            out[k] = v
+        elif isinstance(v, dict) and isinstance(out[k], dict):
+            out[k] = with_defaults(out[k], v)
+    return out
