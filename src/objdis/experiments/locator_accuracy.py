@@ -55,7 +55,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False):
-    """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (no gate)."""
+    """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
+    original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, "test")
     idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
     ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
