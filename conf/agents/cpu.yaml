@@ -95,6 +95,13 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     recipe: dagger-mix40k
     train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
     note: "fine-tuned from mdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+  mvole-pred-gated:           # beyond the paper: mvole-pred with its predicted masks through the gate (their own depth)
+    after: mvole-gt
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, perception.gate.predicted=true,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k-gated"]
+    label: "m-VOLE (predicted mask, gated)"
+    note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, with the predicted masks through the GT gate's thresholds judged by their own pixels and depth (perception.gate.predicted), in training and in its evaluation"
   mvole-gt-nogate:            # beyond the paper (an improvement behind config, not a paper row): the GT-mask gate off
     after: mvole-gt-bc
     recipe: dagger-mix40k
