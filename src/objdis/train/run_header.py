@@ -4,7 +4,6 @@ and the settings a resume must share), and the check a resume makes against it."
 from __future__ import annotations
 
 import functools
-import hashlib
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -13,6 +12,7 @@ import numpy as np
 import torch
 
 from objdis.policy.models import ModelSpec
+from objdis.task.dataset import sha256_file
 
 if TYPE_CHECKING:
     from objdis.train.env_stack import EnvStack
@@ -25,8 +25,8 @@ def rng_state(np_rng: np.random.Generator) -> dict:
 
 @functools.lru_cache(maxsize=4)
 def file_sha256(path: str, mtime_ns: int, size: int) -> str:
-    """(cached per file version: the header is written at every checkpoint)"""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    """`sha256_file`, cached per file version (the header is written at every checkpoint)."""
+    return sha256_file(path)
 
 
 def masks_segmenter(stack: EnvStack) -> dict | None:
