@@ -126,3 +126,13 @@ def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
     assert job_segmenter(named, a, ["segmenter.checkpoint=/x/seg.pt"]) == "/x/seg.pt"
     better = replace(a, mask_segmenter="/x/masks.pt")  # the predicted-mask rows' own masks file
     assert job_segmenter(cfg, better, ["eval.agent=mvole-pred"]) == "/x/masks.pt"
+
+
+def test_a_boolean_override_matches_the_records_command_in_either_case():
+    """Hydra's multirun hands the job ``train_policy.progress=False`` for the ``=false`` typed, and the shipped
+    record's eval command holds what was typed: the identity point's reuse must not hang on the case."""
+    from objdis.cli.sweep_app import canonical
+
+    assert canonical("train_policy.progress=False") == canonical("train_policy.progress=false")
+    assert canonical("eval.checkpoint=docs/True.pt") == "eval.checkpoint=docs/True.pt"  # only whole booleans
+    assert canonical("model=mvole") == "model=mvole" and canonical("+x") == "+x"

@@ -131,12 +131,19 @@ def shipped_equivalent(cfg: DictConfig, a, task_overrides: list[str], grid_keys:
     summary = ag.shipped_eval_row(a, row, columns=None)
     if summary is None:
         return None
-    command = json.loads(ag.shipped_eval(a, row).read_text()).get("eval_command", "").split()
-    passed = [o for o in task_overrides if not o.startswith(OWN_PREFIXES) and o.partition("=")[0] not in grid_keys
-              and not o.startswith(("agents", "out_dir=", "profile="))]
+    command = [canonical(o) for o in json.loads(ag.shipped_eval(a, row).read_text()).get("eval_command", "").split()]
+    passed = [canonical(o) for o in task_overrides if not o.startswith(OWN_PREFIXES)
+              and o.partition("=")[0] not in grid_keys and not o.startswith(("agents", "out_dir=", "profile="))]
     if any(o not in command for o in passed):
         return None
     return ag.shipped_eval(a, row), summary
+
+
+def canonical(override: str) -> str:
+    """The override as a comparison reads it: a boolean's value in lower case (Hydra's multirun hands a job
+    ``key=False`` for the ``key=false`` typed, and the record's command holds what was typed)."""
+    key, eq, value = override.partition("=")
+    return f"{key}={value.lower()}" if eq and value.lower() in ("true", "false") else override
 
 
 def same_value(given: str | None, identity: str) -> bool:
