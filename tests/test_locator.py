@@ -193,6 +193,29 @@ def test_bench_perception_times_the_estimator_beside_the_env_step():
     assert row["estimator_share_of_env_step"] == row["estimator_ms"] / row["env_step_ms"]
 
 
+def test_mode_keeps_the_place_seen_most_and_ignores_scattered_false_alarms():
+    """A source seen 10 frames of 5 points at A, with false alarms of 8 points in 4 frames at 4 other places
+    (a predicted mask marking other things): the count-weighted mean is dragged ~1 m off, "mode" keeps A."""
+    belief = (0.0, 0.0, 0.0)
+    a = np.array([1.0, 0.0, 2.0])
+    count, mode = ObjectLocator(), ObjectLocator(LocatorConfig(weighting="mode"))
+    alarms = [np.array(p, dtype=float) for p in ([4.0, 0.0, 0.0], [4.0, 0.5, 4.0], [5.0, 0.0, 2.0], [3.0, 0.0, -1.0])]
+    for i in range(14):
+        pts = np.tile(a + 0.01 * (i % 3), (5, 1)) if i < 10 else np.tile(alarms[i - 10], (8, 1))
+        for loc in (count, mode):
+            loc.observe(pts, belief)
+    assert np.linalg.norm(count.estimate_start() - a) > 0.5
+    assert np.linalg.norm(mode.estimate_start() - a) < 0.02
+    # a single frame: its own mean; two places of equal support: the earlier
+    one = ObjectLocator(LocatorConfig(weighting="mode"))
+    one.observe(np.tile(a, (3, 1)), belief)
+    assert np.allclose(one.estimate_start(), a)
+    one.observe(np.tile(a + [1.0, 0.0, 0.0], (3, 1)), belief)
+    assert np.allclose(one.estimate_start(), a)
+    with pytest.raises(ValueError, match="mode_radius_m"):
+        LocatorConfig(weighting="mode", mode_radius_m=0.0)
+
+
 def test_restart_forgets_a_place_the_object_left():
     """An object seen 30 frames at A, then pushed 0.3 m to B: averaged in (the original) the estimate
     stays near A; with restart_m the first frame at B restarts it there."""

@@ -1,8 +1,8 @@
 """How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
 
     python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
-        [weighting=count|recency] [noise=0] [restart=none|<m>] [restart_roles=source|both]
-        [segmenter=<model.pt>] [pred_gate=off|on]
+        [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
+        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
@@ -10,7 +10,7 @@ exact; `objdis.task.motion_noise`, the paper's Fig. 5 x axis), and reports the d
 aggregated estimate to the true object (body origin) in the agent frame over every step after the
 first sighting: the source until pickup, the destination after. ``restart``: the estimator's restart
 distance (LocatorConfig.restart_m); ``segmenter``: predicted masks from a trained model instead of
-the GT masks (no gate; ``pred_gate=on``: the gate judged by their own pixels and depth, perception.gate.predicted).
+the GT masks (``threshold``: a pixel's object probability, default the file's; no gate; ``pred_gate=on``: the gate judged by their own pixels and depth, perception.gate.predicted).
 Writes
 outputs/locator-accuracy/<time>/steps.csv and prints the summary.
 """
@@ -54,7 +54,7 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
-        pred_gate: bool = False):
+        pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, "test")
@@ -67,8 +67,9 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
         ec = replace(ec, queries_dir=queries,
                      sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
-        masks = predicted_masks(open_segmenter(segmenter))
-    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles),
+        masks = predicted_masks(open_segmenter(segmenter, threshold=threshold))
+    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles,
+                                                          mode_radius_m=mode_radius_m),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None)
     policy = make_policy("expert", seed)
@@ -97,8 +98,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
 
 USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
-         "[weighting=count|recency] [noise=0] [restart=none|<m>] [restart_roles=source|both] [segmenter=<model.pt>] "
-         "[pred_gate=off|on]")
+         "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both] "
+         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on]")
 
 
 def main(argv: list[str]) -> None:
@@ -107,7 +108,8 @@ def main(argv: list[str]) -> None:
     from objdis.runs import atomic_write_text
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter", "pred_gate"}
+    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter",
+                           "pred_gate", "threshold", "mode_radius"}
     if unknown or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
@@ -117,11 +119,14 @@ def main(argv: list[str]) -> None:
     seg = args.get("segmenter")
     roles = args.get("restart_roles", "source")
     pred_gate = args.get("pred_gate", "off") == "on"
+    threshold = float(args["threshold"]) if "threshold" in args else None
+    radius = float(args.get("mode_radius", 0.3))
     df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg,
-             restart_roles=roles, pred_gate=pred_gate)
+             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
-    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}, motion noise {noise:g}, restart {restart} ({roles}), "
+    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
+            f"{f', threshold {threshold:g}' if threshold is not None else ''}, motion noise {noise:g}, restart {restart} ({roles}), "
             f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}")
     for role, g in df.groupby("role"):
         d = g.distance_m

@@ -8,6 +8,11 @@ drifts (`"recency"`, the original's choice under motion noise). The output is th
 per-axis |R^-1 (hand - estimate)| in the current (believed) agent frame, [4, 4, 4] before the object
 was first seen; `signed=True` gives (estimate - hand) per axis and a 0/1 validity flag instead.
 
+`weighting="mode"` (not the original's; off by default) is for masks with false alarms (a predicted
+mask marking another object some frames): every frame's mean is kept with its point count, and the estimate
+is the count-weighted mean of the frames within `mode_radius_m` of the frame whose neighbourhood holds the
+most points: the place seen most, not the average of every place marked.
+
 `restart_m` (not the original's; off by default): when a frame's mean lies farther than this from the
 aggregate, the object has moved (the arm pushed it, it fell): the aggregate restarts from that frame
 instead of averaging the old place in. By default only the source's estimate restarts
@@ -26,7 +31,7 @@ import numpy as np
 from objdis.perception.geometry import agent_to_start, start_to_agent
 
 UNSEEN = 4.0  # the original's output before the object is first seen (m, per axis)
-WEIGHTINGS = ("count", "recency")
+WEIGHTINGS = ("count", "recency", "mode")
 
 
 @dataclass(frozen=True)
@@ -36,6 +41,7 @@ class LocatorConfig:
     min_points: int = 1  # a frame with fewer masked points is not an observation
     restart_m: float | None = None  # a frame this far from the aggregate restarts it (None: never, the original)
     restart_roles: str = "source"  # whose estimate restarts: source (what the arm pushes) | both (read by the stage)
+    mode_radius_m: float = 0.3  # weighting="mode": the frames whose means lie this close count as one place
 
     def __post_init__(self):
         if self.restart_roles not in ("source", "both"):
@@ -44,6 +50,8 @@ class LocatorConfig:
             raise ValueError(f"restart_m must be > 0 (or None), got {self.restart_m}")
         if self.weighting not in WEIGHTINGS:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
+        if not self.mode_radius_m > 0:
+            raise ValueError(f"mode_radius_m must be > 0, got {self.mode_radius_m}")
         if self.min_points < 1:
             raise ValueError(f"min_points must be >= 1, got {self.min_points}")
 
@@ -63,6 +71,9 @@ class ObjectLocator:
         self.weighted_sum = np.zeros(3)  # sum of weight * frame mean, start frame
         self.weight = 0.0
         self.frames = 0  # frames of the episode so far (the i of the recency weight)
+        self.means: list[np.ndarray] = []  # weighting="mode": every observation's mean, its count, and the points
+        self.counts: list[float] = []  # within mode_radius_m of it (itself included)
+        self.support: list[float] = []
 
     @property
     def seen(self) -> bool:
@@ -79,13 +90,30 @@ class ObjectLocator:
         mean = agent_to_start(belief, points_agent).mean(axis=0)
         if self.cfg.restart_m is not None and self.seen and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m:
             self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
+            self.means, self.counts, self.support = [], [], []
+        if self.cfg.weighting == "mode":
+            self._add_mode(mean, float(n))
         w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)
         self.weighted_sum += w * mean
         self.weight += w
 
+    def _add_mode(self, mean: np.ndarray, n: float) -> None:
+        near = [j for j, m in enumerate(self.means) if np.linalg.norm(m - mean) <= self.cfg.mode_radius_m]
+        for j in near:
+            self.support[j] += n
+        self.means.append(mean)
+        self.counts.append(n)
+        self.support.append(n + sum(self.counts[j] for j in near))
+
     def estimate_start(self) -> np.ndarray | None:
         """The aggregated estimate in the start frame (x, up, z), None before the first observation."""
-        return self.weighted_sum / self.weight if self.seen else None
+        if not self.seen:
+            return None
+        if self.cfg.weighting == "mode":
+            best = self.means[int(np.argmax(self.support))]  # (ties: the earliest place)
+            near = [j for j, m in enumerate(self.means) if np.linalg.norm(m - best) <= self.cfg.mode_radius_m]
+            return sum(self.counts[j] * self.means[j] for j in near) / sum(self.counts[j] for j in near)
+        return self.weighted_sum / self.weight
 
     def estimate_agent(self, belief: tuple[float, float, float]) -> np.ndarray | None:
         """The estimate in the believed agent frame (right, up, forward)."""
