@@ -36,6 +36,8 @@ perception:             # m-VOLE's perception stage (objdis.perception.settings)
     predicted: false    # true: predicted masks gated too, by their own pixels and depth (beyond the paper)
   locator:              # the object location estimator
     weighting: count    # count: point-count-weighted mean (the original) | recency: (i+1)-weighted (its choice under noise)
+                        # | mode: the place marked most (beyond the paper: for predicted masks' false alarms)
+    mode_radius_m: 0.3  # weighting=mode: frame means this close (m) count as one place
     signed: false       # false: |hand - estimate| per axis (the original) | true: signed + a validity flag
     min_points: 1       # a frame with fewer masked points is no observation
     restart_m: null     # a frame this far (m) from the aggregate restarts it (the object moved); null: never (the original)

@@ -5,7 +5,7 @@ stage around an env.
 |---------------|----------------------------------------------------------------------------------------|
 | masks         | gt: the env's instance masks through the original's gate; predicted: the segmenter's    |
 | gate          | MaskGate (GT masks; predicted ones with gate.predicted): > 1.5 m or < 20 px -> no mask  |
-| locator       | LocatorConfig: weighting count / recency, signed output, restart distance              |
+| locator       | LocatorConfig: weighting count / recency / mode, signed output, restart distance            |
 | corruption    | MaskCorruption: missing / partial / confusion, reaching the policy and the estimator   |
 | depth_noise   | Redwood depth noise on the policy's depth input (the estimator reads clean depth)       |
 
