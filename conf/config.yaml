@@ -167,6 +167,7 @@ report:                 # objdis report: the experiments' and sweeps' results in
   dir: ${out_dir}/report  # report.md and each result's folder (results.csv, pictures) copied beside it
   title: objdis results
   names: []             # experiments / sweeps in this order (empty: every folder of out_dir with a results.csv)
+  readings: null        # a Markdown file of readings: an introduction, then "## <name>" sections under each table
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt

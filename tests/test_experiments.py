@@ -50,6 +50,18 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
     assert "| agent | label | trainer | frames | train_minutes | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
     assert "](table_main/SR.png)" in text and (report / "table_main" / "SR.png").is_file()
     assert main(["report", f"out_dir={out}", f"report.dir={report}", "report.names=[table_nope]"]) == 2
+    # readings: the introduction under the title, each section's under its pictures; a stray one -> exit 2
+    readings = tmp_path / "readings.md"
+    readings.write_text("Two tables.\n\n## table_episode_lengths\nShorter with the GT vector.\n")
+    assert main(["report", f"out_dir={out}", f"report.dir={report}", f"report.readings={readings}",
+                 "report.names=[table_main,table_episode_lengths]"]) == 0
+    text = (report / "report.md").read_text()
+    assert text.index("Two tables.") < text.index("## table_main")
+    assert text.index("](table_episode_lengths/") < text.index("**Reading.** Shorter with the GT vector.")
+    assert text.count("**Reading.**") == 1
+    readings.write_text("## table_nope\nLost.\n")
+    assert main(["report", f"out_dir={out}", f"report.dir={report}", f"report.readings={readings}"]) == 2
+    assert main(["report", f"out_dir={out}", f"report.dir={report}", f"report.readings={tmp_path / 'no.md'}"]) == 2
 
 
 def test_depth_noise_table_from_its_grid(tiny_agents, tmp_path):

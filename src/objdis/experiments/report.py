@@ -4,7 +4,8 @@ under docs/results/).
 
 Each section: what it is (the config's first comment line), how it was run (experiment.json / the sweep's
 command), the table (numbers to one decimal; ``*_low`` / ``*_high`` columns folded into ``mean [low, high]``)
-and its pictures.
+and its pictures, then its reading when ``report.readings`` names a Markdown file of them: the text before
+its first ``## <name>`` heading goes under the title, each section's text under that name's pictures.
 """
 
 from __future__ import annotations
@@ -26,6 +27,23 @@ class ReportSettings:
     dir: str  # the report's folder: report.md, <name>/results.csv, <name>/*.png
     title: str = "objdis results"
     names: tuple[str, ...] = ()  # experiments and sweeps, in this order (empty: every one that has results)
+    readings: str | None = None  # a Markdown file: an introduction, then "## <name>" sections (the readings)
+
+
+def parse_readings(text: str) -> tuple[str, dict[str, str]]:
+    """(the introduction, name -> reading) of a readings file: "## <name>" headings split it."""
+    intro, sections, name = [], {}, None
+    for line in text.splitlines():
+        if line.startswith("## "):
+            name = line[3:].strip()
+            if name in sections:
+                raise ValueError(f"two readings for {name!r}")
+            sections[name] = []
+        elif name is None:
+            intro.append(line)
+        else:
+            sections[name].append(line)
+    return "\n".join(intro).strip(), {k: "\n".join(v).strip() for k, v in sections.items()}
 
 
 def hardware() -> str:
@@ -101,9 +119,24 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
 
         raise UserError(f"report.names: no results for {missing[0]!r} in {out_dir} (run objdis experiment / "
                         f"objdis ablate for it first)")
+    intro, readings = "", {}
+    if s.readings:
+        from objdis.errors import UserError
+
+        path = Path(s.readings)
+        if not path.is_file():
+            raise UserError(f"report.readings={s.readings}: no such file (a Markdown file of readings, or null)")
+        try:
+            intro, readings = parse_readings(path.read_text())
+        except ValueError as e:
+            raise UserError(f"report.readings={s.readings}: {e}") from None
+        if [n for n in readings if n not in order]:
+            stray = next(n for n in readings if n not in order)
+            raise UserError(f"report.readings={s.readings}: a reading for {stray!r}, which has no results in "
+                            f"{out_dir}{' or is not in report.names' if s.names else ''}: run it first or drop the reading")
     dest = Path(s.dir)
     copied: list[Path] = []
-    parts = [f"# {s.title}", "", f"Machine: {hardware()}.", ""]
+    parts = [f"# {s.title}", "", f"Machine: {hardware()}.", ""] + ([intro, ""] if intro else [])
     for name in order:
         src = out_dir / name
         table = pd.read_csv(src / "results.csv")
@@ -131,4 +164,6 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
             view = table
         parts += [markdown_table(fold_intervals(view)), ""]
         parts += [f"![{name} {p.stem}]({name}/{p.name})" for p in sorted(src.glob("*.png"))] + [""]
+        if readings.get(name):
+            parts += [f"**Reading.** {readings[name]}", ""]
     return "\n".join(parts), copied
