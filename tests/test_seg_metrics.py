@@ -42,3 +42,30 @@ def test_summaries_by_group_end_with_all():
 def test_size_bins():
     assert size_bin([1, 19, 20, 99, 100, 1599, 1600, 50000]).tolist() == [
         "<20 px", "<20 px", "20-100 px", "20-100 px", "100-400 px", "400-1600 px", ">=1600 px", ">=1600 px"]
+
+
+def test_mask_operating_point_counts_detections_and_false_alarms():
+    """The estimator-facing reading of a threshold: detection frames (target visible, >= 20 px marked with
+    IoU > 0.1) against false-alarm frames (target absent, >= 20 px marked)."""
+    import numpy as np
+    import pandas as pd
+
+    from objdis.experiments.mask_operating_point import frame_rows, operating_points
+
+    gt = np.zeros((10, 10), bool)
+    gt[:5, :5] = True  # 25 px
+    p = np.zeros((10, 10))
+    p[:5, :5] = 0.95  # the object, marked above 0.9 only
+    p[5:, 5:] = 0.6  # something else, marked at 0.5
+    seen = frame_rows(p, gt, (0.5, 0.9))
+    assert seen["gt_px"] == 25 and seen["px@0.5"] == 50 and seen["px@0.9"] == 25
+    assert seen["iou@0.9"] == 1.0 and seen["iou@0.5"] == 0.5
+    absent = frame_rows(p, np.zeros_like(gt), (0.5, 0.9))
+    frames = pd.DataFrame([{"role": "source", **seen}, {"role": "source", **absent}, {"role": "source", **absent}])
+    t = operating_points(frames, (0.5, 0.9)).set_index("threshold")
+    assert (t["visible"] == 1).all() and (t["absent"] == 2).all()
+    assert t.loc[0.5, "detection_rate"] == 1.0 and t.loc[0.5, "false_alarm_rate"] == 1.0
+    assert t.loc[0.5, "detections_per_false_alarm"] == 0.5
+    assert t.loc[0.9, "false_alarm_rate"] == 1.0 and t.loc[0.9, "detections_per_false_alarm"] == 0.5  # 25 px left
+    small = operating_points(frames, (0.9,), min_pixels=30).iloc[0]  # 25 px marked: below min_pixels
+    assert small["visible"] == 0 and small["false_alarm_rate"] == 0.0 and small["detections_per_false_alarm"] == float("inf")

@@ -1,0 +1,120 @@
+"""Whether a threshold makes a segmenter's masks usable by the estimator: true detections against false alarms
+on ObjDis test frames, the expert driving.
+
+    python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2]
+        [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0]
+
+runs the privileged expert on a seeded sample of the test set (`data/tasks`) and, every ``every``-th step, the
+segmenter's object probabilities for the source's and the destination's query on the gripper-free frame. At each
+threshold a frame counts as a **false alarm** when its target is not visible (fewer than ``min_pixels`` GT
+pixels) and the mask has at least ``min_pixels`` pixels, and as a **detection** when its target is visible and
+the mask has at least ``min_pixels`` pixels overlapping it with IoU > 0.1. The estimator aggregates every mask
+it is given (the count-weighted mean of `objdis.perception.locator`), so where false-alarm frames are about as
+many as detection frames no aggregate finds the object: their ratio is the number to read. Writes
+outputs/mask-operating-point/<time>/frames.csv and prints one line a role and threshold.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+import pandas as pd
+
+ROLES = ("source", "destination")
+
+
+def frame_rows(probabilities: np.ndarray, gt: np.ndarray, thresholds: tuple[float, ...]) -> dict:
+    """One frame's pixel counts and IoU with the GT mask at each threshold."""
+    g = gt.astype(bool)
+    row = {"gt_px": int(g.sum())}
+    for t in thresholds:
+        m = probabilities > t
+        row[f"px@{t:g}"] = int(m.sum())
+        row[f"iou@{t:g}"] = float((m & g).sum() / max(int((m | g).sum()), 1))
+    return row
+
+
+def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pixels: int = 20) -> pd.DataFrame:
+    """role x threshold: frames with the target visible / absent, the detection and false-alarm rates, and
+    detection frames per false-alarm frame."""
+    out = []
+    for role, f in frames.groupby("role", sort=False):
+        visible = f["gt_px"] >= min_pixels
+        for t in thresholds:
+            px, iou = f[f"px@{t:g}"], f[f"iou@{t:g}"]
+            detected = int(((px >= min_pixels) & (iou > 0.1) & visible).sum())
+            alarms = int(((px >= min_pixels) & ~visible).sum())
+            out.append({"role": role, "threshold": t, "visible": int(visible.sum()), "absent": int((~visible).sum()),
+                        "detection_rate": detected / max(int(visible.sum()), 1),
+                        "false_alarm_rate": alarms / max(int((~visible).sum()), 1),
+                        "detections_per_false_alarm": detected / alarms if alarms else float("inf")})
+    return pd.DataFrame(out)
+
+
+def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[float, ...] = (0.5, 0.9),
+        seed: int = 0, dataset: str = "data/tasks", queries: str = "data/queries") -> pd.DataFrame:
+    from objdis.perception.seg_model import open_segmenter
+    from objdis.perception.stage import target_map
+    from objdis.task.dataset import load_tasks
+    from objdis.task.env import EnvConfig, ObjDisEnv
+    from objdis.task.policies import make_policy
+
+    tasks = load_tasks(dataset, "test")
+    idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
+    ec = EnvConfig(width=224, height=224)
+    ec = replace(ec, queries_dir=queries, sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
+    env, seg, policy = ObjDisEnv(ec), open_segmenter(segmenter), make_policy("expert", seed)
+    rows, t0 = [], time.perf_counter()
+    try:
+        for n, i in enumerate(idx):
+            obs, info = env.reset(seed=seed + i, options={"task": tasks[i]})
+            policy.reset(env, obs, info)
+            maps = {r: target_map(seg, obs, info, r) for r in ROLES}
+            step = 0
+            while True:
+                if step % every == 0:
+                    for role in ROLES:
+                        p = seg.probabilities(obs["rgb_gripper_free"][None], maps[role])[0]
+                        rows.append({"task": i, "step": step, "role": role, "category": info[role],
+                                     **frame_rows(p, obs[f"{role}_mask"], thresholds)})
+                obs, _, term, trunc, info = env.step(policy.act(obs, info))
+                step += 1
+                if term or trunc:
+                    break
+            print(f"{n + 1}/{len(idx)} episodes, {time.perf_counter() - t0:.0f} s", flush=True)
+    finally:
+        env.close()
+    return pd.DataFrame(rows)
+
+
+USAGE = ("python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2] "
+         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0]")
+
+
+def main(argv: list[str]) -> None:
+    from pathlib import Path
+
+    from objdis.runs import atomic_write_text
+
+    args = dict(a.split("=", 1) for a in argv if "=" in a)
+    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed"} or "segmenter" not in args \
+            or any("=" not in a for a in argv):
+        raise SystemExit(f"usage: {USAGE}")
+    thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
+    min_pixels = int(args.get("min_pixels", 20))
+    frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
+                 int(args.get("seed", 0)))
+    out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
+    atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
+    for r in operating_points(frames, thresholds, min_pixels).itertuples():
+        print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
+              f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
+              f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
+    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} episodes, every {args.get('every', 2)} steps)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
