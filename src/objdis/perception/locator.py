@@ -93,7 +93,7 @@ class ObjectLocator:
             self.means, self.counts, self.support = [], [], []
         if self.cfg.weighting == "mode":
             self._add_mode(mean, float(n))
-        w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)
+        w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)  # (mode: only `seen` reads it)
         self.weighted_sum += w * mean
         self.weight += w
 
