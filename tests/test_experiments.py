@@ -57,7 +57,7 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
                  "report.names=[table_main,table_episode_lengths]"]) == 0
     text = (report / "report.md").read_text()
     assert text.index("Two tables.") < text.index("## table_main")
-    assert text.index("](table_episode_lengths/") < text.index("**Reading.** Shorter with the GT vector.")
+    assert text.index("](table_episode_lengths/") < text.index("**Reading.**\n\nShorter with the GT vector.")
     assert text.count("**Reading.**") == 1
     readings.write_text("## table_nope\nLost.\n")
     assert main(["report", f"out_dir={out}", f"report.dir={report}", f"report.readings={readings}"]) == 2

@@ -165,5 +165,5 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
         parts += [markdown_table(fold_intervals(view)), ""]
         parts += [f"![{name} {p.stem}]({name}/{p.name})" for p in sorted(src.glob("*.png"))] + [""]
         if readings.get(name):
-            parts += [f"**Reading.** {readings[name]}", ""]
+            parts += ["**Reading.**", "", readings[name], ""]  # (on its own line: a reading may be a list)
     return "\n".join(parts), copied
