@@ -104,7 +104,7 @@ reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is 
 		&& touch outputs/eval-seg/cpu-category.done)
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
-	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report 'report.title="objdis results (profile=cpu, 2 cores)"'
+	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report report.readings=docs/results/cpu/readings.md 'report.title="objdis results (profile=cpu, 2 cores)"'
 
 reproduce-all: datasets ## a GPU cluster (see README): the paper's scale, DD-PPO 20M frames per row, SLURM launcher for the sweeps
 	$(VENV)/bin/objdis gen-dataset dataset=seg paths.seg=$(PAPER_SEG)
