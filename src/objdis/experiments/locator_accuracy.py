@@ -51,6 +51,18 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
     return out
 
 
+def task_sample(n_tasks: int, episodes: int, seed: int) -> list[int]:
+    """The seeded sample of test-task indices the expert drives (sorted; all of them when fewer)."""
+    return sorted(np.random.default_rng(seed).choice(n_tasks, min(episodes, n_tasks), replace=False).tolist())
+
+
+def with_predicted_sensors(ec: EnvConfig, queries: str) -> EnvConfig:
+    """``ec`` with what a segmenter reads: the gripper-free frame and the query images from ``queries``."""
+    from objdis.perception.settings import PREDICTED_SENSORS
+
+    return replace(ec, queries_dir=queries, sensors=(*ec.sensors, *PREDICTED_SENSORS))
+
+
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
@@ -58,15 +70,14 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, "test")
-    idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
+    idx = task_sample(len(tasks), episodes, seed)
     ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
     masks = None
     if segmenter is not None:
         from objdis.perception.seg_model import open_segmenter
         from objdis.perception.stage import predicted_masks
 
-        ec = replace(ec, queries_dir=queries,
-                     sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
+        ec = with_predicted_sensors(ec, queries)
         masks = predicted_masks(open_segmenter(segmenter, threshold=threshold))
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles,
                                                           mode_radius_m=mode_radius_m),

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -56,6 +55,7 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
 
 def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[float, ...] = (0.5, 0.9),
         seed: int = 0, dataset: str = "data/tasks", queries: str = "data/queries") -> pd.DataFrame:
+    from objdis.experiments.locator_accuracy import task_sample, with_predicted_sensors
     from objdis.perception.seg_model import open_segmenter
     from objdis.perception.stage import target_map
     from objdis.task.dataset import load_tasks
@@ -63,9 +63,8 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     from objdis.task.policies import make_policy
 
     tasks = load_tasks(dataset, "test")
-    idx = sorted(np.random.default_rng(seed).choice(len(tasks), min(episodes, len(tasks)), replace=False).tolist())
-    ec = EnvConfig(width=224, height=224)
-    ec = replace(ec, queries_dir=queries, sensors=(*ec.sensors, "rgb_gripper_free", "query_source", "query_destination"))
+    idx = task_sample(len(tasks), episodes, seed)
+    ec = with_predicted_sensors(EnvConfig(width=224, height=224), queries)
     env, seg, policy = ObjDisEnv(ec), open_segmenter(segmenter), make_policy("expert", seed)
     rows, t0 = [], time.perf_counter()
     try:
