@@ -130,8 +130,8 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
             intro, readings = parse_readings(path.read_text())
         except ValueError as e:
             raise UserError(f"report.readings={s.readings}: {e}") from None
-        if [n for n in readings if n not in order]:
-            stray = next(n for n in readings if n not in order)
+        stray = next((n for n in readings if n not in order), None)
+        if stray is not None:
             raise UserError(f"report.readings={s.readings}: a reading for {stray!r}, which has no results in "
                             f"{out_dir}{' or is not in report.names' if s.names else ''}: run it first or drop the reading")
     dest = Path(s.dir)
