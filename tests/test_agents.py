@@ -43,6 +43,13 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     said = capsys.readouterr().out
     assert said.count("evaluated already") == 4 and "train-policy" not in said.split("wrote")[0]
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp  # written once
+    # the table says the commands that ran (the shipped records'), not those of a later call's overrides
+    assert sorted(p.name for p in ship.glob("*.train.json")) == ["mdm-gt.train.json", "mvole-gt.train.json"]
+    assert main(["agents", "table", *args, "train_policy.progress=false"]) == 0
+    later = pd.read_csv(ship / "results.csv")
+    assert list(later["train_command"].fillna("")) == list(table["train_command"].fillna(""))
+    assert list(later["eval_command"]) == list(table["eval_command"])
+    assert "progress" not in (ship / "README.md").read_text()
     # a fresh clone: the run folders are gone, the shipped files are in git: nothing is trained again, and the
     # table keeps each row's frames and time from the shipped <row>.metrics.csv
     import shutil

@@ -112,7 +112,7 @@ def trained_and_shipped(s: ag.AgentsSettings, name: str, extra: list[str]) -> bo
             typer.echo(f"{name}: training stopped at {ag.trained_frames(out):,} of {target:,} frames; "
                        "run the command again to go on")
             return False
-    ship(s, name, out)
+    ship(s, name, out, ag.command("train-policy", ag.train_overrides(s, name), extra))
     return True
 
 
@@ -124,12 +124,14 @@ def agents_segmenter(s: ag.AgentsSettings, extra: list[str], trained: bool = Fal
     return str(load_config([f"profile={s.profile}", *extra]).segmenter.checkpoint)
 
 
-def ship(s: ag.AgentsSettings, name: str, out: Path) -> None:
-    """ship_dir/<row>.pt: the run's fp16 policy.pt, and <row>.metrics.csv: its training's metrics (the table's
-    frames and time, the learning curves), copied once."""
+def ship(s: ag.AgentsSettings, name: str, out: Path, command_line: str) -> None:
+    """ship_dir/<row>.pt: the run's fp16 policy.pt, <row>.metrics.csv: its training's metrics (the table's
+    frames and time, the learning curves), and <row>.train.json: ``command_line``, the command that trained
+    it (the table's), copied once."""
     target = ag.shipped(s, name)
     target.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(ag.shipped_metrics(s, name), (out / "metrics.csv").read_bytes())
+    atomic_write_text(ag.shipped_train(s, name), json.dumps({"train_command": command_line}, indent=1))
     atomic_write_bytes(target, (out / "policy.pt").read_bytes())  # last: it marks the row shipped
     typer.echo(f"{name}: shipped {out / 'policy.pt'} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 

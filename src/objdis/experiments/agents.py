@@ -158,6 +158,29 @@ def command(verb: str, overrides: list[str], extra: list[str] = ()) -> str:
     return " ".join(["objdis", verb, *overrides, *extra])
 
 
+def shipped_train(s: AgentsSettings, name: str) -> Path:
+    """ship_dir/<row>.train.json: the command that trained the shipped policy, written beside it when shipped."""
+    return Path(s.ship_dir) / f"{name}.train.json"
+
+
+def train_command(s: AgentsSettings, name: str, extra: list[str] = ()) -> str:
+    """The command behind the row's shipped policy (its record), else the one this call would run: the table
+    says what ran, not what the latest ``objdis agents``/``objdis experiment`` call was given."""
+    record = _read_json(shipped_train(s, name))
+    if shipped(s, name).is_file() and isinstance(record, dict) and record.get("train_command"):
+        return record["train_command"]
+    return command("train-policy", train_overrides(s, name), extra)
+
+
+def eval_command(s: AgentsSettings, name: str, extra: list[str] = (), segmenter: str | None = None) -> str:
+    """The command of the row's evaluation when its shipped record is of that evaluation (same file and tasks),
+    else the one this call would run."""
+    record = _read_json(shipped_eval(s, name))
+    if isinstance(record, dict) and record.get("eval_command") and record.get("key") == eval_key(s, name):
+        return record["eval_command"]
+    return command("eval", eval_overrides(s, name, segmenter), extra)
+
+
 # ---------------------------------------------------------------------------------- done checks
 def trained_frames(run: Path) -> int:
     """The frames a train-policy run folder has reached (0 without metrics)."""
@@ -270,8 +293,8 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
         for m in paper.METRICS:
             r[f"paper_{m}"] = ref.get(m, math.nan)
         r["note"] = row.note
-        r["train_command"] = command("train-policy", train_overrides(s, name), extra) if row.train else ""
-        r["eval_command"] = command("eval", eval_overrides(s, name, segmenter), extra)
+        r["train_command"] = train_command(s, name, extra) if row.train else ""
+        r["eval_command"] = eval_command(s, name, extra, segmenter)
         rows.append(r)
     return pd.DataFrame(rows)
 
