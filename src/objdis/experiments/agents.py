@@ -192,10 +192,10 @@ def trained_frames(run: Path) -> int:
 
 
 def sha256(path: Path) -> str:
-    """The file's full sha256 (hex)."""
-    from objdis.policy.query_features import file_digest  # (torch behind it: not at config time)
+    """The file's full sha256 (hex): the datasets' `sha256_file`."""
+    from objdis.task.dataset import sha256_file  # (the simulator behind it: not at config time)
 
-    return file_digest(path, n=64)
+    return sha256_file(path)
 
 
 def eval_key(s: AgentsSettings, name: str) -> dict:
