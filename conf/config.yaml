@@ -121,6 +121,8 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
   device: cpu           # cpu | cuda
   threads: null         # the update's torch threads (null: torch's default)
   collect_threads: 1    # torch threads while the env workers step (1: leave the cores to them)
+  overlap_workers: false  # true: each worker's envs act as soon as they are back, while the others step (inference
+                          # overlaps the envs: objdis bench train measures both)
   seed: ${seed}
   checkpoint_minutes: 10.0
   max_minutes: null     # stop with a checkpoint after this much wall time (resume=true goes on)

@@ -401,3 +401,62 @@ def test_greedy_dagger_executes_the_students_most_likely_action(greedy, tmp_path
     logp = trainer.replay[-1]["logp"]
     floor = -math.log(11) - 1e-5  # CueEnv has the 11 actions
     assert bool((logp >= floor).all()) == greedy
+
+
+def test_overlapped_workers_collect_the_same_rollouts(tmp_path):
+    """train_policy.overlap_workers: each worker's envs act while the other worker steps; with the same seed
+    and deterministic actions (greedy DAgger, the first 3 envs the expert's) the rollouts are the ones the
+    synchronous collection gives, and so are the weights trained on them."""
+    from objdis.policy.models import ModelSpec
+    from objdis.task.env import EnvConfig
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.imitation import ImitationConfig
+    from objdis.train.policy_trainer import Trainer, TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    def train(overlap: bool):
+        torch.manual_seed(0)
+        s = TrainPolicySettings(out=str(tmp_path / f"run-{overlap}"), trainer="dagger", frames=16 * 8 * 2,
+                                num_envs=8, workers=2, seed=0, progress=False, ppo=PPOConfig(rollout=16),
+                                overlap_workers=overlap,
+                                imitation=ImitationConfig(forcing_frames=0, anneal_frames=0, greedy=True,
+                                                          expert_envs=3, replay=2))
+        spec = ModelSpec("mdm", image_size=36, hidden=32, embed=16, core="gru")
+        extractor = {"features": torch.randn(3, 16, generator=torch.Generator().manual_seed(1)), "tag": "toy",
+                     "extractor": "toy", "bank": "toy"}
+        trainer = Trainer(s, spec, EnvStack(EnvConfig(), "unused"), extractor, env_factory=CueEnv)
+        trainer.run()
+        return trainer
+
+    sync, overlapped = train(False), train(True)
+    assert len(sync.replay) == len(overlapped.replay) == 2
+    for a, b in zip(sync.replay, overlapped.replay, strict=True):
+        for k in ("actions", "labels", "starts"):
+            assert torch.equal(a[k], b[k]), k
+        for k in a["obs"]:
+            assert torch.equal(a["obs"][k], b["obs"][k]), k
+        torch.testing.assert_close(a["logp"], b["logp"])
+    assert torch.equal(sync.replay[-1]["actions"][:, :3], sync.replay[-1]["labels"][:, :3])
+    for p, q in zip(sync.model.parameters(), overlapped.model.parameters(), strict=True):
+        torch.testing.assert_close(p, q)
+    assert sync.state["episodes"] == overlapped.state["episodes"] > 0
+    assert [e["success"] for e in sync.recent] == [e["success"] for e in overlapped.recent]
+
+
+def test_bench_train_times_training_against_env_only_with_and_without_overlap(tiny_tasks, stand_in_queries, tmp_path,
+                                                                              capsys):
+    """objdis bench train: one CSV row per collection (synchronous, overlapped workers) in one run, each with
+    its ratio to the same env-only frames/s and the goals' verdicts (the numbers: the benchmark's, not a test's)."""
+    import pandas as pd
+
+    rc = main(["bench", "train", *tiny(tiny_tasks, stand_in_queries, tmp_path / "run", "trainer=bc", "model=mdm",
+                                       "train_policy.workers=2", "train_policy.ppo.rollout=4", "bench.train_updates=1",
+                                       f"out_dir={tmp_path}")])
+    assert rc == 0
+    said = capsys.readouterr().out
+    table = pd.read_csv(next((tmp_path / "bench-train").glob("*/bench_train.csv")))
+    assert list(table["overlap_workers"]) == [False, True] and (table["workers"] == 2).all()
+    assert (table["env_only_fps"] > 0).all() and (table["training_fps"] > 0).all()
+    assert table["env_only_fps"].nunique() == 1  # one env-only measurement for both
+    assert (table["training_over_env_only"] - table["training_fps"] / table["env_only_fps"]).abs().max() < 1e-9
+    assert said.count("goals (overlap_workers=") == 2

@@ -197,6 +197,67 @@ def test_step_async_and_step_wait_are_the_two_halves_of_step():
     vec.close()
 
 
+@pytest.mark.parametrize("in_process", [True, False], ids=["in_process", "workers"])
+def test_blocks_stepped_on_their_own_give_what_step_gives(in_process):
+    """step_block_async / step_block_wait (the trainer's overlap_workers): each worker's block sent and
+    received alone, in any order, gives the rows step() gives for the same actions."""
+    actions = np.random.default_rng(1).integers(5, size=(2 * LENGTH + 1, 5))
+    with VecEnv(make_fake, 5, info_keys=KEYS, seed=3, in_process=True) as here:
+        ref = rollout(here, actions)
+    with VecEnv(make_fake, 5, workers=2, info_keys=KEYS, seed=3, in_process=in_process) as vec:
+        assert vec.blocks == ([range(0, 5)] if in_process else [range(0, 3), range(3, 5)])
+        vec.reset()
+        for step, a in enumerate(actions):
+            for w, b in enumerate(vec.blocks):
+                vec.step_block_async(w, a[b.start:b.stop])
+            parts = {w: vec.step_block_wait(w) for w in reversed(range(len(vec.blocks)))}  # the last block first
+            obs, r, term, trunc, infos = ref[step + 1]
+            for w, b in enumerate(vec.blocks):
+                o, rb, tb, ub, ib = parts[w]
+                for k in ("image", "vector"):
+                    np.testing.assert_array_equal(o[k], obs[k][b.start:b.stop], err_msg=k)
+                np.testing.assert_array_equal(rb, r[b.start:b.stop])
+                np.testing.assert_array_equal(tb, term[b.start:b.stop])
+                np.testing.assert_array_equal(ub, trunc[b.start:b.stop])
+                assert ib == infos[b.start:b.stop]
+        _, r, *_ = vec.step(actions[0])  # the whole-env step still works after
+        assert r.tolist() == actions[0].tolist()
+
+
+def test_a_block_in_flight_is_checked():
+    with VecEnv(make_fake, 3, workers=2) as vec:
+        with pytest.raises(RuntimeError, match="reset"):
+            vec.step_block_async(0, np.zeros(2, int))
+        vec.reset()
+        with pytest.raises(RuntimeError, match="block 1 has no step in flight"):
+            vec.step_block_wait(1)
+        with pytest.raises(ValueError, match="expected 1 actions"):
+            vec.step_block_async(1, np.zeros(2, int))
+        vec.step_block_async(1, np.array([4]))
+        with pytest.raises(RuntimeError, match="already in flight"):
+            vec.step_block_async(1, np.array([4]))
+        for call in (lambda: vec.step_async(np.zeros(3, int)), vec.reset, lambda: vec.call("index")):
+            with pytest.raises(RuntimeError, match="in flight"):
+                call()
+        with pytest.raises(RuntimeError, match="step_async"):
+            vec.step_wait()  # only block 1 is in flight
+        _, r, *_ = vec.step_block_wait(1)
+        assert r.tolist() == [4.0] and vec.call("index") == [0, 1, 2]
+
+
+def test_a_worker_exception_in_a_block_step_names_its_env_and_the_pipes_stay_in_step():
+    make = functools.partial(make_fake, fail_env=2, fail_at=0)
+    with VecEnv(make, 3, workers=2) as vec:
+        vec.reset()
+        vec.step_block_async(0, np.zeros(2, int))
+        vec.step_block_async(1, np.zeros(1, int))
+        with pytest.raises(RuntimeError, match=r"env 2 \(VecEnv worker 1") as e:
+            vec.step_block_wait(1)
+        assert "boom in env 2 at step 0" in str(e.value)
+        _, r, *_ = vec.step_block_wait(0)
+        assert r.tolist() == [0.0, 0.0] and vec.call("index") == [0, 1, 2]
+
+
 def test_envs_split_over_fewer_workers_and_call_reaches_every_env():
     with VecEnv(make_fake, 5, workers=2) as vec:
         assert len(vec.processes) == 2

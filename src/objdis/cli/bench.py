@@ -239,7 +239,10 @@ TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
 
 
 def run_bench_train(overrides: list[str]) -> None:
-    """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench)."""
+    """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench); with more
+    than one worker, training is timed both without and with ``overlap_workers``, in the same run."""
+    from dataclasses import replace
+
     from objdis.cli.settings import bench_settings, query_features, train_policy_settings
     from objdis.cli.shorthands import policy_shorthands
     from objdis.train.bench import env_only_fps, training_fps
@@ -251,20 +254,26 @@ def run_bench_train(overrides: list[str]) -> None:
     extractor = query_features(cfg)
     run = make_run_dir(cfg, "bench-train")
     env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout, int(cfg.seed))
-    train = training_fps(s, spec, stack, extractor, updates)
     workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
-    row = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
-           "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
-           "env_only_fps": env["fps"], "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
-           "collect_s_per_update": train["collect_s_per_update"], "learn_s_per_update": train["learn_s_per_update"],
-           "minutes_per_100k_frames": 1e5 / train["fps"] / 60, "updates_timed": updates}
-    df = pd.DataFrame([row])
+    rows = []
+    for overlap in (False, True) if min(workers, s.num_envs) > 1 else (s.overlap_workers,):
+        train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
+        rows.append({"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
+                     "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers,
+                     "rollout": s.ppo.rollout, "overlap_workers": overlap, "env_only_fps": env["fps"],
+                     "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
+                     "collect_s_per_update": train["collect_s_per_update"],
+                     "learn_s_per_update": train["learn_s_per_update"],
+                     "minutes_per_100k_frames": 1e5 / train["fps"] / 60, "updates_timed": updates})
+    df = pd.DataFrame(rows)
     atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
-    ok_ratio = row["training_over_env_only"] >= TRAIN_GOAL_RATIO
-    ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS
-    typer.echo(f"goals: training >= {TRAIN_GOAL_RATIO}x env-only: {'met' if ok_ratio else 'NOT met'}; "
-               f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {'met' if ok_fps else 'NOT met'} "
-               f"(env-only: {env['frames']} frames after a warm-up, expert actions; training: {updates} updates "
+    for row in rows:
+        ok_ratio = row["training_over_env_only"] >= TRAIN_GOAL_RATIO
+        ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS
+        typer.echo(f"goals (overlap_workers={str(row['overlap_workers']).lower()}): training >= {TRAIN_GOAL_RATIO}x "
+                   f"env-only: {'met' if ok_ratio else 'NOT met'}; >= {TRAIN_GOAL_FPS:.0f} frames/s end to end: "
+                   f"{'met' if ok_fps else 'NOT met'}")
+    typer.echo(f"(env-only: {env['frames']} frames after a warm-up, expert actions; training: {updates} updates "
                "after the first)")
     typer.echo(f"wrote {run / 'bench_train.csv'}")

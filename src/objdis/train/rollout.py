@@ -41,21 +41,32 @@ class Rollout:
         for k, v in obs.items():
             self.obs[k][t] = torch.from_numpy(v)
 
-    def obs_at(self, t: int) -> dict[str, torch.Tensor]:
-        """[1, N, ...] observations of row t (for acting)."""
-        return {k: v[t : t + 1] for k, v in self.obs.items()}
+    def obs_at(self, t: int, envs: slice = slice(None)) -> dict[str, torch.Tensor]:
+        """[1, N, ...] observations of row t (of the envs given), for acting."""
+        return {k: v[t : t + 1, envs] for k, v in self.obs.items()}
 
     def add(self, action, logp, value, reward, done, next_obs, next_labels) -> None:
-        t = self.steps
-        self.actions[t] = torch.as_tensor(action)
-        self.logp[t] = torch.as_tensor(logp)
-        self.values[t] = torch.as_tensor(value)
-        self.rewards[t] = torch.as_tensor(np.asarray(reward, np.float32))
-        self.dones[t] = torch.as_tensor(np.asarray(done, bool))
-        self._put_obs(t + 1, next_obs)
-        self.starts[t + 1] = self.dones[t]
-        self.labels[t + 1] = torch.from_numpy(np.asarray(next_labels, np.int64))
+        """Step ``steps`` of every env: what was done, and what came back."""
+        self.put_action(self.steps, slice(None), action, logp, value)
+        self.put_result(self.steps, slice(None), reward, done, next_obs, next_labels)
         self.steps += 1
+
+    def put_action(self, t: int, envs: slice, action, logp, value) -> None:
+        """Row t of the envs given: the action executed, its log-probability and value (a block of envs
+        acting on its own: the trainer's ``overlap_workers``; ``steps`` is the caller's to advance)."""
+        self.actions[t, envs] = torch.as_tensor(action)
+        self.logp[t, envs] = torch.as_tensor(logp)
+        self.values[t, envs] = torch.as_tensor(value)
+
+    def put_result(self, t: int, envs: slice, reward, done, next_obs, next_labels) -> None:
+        """Row t of the envs given: the reward and end flag the step returned; row t + 1: the next
+        observation, its start flag and label."""
+        self.rewards[t, envs] = torch.as_tensor(np.asarray(reward, np.float32))
+        self.dones[t, envs] = torch.as_tensor(np.asarray(done, bool))
+        for k, v in next_obs.items():
+            self.obs[k][t + 1, envs] = torch.from_numpy(v)
+        self.starts[t + 1, envs] = self.dones[t, envs]
+        self.labels[t + 1, envs] = torch.from_numpy(np.asarray(next_labels, np.int64))
 
     def batch(self, envs: torch.Tensor | None = None) -> dict:
         """The first `steps` rows (of the envs given), for an update."""

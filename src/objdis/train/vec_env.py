@@ -23,6 +23,10 @@ How it works:
 * Seeds: env i is reset with ``seed + i`` the first time; every later reset takes its seed from a
   generator of its own, seeded by ``(seed, i)``. So env i sees the same episodes in any process layout
   and with ``in_process=True``, which runs the same code with no processes at all (tests, debugging).
+* Blocks in flight on their own (``step_block_async(w, actions)`` / ``step_block_wait(w)``): block w's
+  step sent and received alone while the others step, so the parent can compute one block's next actions
+  while the other workers work (the trainer's ``train_policy.overlap_workers``). ``blocks`` lists the
+  blocks (one, the whole, in_process).
 * Failures: an exception in a worker comes back as a RuntimeError carrying the env index and the
   worker's traceback; a worker that dies (killed, crashed) is noticed through its process sentinel and
   raises a RuntimeError naming it instead of hanging. After a worker died the VecEnv is broken: every
@@ -107,7 +111,8 @@ class VecEnv:
         self._segments: list[shared_memory.SharedMemory] = []
         self._block: EnvBlock | None = None
         self._broken: str | None = None
-        self._waiting = False
+        self._in_flight: set[int] = set()  # the blocks whose step is sent and not yet received
+        self._actions: dict[int, np.ndarray] = {}  # in_process: the actions of the blocks in flight
         self._needs_reset = True
         self.blocks = split_envs(num_envs, 1 if in_process else min(workers, num_envs))
         try:
@@ -221,8 +226,7 @@ class VecEnv:
         """Every env reset (seeds: see the class); the stacked observations [N, ...], a copy to keep.
         The info_keys of the reset infos are in `reset_infos`."""
         self._check_usable()
-        if self._waiting:
-            raise RuntimeError("step_wait() first: a step is in flight")
+        self._check_idle()
         self._needs_reset = True
         if self.in_process:
             self.reset_infos = self._run_here(self._block.reset)
@@ -235,28 +239,27 @@ class VecEnv:
     def step_async(self, actions) -> None:
         """Send `actions` (one per env) off; the results come from step_wait()."""
         self._check_usable()
-        if self._waiting:
-            raise RuntimeError("step_wait() first: a step is already in flight")
+        self._check_idle()
         if self._needs_reset:
             raise RuntimeError("call reset() first")
         actions = np.asarray(actions)
         if actions.shape[:1] != (self.num_envs,):
             raise ValueError(f"expected {self.num_envs} actions (one per env), got shape {actions.shape}")
-        self._actions = actions
+        self._actions = {0: actions}
         if not self.in_process:
             self._send_all([("step", actions[b.start:b.stop]) for b in self.blocks])
-        self._waiting = True
+        self._in_flight = set(range(len(self.blocks)))
 
     def step_wait(self) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, list[dict]]:
         """obs [N, ...] (an env whose episode ended: its next episode's first observation), rewards
         float32 [N], terminated [N], truncated [N], infos (per env the info_keys of this step; an
         ended episode's also 'final' and 'episode', see the module's docstring)."""
         self._check_usable()
-        if not self._waiting:
-            raise RuntimeError("step_async() first: no step is in flight")
-        self._waiting = False
+        if self._in_flight != set(range(len(self.blocks))):
+            raise RuntimeError("step_async() first: no step of every env is in flight")
+        self._in_flight = set()
         if self.in_process:
-            parts = [self._run_here(self._block.step, self._actions)]
+            parts = [self._run_here(self._block.step, self._actions.pop(0))]
         else:
             parts = self._gather()
         rewards = np.concatenate([p[0] for p in parts])
@@ -264,6 +267,50 @@ class VecEnv:
         truncated = np.concatenate([p[2] for p in parts])
         infos = [info for p in parts for info in p[3]]
         return self._stack(), rewards, terminated, truncated, infos
+
+    def step_block_async(self, w: int, actions) -> None:
+        """Send block w's actions (one per env of ``blocks[w]``) off alone; its results come from
+        step_block_wait(w). Other blocks may be in flight meanwhile."""
+        self._check_usable()
+        if self._needs_reset:
+            raise RuntimeError("call reset() first")
+        if w in self._in_flight:
+            raise RuntimeError(f"step_block_wait({w}) first: block {w}'s step is already in flight")
+        actions = np.asarray(actions)
+        size = len(self.blocks[w])
+        if actions.shape[:1] != (size,):
+            raise ValueError(f"expected {size} actions (one per env of block {w}), got shape {actions.shape}")
+        if self.in_process:
+            self._actions[w] = actions
+        else:
+            try:
+                self._conns[w].send(("step", actions))
+            except (BrokenPipeError, ConnectionResetError, OSError):
+                self._died(w)
+        self._in_flight.add(w)
+
+    def step_block_wait(self, w: int) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        """Block w's step_wait(): its envs' rows only (obs [len(blocks[w]), ...], a copy), rewards,
+        terminated, truncated, infos."""
+        self._check_usable()
+        if w not in self._in_flight:
+            raise RuntimeError(f"step_block_async({w}, ...) first: block {w} has no step in flight")
+        self._in_flight.discard(w)
+        if self.in_process:
+            rewards, terminated, truncated, infos = self._run_here(self._block.step, self._actions.pop(w))
+        else:
+            try:
+                status, payload = self._receive(w)
+            except BaseException as e:
+                self._broken = self._broken or f"interrupted while waiting for worker {w}: {e!r}"
+                raise
+            if status == "error":
+                index, tb = payload
+                raise RuntimeError(f"env {index} (VecEnv worker {w}, pid {self.processes[w].pid}) raised:\n{tb}")
+            rewards, terminated, truncated, infos = payload
+        b = self.blocks[w]
+        return ({k: v[b.start:b.stop].copy() for k, v in self._buffers.items()}, rewards, terminated, truncated,
+                infos)
 
     def step(self, actions) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, list[dict]]:
         self.step_async(actions)
@@ -273,12 +320,15 @@ class VecEnv:
         """`name` of every env's top wrapper: called with `args` if it is callable, else its value;
         the results in env order (they must be picklable)."""
         self._check_usable()
-        if self._waiting:
-            raise RuntimeError("step_wait() first: a step is in flight")
+        self._check_idle()
         if self.in_process:
             return self._run_here(self._block.call, name, args)
         self._send_all([("call", (name, args))] * len(self._conns))
         return [r for results in self._gather() for r in results]
+
+    def _check_idle(self) -> None:
+        if self._in_flight:
+            raise RuntimeError(f"step_wait() first: a step is in flight (blocks {sorted(self._in_flight)})")
 
     def _run_here(self, fn, *args):
         """in_process: `fn`, its exception reported like a worker's (a RuntimeError naming the env)."""
@@ -295,7 +345,7 @@ class VecEnv:
         if self.closed:
             return
         self.closed = True
-        self._waiting = False
+        self._in_flight = set()
         if self._block is not None:
             self._block.close()
             self._block = None
