@@ -37,9 +37,9 @@ class Rollout:
         self.labels[0] = torch.from_numpy(np.asarray(labels, np.int64))
         self.state0 = state.detach().clone()
 
-    def _put_obs(self, t: int, obs: dict[str, np.ndarray]) -> None:
+    def _put_obs(self, t: int, obs: dict[str, np.ndarray], envs: slice = slice(None)) -> None:
         for k, v in obs.items():
-            self.obs[k][t] = torch.from_numpy(v)
+            self.obs[k][t, envs] = torch.from_numpy(v)
 
     def obs_at(self, t: int, envs: slice = slice(None)) -> dict[str, torch.Tensor]:
         """[1, N, ...] observations of row t (of the envs given), for acting."""
@@ -63,8 +63,7 @@ class Rollout:
         observation, its start flag and label."""
         self.rewards[t, envs] = torch.as_tensor(np.asarray(reward, np.float32))
         self.dones[t, envs] = torch.as_tensor(np.asarray(done, bool))
-        for k, v in next_obs.items():
-            self.obs[k][t + 1, envs] = torch.from_numpy(v)
+        self._put_obs(t + 1, next_obs, envs)
         self.starts[t + 1, envs] = self.dones[t, envs]
         self.labels[t + 1, envs] = torch.from_numpy(np.asarray(next_labels, np.int64))
 
