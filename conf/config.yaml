@@ -191,4 +191,4 @@ bench:
   processes: 2          # N for the multi-process measurement (one renderer per process)
   resolutions: [224, 128]
   physics_steps: 2000   # raw mj_step calls timed
-  train_updates: 3      # bench train: updates timed after the first (env-only: one rollout's steps)
+  train_updates: 3      # bench train: updates timed after the first (env-only: as many rollouts, the same frames)

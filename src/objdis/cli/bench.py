@@ -253,7 +253,8 @@ def run_bench_train(overrides: list[str]) -> None:
     updates = bench_settings(cfg)[1].train_updates
     extractor = query_features(cfg)
     run = make_run_dir(cfg, "bench-train")
-    env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout, int(cfg.seed))
+    # env-only over as many frames as the training timed: the same length of this noisy machine's time
+    env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, int(cfg.seed))
     workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
     rows = []
     for overlap in (False, True) if min(workers, s.num_envs) > 1 else (s.overlap_workers,):

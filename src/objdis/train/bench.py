@@ -3,7 +3,7 @@ layout, measured in one run.
 
 1. env only: the trainer's vector env (same envs, workers, env stack: expert labels, perception, the
    policy observation), stepped with the expert's labels as actions (the imitation trainers' behaviour
-   at beta = 1), no policy, no learning;
+   at beta = 1), no policy, no learning, for as many frames as the training times;
 2. training: the trainer itself for a few updates (collection with policy inference + the update), the
    first update (start-up) excluded.
 
