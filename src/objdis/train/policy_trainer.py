@@ -35,6 +35,7 @@ from objdis.errors import UserError, at_least, one_of, positive
 from objdis.policy import checkpoint as ckpt
 from objdis.policy.models import ModelSpec
 from objdis.policy.network import ActorCritic
+from objdis.train.collect import Collector
 from objdis.train.distributed import (
     DistInfo,
     Preemption,
@@ -114,9 +115,8 @@ class Trainer:
         self.state = {"update": 0, "frames": 0, "seconds": 0.0, "episodes": 0}
         self.recent: deque = deque(maxlen=RECENT_EPISODES)
         self.replay: deque = deque(maxlen=s.imitation.replay)  # imitation: the rollouts trained on
-        self.expert_envs = min(s.imitation.expert_envs, s.num_envs) if s.trainer == "dagger" else 0
-        self.expert_envs_mask = torch.arange(s.num_envs, device=self.device) < self.expert_envs
         self.preemption = Preemption(self.dist)
+        self.collector = Collector(s, self.model, self.device, self.np_rng, self.preemption, self.recent, self.state)
 
     # ------------------------------------------------------------------ checkpoints
     def header(self) -> dict:
@@ -219,7 +219,7 @@ class Trainer:
                     t0 = time.monotonic()
                     rollout.begin(obs, starts, labels, state)
                     torch.set_num_threads(s.collect_threads or self.update_threads)
-                    obs, starts, labels, state, collected = self.collect(envs, rollout, state)
+                    obs, starts, labels, state, collected = self.collector.collect(envs, rollout, state, self.beta())
                     t1 = time.monotonic()
                     torch.set_num_threads(self.update_threads)
                     stepping = True  # from here to the metrics row, weights and counters disagree
@@ -268,75 +268,6 @@ class Trainer:
 
     def beta(self) -> float:
         return teacher_forcing_beta(self.s.trainer, self.state["frames"], self.s.imitation)
-
-    @torch.no_grad()
-    def collect(self, envs, rollout: Rollout, state: torch.Tensor):
-        """One rollout. With ``overlap_workers`` each worker's block of envs acts on its own: its next actions
-        are computed (and sent) while the other workers still step theirs, so inference no longer leaves the
-        workers waiting; for the same actions the rollout holds the same rows either way (sampled actions
-        draw their random numbers block by block, so they differ from the synchronous run's)."""
-        s = self.s
-        beta = self.beta()
-        self.model.eval()
-        blocks = list(envs.blocks) if s.overlap_workers and len(envs.blocks) > 1 else [range(s.num_envs)]
-        state = state.clone()
-        t = 0
-        for t in range(s.ppo.rollout):
-            for w, b in enumerate(blocks):
-                if t > 0:
-                    self._receive(envs, w, blocks, rollout, t - 1)
-                action = self._act(rollout, t, slice(b.start, b.stop), state, beta)
-                if len(blocks) == 1:
-                    envs.step_async(action)
-                else:
-                    envs.step_block_async(w, action)
-            if self.preemption.should_stop(self.state["update"], t + 1, s.ppo.rollout):
-                break
-        for w in range(len(blocks)):  # the last step's results
-            self._receive(envs, w, blocks, rollout, t)
-        rollout.steps = t + 1
-        self.preemption.finished(self.state["update"])
-        if self.s.trainer == "ppo":  # the bootstrap value of the state after the rollout
-            o = {k: v.to(self.device) for k, v in rollout.obs_at(rollout.steps).items()}
-            _, last_value, _ = self.model(o, state, rollout.starts[rollout.steps : rollout.steps + 1].to(self.device))
-            rollout.values[rollout.steps] = last_value[0].cpu()
-        obs, starts, labels = rollout.carry_over()
-        return obs, starts, labels, state, rollout.steps * s.num_envs
-
-    def _act(self, rollout: Rollout, t: int, envs: slice, state: torch.Tensor, beta: float) -> np.ndarray:
-        """The actions of the envs given at step t (their recurrent state in ``state`` moved on in place)."""
-        s = self.s
-        o = {k: v.to(self.device) for k, v in rollout.obs_at(t, envs).items()}
-        logits, value, state[:, envs] = self.model(o, state[:, envs], rollout.starts[t : t + 1, envs].to(self.device))
-        dist = Categorical(logits=logits[0])
-        action = logits[0].argmax(-1) if s.trainer == "dagger" and s.imitation.greedy else dist.sample()
-        lab = rollout.labels[t, envs].to(self.device)
-        if beta > 0:
-            forced = torch.from_numpy(self.np_rng.random(len(lab)) < beta).to(self.device) & (lab >= 0)
-            action = torch.where(forced, lab, action)
-        if self.expert_envs:
-            action = torch.where(self.expert_envs_mask[envs] & (lab >= 0), lab, action)
-        logp = dist.log_prob(action)
-        rollout.put_action(t, envs, action.cpu(), logp.cpu(), value[0].cpu())
-        return action.cpu().numpy()
-
-    def _receive(self, envs, w: int, blocks: list[range], rollout: Rollout, t: int) -> None:
-        """Block w's results of step t into the rollout, its ended episodes into the recent statistics."""
-        obs, rewards, term, trunc, infos = envs.step_wait() if len(blocks) == 1 else envs.step_block_wait(w)
-        b = blocks[w]
-        for j, i in enumerate(infos):
-            if "final" in i:
-                if b.start + j < self.expert_envs < self.s.num_envs:  # the student's episodes only
-                    self.state["episodes"] += 1
-                    continue
-                f = i["final"]
-                self.recent.append({"success": float(bool(f.get("success"))),
-                                    "picked_up": float(bool(f.get("picked_up"))),
-                                    "srwd": float(bool(f.get("success")) and not f.get("moved_objects")),
-                                    "return": float(f["episode"]["return"]),
-                                    "length": float(f["episode"]["length"])})
-                self.state["episodes"] += 1
-        rollout.put_result(t, slice(b.start, b.stop), rewards, term | trunc, obs, expert_labels(infos))
 
     def update(self, rollout: Rollout, total_updates: int) -> dict:
         s = self.s
