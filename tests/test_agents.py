@@ -302,3 +302,20 @@ def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, cap
     said = capsys.readouterr().out
     assert "armpointnav-gt: not trained (0 of" in said and "agents.train=false: skipped" in said
     assert not (tmp_path / "armpointnav-gt.pt").exists()
+
+
+def test_sha256_is_computed_once_per_file_version(tmp_path, monkeypatch):
+    """The table hashes each policy file once (not once per record it checks), and a rewritten file again."""
+    import hashlib
+
+    import objdis.task.dataset as dataset
+
+    calls = []
+    real = dataset.sha256_file
+    monkeypatch.setattr(dataset, "sha256_file", lambda p: calls.append(p) or real(p))
+    f = tmp_path / "policy.pt"
+    f.write_bytes(b"one")
+    first = [ag.sha256(f) for _ in range(3)]
+    assert first == [hashlib.sha256(b"one").hexdigest()] * 3 and len(calls) == 1
+    f.write_bytes(b"second")
+    assert ag.sha256(f) == hashlib.sha256(b"second").hexdigest() and len(calls) == 2

@@ -16,6 +16,7 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Collection
@@ -114,8 +115,7 @@ def train_overrides(s: AgentsSettings, name: str) -> list[str]:
     seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
     if s.mask_segmenter and predicted(s, name):
         seg = [f"segmenter.checkpoint={s.mask_segmenter}", f"policy.query_segmenter={s.segmenter}"]
-    after = s.rows[name].after
-    start = [f"init_from={shipped(s, after)}"] if after else []
+    start = [f"init_from={shipped(s, after)}"] if (after := s.rows[name].after) else []
     return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, "resume=true"]
 
 
@@ -192,10 +192,15 @@ def trained_frames(run: Path) -> int:
 
 
 def sha256(path: Path) -> str:
-    """The file's full sha256 (hex): the datasets' `sha256_file`."""
-    from objdis.task.dataset import sha256_file  # (the simulator behind it: not at config time)
+    """The file's full sha256 (hex): the datasets' `sha256_file`, once per file version (its size and mtime)."""
+    st = Path(path).stat()
+    return _sha256(str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
 
-    return sha256_file(path)
+
+@functools.lru_cache(maxsize=256)
+def _sha256(path: str, size: int, mtime_ns: int) -> str:
+    from objdis.task.dataset import sha256_file  # (the simulator behind it: not at config time)
+    return sha256_file(Path(path))
 
 
 def eval_key(s: AgentsSettings, name: str) -> dict:
@@ -307,8 +312,7 @@ def training_cost(s: AgentsSettings, name: str, train_runs: dict[str, Path]) -> 
         return 0, math.nan
     t = pd.read_csv(record)
     frames, minutes = int(t["frames"].iloc[-1]), float((t["collect_s"] + t["update_s"]).sum()) / 60
-    after = s.rows[name].after
-    if after is not None:
+    if (after := s.rows[name].after) is not None:
         before = training_cost(s, after, train_runs)
         frames, minutes = frames + before[0], minutes + before[1]
     return frames, minutes
