@@ -204,19 +204,24 @@ class VecEnv:
         """Every worker's reply (all read, so the pipes stay in step), then the first error raised."""
         replies, error = [], None
         for w in range(len(self._conns)):
-            try:
-                status, payload = self._receive(w)
-            except BaseException as e:  # e.g. Ctrl-C: replies left unread, the pipes are out of step
-                self._broken = self._broken or f"interrupted while waiting for worker {w}: {e!r}"
-                raise
-            if status == "error" and error is None:
-                index, tb = payload
-                pid = self.processes[w].pid
-                error = RuntimeError(f"env {index} (VecEnv worker {w}, pid {pid}) raised:\n{tb}")
+            payload, worker_error = self._reply(w)
+            error = error or worker_error
             replies.append(payload)
         if error is not None:
             raise error
         return replies
+
+    def _reply(self, w: int) -> tuple[object, RuntimeError | None]:
+        """Worker w's reply: (payload, None), or (its payload, the error naming its env) when it raised."""
+        try:
+            status, payload = self._receive(w)
+        except BaseException as e:  # e.g. Ctrl-C: replies left unread, the pipes are out of step
+            self._broken = self._broken or f"interrupted while waiting for worker {w}: {e!r}"
+            raise
+        if status != "error":
+            return payload, None
+        index, tb = payload
+        return payload, RuntimeError(f"env {index} (VecEnv worker {w}, pid {self.processes[w].pid}) raised:\n{tb}")
 
     def _stack(self) -> dict[str, np.ndarray]:
         return {k: v.copy() for k, v in self._buffers.items()}
@@ -299,14 +304,9 @@ class VecEnv:
         if self.in_process:
             rewards, terminated, truncated, infos = self._run_here(self._block.step, self._actions.pop(w))
         else:
-            try:
-                status, payload = self._receive(w)
-            except BaseException as e:
-                self._broken = self._broken or f"interrupted while waiting for worker {w}: {e!r}"
-                raise
-            if status == "error":
-                index, tb = payload
-                raise RuntimeError(f"env {index} (VecEnv worker {w}, pid {self.processes[w].pid}) raised:\n{tb}")
+            payload, error = self._reply(w)
+            if error is not None:
+                raise error
             rewards, terminated, truncated, infos = payload
         b = self.blocks[w]
         return ({k: v[b.start:b.stop].copy() for k, v in self._buffers.items()}, rewards, terminated, truncated,
