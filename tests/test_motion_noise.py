@@ -181,3 +181,29 @@ def test_the_config_key_gives_the_env_locobot_odometry():
 def test_bad_motion_noise_keys_are_one_user_error(override, needle):
     with pytest.raises(UserError, match=needle):
         env_config(load_config(["profile=tiny", override]))
+
+
+@pytest.mark.parametrize("noise", [0.0, 1.0])
+def test_armpointnav_sees_its_target_from_the_believed_pose(noise):
+    """ArmPointNav's GT vector goes through the odometry (the paper's ArmPointNav 'with the same noise model'):
+    target - hand with the target placed from the believed base pose (world position info["belief_position"],
+    heading start + believed turn), the hand exact; without noise it is the true vector."""
+    env = ObjDisEnv(EnvConfig(kitchen_size="tiny", width=32, height=32, motion_noise=noise,
+                              sensors=("relative_agent_pose", "arm_pointnav", "arm_pointnav_signed")))
+    try:
+        obs, info = env.reset(seed=7)
+        start_yaw = math.radians(info["agent_pose"][2])
+        gaps = []
+        for a in ACTS:
+            obs, *_, info = env.step(a)
+            st = env.world.state
+            hand = world_to_agent(st.x, st.y, st.yaw, info["hand_position"])
+            target = info["destination_position"] if info["picked_up"] else info["source_position"]
+            believed_yaw = start_yaw - math.radians(obs["relative_agent_pose"][4])  # the sensor's yaw: + = right
+            seen = world_to_agent(*info["belief_position"], believed_yaw, target) - hand
+            np.testing.assert_allclose(obs["arm_pointnav_signed"], seen, atol=1e-4)
+            np.testing.assert_allclose(obs["arm_pointnav"], np.abs(seen), atol=1e-4)
+            gaps.append(np.linalg.norm(seen - (world_to_agent(st.x, st.y, st.yaw, target) - hand)))
+        assert (max(gaps) < 1e-5) if noise == 0 else (gaps[-1] > 0.05)
+    finally:
+        env.close()

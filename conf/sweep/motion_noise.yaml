@@ -1,7 +1,8 @@
 # @package _global_
 # The paper's motion-noise figure: the LoCoBot odometry-noise multiplier 0..1 (the robot moves exactly, its
-# belief pose drifts), m-VOLE (GT masks) against ArmPointNav (GT target vector, no odometry needed)
-# (objdis ablate sweep=motion_noise).
+# belief pose drifts), m-VOLE (GT masks) against ArmPointNav (the paper's "modified to incorporate the same noise
+# model": its GT target vector is the target's true start-frame position seen from the belief pose, so the same
+# odometry drift moves it; objdis.task.sensors.agent.hand_and_target) (objdis ablate sweep=motion_noise).
 sweep:
   name: motion_noise
   title: motion noise

@@ -17,7 +17,8 @@ width/height; images are fresh arrays every step):
 | relative_agent_pose | float32 (6,)                   | belief pose in the start frame: x, y, z, Euler xyz (deg)   |
 | hand_position       | float32 (3,)                   | gripper centre in the agent frame (x right, y up, z fwd)   |
 | arm_pointnav        | float32 (3,)                   | ArmPointNav GPS: abs(target - hand) per axis, agent frame; |
-|                     |                                | target = source before pickup, destination after          |
+|                     |                                | target = source before pickup, destination after, its     |
+|                     |                                | true start-frame position seen from the belief pose       |
 | arm_pointnav_signed | float32 (3,)                   | the same with its sign: target - hand (not a default)      |
 | pickup              | int8 (1,)                      | 1 once the source is held                                  |
 | query_source        | uint8 (Q, Q, 3), Q=query_size  | query crop of the source's category (needs queries_dir)    |
@@ -315,7 +316,7 @@ class ObjDisEnv(gym.Env):
 
     def _observation(self, ep: Episode) -> dict[str, np.ndarray]:
         view = StepView(self.world, ep.task, MappingProxyType(ep.frames), ep.masks[0], ep.masks[1], ep.picked_up,
-                        ep.belief, self.zfar)
+                        ep.belief, self.zfar, ep.start)
         return {s.name: s.read(view) for s in self.sensors}
 
     # ------------------------------------------------------------------ render / close

@@ -46,6 +46,12 @@ class BeliefPose:
         self.z += fz * forward - rz * left
         self.yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
 
+    def start_to_agent(self, point: np.ndarray) -> np.ndarray:
+        """A start-frame point (x, up, z) in the agent frame (right, up, forward) of this believed pose."""
+        (rx, rz), (fx, fz) = heading_axes(self.yaw)
+        dx, dz = float(point[0]) - self.x, float(point[2]) - self.z
+        return np.array([dx * rx + dz * rz, float(point[1]), dx * fx + dz * fz])
+
     def as_observation(self) -> np.ndarray:
         """6-d (x, y, z, Euler x, y, z in degrees) as the original's relative-location sensor.
         Turning left is a negative rotation about the up axis (Unity's left-handed convention)."""

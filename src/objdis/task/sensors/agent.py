@@ -13,11 +13,16 @@ GPS_MAX_M = 50.0  # arm_pointnav bounds (larger than any kitchen)
 
 
 def hand_and_target(view: StepView) -> tuple[np.ndarray, np.ndarray]:
-    """The hand and the current target (source before pickup, destination after) in the agent frame."""
+    """The hand and the current target (source before pickup, destination after) in the agent frame.
+
+    The hand is exact (the arm's own joints). The target is where the agent *believes* it is: its true
+    position in the episode's start frame (ArmPointNav's GT "GPS" of the target) seen from the belief pose.
+    So the odometry's motion noise moves it, as the paper's ArmPointNav "modified to incorporate the same
+    noise model"; with exact odometry (no motion noise) the belief is the true pose and this is exact."""
     w, st, task = view.world, view.world.state, view.task
     target = w.object_position(task.destination if view.picked_up else task.source)
     return (rb.world_to_agent(st.x, st.y, st.yaw, w.hand_position()),
-            rb.world_to_agent(st.x, st.y, st.yaw, target))
+            view.belief.start_to_agent(rb.world_to_agent(*view.start, target)))
 
 
 @register
@@ -50,7 +55,7 @@ class HandPosition(Sensor):
 @register
 class ArmPointNav(Sensor):
     """float32 (3,): ArmPointNav GPS, abs(target - hand) per axis in the agent frame; target = the
-    source before pickup, the destination after."""
+    source before pickup, the destination after, seen from the belief pose (:func:`hand_and_target`)."""
 
     name = "arm_pointnav"
 
