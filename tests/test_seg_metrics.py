@@ -69,3 +69,7 @@ def test_mask_operating_point_counts_detections_and_false_alarms():
     assert t.loc[0.9, "false_alarm_rate"] == 1.0 and t.loc[0.9, "detections_per_false_alarm"] == 0.5  # 25 px left
     small = operating_points(frames, (0.9,), min_pixels=30).iloc[0]  # 25 px marked: below min_pixels
     assert small["visible"] == 0 and small["false_alarm_rate"] == 0.0 and small["detections_per_false_alarm"] == float("inf")
+    # the source once held: its frames do not count (the gripper hides it from the GT mask); the destination's do
+    held = pd.DataFrame([{"role": r, "picked_up": up, **absent} for r in ("source", "destination") for up in (False, True)])
+    t = operating_points(pd.concat([frames.assign(picked_up=False), held]), (0.5,)).set_index("role")
+    assert t.loc["source", "absent"] == 3 and t.loc["destination", "absent"] == 2

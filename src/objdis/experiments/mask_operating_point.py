@@ -10,7 +10,10 @@ threshold a frame counts as a **false alarm** when its target is not visible (fe
 pixels) and the mask has at least ``min_pixels`` pixels, and as a **detection** when its target is visible and
 the mask has at least ``min_pixels`` pixels overlapping it with IoU > 0.1. The estimator aggregates every mask
 it is given (the count-weighted mean of `objdis.perception.locator`), so where false-alarm frames are about as
-many as detection frames no aggregate finds the object: their ratio is the number to read. Writes
+many as detection frames no aggregate finds the object: their ratio is the number to read. The source's frames
+count only before its pickup (the policy reads the source's mask and estimate only then; once held, the gripper
+hides it from the GT mask while the gripper-free frame still shows it, so a correct mask would read as a false
+alarm); the destination's count throughout (its estimate aggregates from its first sighting on). Writes
 outputs/mask-operating-point/<time>/frames.csv and prints one line a role and threshold.
 """
 
@@ -40,6 +43,8 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
     """role x threshold: frames with the target visible / absent, the detection and false-alarm rates, and
     detection frames per false-alarm frame."""
     out = []
+    if "picked_up" in frames:  # (frames.csv files from before the column: every frame counts)
+        frames = frames[~((frames["role"] == "source") & frames["picked_up"].astype(bool))]
     for role, f in frames.groupby("role", sort=False):
         visible = f["gt_px"] >= min_pixels
         for t in thresholds:
@@ -78,6 +83,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
                     for role in ROLES:
                         p = seg.probabilities(obs["rgb_gripper_free"][None], maps[role])[0]
                         rows.append({"task": i, "step": step, "role": role, "category": info[role],
+                                     "picked_up": bool(info["picked_up"]),
                                      **frame_rows(p, obs[f"{role}_mask"], thresholds)})
                 obs, _, term, trunc, info = env.step(policy.act(obs, info))
                 step += 1
