@@ -2,9 +2,10 @@
 on ObjDis test frames, the expert driving.
 
     python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2]
-        [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0]
+        [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0] [split=test]
 
-runs the privileged expert on a seeded sample of the test set (`data/tasks`) and, every ``every``-th step, the
+runs the privileged expert on a seeded sample of the task split (`data/tasks`; ``split=val`` to choose a
+threshold without looking at the test tasks) and, every ``every``-th step, the
 segmenter's object probabilities for the source's and the destination's query on the gripper-free frame. At each
 threshold a frame counts as a **false alarm** when its target is not visible (fewer than ``min_pixels`` GT
 pixels) and the mask has at least ``min_pixels`` pixels, and as a **detection** when its target is visible and
@@ -59,7 +60,7 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
 
 
 def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[float, ...] = (0.5, 0.9),
-        seed: int = 0, dataset: str = "data/tasks", queries: str = "data/queries") -> pd.DataFrame:
+        seed: int = 0, dataset: str = "data/tasks", queries: str = "data/queries", split: str = "test") -> pd.DataFrame:
     from objdis.experiments.locator_accuracy import task_sample, with_predicted_sensors
     from objdis.perception.seg_model import open_segmenter
     from objdis.perception.stage import target_map
@@ -67,7 +68,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     from objdis.task.env import EnvConfig, ObjDisEnv
     from objdis.task.policies import make_policy
 
-    tasks = load_tasks(dataset, "test")
+    tasks = load_tasks(dataset, split)
     idx = task_sample(len(tasks), episodes, seed)
     ec = with_predicted_sensors(EnvConfig(width=224, height=224), queries)
     env, seg, policy = ObjDisEnv(ec), open_segmenter(segmenter), make_policy("expert", seed)
@@ -96,7 +97,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
 
 
 USAGE = ("python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2] "
-         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0]")
+         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0] [split=test|val]")
 
 
 def main(argv: list[str]) -> None:
@@ -105,20 +106,20 @@ def main(argv: list[str]) -> None:
     from objdis.runs import atomic_write_text
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
-    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed"} or "segmenter" not in args \
+    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split"} or "segmenter" not in args \
             or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
     min_pixels = int(args.get("min_pixels", 20))
     frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
-                 int(args.get("seed", 0)))
+                 int(args.get("seed", 0)), split=args.get("split", "test"))
     out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
     for r in operating_points(frames, thresholds, min_pixels).itertuples():
         print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
               f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
               f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
-    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} episodes, every {args.get('every', 2)} steps)")
+    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {args.get('split', 'test')} episodes, every {args.get('every', 2)} steps)")
 
 
 if __name__ == "__main__":
