@@ -1,5 +1,5 @@
 """Whether a threshold makes a segmenter's masks usable by the estimator: true detections against false alarms
-on ObjDis test frames, the expert driving.
+on ObjDis task frames (the test tasks, or val), the expert driving.
 
     python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2]
         [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0] [split=test]
