@@ -192,6 +192,35 @@ def test_sigterm_between_checkpoints_saves_the_updates_done_and_exits_130(tiny_t
     assert [int(x["update"]) for x in rows(out)] == list(range(1, done + 2))
 
 
+def test_sigterm_mid_update_waits_for_that_update_and_saves_it(tiny_tasks, stand_in_queries, tmp_path, monkeypatch):
+    """A SIGTERM that lands inside an update (objdis.train.interrupts) comes after its metrics row: the handler
+    saves that update too (it used to skip the save, losing every update since the last checkpoint)."""
+    from objdis.train import policy_trainer as pt
+
+    real, calls = pt.Trainer.update, []
+
+    def update(self, rollout, total_updates):
+        calls.append(1)
+        if len(calls) == 2:
+            os.kill(os.getpid(), signal.SIGTERM)  # mid-update: the weights are not yet stepped
+        return real(self, rollout, total_updates)
+
+    def terminated(signum, frame):
+        raise KeyboardInterrupt  # objdis.cli.main's SIGTERM handler
+
+    monkeypatch.setattr(pt.Trainer, "update", update)
+    out = tmp_path / "run"
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            run_train_policy(tiny(tiny_tasks, stand_in_queries, out, "trainer=bc", "train_policy.frames=100000",
+                                  "train_policy.checkpoint_minutes=60"), progress=False, in_process=True)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert checkpoint.read(out / "checkpoint.pt")["trainer_state"]["update"] == 2
+    assert [int(x["update"]) for x in rows(out)] == [1, 2]
+
+
 def test_dd_ppo_on_two_gloo_ranks_keeps_the_weights_identical(tiny_tasks, stand_in_queries, tmp_path):
     import socket
 

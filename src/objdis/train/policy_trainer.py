@@ -45,6 +45,7 @@ from objdis.train.distributed import (
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
 from objdis.train.imitation import ImitationConfig, imitation_terms, teacher_forcing_beta
+from objdis.train.interrupts import deferred_interrupts
 from objdis.train.metrics_log import MetricsLog
 from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
@@ -213,7 +214,7 @@ class Trainer:
             last_ckpt = time.monotonic()
             started = time.monotonic()
             done_updates = 0
-            saved, stepping = self.state["update"], False
+            saved = self.state["update"]
             try:
                 while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
                     t0 = time.monotonic()
@@ -222,22 +223,21 @@ class Trainer:
                     obs, starts, labels, state, collected = self.collector.collect(envs, rollout, state, self.beta())
                     t1 = time.monotonic()
                     torch.set_num_threads(self.update_threads)
-                    stepping = True  # from here to the metrics row, weights and counters disagree
-                    stats = self.update(rollout, total_updates)
-                    t2 = time.monotonic()
-                    frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
-                    self.state["frames"] += frames
-                    self.state["update"] += 1
-                    self.state["seconds"] += t2 - t0
-                    done_updates += 1
-                    row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
-                    if s.snapshot_frames and self.dist.is_main and \
-                            self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
-                        ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
-                                  self.model, half=True)
-                    if log is not None:
-                        log.write(row)
-                    stepping = False
+                    with deferred_interrupts():  # weights and counters in step: an interrupt waits for the row
+                        stats = self.update(rollout, total_updates)
+                        t2 = time.monotonic()
+                        frames = int(all_reduce_mean({"n": float(collected)}, self.dist)["n"] * self.dist.world_size)
+                        self.state["frames"] += frames
+                        self.state["update"] += 1
+                        self.state["seconds"] += t2 - t0
+                        done_updates += 1
+                        row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
+                        if s.snapshot_frames and self.dist.is_main and \
+                                self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
+                            ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
+                                      self.model, half=True)
+                        if log is not None:
+                            log.write(row)
                     if bar is not None:
                         bar.update(frames)
                         bar.set_postfix(fps=f"{row['fps']:.0f}", success=f"{row['success_recent']:.2f}",
@@ -253,8 +253,8 @@ class Trainer:
                     if decide["stop"] > 0:
                         break
             except KeyboardInterrupt:  # Ctrl-C, or SIGTERM (objdis.cli.main): keep the updates done since the
-                # last checkpoint, unless it came mid-update (one process: a checkpoint is a collective)
-                if self.dist.world_size == 1 and not stepping and self.state["update"] > saved:
+                # last checkpoint (never mid-update: deferred_interrupts; one process: a checkpoint is a collective)
+                if self.dist.world_size == 1 and self.state["update"] > saved:
                     self.save()
                 raise
             self.save()
