@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from objdis.perception.gate import MaskGate
-from objdis.perception.geometry import agent_to_start, backproject, start_to_agent
+from objdis.perception.geometry import agent_to_start, backproject
 from objdis.perception.locator import UNSEEN, LocatorConfig, ObjectLocator
 from objdis.sim.robot import camera_intrinsics, world_to_agent
+from objdis.task.odometry import start_to_agent
 
 
 def look_at(eye, target) -> np.ndarray:

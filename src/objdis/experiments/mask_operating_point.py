@@ -110,16 +110,16 @@ def main(argv: list[str]) -> None:
             or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
-    min_pixels = int(args.get("min_pixels", 20))
+    min_pixels, split = int(args.get("min_pixels", 20)), args.get("split", "test")
     frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
-                 int(args.get("seed", 0)), split=args.get("split", "test"))
+                 int(args.get("seed", 0)), split=split)
     out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
     for r in operating_points(frames, thresholds, min_pixels).itertuples():
         print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
               f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
               f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
-    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {args.get('split', 'test')} episodes, every {args.get('every', 2)} steps)")
+    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {split} episodes, every {args.get('every', 2)} steps)")
 
 
 if __name__ == "__main__":

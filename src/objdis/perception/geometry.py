@@ -43,14 +43,6 @@ def agent_to_start(belief: tuple[float, float, float], points: np.ndarray) -> np
     return np.stack([xz[:, 0], points[:, 1], xz[:, 1]], axis=1)
 
 
-def start_to_agent(belief: tuple[float, float, float], point: np.ndarray) -> np.ndarray:
-    """A start-frame point (x, up, z) into the agent frame (right, up, forward) of a believed pose."""
-    bx, bz, yaw = belief
-    right, fwd = start_axes(yaw)
-    d = np.array([point[0] - bx, point[2] - bz])
-    return np.array([d @ right, point[1], d @ fwd])
-
-
 def belief_of(relative_agent_pose: np.ndarray) -> tuple[float, float, float]:
     """(x, z, yaw rad) of the `relative_agent_pose` observation (x, y, z, Euler xyz deg; turning
     left is a negative Euler y, the original's convention)."""

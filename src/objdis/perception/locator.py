@@ -28,7 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from objdis.perception.geometry import agent_to_start, start_to_agent
+from objdis.perception.geometry import agent_to_start
+from objdis.task.odometry import start_to_agent
 
 UNSEEN = 4.0  # the original's output before the object is first seen (m, per axis)
 WEIGHTINGS = ("count", "recency", "mode")

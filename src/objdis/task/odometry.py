@@ -32,6 +32,14 @@ def heading_axes(yaw: float) -> tuple[tuple[float, float], tuple[float, float]]:
     return (c, s), (-s, c)
 
 
+def start_to_agent(belief: tuple[float, float, float], point: np.ndarray) -> np.ndarray:
+    """A start-frame point (x, up, z) into the agent frame (right, up, forward) of a believed pose (x, z, yaw)."""
+    bx, bz, yaw = belief
+    (rx, rz), (fx, fz) = heading_axes(yaw)
+    dx, dz = float(point[0]) - bx, float(point[2]) - bz
+    return np.array([dx * rx + dz * rz, float(point[1]), dx * fx + dz * fz])
+
+
 @dataclass
 class BeliefPose:
     """Pose in the episode's start frame: x right, z forward (m), yaw (rad, + = turned left)."""
@@ -45,12 +53,6 @@ class BeliefPose:
         self.x += fx * forward - rx * left
         self.z += fz * forward - rz * left
         self.yaw = math.atan2(math.sin(self.yaw + dyaw), math.cos(self.yaw + dyaw))
-
-    def start_to_agent(self, point: np.ndarray) -> np.ndarray:
-        """A start-frame point (x, up, z) in the agent frame (right, up, forward) of this believed pose."""
-        (rx, rz), (fx, fz) = heading_axes(self.yaw)
-        dx, dz = float(point[0]) - self.x, float(point[2]) - self.z
-        return np.array([dx * rx + dz * rz, float(point[1]), dx * fx + dz * fz])
 
     def as_observation(self) -> np.ndarray:
         """6-d (x, y, z, Euler x, y, z in degrees) as the original's relative-location sensor.

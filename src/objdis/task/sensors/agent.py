@@ -6,6 +6,7 @@ import numpy as np
 from gymnasium import spaces
 
 from objdis.sim import robot as rb
+from objdis.task.odometry import start_to_agent
 from objdis.task.sensors.base import Sensor, StepView, register
 
 HAND_RANGE_M = 5.0  # hand_position bounds (the arm reaches < 1 m)
@@ -22,7 +23,7 @@ def hand_and_target(view: StepView) -> tuple[np.ndarray, np.ndarray]:
     w, st, task = view.world, view.world.state, view.task
     target = w.object_position(task.destination if view.picked_up else task.source)
     return (rb.world_to_agent(st.x, st.y, st.yaw, w.hand_position()),
-            view.belief.start_to_agent(rb.world_to_agent(*view.start, target)))
+            start_to_agent((view.belief.x, view.belief.z, view.belief.yaw), rb.world_to_agent(*view.start, target)))
 
 
 @register

@@ -40,7 +40,7 @@ class StepView:
     picked_up: bool
     belief: BeliefPose
     zfar: float  # m: depth of pixels that see nothing
-    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the base's true (x, y, yaw) at reset: the belief's origin
+    start: tuple[float, float, float]  # the base's true (x, y, yaw) at reset: the belief's origin
 
 
 class Sensor:
