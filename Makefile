@@ -76,15 +76,20 @@ TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
 	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true
 	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis eval-seg profile=cpu
-	test -f docs/results/cpu/segmenter-masks.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
-	test -f docs/results/cpu/segmenter-masks.pt || $(VENV)/bin/objdis eval-seg profile=cpu \
-		segmenter.checkpoint=outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
+	test -f $(MASKS_FILE) || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
+	test -f $(MASKS_FILE) || $(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(MASKS_MODEL)
+	test -f $(MASKS_FILE) || $(VENV)/bin/python -m objdis.experiments.mask_operating_point \
+		segmenter=$(MASKS_MODEL) episodes=24 split=val record=true
 	$(VENV)/bin/objdis agents run agents=cpu
 
 # the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured), and
 # the segmentation table's category segmenter (the detector stand-in) trained the same way, less the query loss
-SEG_TRIAL = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 train_seg.epochs=5
+# (15 epochs, 134 min on 2 cores; its mask threshold chosen on 24 val tasks by detections per false alarm,
+# where the estimator's aggregate needs them, after eval-seg's choice by val IoU: 0.99 there)
+SEG_TRIAL = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 train_seg.epochs=15
 MASKS_SEG = $(SEG_TRIAL) train_seg.query_class_weight=1.0 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
+MASKS_MODEL = outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
+MASKS_FILE = docs/results/cpu/segmenter-masks-15ep.pt
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks

@@ -73,3 +73,22 @@ def test_mask_operating_point_counts_detections_and_false_alarms():
     held = pd.DataFrame([{"role": r, "picked_up": up, **absent} for r in ("source", "destination") for up in (False, True)])
     t = operating_points(pd.concat([frames.assign(picked_up=False), held]), (0.5,)).set_index("role")
     assert t.loc["source", "absent"] == 3 and t.loc["destination", "absent"] == 2
+
+
+def test_best_threshold_pools_both_roles_detections_per_false_alarm():
+    """record=true's choice: the pooled ratio, not one role's; a tie keeps the lower threshold."""
+    import pandas as pd
+
+    from objdis.experiments.mask_operating_point import best_threshold
+
+    def rows(t, src, dst):  # (detections, false alarms) a role
+        return [{"role": "source", "threshold": t, "detections": src[0], "false_alarms": src[1]},
+                {"role": "destination", "threshold": t, "detections": dst[0], "false_alarms": dst[1]}]
+
+    # the source alone is best at 0.9 (20/2), the pool at 0.99 (10+18 / 2+4 = 4.7 against 20+10 / 2+10 = 2.5)
+    points = pd.DataFrame(rows(0.9, (20, 2), (10, 10)) + rows(0.99, (10, 2), (18, 4)))
+    assert best_threshold(points) == 0.99
+    tied = pd.DataFrame(rows(0.5, (4, 1), (4, 1)) + rows(0.9, (2, 1), (6, 1)))
+    assert best_threshold(tied) == 0.5
+    no_alarms = pd.DataFrame(rows(0.5, (4, 1), (4, 1)) + rows(0.9, (3, 0), (3, 0)))
+    assert best_threshold(no_alarms) == 0.9  # 6 detections, no false alarm: counted as 6 per 1

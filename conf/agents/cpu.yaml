@@ -14,10 +14,12 @@ out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out 
 only: null                    # null: every row, in this order; or a list of row names
 segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
                               # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
-mask_segmenter: docs/results/cpu/segmenter-masks.pt  # the predicted-mask rows' masks from this shipped file instead
-                              # (their query features stay segmenter's, as their GT-mask parents learnt them); null: segmenter's
-mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once
-                              # (eval-seg chose its threshold): the segmenter trial of README Measured, 5 epochs
+mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask rows' masks from this shipped file
+                              # instead (their query features stay segmenter's, as their GT-mask parents learnt them);
+                              # null: segmenter's
+mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once:
+                              # the segmenter trial of README Measured at 15 epochs, its threshold 0.99 chosen on val
+                              # tasks by mask_operating_point record=true (Makefile agents-cpu)
 train: true                   # false: no training (rows that are not trained yet are skipped)
 eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
   split: test

@@ -5,7 +5,8 @@ on ObjDis task frames (the test tasks, or val), the expert driving.
         [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0] [split=test]
 
 runs the privileged expert on a seeded sample of the task split (`data/tasks`; ``split=val`` to choose a
-threshold without looking at the test tasks) and, every ``every``-th step, the
+threshold without looking at the test tasks; ``record=true`` then writes the threshold with the most detections
+per false alarm, both roles pooled, into the trained model file) and, every ``every``-th step, the
 segmenter's object probabilities for the source's and the destination's query on the gripper-free frame. At each
 threshold a frame counts as a **false alarm** when its target is not visible (fewer than ``min_pixels`` GT
 pixels) and the mask has at least ``min_pixels`` pixels, and as a **detection** when its target is visible and
@@ -53,10 +54,18 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
             detected = int(((px >= min_pixels) & (iou > 0.1) & visible).sum())
             alarms = int(((px >= min_pixels) & ~visible).sum())
             out.append({"role": role, "threshold": t, "visible": int(visible.sum()), "absent": int((~visible).sum()),
-                        "detection_rate": detected / max(int(visible.sum()), 1),
+                        "detections": detected, "false_alarms": alarms, "detection_rate": detected / max(int(visible.sum()), 1),
                         "false_alarm_rate": alarms / max(int((~visible).sum()), 1),
                         "detections_per_false_alarm": detected / alarms if alarms else float("inf")})
     return pd.DataFrame(out)
+
+
+def best_threshold(points: pd.DataFrame) -> float:
+    """The threshold with the most detection frames per false-alarm frame, both roles' frames pooled (the
+    estimator aggregates each role's masks alike); ties: the lower threshold (more of the object kept)."""
+    pooled = points.groupby("threshold")[["detections", "false_alarms"]].sum()
+    ratio = pooled["detections"] / pooled["false_alarms"].clip(lower=1)
+    return float(ratio[ratio == ratio.max()].index.min())
 
 
 def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[float, ...] = (0.5, 0.9),
@@ -97,7 +106,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
 
 
 USAGE = ("python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2] "
-         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0] [split=test|val]")
+         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0] [split=test|val] [record=false]")
 
 
 def main(argv: list[str]) -> None:
@@ -106,20 +115,34 @@ def main(argv: list[str]) -> None:
     from objdis.runs import atomic_write_text
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
-    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split"} or "segmenter" not in args \
+    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split", "record"} or "segmenter" not in args \
             or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
     min_pixels, split = int(args.get("min_pixels", 20)), args.get("split", "test")
+    record = args.get("record", "false").lower() == "true"
+    if record and split != "val":
+        raise SystemExit("record=true chooses the threshold the segmenter keeps: only on split=val (not the test tasks)")
+    if record:
+        from objdis.perception.seg_model import load
+        if load(args["segmenter"])[1].get("dropped"):
+            raise SystemExit(f"{args['segmenter']} is a shipped segmenter (written once): record on the trained model.pt")
     frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
                  int(args.get("seed", 0)), split=split)
     out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
-    for r in operating_points(frames, thresholds, min_pixels).itertuples():
+    points = operating_points(frames, thresholds, min_pixels)
+    for r in points.itertuples():
         print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
               f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
               f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
     print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {split} episodes, every {args.get('every', 2)} steps)")
+    if record:
+        from objdis.perception.seg_model import set_threshold
+
+        best = best_threshold(points)
+        set_threshold(args["segmenter"], best)
+        print(f"mask threshold {best:g} (most detection frames per false-alarm frame, both roles), recorded in {args['segmenter']}")
 
 
 if __name__ == "__main__":
