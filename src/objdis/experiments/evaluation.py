@@ -7,6 +7,8 @@
 | summary.csv          | one row: policy, split, the means and 95 % intervals              |
 | summary_by_pair.csv  | the same per source->destination pair                             |
 | summary.png          | the rates with their intervals and SR per pair (OpenCV drawing)   |
+
+An interrupted evaluation goes on where it stopped when run again (objdis.experiments.partial_eval).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from objdis import formats
+from objdis.experiments.partial_eval import ChunkStore, evaluation_key
 from objdis.experiments.summary_plot import encode_png, summary_plot
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.task.metrics import summarize
@@ -35,6 +38,7 @@ class EvalReport:
     summary: pd.Series  # the one overall row of summary.csv
     files: list[Path]
     seconds: float
+    resumed: int = 0  # episodes taken from an interrupted run of the same evaluation (not run again)
 
     def line(self) -> str:
         """The console line: rates with 95 % intervals, episode length, time."""
@@ -42,7 +46,8 @@ class EvalReport:
         return (f"{s.policy} on {s.split}: {int(s.n)} episodes in {formats.seconds(self.seconds)} | "
                 f"PU {formats.percent(s.PU_mean)}  SR {formats.rate_ci(s.SR_mean, s.SR_ci95_low, s.SR_ci95_high)}  "
                 f"SRwD {formats.rate_ci(s.SRwD_mean, s.SRwD_ci95_low, s.SRwD_ci95_high)}  "
-                f"EpLen {formats.fixed(s.ep_length_mean, 1)}")
+                f"EpLen {formats.fixed(s.ep_length_mean, 1)}"
+                + (f" ({self.resumed} episodes from the interrupted run)" if self.resumed else ""))
 
 
 STRIP_FRAMES = 6
@@ -60,10 +65,12 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
     name = name or str(policy)
     t0 = time.perf_counter()
     n = max(1, min(int(workers), len(tasks)))
+    store = ChunkStore.for_run(run, evaluation_key(env_config, policy, tasks, seed, n, random_prefix))
+    done = store.load()  # an interrupted run of the same evaluation: its finished chunks (partial_eval)
     bar = tqdm(total=len(tasks), desc=f"eval {name} on {split} ({n} workers)", unit="ep", disable=not progress)
     try:
         df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update,
-                            random_prefix=random_prefix)
+                            random_prefix=random_prefix, done=done, on_chunk=store.put)
     finally:
         bar.close()
     seconds = time.perf_counter() - t0
@@ -82,7 +89,8 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
         from objdis.experiments.paths import write_paths
 
         files += write_paths(env_config, policy, tasks[:paths], run, seed, 2 * video_height)
-    return EvalReport(df, row, files, seconds)
+    store.clear()
+    return EvalReport(df, row, files, seconds, resumed=sum(len(p) for p in done.values()))
 
 
 def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int, height: int) -> list[Path]:

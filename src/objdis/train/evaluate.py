@@ -111,6 +111,11 @@ def run_chunk(args: tuple) -> list[tuple[int, dict]]:
         env.close()
 
 
+def run_indexed_chunk(job: tuple[int, tuple]) -> tuple[int, list[tuple[int, dict]]]:
+    """(the job's index, run_chunk(job)): so that finished chunks can be kept as they come back."""
+    return job[0], run_chunk(job[1])
+
+
 def chunks(tasks: Sequence[Task], workers: int) -> list[list[tuple[int, Task]]]:
     """The tasks as (index, task) chunks of consecutive tasks (about 4 per worker, <= MAX_CHUNK)."""
     indexed = list(enumerate(tasks))
@@ -120,11 +125,14 @@ def chunks(tasks: Sequence[Task], workers: int) -> list[list[tuple[int, Task]]]:
 
 def evaluate_tasks(env_config, policy_name, tasks: Sequence[Task], seed: int = 0,
                    workers: int = 1, on_episodes: Callable[[int], None] | None = None,
-                   random_prefix: int = 0) -> pd.DataFrame:
+                   random_prefix: int = 0, done: dict[int, list] | None = None,
+                   on_chunk: Callable[[int, list], None] | None = None) -> pd.DataFrame:
     """Run ``policy_name`` on every task; one row per episode, in task order. ``workers`` > 1 spreads
     chunks over spawned processes (which leave Ctrl-C to this one); ``on_episodes(n)`` is called as
     every n episodes finish (a progress bar). ``random_prefix`` = K: K random actions first, and the
-    episode gets K more steps, so the policy keeps its full budget (see run_episode)."""
+    episode gets K more steps, so the policy keeps its full budget (see run_episode). ``done``: job index ->
+    its (index, row) pairs from an interrupted run of the same evaluation (not run again: a chunk's episodes
+    and its policy's seed depend only on its index); ``on_chunk(i, pairs)`` as each job finishes."""
     if not tasks:
         raise ValueError("evaluate_tasks needs at least one task")
     if random_prefix:
@@ -133,19 +141,25 @@ def evaluate_tasks(env_config, policy_name, tasks: Sequence[Task], seed: int = 0
         else:
             env_config = replace(env_config, env=replace(env_config.env, max_steps=env_config.env.max_steps + int(random_prefix)))
     workers = max(1, min(int(workers), len(tasks)))
-    jobs = [(env_config, policy_name, c, int(seed), i, int(random_prefix))
-            for i, c in enumerate(chunks(tasks, workers))]
-    rows: list[tuple[int, dict]] = []
+    done = done or {}
+    jobs = [(i, (env_config, policy_name, c, int(seed), i, int(random_prefix)))
+            for i, c in enumerate(chunks(tasks, workers)) if i not in done]
+    rows: list[tuple[int, dict]] = [kr for part in done.values() for kr in part]
+    if on_episodes and rows:
+        on_episodes(len(rows))
+
+    def finished(i: int, part: list) -> None:
+        rows.extend(part)
+        if on_chunk:
+            on_chunk(i, part)
+        if on_episodes:
+            on_episodes(len(part))
+
     if workers == 1:
         for job in jobs:
-            part = run_chunk(job)
-            rows += part
-            if on_episodes:
-                on_episodes(len(part))
-    else:
-        with spawn_pool(workers) as pool:
-            for part in pool.imap_unordered(run_chunk, jobs):
-                rows += part
-                if on_episodes:
-                    on_episodes(len(part))
+            finished(*run_indexed_chunk(job))
+    elif jobs:
+        with spawn_pool(min(workers, len(jobs))) as pool:
+            for i, part in pool.imap_unordered(run_indexed_chunk, jobs):
+                finished(i, part)
     return pd.DataFrame([row for _, row in sorted(rows, key=lambda kr: kr[0])])
