@@ -36,28 +36,14 @@ def code_fingerprint() -> str:
     return h.hexdigest()
 
 
-@lru_cache(maxsize=64)
-def _file_sha(path: str, size: int, mtime_ns: int) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def file_sha(path: str | Path) -> str:
-    p = Path(path)
-    if not p.is_file():
-        return "missing"
-    st = p.stat()
-    return _file_sha(str(p.resolve()), st.st_size, st.st_mtime_ns)
-
-
 def evaluation_key(env_config, policy, tasks, seed: int, workers: int, random_prefix: int) -> str | None:
     """The hash the chunks of this evaluation are kept under; None when some part has no stable text (an
     object printed by its address): then nothing is kept."""
-    files = [file_sha(p) for p in (getattr(policy, "path", None),
-                                   getattr(getattr(env_config, "segmenter", None), "checkpoint", None)) if p]
+    from objdis.experiments.agents import sha256
+
+    files = [sha256(Path(p)) if Path(p).is_file() else "missing"
+             for p in (getattr(policy, "path", None), getattr(getattr(env_config, "segmenter", None), "checkpoint", None))
+             if p]
     text = repr((env_config, policy, [repr(t) for t in tasks], int(seed), int(workers), int(random_prefix),
                  files, code_fingerprint()))
     if " at 0x" in text:
