@@ -308,11 +308,11 @@ def test_sha256_is_computed_once_per_file_version(tmp_path, monkeypatch):
     """The table hashes each policy file once (not once per record it checks), and a rewritten file again."""
     import hashlib
 
-    import objdis.task.dataset as dataset
+    import objdis.hashing as hashing
 
     calls = []
-    real = dataset.sha256_file
-    monkeypatch.setattr(dataset, "sha256_file", lambda p: calls.append(p) or real(p))
+    real = hashing.sha256_file
+    monkeypatch.setattr(hashing, "sha256_file", lambda p: calls.append(p) or real(p))
     f = tmp_path / "policy.pt"
     f.write_bytes(b"one")
     first = [ag.sha256(f) for _ in range(3)]

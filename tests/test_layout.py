@@ -11,7 +11,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "objdis"
 FILES = sorted(p for p in SRC.rglob("*.py"))
 # the pipeline's floors, lowest first: a module may import its own floor and those below it
 FLOORS = ["sim", "task", "data", "perception", "policy", "train", "experiments", "cli"]
-SHARED = {"errors", "config", "runs", "media", "formats", "parallel", "manifests", "__init__", "__main__"}  # below every floor
+SHARED = {"errors", "config", "runs", "media", "formats", "parallel", "manifests", "hashing", "__init__", "__main__"}  # below every floor
 MAX_LINES = 400
 LONG_FILES: dict[str, str] = {}  # relative path -> why it may be longer (none today)
 

@@ -64,7 +64,7 @@ def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
 
 
 def done_key(overrides: list[str], policy_file: str | None) -> dict:
-    from objdis.experiments.agents import sha256
+    from objdis.hashing import file_sha256 as sha256
 
     return {"overrides": overrides, "policy_sha256": sha256(Path(policy_file)) if policy_file else None}
 

@@ -16,7 +16,6 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 from collections.abc import Collection
@@ -28,6 +27,7 @@ import pandas as pd
 from objdis import formats
 from objdis.errors import FieldError, UserError
 from objdis.experiments import paper
+from objdis.hashing import file_sha256 as sha256
 
 TABLE_START, TABLE_END = "<!-- agents-table: start (objdis agents table writes this block) -->", \
     "<!-- agents-table: end -->"
@@ -189,18 +189,6 @@ def trained_frames(run: Path) -> int:
         return 0
     t = pd.read_csv(metrics)
     return int(t["frames"].iloc[-1]) if len(t) else 0
-
-
-def sha256(path: Path) -> str:
-    """The file's full sha256 (hex): the datasets' `sha256_file`, once per file version (its size and mtime)."""
-    st = Path(path).stat()
-    return _sha256(str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
-
-
-@functools.lru_cache(maxsize=256)
-def _sha256(path: str, size: int, mtime_ns: int) -> str:
-    from objdis.task.dataset import sha256_file  # (the simulator behind it: not at config time)
-    return sha256_file(Path(path))
 
 
 def eval_key(s: AgentsSettings, name: str) -> dict:

@@ -19,6 +19,7 @@ import shutil
 from functools import lru_cache
 from pathlib import Path
 
+from objdis.hashing import file_sha256
 from objdis.runs import atomic_write_bytes
 
 PARTIAL = ".partial"
@@ -39,9 +40,7 @@ def code_fingerprint() -> str:
 def evaluation_key(env_config, policy, tasks, seed: int, workers: int, random_prefix: int) -> str | None:
     """The hash the chunks of this evaluation are kept under; None when some part has no stable text (an
     object printed by its address): then nothing is kept."""
-    from objdis.experiments.agents import sha256
-
-    files = [sha256(Path(p)) if Path(p).is_file() else "missing"
+    files = [file_sha256(p) if Path(p).is_file() else "missing"
              for p in (getattr(policy, "path", None), getattr(getattr(env_config, "segmenter", None), "checkpoint", None))
              if p]
     text = repr((env_config, policy, [repr(t) for t in tasks], int(seed), int(workers), int(random_prefix),

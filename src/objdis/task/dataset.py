@@ -53,7 +53,6 @@ Sampled and fixed tasks keep every other object at its kitchen placement; the st
 from __future__ import annotations
 
 import functools
-import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -61,6 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from objdis.errors import DataError, UserError
+from objdis.hashing import sha256_file  # noqa: F401 (the datasets' file hashes; callers name it here)
 from objdis.sim import scenes
 from objdis.sim.objects import CATEGORIES
 from objdis.task.spec import AgentPose, Placement, Task
@@ -76,10 +76,6 @@ RARE_CATEGORIES = ("Egg", "Spatula")  # pairs involving them get 1 fixed task in
 def dumps(obj) -> str:
     """The one JSON text of ``obj``: sorted keys, no spaces (stable bytes)."""
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-def sha256_file(path: str | Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 def kitchen_path(root: str | Path, scene: int) -> Path:

@@ -3,7 +3,6 @@ and the settings a resume must share), and the check a resume makes against it."
 
 from __future__ import annotations
 
-import functools
 from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -11,8 +10,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import torch
 
+from objdis.hashing import file_sha256
 from objdis.policy.models import ModelSpec
-from objdis.task.dataset import sha256_file
 
 if TYPE_CHECKING:
     from objdis.train.env_stack import EnvStack
@@ -23,20 +22,13 @@ def rng_state(np_rng: np.random.Generator) -> dict:
     return {"torch": torch.get_rng_state(), "numpy": np_rng.bit_generator.state}
 
 
-@functools.lru_cache(maxsize=4)
-def file_sha256(path: str, mtime_ns: int, size: int) -> str:
-    """`sha256_file`, cached per file version (the header is written at every checkpoint)."""
-    return sha256_file(path)
-
-
 def masks_segmenter(stack: EnvStack) -> dict | None:
     """A predicted-mask run's masks: the segmenter file (path as given, sha256); None for GT masks. `objdis eval`
     names it when the policy is evaluated without a segmenter file."""
     if stack.segmenter is None:
         return None
     p = Path(stack.segmenter.checkpoint)
-    st = p.stat()
-    return {"file": str(p), "sha256": file_sha256(str(p.resolve()), st.st_mtime_ns, st.st_size)}
+    return {"file": str(p), "sha256": file_sha256(p)}  # (once per file version: written at every checkpoint)
 
 
 def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
