@@ -98,6 +98,8 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
                         # scene must give a different mask for each query; the original draws one pair per frame)
   dropout: 0.5
   imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
+  init_from: null       # a segmenter file (model.pt or a shipped one) whose weights start a new run: fine-tuning
+                        # (beyond the paper), e.g. with a larger negative_share; same condition, query_fusion, dropout
   device: cpu           # cpu | cuda
   threads: null         # torch threads (null: torch's default)
   seed: 0

@@ -338,3 +338,31 @@ def test_the_dice_weight_is_checked_and_part_of_a_run(data, tmp_path):
     assert header["trained"]["settings"]["dice_weight"] == 1.0
     with pytest.raises(UserError, match="other settings"):  # the loss weight is part of the run
         train_segmenter(settings(data, out, epochs=2, resume=True), progress=False)
+
+
+def test_init_from_starts_a_new_run_from_a_trained_file_and_is_part_of_the_run(straight, data, tmp_path):
+    trained, _ = straight
+    source = weights(trained)
+    out = tmp_path / "finetune"
+    kw = dict(init_from=str(trained / seg_model.MODEL_FILE), epochs=1, lr=1e-12, negative_share=0.5)
+    train_segmenter(settings(data, out, **kw), progress=False)
+    tuned = weights(out)
+    # a step of 1e-12 leaves the parameters the file's (Adam moves each by ~lr a step; the batch-norm statistics
+    # move with the batches); a fresh start is far from them
+    params = [k for k, _ in seg_model.load(trained / seg_model.MODEL_FILE)[0].named_parameters()]
+    assert all(torch.allclose(tuned[k], source[k], atol=1e-6) for k in params)
+    fresh = tmp_path / "fresh"
+    train_segmenter(settings(data, fresh, epochs=1, lr=1e-12, negative_share=0.5), progress=False)
+    assert not same(weights(fresh), source)
+    with pytest.raises(UserError, match="other settings"):  # resuming without it is another run
+        train_segmenter(settings(data, out, epochs=2, lr=1e-12, negative_share=0.5, resume=True), progress=False)
+    train_segmenter(settings(data, out, **{**kw, "epochs": 2}, resume=True), progress=False)  # with it: resumes
+
+
+def test_init_from_a_missing_file_or_another_architecture_says_what_to_do(straight, data, tmp_path):
+    trained, _ = straight
+    with pytest.raises(UserError, match="train_seg.init_from: no segmentation model"):
+        train_segmenter(settings(data, tmp_path / "a", init_from=str(tmp_path / "none.pt")), progress=False)
+    with pytest.raises(UserError, match="query_fusion"):
+        train_segmenter(settings(data, tmp_path / "b", init_from=str(trained / seg_model.MODEL_FILE),
+                                 query_fusion="gated"), progress=False)

@@ -74,6 +74,9 @@ class SegTrainSettings:
     # query, and K pairs cost one scene pass: seg_data.draw_pairs)
     dropout: float = 0.5
     imagenet_weights: str | None = None  # a local torchvision resnet18 state dict for both trunks
+    init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
+    # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
+    # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
     device: str = "cpu"
     threads: int | None = None  # torch threads (None: torch's default)
     seed: int = 0
@@ -115,6 +118,8 @@ class SegTrainSettings:
             keys["queries_per_scene"] = self.queries_per_scene
         if self.dice_weight:
             keys["dice_weight"] = self.dice_weight
+        if self.init_from:
+            keys["init_from"] = self.init_from
         return keys
 
 
@@ -200,6 +205,21 @@ def _load_checkpoint(out: Path, s: SegTrainSettings) -> dict:
     return ck
 
 
+def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
+    """Copy ``s.init_from``'s weights into ``model`` (a new run's start); UserError when the file is no
+    segmenter or of another architecture than the run's settings."""
+    try:
+        source, _ = seg_model.load(s.init_from)
+    except ValueError as e:
+        raise UserError(f"train_seg.init_from: {e}") from None
+    theirs = (source.condition, source.query_fusion, float(source.fuse[2].p))
+    ours = (s.condition, s.query_fusion, float(s.dropout))
+    if theirs != ours:
+        raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout = "
+                        f"{theirs}, this run's are {ours}: set them to the file's, or start without init_from")
+    model.load_state_dict(source.state_dict())
+
+
 def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     """Train (or resume) per ``s``; the last epoch's validation metrics and the run's totals."""
     out = Path(s.out)
@@ -226,6 +246,8 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
                 load_imagenet_weights(model.query, s.imagenet_weights)
         except ValueError as e:
             raise UserError(f"train_seg.imagenet_weights: {e}") from None
+    if s.init_from and not (out / CHECKPOINT).exists():
+        start_from(model, s)
     model.to(device).train()
     head = torch.nn.Linear(QUERY_CHANNELS, len(CATEGORIES)).to(device) if s.query_class_weight else None
     opt = torch.optim.Adam([*model.parameters(), *(head.parameters() if head is not None else ())], lr=s.lr)
