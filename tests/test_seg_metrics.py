@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pandas as pd
 
 from objdis.perception.seg_metrics import pair_counts, pair_rows, size_bin, summarise
 
@@ -92,3 +93,22 @@ def test_best_threshold_pools_both_roles_detections_per_false_alarm():
     assert best_threshold(tied) == 0.5
     no_alarms = pd.DataFrame(rows(0.5, (4, 1), (4, 1)) + rows(0.9, (3, 0), (3, 0)))
     assert best_threshold(no_alarms) == 0.9  # 6 detections, no false alarm: counted as 6 per 1
+
+
+def test_false_alarms_by_context_counts_absent_pairs_by_what_is_in_view():
+    from objdis.experiments.seg_eval import ANY, NOTHING, false_alarms_by_context
+
+    rows = pd.DataFrame({  # Pan absent: beside a Pot twice (1 marked), beside nothing twice (0 marked); a positive
+        "category": ["Pan", "Pan", "Pan", "Pan", "Pot", "Egg"],
+        "true": [0, 0, 0, 0, 0, 30],
+        "false_alarm": [1.0, 0.0, 0.0, 0.0, 1.0, np.nan],
+        "in_view": ["Pot", "Pot|Egg", "", np.nan, "Egg", "Pan"],
+    })
+    t = false_alarms_by_context(rows).set_index(["query", "in_view"])
+    assert t.loc[("Pan", "Pot"), "pairs"] == 2 and t.loc[("Pan", "Pot"), "false_alarm_pct"] == 50.0
+    assert t.loc[("Pan", NOTHING), "pairs"] == 2 and t.loc[("Pan", NOTHING), "false_alarm_pct"] == 0.0
+    assert t.loc[("Pan", ANY), "pairs"] == 2 and t.loc[("Pan", "Egg"), "false_alarm_pct"] == 0.0
+    assert t.loc[("Pot", "Egg"), "false_alarm_pct"] == 100.0 and t.loc[("Pot", NOTHING), "pairs"] == 0
+    assert np.isnan(t.loc[("Pot", NOTHING), "false_alarm_pct"])
+    assert t.loc[("all", ANY), "pairs"] == 3 and t.loc[("all", "Egg"), "false_alarm_pct"] == 50.0  # the positive not counted
+    assert ("Pan", "Pan") not in t.index

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 
@@ -294,6 +295,9 @@ def test_eval_seg_on_a_shipped_file_keeps_its_threshold_and_bytes(straight, data
     assert "shipped segmenter: its mask threshold 0.7 is used" in said and "recorded in" not in said
     assert (tmp_path / "shipped.pt").read_bytes() == before
     assert not list(tmp_path.glob("eval-seg/latest/thresholds.csv"))
+    run = tmp_path / "eval-seg" / "latest"
+    assert "in_view" in pd.read_csv(run / "pairs_seg.csv").columns
+    assert set(pd.read_csv(run / "false_alarms.csv").columns) == {"query", "in_view", "pairs", "false_alarm_pct"}
 
 
 @pytest.mark.parametrize("field,value", [("target_crop_share", 1.1), ("negative_share", -0.5), ("dropout", 2.0)])

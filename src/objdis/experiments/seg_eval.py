@@ -9,8 +9,9 @@
    "misses the object in 70.5% of frames where it is visible" is counted on frames where the target has
    at least ``min_pixels`` (20) pixels at 224 (the original's mask gate); all visible frames are kept.
 
-Writes pairs_seg.csv and pairs_objdis.csv (one row per pair), summary.csv (by set, category and size),
-and seg_eval.png.
+Writes pairs_seg.csv and pairs_objdis.csv (one row per pair; a seg pair also lists the other categories in
+view, ``in_view``), summary.csv (by set, category and size), false_alarms.csv (the seg split's absent pairs:
+how often an absent query is marked, by what else is in view) and seg_eval.png.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from objdis.task.policies import make_policy
 from objdis.task.queries import QueryBank
 
 QUERY_STREAM = 4242
+IN_VIEW_SEP = "|"  # pairs_seg.csv's in_view: the other categories in view of the pair's frame, so joined
+NOTHING, ANY = "(nothing)", "(any)"  # false_alarms.csv's in_view groups besides the categories
 BATCH = 8
 THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
 
@@ -93,6 +96,8 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
         df["frame"] = [f for f, _ in chunk]
         df["kitchen"] = data.kitchens[[f for f, _ in chunk]]
         df["category"] = [ob.CATEGORIES[c] for _, c in chunk]
+        df["in_view"] = [IN_VIEW_SEP.join(ob.CATEGORIES[d] for d in np.flatnonzero(data.pixels[f] > 0) if d != c)
+                         for f, c in chunk]
         rows.append(df)
     out = pd.concat(rows, ignore_index=True)
     out["size"] = size_bin(out["true"])
@@ -133,6 +138,25 @@ def score_episodes(segmenter, env_cfg: EnvConfig, queries_dir: str, tasks, seed:
     out["gated"] = out["true"] >= min_pixels
     out["set"] = "objdis-test"
     return out
+
+
+def false_alarms_by_context(seg_rows: pd.DataFrame) -> pd.DataFrame:
+    """false_alarms.csv: over the absent pairs (the query's category not in view), the share with a predicted
+    pixel (false_alarm_pct) for each query category and "all", by what is in view: NOTHING (no task category),
+    ANY (one or more), and each category (the pairs whose frame shows it). A query marked more often beside
+    one category than beside none is mistaken for it."""
+    absent = seg_rows[seg_rows["true"] == 0]
+    seen = absent["in_view"].fillna("").astype(str).map(lambda s: [c for c in s.split(IN_VIEW_SEP) if c])
+    rows = []
+    for query in [*ob.CATEGORIES, "all"]:
+        mine = absent["category"] == query if query != "all" else np.ones(len(absent), bool)
+        groups = [(NOTHING, mine & (seen.map(len) == 0)), (ANY, mine & (seen.map(len) > 0))]
+        groups += [(c, mine & seen.map(lambda v, c=c: c in v)) for c in ob.CATEGORIES if c != query]
+        for name, sel in groups:
+            n = int(sel.sum())
+            rows.append({"query": query, "in_view": name, "pairs": n,
+                         "false_alarm_pct": 100 * float(absent.loc[sel, "false_alarm"].mean()) if n else np.nan})
+    return pd.DataFrame(rows)
 
 
 def summary_table(seg_rows: pd.DataFrame, ep_rows: pd.DataFrame | None) -> pd.DataFrame:
@@ -198,6 +222,8 @@ def evaluate_segmenter(segmenter, run: Path, seg_root: str, queries_dir: str, sp
         ep_rows = score_episodes(segmenter, env_cfg, queries_dir, tasks, seed, min_pixels, progress)
         ep_rows.to_csv(run / "pairs_objdis.csv", index=False)
         files.append(run / "pairs_objdis.csv")
+    false_alarms_by_context(seg_rows).to_csv(run / "false_alarms.csv", index=False)
+    files.append(run / "false_alarms.csv")
     summary = summary_table(seg_rows, ep_rows)
     summary.to_csv(run / "summary.csv", index=False)
     trained = segmenter.header.get("trained", {})
