@@ -15,6 +15,7 @@ import pytest
 from objdis.cli.gen_dataset import run_gen_dataset
 from objdis.data.head_camera import HeadCamera
 from objdis.errors import DataError, UserError
+from objdis.hashing import sha256_file
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim.renderer import Renderer
@@ -59,7 +60,7 @@ def test_manifest_and_counts(tiny_dir, kitchens):
     assert m["format"] == "objdis-tasks" and m["version"] == 1 and m["kitchens"] == KITCHENS
     assert set(m["files"]) == {f"kitchens/{k}.json" for k in KITCHENS} | {"val.jsonl", "test.jsonl"}
     for rel, sha in m["files"].items():
-        assert ds.sha256_file(tiny_dir / rel) == sha
+        assert sha256_file(tiny_dir / rel) == sha
     for k, kd in kitchens.items():
         c = m["counts"]["kitchens"][str(k)]
         assert c["start_poses"] == len(kd.start_poses) == 20
@@ -366,8 +367,8 @@ def test_a_bad_task_line_or_kitchen_field_names_the_file(tiny_dir, tmp_path):
     del k1["pools"]
     (bad / "kitchens" / "1.json").write_text(json.dumps(k1))
     m = json.loads((bad / "manifest.json").read_text())  # the edits pass the checksums: a careful hand-edit
-    m["files"]["test.jsonl"] = ds.sha256_file(bad / "test.jsonl")
-    m["files"]["kitchens/1.json"] = ds.sha256_file(bad / "kitchens" / "1.json")
+    m["files"]["test.jsonl"] = sha256_file(bad / "test.jsonl")
+    m["files"]["kitchens/1.json"] = sha256_file(bad / "kitchens" / "1.json")
     (bad / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(DataError, match=re.escape(f"{bad / 'test.jsonl'}:2: not a task")):
         ds.load_tasks(bad, "test")

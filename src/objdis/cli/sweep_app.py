@@ -23,6 +23,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from objdis.config import conf_dir
+from objdis.hashing import file_sha256
 from objdis.runs import atomic_write_text
 
 DONE = "done.json"
@@ -64,9 +65,7 @@ def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
 
 
 def done_key(overrides: list[str], policy_file: str | None) -> dict:
-    from objdis.hashing import file_sha256 as sha256
-
-    return {"overrides": overrides, "policy_sha256": sha256(Path(policy_file)) if policy_file else None}
+    return {"overrides": overrides, "policy_sha256": file_sha256(policy_file) if policy_file else None}
 
 
 @hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")

@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from objdis.data.placements import KitchenGenerator, KitchenSettings
 from objdis.errors import at_least
+from objdis.hashing import sha256_file
 from objdis.parallel import run_jobs
 from objdis.runs import atomic_write_text
 from objdis.sim.compile import ROBOT_FILE, robot_xml
@@ -124,7 +125,7 @@ def generate_task_dataset(out: str | Path, kitchens: list[int], settings: Kitche
         path = ds.kitchen_path(out, k)
         doc = json.loads(path.read_text())
         data[k] = ds.KitchenData.from_dict(doc)
-    files = {f"kitchens/{k}.json": ds.sha256_file(ds.kitchen_path(out, k)) for k in kitchens}
+    files = {f"kitchens/{k}.json": sha256_file(ds.kitchen_path(out, k)) for k in kitchens}
     counts: dict = {"kitchens": {}}
     for k, kd in data.items():
         counts["kitchens"][str(k)] = {
@@ -138,7 +139,7 @@ def generate_task_dataset(out: str | Path, kitchens: list[int], settings: Kitche
                                ts.rare_per_pair)
         text = "".join(ds.dumps(t.to_dict()) + "\n" for t in tasks)
         atomic_write_text(out / f"{split}.jsonl", text)
-        files[f"{split}.jsonl"] = ds.sha256_file(out / f"{split}.jsonl")
+        files[f"{split}.jsonl"] = sha256_file(out / f"{split}.jsonl")
         counts[split] = len(tasks)
     manifest = {
         "format": ds.FORMAT,

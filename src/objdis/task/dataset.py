@@ -60,7 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from objdis.errors import DataError, UserError
-from objdis.hashing import sha256_file  # noqa: F401 (the datasets' file hashes; callers name it here)
+from objdis.hashing import sha256_file
 from objdis.sim import scenes
 from objdis.sim.objects import CATEGORIES
 from objdis.task.spec import AgentPose, Placement, Task
