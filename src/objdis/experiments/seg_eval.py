@@ -147,10 +147,11 @@ def false_alarms_by_context(seg_rows: pd.DataFrame) -> pd.DataFrame:
     one category than beside none is mistaken for it."""
     absent = seg_rows[seg_rows["true"] == 0]
     seen = absent["in_view"].fillna("").astype(str).map(lambda s: [c for c in s.split(IN_VIEW_SEP) if c])
+    nothing = seen.map(len) == 0
     rows = []
     for query in [*ob.CATEGORIES, "all"]:
         mine = absent["category"] == query if query != "all" else np.ones(len(absent), bool)
-        groups = [(NOTHING, mine & (seen.map(len) == 0)), (ANY, mine & (seen.map(len) > 0))]
+        groups = [(NOTHING, mine & nothing), (ANY, mine & ~nothing)]
         groups += [(c, mine & seen.map(lambda v, c=c: c in v)) for c in ob.CATEGORIES if c != query]
         for name, sel in groups:
             n = int(sel.sum())

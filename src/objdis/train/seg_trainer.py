@@ -209,10 +209,10 @@ def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
     """Copy ``s.init_from``'s weights into ``model`` (a new run's start); UserError when the file is no
     segmenter or of another architecture than the run's settings."""
     try:
-        source, _ = seg_model.load(s.init_from)
+        source, header = seg_model.load(s.init_from)
     except ValueError as e:
         raise UserError(f"train_seg.init_from: {e}") from None
-    theirs = (source.condition, source.query_fusion, float(source.fuse[2].p))
+    theirs = (header.get("condition", "query"), header["query_fusion"], float(header["dropout"]))
     ours = (s.condition, s.query_fusion, float(s.dropout))
     if theirs != ours:
         raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout = "
