@@ -124,7 +124,7 @@ train_policy:           # objdis train-policy (objdis.train.policy_trainer); mod
   threads: null         # the update's torch threads (null: torch's default)
   collect_threads: 1    # torch threads while the env workers step (1: leave the cores to them)
   overlap_workers: false  # true: each worker's envs act as soon as they are back, while the others step (inference
-                          # overlaps the envs: objdis bench train measures both)
+                          # overlaps the envs: objdis bench train bench.train_overlap=true times both)
   seed: ${seed}
   checkpoint_minutes: 10.0
   max_minutes: null     # stop with a checkpoint after this much wall time (resume=true goes on)
@@ -193,4 +193,7 @@ bench:
   processes: 2          # N for the multi-process measurement (one renderer per process)
   resolutions: [224, 128]
   physics_steps: 2000   # raw mj_step calls timed
-  train_updates: 3      # bench train: updates timed after the first (env-only: as many rollouts, the same frames)
+  train_updates: 1      # bench train: updates timed after the first, each round (env-only: as many rollouts)
+  train_rounds: 3       # bench train: rounds of env only then training, alternating (the ratio: their median;
+                        # this machine's speed drifts over minutes, so each ratio compares neighbours)
+  train_overlap: false  # bench train: also time train_policy.overlap_workers=true in each round

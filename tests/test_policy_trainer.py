@@ -472,20 +472,46 @@ def test_overlapped_workers_collect_the_same_rollouts(tmp_path):
     assert [e["success"] for e in sync.recent] == [e["success"] for e in overlapped.recent]
 
 
-def test_bench_train_times_training_against_env_only_with_and_without_overlap(tiny_tasks, stand_in_queries, tmp_path,
-                                                                              capsys):
-    """objdis bench train: one CSV row per collection (synchronous, overlapped workers) in one run, each with
-    its ratio to the same env-only frames/s and the goals' verdicts (the numbers: the benchmark's, not a test's)."""
+def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_overlap(tiny_tasks, stand_in_queries,
+                                                                                    tmp_path, capsys):
+    """objdis bench train: in each round one env-only measurement, then each collection (synchronous,
+    overlapped workers) against it; the summary per layout is the median of its rounds' ratios (the numbers:
+    the benchmark's, not a test's)."""
     import pandas as pd
 
     rc = main(["bench", "train", *tiny(tiny_tasks, stand_in_queries, tmp_path / "run", "trainer=bc", "model=mdm",
                                        "train_policy.workers=2", "train_policy.ppo.rollout=4", "bench.train_updates=1",
-                                       f"out_dir={tmp_path}")])
+                                       "bench.train_rounds=2", "bench.train_overlap=true", f"out_dir={tmp_path}")])
     assert rc == 0
     said = capsys.readouterr().out
-    table = pd.read_csv(next((tmp_path / "bench-train").glob("*/bench_train.csv")))
-    assert list(table["overlap_workers"]) == [False, True] and (table["workers"] == 2).all()
-    assert (table["env_only_fps"] > 0).all() and (table["training_fps"] > 0).all()
-    assert table["env_only_fps"].nunique() == 1  # one env-only measurement for both
-    assert (table["training_over_env_only"] - table["training_fps"] / table["env_only_fps"]).abs().max() < 1e-9
-    assert said.count("goals (overlap_workers=") == 2
+    folder = next((tmp_path / "bench-train").glob("*/"))
+    rounds = pd.read_csv(folder / "bench_train_rounds.csv")
+    assert list(rounds["round"]) == [0, 0, 1, 1] and list(rounds["overlap_workers"]) == [False, True, False, True]
+    assert (rounds["env_only_fps"] > 0).all() and (rounds["training_fps"] > 0).all()
+    assert rounds.groupby("round")["env_only_fps"].nunique().eq(1).all()  # one env-only measurement a round
+    assert (rounds["training_over_env_only"] - rounds["training_fps"] / rounds["env_only_fps"]).abs().max() < 1e-9
+    table = pd.read_csv(folder / "bench_train.csv")
+    assert list(table["overlap_workers"]) == [False, True] and (table["rounds"] == 2).all()
+    for overlap, row in table.set_index("overlap_workers").iterrows():
+        mine = rounds[rounds["overlap_workers"] == overlap]
+        assert abs(row["ratio_median"] - mine["training_over_env_only"].median()) < 1e-9
+        assert abs(row["training_fps"] - mine["frames"].sum() / mine["seconds"].sum()) < 1e-9
+    assert said.count("goals (overlap_workers=") == 2 and "median of 2 rounds" in said
+
+
+def test_bench_train_summary_takes_the_median_of_the_rounds_ratios_and_pools_the_frames():
+    from objdis.train.bench import summarise_rounds
+
+    def row(r, env_fps, frames, seconds):
+        return {"round": r, "overlap_workers": False, "env_only_fps": env_fps, "training_fps": frames / seconds,
+                "training_over_env_only": frames / seconds / env_fps, "frames": frames, "seconds": seconds,
+                "env_only_frames": 100, "env_only_seconds": 100 / env_fps, "collect_s_per_update": 1.0,
+                "learn_s_per_update": 0.5}
+
+    # training 10, 40, 30 frames/s against env only 20, 50, 33.3: ratios 0.5, 0.8, 0.9, the median 0.8; pooled,
+    # training 300 frames in 10 + 2.5 + 3.33 s, env only 300 frames in 5 + 2 + 3 s
+    (out,) = summarise_rounds([row(0, 20.0, 100, 10.0), row(1, 50.0, 100, 2.5), row(2, 100 / 3.0, 100, 10 / 3.0)])
+    assert out["rounds"] == 3 and abs(out["ratio_median"] - 0.8) < 1e-9
+    assert abs(out["ratio_min"] - 0.5) < 1e-9 and abs(out["ratio_max"] - 0.9) < 1e-9
+    assert abs(out["training_fps"] - 300 / (10 + 2.5 + 10 / 3.0)) < 1e-9
+    assert abs(out["env_only_fps"] - 300 / (5 + 2 + 3)) < 1e-9

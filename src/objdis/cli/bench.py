@@ -239,42 +239,40 @@ TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
 
 
 def run_bench_train(overrides: list[str]) -> None:
-    """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench); with more
-    than one worker, training is timed both without and with ``overlap_workers``, in the same run."""
-    from dataclasses import replace
-
+    """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench), in
+    ``bench.train_rounds`` alternating rounds; with ``bench.train_overlap`` and more than one worker, training
+    is timed both without and with ``overlap_workers`` in every round."""
     from objdis.cli.settings import bench_settings, query_features, train_policy_settings
     from objdis.cli.shorthands import policy_shorthands
-    from objdis.train.bench import env_only_fps, training_fps
+    from objdis.train.bench import paired_rounds, summarise_rounds
 
     overrides = policy_shorthands(list(overrides))
     cfg = load_config(overrides)
     _, s, spec, stack = train_policy_settings(cfg)
-    updates = bench_settings(cfg)[1].train_updates
+    bench = bench_settings(cfg)[1]
     extractor = query_features(cfg)
     run = make_run_dir(cfg, "bench-train")
-    # env-only over as many frames as the training timed: the same length of this noisy machine's time
-    env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, int(cfg.seed))
     workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
-    rows = []
-    for overlap in (False, True) if min(workers, s.num_envs) > 1 else (s.overlap_workers,):
-        train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
-        rows.append({"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
-                     "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers,
-                     "rollout": s.ppo.rollout, "overlap_workers": overlap, "env_only_fps": env["fps"],
-                     "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
-                     "collect_s_per_update": train["collect_s_per_update"],
-                     "learn_s_per_update": train["learn_s_per_update"],
-                     "minutes_per_100k_frames": 1e5 / train["fps"] / 60, "updates_timed": updates})
-    df = pd.DataFrame(rows)
+    layouts = (False, True) if bench.train_overlap and min(workers, s.num_envs) > 1 else (s.overlap_workers,)
+    rounds = paired_rounds(s, spec, stack, extractor, bench.train_updates, bench.train_rounds, layouts,
+                           int(cfg.seed))
+    setup = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
+             "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
+             "updates_per_round": bench.train_updates}
+    atomic_write_text(run / "bench_train_rounds.csv", pd.DataFrame([{**setup, **r} for r in rounds]).to_csv(index=False))
+    summary = [{**setup, **r} for r in summarise_rounds(rounds)]
+    df = pd.DataFrame(summary)
     atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
+    pd.set_option("display.width", 250)
+    typer.echo(pd.DataFrame(rounds)[["round", "overlap_workers", "env_only_fps", "training_fps",
+                                     "training_over_env_only"]].to_string(index=False, float_format=table_number))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
-    for row in rows:
-        ok_ratio = row["training_over_env_only"] >= TRAIN_GOAL_RATIO
+    for row in summary:
+        ok_ratio = row["ratio_median"] >= TRAIN_GOAL_RATIO
         ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS
         typer.echo(f"goals (overlap_workers={str(row['overlap_workers']).lower()}): training >= {TRAIN_GOAL_RATIO}x "
-                   f"env-only: {'met' if ok_ratio else 'NOT met'}; >= {TRAIN_GOAL_FPS:.0f} frames/s end to end: "
-                   f"{'met' if ok_fps else 'NOT met'}")
-    typer.echo(f"(env-only: {env['frames']} frames after a warm-up, expert actions; training: {updates} updates "
-               "after the first)")
-    typer.echo(f"wrote {run / 'bench_train.csv'}")
+                   f"env-only (median of {row['rounds']} rounds): {'met' if ok_ratio else 'NOT met'}; "
+                   f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {'met' if ok_fps else 'NOT met'}")
+    typer.echo(f"(each round: env only for {s.ppo.rollout * bench.train_updates} steps after a warm-up, expert "
+               f"actions; then training, {bench.train_updates} update(s) after the first)")
+    typer.echo(f"wrote {run / 'bench_train.csv'} and {run / 'bench_train_rounds.csv'}")

@@ -124,10 +124,12 @@ class BenchSettings:
     processes: int = 2
     resolutions: tuple[int, ...] = (224, 128)
     physics_steps: int = 2000
-    train_updates: int = 3  # bench train: updates timed after the first
+    train_updates: int = 1  # bench train: updates timed after the first, each round
+    train_rounds: int = 3  # bench train: alternating rounds of env only, then training
+    train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
 
     def __post_init__(self):
-        at_least(self, 1, "steps", "processes", "physics_steps", "train_updates")
+        at_least(self, 1, "steps", "processes", "physics_steps", "train_updates", "train_rounds")
         if not self.resolutions:
             raise FieldError("resolutions", "must list at least one resolution")
         for i, r in enumerate(self.resolutions):

@@ -7,6 +7,12 @@ layout, measured in one run.
 2. training: the trainer itself for a few updates (collection with policy inference + the update), the
    first update (start-up) excluded.
 
+The two alternate in rounds (``paired_rounds``): env only, then training, then env only again, ... Each
+round's ratio compares two measurements a minute apart, and the ratio reported is the median over rounds.
+On a shared 2-core machine the speed drifts by 50% over minutes (env only, the same seed, the same
+episodes: 78 then 51 frames/s, 4 minutes apart, 2026-12-21), so one env-only measurement against a
+training run minutes later measures the machine's drift as much as the trainer's cost.
+
 Also reported: the time split of an update (collect / learn), and minutes per 100k frames, from which
 ``profile=cpu``'s budget is sized.
 """
@@ -14,6 +20,7 @@ Also reported: the time split of an update (collect / learn), and minutes per 10
 from __future__ import annotations
 
 import functools
+import statistics
 import tempfile
 import time
 from dataclasses import replace
@@ -58,3 +65,40 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
     n = per_update * len(rows)
     return {"frames": n, "seconds": total, "fps": n / total, "collect_s_per_update": collect / len(rows),
             "learn_s_per_update": learn / len(rows)}
+
+
+def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts: tuple[bool, ...],
+                  seed: int) -> list[dict]:
+    """``rounds`` rounds of [env only, then training with each ``overlap_workers`` value in ``layouts``];
+    one dict per round and layout: both frames/s and their ratio. Every round runs the same seed's episodes, so
+    what differs between rounds is the machine."""
+    out = []
+    for r in range(rounds):
+        env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
+        for overlap in layouts:
+            train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
+            out.append({"round": r, "overlap_workers": overlap, "env_only_fps": env["fps"],
+                        "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
+                        "frames": train["frames"], "seconds": train["seconds"],
+                        "env_only_frames": env["frames"], "env_only_seconds": env["seconds"],
+                        "collect_s_per_update": train["collect_s_per_update"],
+                        "learn_s_per_update": train["learn_s_per_update"]})
+    return out
+
+
+def summarise_rounds(rows: list[dict]) -> list[dict]:
+    """Per layout over its rounds: the median of the rounds' ratios (the figure the goal is judged on), their
+    range, and both frames/s pooled (all frames over all seconds)."""
+    out = []
+    for overlap in dict.fromkeys(r["overlap_workers"] for r in rows):
+        mine = [r for r in rows if r["overlap_workers"] == overlap]
+        ratios = [r["training_over_env_only"] for r in mine]
+        train_fps = sum(r["frames"] for r in mine) / sum(r["seconds"] for r in mine)
+        env_fps = sum(r["env_only_frames"] for r in mine) / sum(r["env_only_seconds"] for r in mine)
+        out.append({"overlap_workers": overlap, "rounds": len(mine), "ratio_median": statistics.median(ratios),
+                    "ratio_min": min(ratios), "ratio_max": max(ratios), "env_only_fps": env_fps,
+                    "training_fps": train_fps,
+                    "collect_s_per_update": statistics.mean(r["collect_s_per_update"] for r in mine),
+                    "learn_s_per_update": statistics.mean(r["learn_s_per_update"] for r in mine),
+                    "minutes_per_100k_frames": 1e5 / train_fps / 60})
+    return out
