@@ -172,6 +172,8 @@ report:                 # objdis report: the experiments' and sweeps' results in
   title: objdis results
   names: []             # experiments / sweeps in this order (empty: every folder of out_dir with a results.csv)
   readings: null        # a Markdown file of readings: an introduction, then "## <name>" sections under each table
+  earlier: null         # an earlier report's folder (e.g. docs/results/cpu/report): names with no results in
+                        # out_dir are taken from it, and their sections say so
 
 segmenter:              # the trained segmenter that predicted masks and eval-seg use
   checkpoint: ${train_seg.out}/model.pt

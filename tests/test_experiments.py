@@ -50,6 +50,19 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
     assert "| agent | label | trainer | frames | train_minutes | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
     assert "](table_main/SR.png)" in text and (report / "table_main" / "SR.png").is_file()
     assert main(["report", f"out_dir={out}", f"report.dir={report}", "report.names=[table_nope]"]) == 2
+    # a report's folder feeds a later one (report.earlier): its run.json copied, the section marked as taken
+    assert (report / "table_main" / "run.json").is_file()
+    later, empty = tmp_path / "later", tmp_path / "empty"
+    empty.mkdir()
+    assert main(["report", f"out_dir={empty}", f"report.dir={later}", f"report.earlier={report}",
+                 "report.names=[table_main]"]) == 0
+    text = (later / "report.md").read_text()
+    assert "From the earlier report" in text and "Command: `objdis experiment table_main" in text and "59.6" in text
+    assert (later / "table_main" / "SR.png").is_file()
+    assert main(["report", f"out_dir={out}", f"report.dir={later}", f"report.earlier={report}",
+                 "report.names=[table_main]"]) == 0  # out_dir's own results first
+    assert "From the earlier report" not in (later / "report.md").read_text()
+    assert main(["report", f"out_dir={empty}", f"report.dir={later}", f"report.earlier={tmp_path / 'nope'}"]) == 2
     # readings: the introduction under the title, each section's under its pictures; a stray one -> exit 2
     readings = tmp_path / "readings.md"
     readings.write_text("Two tables.\n\n## table_episode_lengths\nShorter with the GT vector.\n")

@@ -6,6 +6,10 @@ Each section: what it is (the config's first comment line), how it was run (expe
 command), the table (numbers to one decimal; ``*_low`` / ``*_high`` columns folded into ``mean [low, high]``)
 and its pictures, then its reading when ``report.readings`` names a Markdown file of them: the text before
 its first ``## <name>`` heading goes under the title, each section's text under that name's pictures.
+
+A report's folder holds each section's results.csv, run.json and pictures, so it can feed a later report:
+with ``report.earlier=<that folder>`` a name with no results in ``out_dir`` is taken from it, and its section
+says so (e.g. a new sweep added to a committed report without re-running the experiments before it).
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ class ReportSettings:
     title: str = "objdis results"
     names: tuple[str, ...] = ()  # experiments and sweeps, in this order (empty: every one that has results)
     readings: str | None = None  # a Markdown file: an introduction, then "## <name>" sections (the readings)
+    earlier: str | None = None  # an earlier report's folder: the names with no results in out_dir come from it
 
 
 def parse_readings(text: str) -> tuple[str, dict[str, str]]:
@@ -111,18 +116,22 @@ def sweep_view(t: pd.DataFrame, grid_keys: list[str], metrics: tuple[str, ...] =
 
 def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, list[Path]]:
     """(the report's Markdown, the files copied into s.dir)."""
-    found = [p.parent.name for p in sorted(out_dir.glob("*/results.csv"))]
-    order = list(s.names) or sorted(found, key=lambda n: (not n.startswith("table_"), n))
-    missing = [n for n in order if n not in found]
-    if s.names and missing:
-        from objdis.errors import UserError
+    from objdis.errors import UserError
 
-        raise UserError(f"report.names: no results for {missing[0]!r} in {out_dir} (run objdis experiment / "
-                        f"objdis ablate for it first)")
+    earlier = Path(s.earlier) if s.earlier else None
+    if earlier is not None and not earlier.is_dir():
+        raise UserError(f"report.earlier={s.earlier}: no such folder (an earlier report's, or null)")
+    sources = {p.parent.name: p.parent for p in sorted(out_dir.glob("*/results.csv"))}
+    for p in sorted(earlier.glob("*/results.csv")) if earlier is not None else []:
+        sources.setdefault(p.parent.name, p.parent)
+    order = list(s.names) or sorted(sources, key=lambda n: (not n.startswith("table_"), n))
+    missing = [n for n in order if n not in sources]
+    if s.names and missing:
+        raise UserError(f"report.names: no results for {missing[0]!r} in {out_dir}"
+                        + (f" or {earlier}" if earlier is not None else "")
+                        + " (run objdis experiment / objdis ablate for it first)")
     intro, readings = "", {}
     if s.readings:
-        from objdis.errors import UserError
-
         path = Path(s.readings)
         if not path.is_file():
             raise UserError(f"report.readings={s.readings}: no such file (a Markdown file of readings, or null)")
@@ -138,16 +147,18 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
     copied: list[Path] = []
     parts = [f"# {s.title}", "", f"Machine: {hardware()}.", ""] + ([intro, ""] if intro else [])
     for name in order:
-        src = out_dir / name
+        src = sources[name]
         table = pd.read_csv(src / "results.csv")
         group = "experiment" if (conf / "experiment" / f"{name}.yaml").is_file() else "sweep"
         (dest / name).mkdir(parents=True, exist_ok=True)
-        for f in [src / "results.csv", *sorted(src.glob("*.png"))]:
+        meta = src / "run.json"
+        for f in [src / "results.csv", *([meta] if meta.is_file() else []), *sorted(src.glob("*.png"))]:
             if src.resolve() != (dest / name).resolve():
                 shutil.copyfile(f, dest / name / f.name)
             copied.append(dest / name / f.name)
         parts += [f"## {name}", "", describe_config(conf, group, name), ""]
-        meta = src / "run.json"
+        if earlier is not None and src.parent == earlier:
+            parts += [f"From the earlier report (`{earlier}`): not run again for this one.", ""]
         if meta.is_file():
             m = json.loads(meta.read_text())
             parts += [f"Command: `{m['command']}`" + (f" ({m['seconds'] / 60:.0f} min)" if "seconds" in m else ""), ""]
