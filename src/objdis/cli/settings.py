@@ -8,7 +8,7 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | paths   | PathsSettings                      | (the other nodes refer to it)        |
 | demo    | DemoSettings                       | `objdis demo`                        |
 | eval    | EvalSettings                       | `objdis eval`                        |
-| bench   | BenchSettings                      | `objdis bench env`                   |
+| bench   | BenchSettings (objdis.cli.bench_settings) | `objdis bench env / perception / train` |
 | env     | EnvConfig (+ reward: RewardConfig) | objdis.task.make.env_config          |
 | dataset | TasksJob / QueriesJob / SegJob + settings | `objdis gen-dataset` (objdis.data.jobs) |
 | train_seg | SegTrainSettings (objdis.train.seg_trainer) | `objdis train-seg`                |
@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 from omegaconf import DictConfig
 
+from objdis.cli.bench_settings import BenchSettings
 from objdis.config import build
 from objdis.errors import FieldError, UserError, at_least, between, one_of
 from objdis.sim import scenes
@@ -116,25 +117,6 @@ class EvalSettings:
         between(self, 0.0, 1.0, "expert_noise")
         if self.categories is not None and (len(set(self.categories)) < 2 or set(self.categories) - set(CATEGORIES)):
             raise FieldError("categories", f"must name >= 2 of {', '.join(CATEGORIES)}, got {list(self.categories)}")
-
-
-@dataclass(frozen=True)
-class BenchSettings:
-    steps: int = 200
-    processes: int = 2
-    resolutions: tuple[int, ...] = (224, 128)
-    physics_steps: int = 2000
-    train_updates: int = 1  # bench train: updates timed after the first, each round
-    train_rounds: int = 3  # bench train: alternating rounds of env only, then training
-    train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
-
-    def __post_init__(self):
-        at_least(self, 1, "steps", "processes", "physics_steps", "train_updates", "train_rounds")
-        if not self.resolutions:
-            raise FieldError("resolutions", "must list at least one resolution")
-        for i, r in enumerate(self.resolutions):
-            if not 1 <= r <= MAX_IMAGE_SIDE:
-                raise FieldError(f"resolutions[{i}]", f"must be 1..{MAX_IMAGE_SIDE} px, got {r}")
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,27 @@
+"""The ``bench`` node: what `objdis bench env / perception / train` time, and how often."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from objdis.errors import FieldError, at_least
+from objdis.task.make import MAX_IMAGE_SIDE
+
+
+@dataclass(frozen=True)
+class BenchSettings:
+    steps: int = 200
+    processes: int = 2
+    resolutions: tuple[int, ...] = (224, 128)
+    physics_steps: int = 2000
+    train_updates: int = 1  # bench train: updates timed after the first, each round
+    train_rounds: int = 3  # bench train: alternating rounds of env only, then training
+    train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
+
+    def __post_init__(self):
+        at_least(self, 1, "steps", "processes", "physics_steps", "train_updates", "train_rounds")
+        if not self.resolutions:
+            raise FieldError("resolutions", "must list at least one resolution")
+        for i, r in enumerate(self.resolutions):
+            if not 1 <= r <= MAX_IMAGE_SIDE:
+                raise FieldError(f"resolutions[{i}]", f"must be 1..{MAX_IMAGE_SIDE} px, got {r}")
