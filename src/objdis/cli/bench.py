@@ -259,13 +259,14 @@ def run_bench_train(overrides: list[str]) -> None:
     setup = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
              "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
              "updates_per_round": bench.train_updates}
-    atomic_write_text(run / "bench_train_rounds.csv", pd.DataFrame([{**setup, **r} for r in rounds]).to_csv(index=False))
+    per_round = pd.DataFrame([{**setup, **r} for r in rounds])
+    atomic_write_text(run / "bench_train_rounds.csv", per_round.to_csv(index=False))
     summary = [{**setup, **r} for r in summarise_rounds(rounds)]
     df = pd.DataFrame(summary)
     atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
     pd.set_option("display.width", 250)
-    typer.echo(pd.DataFrame(rounds)[["round", "overlap_workers", "env_only_fps", "training_fps",
-                                     "training_over_env_only"]].to_string(index=False, float_format=table_number))
+    typer.echo(per_round[["round", "overlap_workers", "env_only_fps", "training_fps",
+                          "training_over_env_only"]].to_string(index=False, float_format=table_number))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
     for row in summary:
         ok_ratio = row["ratio_median"] >= TRAIN_GOAL_RATIO
