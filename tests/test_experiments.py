@@ -94,6 +94,17 @@ def test_relative_drop():
     assert pd.isna(tables.relative_drop(0.0, 0.0))
 
 
+def test_command_line_says_this_run_and_the_jobs_summed_over_runs():
+    from objdis.experiments.report import command_line
+
+    assert command_line({"command": "objdis x"}) == "Command: `objdis x`"
+    assert command_line({"command": "objdis x", "seconds": 600}) == "Command: `objdis x` (10 min)"
+    resumed = {"command": "objdis ablate sweep=s", "seconds": 1800, "job_seconds": 3000, "jobs_untimed": 0}
+    assert command_line(resumed) == ("Command: `objdis ablate sweep=s` (this run 30 min; its jobs' evaluations "
+                                     "50 min, summed over the runs that did them)")
+    assert command_line({**resumed, "jobs_untimed": 2}).endswith("did them, 2 more untimed)")
+
+
 def test_unknown_experiment_is_one_line_exit_2(capsys):
     assert main(["experiment", "table_nope"]) == 2
     err = capsys.readouterr().err

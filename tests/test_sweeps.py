@@ -45,15 +45,27 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
     record = json.loads(Path(kept["evaluation"].split(" ", 1)[1]).read_text())["summary"]
     assert same_summary(kept, record)
     assert not same_summary(table[table["perception.corruption.p"] == 0.0].iloc[0], record)  # (it can tell)
-    # a job cut off before it finished has no done.json: the rerun runs it and skips the other
+    # each job's done.json keeps how long its eval took (a reused record: 0); run.json sums them
     jobs = sorted((out / "mask_dropout" / "runs").glob("*corruption.p=0.0*"))
     assert len(jobs) == 1
+    ran = json.loads((jobs[0] / "done.json").read_text())["seconds"]
+    assert ran > 0 and sorted(table["job_seconds"]) == [0.0, ran]
+    run = json.loads((out / "mask_dropout" / "run.json").read_text())
+    assert run["job_seconds"] == ran and run["jobs_untimed"] == 0 and run["seconds"] > ran
+    # a job cut off before it finished has no done.json: the rerun runs it and skips the other
     (jobs[0] / "done.json").unlink()
     capfd.readouterr()
     assert main(sweep) == 0
     said = capfd.readouterr().out
     assert said.count("done already, skipped") == 1 and said.count("objdis eval") == 1
     assert len(pd.read_csv(out / "mask_dropout" / "results.csv")) == 2
+    # a done.json from before the times were kept is still the job's: skipped, and counted as untimed
+    done = json.loads((jobs[0] / "done.json").read_text())
+    (jobs[0] / "done.json").write_text(json.dumps({k: v for k, v in done.items() if k != "seconds"}))
+    assert main(sweep) == 0
+    assert capfd.readouterr().out.count("done already, skipped") == 2
+    run = json.loads((out / "mask_dropout" / "run.json").read_text())
+    assert run["job_seconds"] == 0.0 and run["jobs_untimed"] == 1
     # reuse=false evaluates the identity point: the same numbers as the record it took
     assert main([*sweep, "reuse=false"]) == 0
     said = capfd.readouterr().out

@@ -133,15 +133,20 @@ def run_ablate(overrides: list[str]) -> None:
     files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
     for metric, img in {**pictures(table, s), **path_pictures(table, out / "runs", s)}.items():
         files.append(write_png(out / f"{metric}.png", img))
-    files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0))
+    files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0, table))
     finish(f"sweep {s.name}", len(table), files, rc)
 
 
-def write_run(out: Path, command: list[str], seconds: float) -> Path:
-    """run.json: the command that made the folder's results and how long it took (a rerun that skips finished
-    jobs takes less: the report shows the last run's)."""
-    return atomic_write_text(out / "run.json", json.dumps({"command": " ".join(command), "seconds": seconds},
-                                                          indent=1))
+def write_run(out: Path, command: list[str], seconds: float, jobs=None) -> Path:
+    """run.json: the command that made the folder's results and how long this run of it took (a rerun that
+    skips finished jobs takes less). With the gathered ``jobs`` table of a grid: ``job_seconds``, its jobs'
+    evaluations summed over whichever runs did them (a reused record counts 0), and ``jobs_untimed``, the jobs
+    finished before their times were kept (not in the sum)."""
+    meta = {"command": " ".join(command), "seconds": seconds}
+    if jobs is not None and "job_seconds" in getattr(jobs, "columns", ()):
+        known = jobs["job_seconds"].dropna()
+        meta |= {"job_seconds": float(known.sum()), "jobs_untimed": int(len(jobs) - len(known))}
+    return atomic_write_text(out / "run.json", json.dumps(meta, indent=1))
 
 
 def finish(what: str, jobs: int, files: list, rc: int) -> None:
@@ -187,7 +192,8 @@ def run_experiment(name: str, overrides: list[str]) -> None:
 
     for stem, img in {**pictures, **strips}.items():
         files.append(write_png(out / f"{stem}.png", img))
-    files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0))
+    files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0,
+                           jobs if grid else None))
     finish(f"experiment {e.name}", len(jobs), files, rc)
 
 

@@ -5,7 +5,8 @@ with whichever launcher is chosen (basic, joblib, submitit_slurm / submitit_loca
 
 A job is one `objdis eval` in the job's process (the sweep's constant ``sweep.eval`` overrides, the job's grid
 values, the pass-through overrides) writing into the job's folder; a job whose ``done.json`` matches what
-it would run is skipped, so a sweep cut off halfway continues where it stopped. A job at the sweep's
+it would run is skipped, so a sweep cut off halfway continues where it stopped (done.json also keeps how long
+the job's eval took, so a sweep's wall time can be summed over the runs that finished its jobs). A job at the sweep's
 ``sweep.identity`` point (e.g. masks kept with p=1, no motion noise) is the agent's own test evaluation: it
 takes the row's shipped record (agents.ship_dir/<row>.eval.json) instead of evaluating it again, when that
 record is of the same policy file and tasks and every other override of the job was in the record's command
@@ -16,6 +17,7 @@ overrides first and gathers the results afterwards (objdis.experiments.sweeps).
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import hydra
@@ -68,6 +70,12 @@ def done_key(overrides: list[str], policy_file: str | None) -> dict:
     return {"overrides": overrides, "policy_sha256": file_sha256(policy_file) if policy_file else None}
 
 
+def same_job(done: dict, key: dict) -> bool:
+    """Whether a done.json is of the job ``key`` describes: all but its ``seconds`` (how long the job's eval
+    took, written beside the key; 0 for a reused record) the same."""
+    return {k: v for k, v in done.items() if k != "seconds"} == key
+
+
 @hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
 def job(cfg: DictConfig) -> None:
     hc = HydraConfig.get()
@@ -85,7 +93,7 @@ def job(cfg: DictConfig) -> None:
     marker = out / DONE
     if marker.is_file():
         try:
-            if json.loads(marker.read_text()) == key:
+            if same_job(json.loads(marker.read_text()), key):
                 print(f"[sweep] {out.name}: done already, skipped", flush=True)
                 return
         except json.JSONDecodeError:
@@ -96,17 +104,18 @@ def job(cfg: DictConfig) -> None:
         path, summary = record
         print(f"[sweep] {out.name}: the agent's own test evaluation, reused from {path}", flush=True)
         atomic_write_text(out / "eval-reused" / "latest" / "summary.csv", pd.DataFrame([summary]).to_csv(index=False))
-        atomic_write_text(marker, json.dumps(key, indent=1))
+        atomic_write_text(marker, json.dumps({**key, "seconds": 0.0}, indent=1))
         return
     from objdis.cli.evaluate import run_eval
     from objdis.errors import UserError
 
     print(f"[sweep] {out.name}: objdis eval {' '.join(overrides)}", flush=True)
+    t0 = time.monotonic()
     try:  # in this process: the job's process has its imports already (a fresh one cost ~4 s a job)
         run_eval([*overrides, f"out_dir='{out}'"])  # (quoted: = and , in the folder's name)
     except UserError as e:
         raise RuntimeError(f"objdis eval for {out.name}: {e}") from None
-    atomic_write_text(marker, json.dumps(key, indent=1))
+    atomic_write_text(marker, json.dumps({**key, "seconds": time.monotonic() - t0}, indent=1))
 
 
 def shipped_equivalent(cfg: DictConfig, a, task_overrides: list[str], grid_keys: list[str]) \

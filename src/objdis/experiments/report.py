@@ -65,6 +65,19 @@ def hardware() -> str:
     return f"{cpu}, {os.cpu_count()} logical cores, {platform.system()} {platform.release()}"
 
 
+def command_line(m: dict) -> str:
+    """A section's Command line from its run.json: the command, this run's minutes, and for a grid its jobs'
+    evaluations summed over the runs that did them (a resumed sweep's first run did some)."""
+    said = f"Command: `{m['command']}`"
+    if "seconds" not in m:
+        return said
+    if "job_seconds" not in m:
+        return said + f" ({m['seconds'] / 60:.0f} min)"
+    untimed = int(m.get("jobs_untimed", 0))
+    return said + (f" (this run {m['seconds'] / 60:.0f} min; its jobs' evaluations {m['job_seconds'] / 60:.0f} min, "
+                   f"summed over the runs that did them" + (f", {untimed} more untimed" if untimed else "") + ")")
+
+
 def describe_config(conf: Path, group: str, name: str) -> str:
     """The config's opening comment (what the experiment is), without the '#'."""
     path = conf / group / f"{name}.yaml"
@@ -160,8 +173,7 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
         if earlier is not None and src.parent == earlier:
             parts += [f"From the earlier report (`{earlier}`): not run again for this one.", ""]
         if meta.is_file():
-            m = json.loads(meta.read_text())
-            parts += [f"Command: `{m['command']}`" + (f" ({m['seconds'] / 60:.0f} min)" if "seconds" in m else ""), ""]
+            parts += [command_line(json.loads(meta.read_text())), ""]
         profile = table["profile"].iloc[0] if "profile" in table.columns and len(table) else None
         if profile:
             parts += [f"Profile: `{profile}`.", ""]

@@ -16,6 +16,7 @@ The sweep config (``conf/sweep/<name>.yaml``) names its grid in ``hydra.sweeper.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -81,7 +82,8 @@ def gather(sweep_dir: Path, grid: dict[str, str]) -> pd.DataFrame:
         s = pd.read_csv(summaries[-1]).iloc[0].to_dict()
         done = json.loads((j.folder / "done.json").read_text())
         rows.append({**j.values, **s, "job": j.folder.name, "policy_sha256": done.get("policy_sha256"),
-                     "evaluation": f"reused {done['reused_from']}" if done.get("reused_from") else "run"})
+                     "evaluation": f"reused {done['reused_from']}" if done.get("reused_from") else "run",
+                     "job_seconds": float(done.get("seconds", math.nan))})  # (NaN: a job finished before they were kept)
     return pd.DataFrame(rows)
 
 
