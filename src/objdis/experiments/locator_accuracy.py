@@ -2,7 +2,7 @@
 
     python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
-        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on]
+        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
@@ -10,9 +10,11 @@ exact; `objdis.task.motion_noise`, the paper's Fig. 5 x axis), and reports the d
 aggregated estimate to the true object (body origin) in the agent frame over every step after the
 first sighting: the source until pickup, the destination after. ``restart``: the estimator's restart
 distance (LocatorConfig.restart_m); ``segmenter``: predicted masks from a trained model instead of
-the GT masks (``threshold``: a pixel's object probability, default the file's; no gate; ``pred_gate=on``: the gate judged by their own pixels and depth, perception.gate.predicted).
-Writes
-outputs/locator-accuracy/<time>/steps.csv and prints the summary.
+the GT masks (``threshold``: a pixel's object probability, default the file's; no gate; ``pred_gate=on``: the
+gate judged by their own pixels and depth, perception.gate.predicted); ``corruption``: one of the paper's mask
+ablations on whichever masks (objdis.perception.corruption, its parameter ``p``), what the estimator reads in
+`objdis ablate sweep=mask_dropout|partial_masks|confusion`. Writes outputs/locator-accuracy/<time>/steps.csv
+and prints the summary.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
+from objdis.perception.corruption import MaskCorruption
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import belief_of
 from objdis.perception.locator import LocatorConfig
@@ -66,7 +69,8 @@ def with_predicted_sensors(ec: EnvConfig, queries: str) -> EnvConfig:
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
-        pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3):
+        pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
+        corruption: MaskCorruption | None = None):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, "test")
@@ -82,7 +86,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles,
                                                           mode_radius_m=mode_radius_m),
                             gate=MaskGate(enabled=gate), mask_source=masks,
-                            seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None)
+                            seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
+                            corruption=corruption, seed=seed)
     policy = make_policy("expert", seed)
     rows = []
     t0 = time.perf_counter()
@@ -110,7 +115,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
 USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
          "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both] "
-         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on]")
+         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]")
 
 
 def main(argv: list[str]) -> None:
@@ -120,7 +125,7 @@ def main(argv: list[str]) -> None:
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
     unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter",
-                           "pred_gate", "threshold", "mode_radius"}
+                           "pred_gate", "threshold", "mode_radius", "corruption", "p"}
     if unknown or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
@@ -132,13 +137,18 @@ def main(argv: list[str]) -> None:
     pred_gate = args.get("pred_gate", "off") == "on"
     threshold = float(args["threshold"]) if "threshold" in args else None
     radius = float(args.get("mode_radius", 0.3))
+    try:
+        corruption = MaskCorruption(args.get("corruption", "none"), float(args.get("p", 1.0)))
+    except ValueError as e:
+        raise SystemExit(f"{e}\nusage: {USAGE}") from None
     df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg,
-             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius)
+             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius, corruption=corruption)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
     what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, motion noise {noise:g}, restart {restart} ({roles}), "
-            f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}")
+            f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}"
+            f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}")
     for role, g in df.groupby("role"):
         d = g.distance_m
         moved = g.moved_m > 0.02

@@ -1,0 +1,23 @@
+"""`python -m objdis.experiments.locator_accuracy`: the expert drives, the estimator watches; a mask ablation
+(corruption=...) reaches what the estimator reads."""
+
+from __future__ import annotations
+
+import pytest
+
+from objdis.experiments import locator_accuracy as la
+from objdis.perception.corruption import MaskCorruption
+
+
+def test_a_mask_ablation_reaches_the_estimator(tiny_tasks):
+    seen = la.run(episodes=1, width=64, dataset=str(tiny_tasks))
+    assert len(seen) > 0 and (seen["distance_m"] >= 0).all()  # the expert's episode sees its source
+    none = la.run(episodes=1, width=64, dataset=str(tiny_tasks), corruption=MaskCorruption("missing", 0.0))
+    assert none.empty  # every mask removed: no estimate on any step
+
+
+def test_bad_corruption_is_the_usage(capsys):
+    with pytest.raises(SystemExit, match="kind must be one of"):
+        la.main(["corruption=sometimes"])
+    with pytest.raises(SystemExit, match="p must be in"):
+        la.main(["corruption=confusion", "p=2"])
