@@ -143,7 +143,7 @@ def write_run(out: Path, command: list[str], seconds: float, jobs=None) -> Path:
     evaluations summed over whichever runs did them (a reused record counts 0), and ``jobs_untimed``, the jobs
     finished before their times were kept (not in the sum)."""
     meta = {"command": " ".join(command), "seconds": seconds}
-    if jobs is not None and "job_seconds" in getattr(jobs, "columns", ()):
+    if jobs is not None and "job_seconds" in jobs:  # (a grid's gathered jobs; the agents table's have none)
         known = jobs["job_seconds"].dropna()
         meta |= {"job_seconds": float(known.sum()), "jobs_untimed": int(len(jobs) - len(known))}
     return atomic_write_text(out / "run.json", json.dumps(meta, indent=1))
@@ -192,8 +192,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
 
     for stem, img in {**pictures, **strips}.items():
         files.append(write_png(out / f"{stem}.png", img))
-    files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0,
-                           jobs if grid else None))
+    files.append(write_run(out, ["objdis", "experiment", name, *overrides], time.monotonic() - t0, jobs))
     finish(f"experiment {e.name}", len(jobs), files, rc)
 
 
