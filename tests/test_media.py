@@ -58,6 +58,28 @@ def test_a_line_charts_legend_wraps_into_rows_and_the_plot_keeps_its_size():
     assert (right == 255).all()
 
 
+def test_a_line_charts_intervals_are_whiskers_that_widen_the_axis():
+    from objdis.experiments.bar_chart import PALETTE
+    from objdis.experiments.line_chart import line_chart
+
+    x, y = np.array([0.0, 1.0]), np.array([2.0, 3.0])
+    colour = np.array(PALETTE[0], np.uint8)
+
+    def ink(img):  # pixels of the series' colour
+        return int((img == colour).all(axis=-1).sum())
+
+    plain = line_chart("t", {"a": (x, y)}, "x", y_min=0.0, y_max=10.0)
+    whiskers = line_chart("t", {"a": (x, y)}, "x", y_min=0.0, y_max=10.0,
+                          intervals={"a": (y - 2.0, y + 2.0)})
+    assert ink(whiskers) > ink(plain) + 100  # two whiskers of 4 units (~94 px each), with caps
+    unknown = line_chart("t", {"a": (x, y)}, "x", y_min=0.0, y_max=10.0,
+                         intervals={"a": (np.full(2, np.nan), np.full(2, np.nan)), "b": (y, y)})
+    assert np.array_equal(unknown, plain)  # NaN bounds and other labels' intervals draw nothing
+    # with a free axis the top grows to hold the whiskers: the line sits lower
+    free, wide = (line_chart("t", {"a": (x, y)}, "x", intervals=iv) for iv in (None, {"a": (y - 1, y + 30.0)}))
+    assert not np.array_equal(free, wide)
+
+
 def test_a_bar_charts_legend_wraps_too_and_its_bars_keep_their_height():
     from objdis.experiments.bar_chart import grouped_bars
 

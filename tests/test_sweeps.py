@@ -148,3 +148,14 @@ def test_a_boolean_override_matches_the_records_command_in_either_case():
     assert canonical("train_policy.progress=False") == canonical("train_policy.progress=false")
     assert canonical("eval.checkpoint=docs/True.pt") == "eval.checkpoint=docs/True.pt"  # only whole booleans
     assert canonical("model=mvole") == "model=mvole" and canonical("+x") == "+x"
+
+
+def test_a_sweep_pictures_interval_is_wilson_for_rates_and_the_half_width_for_means():
+    from objdis.experiments.sweeps import interval
+
+    t = pd.DataFrame({"SR_mean": [40.0], "SR_ci95_low": [34.0], "SR_ci95_high": [45.5],
+                      "belief_error_final_mean": [1.3], "belief_error_final_ci95": [0.2], "return_mean": [2.0]})
+    assert [list(v) for v in interval(t, "SR")] == [[34.0], [45.5]]
+    lo, hi = interval(t, "belief_error_final")
+    assert lo[0] == pytest.approx(1.1) and hi[0] == pytest.approx(1.5)
+    assert all(math.isnan(v[0]) for v in interval(t, "return"))  # no half-width in the table: no whisker

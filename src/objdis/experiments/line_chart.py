@@ -42,9 +42,12 @@ def _nice_max(v: float) -> float:
 
 
 def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_label: str, y_min: float | None = None,
-               y_max: float | None = None, width: int = 460, height: int = 320) -> np.ndarray:
+               y_max: float | None = None, width: int = 460, height: int = 320,
+               intervals: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> np.ndarray:
     """(height, width, 3) uint8 RGB: a line per series (x, y), axes with 5 ticks each, a legend (wrapped into
-    as many rows as it needs; the image grows by those rows, the plot keeps its size)."""
+    as many rows as it needs; the image grows by those rows, the plot keeps its size). ``intervals``: per series
+    label, the (low, high) of each point (a 95% interval), drawn as a whisker with caps at the point's x."""
+    intervals = intervals or {}
     x0, x1 = 56, width - 12
     legend, rows = legend_layout(series, x0, x1, 0.34)
     extra = LEGEND_ROW * (rows - 1)
@@ -54,6 +57,7 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
     text(img, title, (width // 2, 18), 0.48, align="center")
     xs = [x for x, _ in series.values() if len(x)]
     ys = [y[np.isfinite(y)] for _, y in series.values() if len(y)]
+    ys += [v[np.isfinite(v)] for band in intervals.values() for v in band if len(v)]
     xmax = _nice_max(max((float(np.max(x)) for x in xs), default=1.0))
     lo = min((float(np.min(y)) for y in ys if len(y)), default=0.0) if y_min is None else y_min
     hi = max((float(np.max(y)) for y in ys if len(y)), default=1.0) if y_max is None else y_max
@@ -73,10 +77,16 @@ def line_chart(title: str, series: dict[str, tuple[np.ndarray, np.ndarray]], x_l
         text(img, f"{xv / 1000:.0f}k" if xmax >= 5000 else f"{xv:g}", (xx, y1 + 14), 0.33, align="center")
     cv2.rectangle(img, (x0, y0), (x1, y1), INK, 1)
     text(img, x_label, (x1, height - 8), 0.35, align="right")
-    for j, (x, y) in enumerate(series.values()):
+    for j, (label, (x, y)) in enumerate(series.items()):
         colour = PALETTE[j % len(PALETTE)]
         ok = np.isfinite(y)
         pts = np.array([px(a, b) for a, b in zip(x[ok], y[ok], strict=True)], np.int32)
+        for xv, a, b in zip(x, *intervals.get(label, ((), ())), strict=False):
+            if np.isfinite(xv) and np.isfinite(a) and np.isfinite(b):
+                (xx, ya), (_, yb) = px(xv, max(a, lo)), px(xv, min(b, hi))
+                cv2.line(img, (xx, ya), (xx, yb), colour, 1)
+                for yy in (ya, yb):
+                    cv2.line(img, (xx - 4, yy), (xx + 4, yy), colour, 1)
         if len(pts) > 1:
             cv2.polylines(img, [pts], False, colour, 2, cv2.LINE_AA)
         elif len(pts) == 1:

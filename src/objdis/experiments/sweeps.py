@@ -93,17 +93,31 @@ def pictures(table: pd.DataFrame, s: SweepSettings) -> dict[str, np.ndarray]:
 
     if s.x is None or table.empty:
         return {}
+    from objdis.task.metrics import UNITS
+
     out = {}
     groups = table.groupby(s.series) if s.series else [("all", table)]
     for m in s.metrics:
-        series = {}
+        series, intervals = {}, {}
         for label, t in groups:
             t = t.assign(_x=pd.to_numeric(t[s.x], errors="coerce")).sort_values("_x")
             series[str(label)] = (t["_x"].to_numpy(float), t[f"{m}_mean"].to_numpy(float))
+            intervals[str(label)] = interval(t, m)
         rate = m in METRICS
-        out[m] = line_chart(f"{s.title or s.name}: {m}{' (%)' if rate else ''}", series, s.x, y_min=0.0,
-                            y_max=100.0 if rate else None)
+        unit = "%" if rate else UNITS.get(m, "")
+        out[m] = line_chart(f"{s.title or s.name}: {m}{f' ({unit})' if unit else ''}, 95% intervals", series, s.x,
+                            y_min=0.0, y_max=100.0 if rate else None, intervals=intervals)
     return out
+
+
+def interval(t: pd.DataFrame, m: str) -> tuple[np.ndarray, np.ndarray]:
+    """Metric m's 95% interval per row of a results table: a rate's Wilson bounds (``_ci95_low`` / ``_high``), a
+    continuous metric's mean -/+ its half-width (``_ci95``); NaN where the table has neither."""
+    if f"{m}_ci95_low" in t and f"{m}_ci95_high" in t:
+        return t[f"{m}_ci95_low"].to_numpy(float), t[f"{m}_ci95_high"].to_numpy(float)
+    mean = t[f"{m}_mean"].to_numpy(float)
+    half = t[f"{m}_ci95"].to_numpy(float) if f"{m}_ci95" in t else np.full(len(t), math.nan)
+    return mean - half, mean + half
 
 
 def path_pictures(table: pd.DataFrame, sweep_dir: Path, s: SweepSettings) -> dict[str, np.ndarray]:

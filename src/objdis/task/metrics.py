@@ -89,6 +89,13 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "percent_room_visited",
     "return",
 )
+UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the pictures' axis labels)
+    "ep_length": "steps", "eplen_pickup": "steps", "eplen_success": "steps", "unwanted_moved": "objects",
+    "failed_actions": "steps", "frac_source_visible": "share of steps", "frac_destination_visible": "share of steps",
+    "frac_source_missed": "share of visible steps", "frac_destination_missed": "share of visible steps",
+    "source_initially_visible": "share", "belief_error_final": "m", "belief_error_mean": "m",
+    "percent_room_visited": "%", "return": "reward",
+}
 
 _REWARD_PREFIX = "reward_"
 
