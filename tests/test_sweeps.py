@@ -111,6 +111,8 @@ def same_summary(row, record: dict) -> bool:
     (["ablate", "sweep=mask_dropout", "launcher=pbs"], "launcher=pbs: use one of"),
     (["ablate", "sweep=mask_dropout", "eval.nope=1"], "eval.nope"),
     (["ablate", "sweep=mask_dropout", "reuse=maybe"], "reuse=maybe: use reuse=true"),
+    (["ablate", "sweep=mask_dropout", "redraw=maybe"], "redraw=maybe: use redraw=true"),
+    (["ablate", "sweep=mask_dropout", "redraw=true", "out_dir=/nonexistent/objdis"], "run `objdis ablate sweep=mask_dropout` first"),
 ])
 def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):
     assert main(argv) == 2
@@ -159,3 +161,18 @@ def test_a_sweep_pictures_interval_is_wilson_for_rates_and_the_half_width_for_me
     lo, hi = interval(t, "belief_error_final")
     assert lo[0] == pytest.approx(1.1) and hi[0] == pytest.approx(1.5)
     assert all(math.isnan(v[0]) for v in interval(t, "return"))  # no half-width in the table: no whisker
+
+
+def test_redraw_draws_the_pictures_again_from_results_csv_and_runs_nothing(tmp_path, capsys):
+    folder = tmp_path / "mask_dropout"
+    folder.mkdir()
+    rows = [{"eval.agent": a, "perception.corruption.p": p, "SR_mean": 30.0 * p, "SR_ci95_low": 25.0 * p,
+             "SR_ci95_high": 36.0 * p, "PU_mean": 50.0 * p, "PU_ci95_low": 45.0 * p, "PU_ci95_high": 55.0 * p,
+             "SRwD_mean": 20.0 * p, "SRwD_ci95_low": 15.0 * p, "SRwD_ci95_high": 25.0 * p}
+            for a in ("mvole-gt", "mdm-gt") for p in (0.0, 0.5, 1.0)]
+    (folder / "results.csv").write_text(pd.DataFrame(rows).to_csv(index=False))
+    before = (folder / "results.csv").read_text()
+    assert main(["ablate", "sweep=mask_dropout", "redraw=true", f"out_dir={tmp_path}"]) == 0
+    assert "redrew" in capsys.readouterr().out
+    assert (folder / "SR.png").is_file() and (folder / "results.csv").read_text() == before
+    assert not (folder / "run.json").exists() and not (folder / "runs").exists()  # nothing was run

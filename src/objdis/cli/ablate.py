@@ -122,11 +122,15 @@ def run_ablate(overrides: list[str]) -> None:
     from objdis.experiments.sweeps import path_pictures, pictures
     from objdis.media import write_png
 
-    own, rest = split_own(overrides, ("sweep", "launcher", "reuse"))
+    own, rest = split_own(overrides, ("sweep", "launcher", "reuse", "redraw"))
     if "sweep" not in own:
         raise UserError(f"name the sweep: objdis ablate sweep=<name>; sweeps: {', '.join(names('sweep'))}")
     launcher = own.get("launcher", "basic")
     s, grid = read_sweep(own["sweep"])
+    if own.get("redraw", "false").lower() not in ("true", "false"):
+        raise UserError(f"redraw={own['redraw']}: use redraw=true (the pictures again from results.csv) or leave it out")
+    if own.get("redraw", "false").lower() == "true":
+        return redraw(s, rest)
     check_launcher(launcher)
     t0 = time.monotonic()
     table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher, reuse_option(own))
@@ -135,6 +139,24 @@ def run_ablate(overrides: list[str]) -> None:
         files.append(write_png(out / f"{metric}.png", img))
     files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0, table))
     finish(f"sweep {s.name}", len(table), files, rc)
+
+
+def redraw(s, rest: list[str]) -> None:
+    """``redraw=true``: the sweep's pictures drawn again from its results.csv (and its jobs' path pictures where
+    its runs/ folder is still there), nothing evaluated; results.csv and run.json stay as the sweep wrote them."""
+    import pandas as pd
+
+    from objdis.experiments.sweeps import path_pictures, pictures
+    from objdis.media import write_png
+
+    out = Path(str(load_config([o for o in rest if not o.startswith(("hydra.", "hydra/"))]).out_dir)) / s.name
+    if not (out / "results.csv").is_file():
+        raise UserError(f"redraw: {out / 'results.csv'} does not exist: run `objdis ablate sweep={s.name}` first "
+                        "(or point out_dir= at the folder above it)")
+    table = pd.read_csv(out / "results.csv")
+    paths = path_pictures(table, out / "runs", s) if (out / "runs").is_dir() and "job" in table else {}
+    files = [write_png(out / f"{metric}.png", img) for metric, img in {**pictures(table, s), **paths}.items()]
+    typer.echo(f"sweep {s.name}: redrew {', '.join(str(f) for f in files)}")
 
 
 def write_run(out: Path, command: list[str], seconds: float, jobs=None) -> Path:
