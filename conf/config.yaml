@@ -34,6 +34,7 @@ perception:             # m-VOLE's perception stage (objdis.perception.settings)
     max_distance: 1.5   # m, horizontal agent-object distance beyond which the mask is zeroed
     min_pixels: 20      # at 224 x 224 (scaled with the image area)
     predicted: false    # true: predicted masks gated too, by their own pixels and depth (beyond the paper)
+    corrupted: false    # true: the corrupted masks (perception.corruption) gated so too, after it (beyond the paper)
   locator:              # the object location estimator
     weighting: count    # count: point-count-weighted mean (the original) | recency: (i+1)-weighted (its choice under noise)
                         # | mode: the place marked most (beyond the paper: for predicted masks' false alarms)

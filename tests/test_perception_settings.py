@@ -130,3 +130,49 @@ def test_gate_predicted_gates_predicted_masks_by_their_own_depth(stand_in_querie
     old = asdict(PerceptionSettings())
     del old["gate"]["predicted"]
     assert with_defaults(old, asdict(PerceptionSettings())) == asdict(PerceptionSettings())
+
+
+def test_gate_corrupted_gates_the_confused_masks_by_their_own_depth():
+    """perception.gate.corrupted=true (beyond the paper): after category confusion, a replacement mask counts only
+    when it is itself near and big (the seen gate); off, and without a corruption, no such gate. Every frame
+    confused (p = 1) on 6 tiny-kitchen episodes of random moves: the gated stage keeps fewer masks, and each one it
+    keeps lies within 1.5 m by its median point."""
+    import math
+
+    import numpy as np
+
+    from objdis.perception.corruption import MaskCorruption
+    from objdis.perception.gate import MaskGate
+    from objdis.perception.geometry import backproject
+    from objdis.sim.robot import world_to_agent
+
+    confusion = MaskCorruption("confusion", 1.0)
+    s = PerceptionSettings(gate=MaskGate(corrupted=True), corruption=confusion)
+    assert perception_settings(load_config(["mask_corruption=confusion", "perception.corruption.p=1.0",
+                                            "perception.gate.corrupted=true"])) == s
+    sensors = tuple(dict.fromkeys((*EnvConfig().sensors, *s.sensors())))
+    assert wrap(_env(), PerceptionSettings(gate=MaskGate(corrupted=True))).corrupted_gate is None  # no corruption
+    plain = wrap(_env(sensors=sensors), PerceptionSettings(corruption=confusion))
+    gated = wrap(_env(sensors=sensors), s)
+    assert plain.corrupted_gate is None and gated.corrupted_gate == s.gate
+    kept = {"plain": 0, "gated": 0}
+    try:
+        for name, env in (("plain", plain), ("gated", gated)):
+            rng = np.random.default_rng(0)
+            for seed in range(6):
+                env.reset(seed=seed)
+                for _ in range(30):
+                    obs, _, _, _, info = env.step(int(rng.integers(0, 3)) + 8)  # MoveAhead / RotateRight / RotateLeft
+                    for m in env.last_masks:
+                        if not m.any():
+                            continue
+                        kept[name] += 1
+                        if name == "gated":
+                            x, y, yaw = (float(v) for v in info["agent_pose"][:3])
+                            pts = world_to_agent(x, y, math.radians(yaw), backproject(
+                                obs["depth"][..., 0], m, env.unwrapped.intrinsics, info["camera_pose"]))
+                            assert np.median(np.hypot(pts[:, 0], pts[:, 2])) <= 1.5
+    finally:
+        plain.close()
+        gated.close()
+    assert 0 < kept["gated"] < kept["plain"]

@@ -3,6 +3,7 @@
     python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
         [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]
+        [corrupt_gate=off|on]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
@@ -13,7 +14,8 @@ distance (LocatorConfig.restart_m); ``segmenter``: predicted masks from a traine
 the GT masks (``threshold``: a pixel's object probability, default the file's; no gate; ``pred_gate=on``: the
 gate judged by their own pixels and depth, perception.gate.predicted); ``corruption``: one of the paper's mask
 ablations on whichever masks (objdis.perception.corruption, its parameter ``p``), what the estimator reads in
-`objdis ablate sweep=mask_dropout|partial_masks|confusion`. Writes outputs/locator-accuracy/<time>/steps.csv
+`objdis ablate sweep=mask_dropout|partial_masks|confusion` (``corrupt_gate=on``: the corrupted masks through the
+gate judged by their own pixels and depth, perception.gate.corrupted). Writes outputs/locator-accuracy/<time>/steps.csv
 and prints the summary.
 """
 
@@ -70,7 +72,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
-        corruption: MaskCorruption | None = None):
+        corruption: MaskCorruption | None = None, corrupt_gate: bool = False):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, "test")
@@ -87,7 +89,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
                                                           mode_radius_m=mode_radius_m),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
-                            corruption=corruption, seed=seed)
+                            corruption=corruption, seed=seed,
+                            corrupted_gate=MaskGate(enabled=gate, corrupted=True) if corrupt_gate else None)
     policy = make_policy("expert", seed)
     rows = []
     t0 = time.perf_counter()
@@ -115,7 +118,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
 USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
          "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both] "
-         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]")
+         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>] [corrupt_gate=off|on]")
 
 
 def main(argv: list[str]) -> None:
@@ -125,7 +128,7 @@ def main(argv: list[str]) -> None:
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
     unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter",
-                           "pred_gate", "threshold", "mode_radius", "corruption", "p"}
+                           "pred_gate", "threshold", "mode_radius", "corruption", "p", "corrupt_gate"}
     if unknown or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
@@ -135,6 +138,7 @@ def main(argv: list[str]) -> None:
     seg = args.get("segmenter")
     roles = args.get("restart_roles", "source")
     pred_gate = args.get("pred_gate", "off") == "on"
+    corrupt_gate = args.get("corrupt_gate", "off") == "on"
     threshold = float(args["threshold"]) if "threshold" in args else None
     radius = float(args.get("mode_radius", 0.3))
     try:
@@ -142,13 +146,15 @@ def main(argv: list[str]) -> None:
     except ValueError as e:
         raise SystemExit(f"{e}\nusage: {USAGE}") from None
     df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg,
-             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius, corruption=corruption)
+             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius, corruption=corruption,
+             corrupt_gate=corrupt_gate)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
     what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, motion noise {noise:g}, restart {restart} ({roles}), "
             f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}"
-            f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}")
+            f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"
+            f"{' (gated by their own depth)' if corrupt_gate else ''}")
     for role, g in df.groupby("role"):
         d = g.distance_m
         moved = g.moved_m > 0.02

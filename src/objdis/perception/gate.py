@@ -9,7 +9,9 @@ threshold scales with the image area so a 64 x 64 frame gates like its 224 x 224
 thresholds to predicted masks, judged by what the agent sees: the mask's pixel count and the median horizontal
 distance of its back-projected depth points, in place of the object's true distance (`keep_seen`). A policy
 trained on gated GT masks then meets predicted masks that look like them, and the estimator does not
-aggregate far-away false alarms.
+aggregate far-away false alarms. ``corrupted=True`` (beyond the paper) applies that judgement after a mask
+corruption too (objdis.perception.corruption): a confused frame's replacement mask, another object anywhere in
+view, then counts only when it is itself near and big, as the true object's mask had to be.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class MaskGate:
     max_distance: float = 1.5  # m, horizontal agent-object distance
     min_pixels: int = 20  # at 224 x 224
     predicted: bool = False  # also gate predicted masks, from their own depth (keep_seen; beyond the paper)
+    corrupted: bool = False  # also gate the corrupted masks so, after the corruption (keep_seen; beyond the paper)
 
     def min_pixels_at(self, height: int, width: int) -> float:
         return self.min_pixels * (height * width) / (REFERENCE_SIDE * REFERENCE_SIDE)

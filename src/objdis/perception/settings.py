@@ -4,7 +4,8 @@ stage around an env.
 | key           | what                                                                                   |
 |---------------|----------------------------------------------------------------------------------------|
 | masks         | gt: the env's instance masks through the original's gate; predicted: the segmenter's    |
-| gate          | MaskGate (GT masks; predicted ones with gate.predicted): > 1.5 m or < 20 px -> no mask  |
+| gate          | MaskGate (GT masks; predicted ones with gate.predicted, corrupted ones with             |
+|               | gate.corrupted): > 1.5 m or < 20 px -> no mask                                          |
 | locator       | LocatorConfig: weighting count / recency / mode, signed output, restart distance            |
 | corruption    | MaskCorruption: missing / partial / confusion, reaching the policy and the estimator   |
 | depth_noise   | Redwood depth noise on the policy's depth input (the estimator reads clean depth)       |
@@ -67,5 +68,7 @@ def wrap(env: gym.Env, s: PerceptionSettings, segmenter=None, seed: int = 0) -> 
         raise ValueError("perception.masks=predicted needs a trained segmenter (segmenter.checkpoint)")
     source = predicted_masks(segmenter) if s.masks == "predicted" else None
     seen = s.gate if s.masks == "predicted" and s.gate.predicted else None
+    corrupted = s.gate if s.gate.corrupted and s.corruption.kind != "none" else None
     return LocationEstimates(env, s.locator, s.gate, mask_source=source, corruption=s.corruption,
-                             write_masks=True, seed=seed, depth_noise=s.depth_noise.noise(), seen_gate=seen)
+                             write_masks=True, seed=seed, depth_noise=s.depth_noise.noise(), seen_gate=seen,
+                             corrupted_gate=corrupted)

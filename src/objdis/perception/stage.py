@@ -72,10 +72,11 @@ class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
                  mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
                  corruption: MaskCorruption | None = None, write_masks: bool = False, seed: int = 0,
-                 depth_noise: RedwoodDepthNoise | None = None, seen_gate: MaskGate | None = None):
+                 depth_noise: RedwoodDepthNoise | None = None, seen_gate: MaskGate | None = None,
+                 corrupted_gate: MaskGate | None = None):
         """`mask_source`: the masks (GT through `gate` by default); `seen_gate`: a gate on `mask_source`'s
         masks judged from their own depth (`MaskGate.keep_seen`: predicted masks); `corruption` is applied
-        to them, whichever they are. `write_masks`: the masks the estimator used replace the observations'
+        to them, whichever they are; `corrupted_gate`: the same judgement on the corrupted masks. `write_masks`: the masks the estimator used replace the observations'
         `source_mask` / `destination_mask`, so the policy sees what the estimator sees. `depth_noise`:
         the observation's `depth` (the policy's) becomes noisy; the estimator reads the clean depth
         (the original)."""
@@ -87,7 +88,7 @@ class LocationEstimates(gym.Wrapper):
         self.config = config or LocatorConfig()
         self.write_masks = write_masks
         self.masks = mask_source or gt_masks(gate or MaskGate())
-        self.seen_gate = seen_gate
+        self.seen_gate, self.corrupted_gate = seen_gate, corrupted_gate
         self.corruption = corruption if corruption is not None and corruption.kind != "none" else None
         self.depth_noise = depth_noise
         self.rng = np.random.default_rng(seed)
@@ -110,14 +111,15 @@ class LocationEstimates(gym.Wrapper):
         obs, r, term, trunc, info = self.env.step(action)
         return self.add_estimates(obs, info), r, term, trunc, info
 
-    def gate_seen(self, mask: np.ndarray, depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
+    @staticmethod
+    def gate_seen(gate: MaskGate, mask: np.ndarray, depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
                   pose: tuple[float, float, float]) -> np.ndarray:
-        """``mask`` through the seen gate: its points' horizontal distance from the agent (the camera's pose
-        relative to the body is known; the distance does not depend on the body's pose)."""
+        """``mask`` through ``gate`` judged by itself: its points' horizontal distance from the agent (the
+        camera's pose relative to the body is known; the distance does not depend on the body's pose)."""
         if not mask.any():
             return mask
         pts = world_to_agent(*pose, backproject(depth, mask, K, camera_pose))
-        keep = self.seen_gate.keep_seen(mask, np.hypot(pts[:, 0], pts[:, 2]))
+        keep = gate.keep_seen(mask, np.hypot(pts[:, 0], pts[:, 2]))
         return mask if keep else np.zeros_like(mask)
 
     def add_estimates(self, obs: dict, info: dict) -> dict:
@@ -131,11 +133,14 @@ class LocationEstimates(gym.Wrapper):
         outs = []
         masks = self.masks(obs, info)
         if self.seen_gate is not None:
-            masks = tuple(self.gate_seen(m, depth, K, info["camera_pose"], true_pose) for m in masks)
+            masks = tuple(self.gate_seen(self.seen_gate, m, depth, K, info["camera_pose"], true_pose) for m in masks)
         if self.corruption is not None:
             ids = self.env.unwrapped.world.object_index
             masks = tuple(self.corruption.apply(m, obs.get("segmentation"), ids[info[role]] + 1, self.rng)
                           for m, role in zip(masks, ("source", "destination"), strict=True))
+            if self.corrupted_gate is not None:
+                masks = tuple(self.gate_seen(self.corrupted_gate, m, depth, K, info["camera_pose"], true_pose)
+                              for m in masks)
         self.last_masks = masks  # what the estimator used this step (the demo draws it)
         info["source_mask_pixels"], info["destination_mask_pixels"] = (int(np.count_nonzero(m)) for m in masks)
         for loc, mask in zip(self.locators, masks, strict=True):
