@@ -84,12 +84,14 @@ agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu
 
 # the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured), and
 # the segmentation table's category segmenter (the detector stand-in) trained the same way, less the query loss
-# (15 epochs, 134 min on 2 cores; its mask threshold chosen on 24 val tasks by detections per false alarm,
-# where the estimator's aggregate needs them, after eval-seg's choice by val IoU: 0.99 there)
+# (15 epochs, 134 min on 2 cores for the first). Each one's mask threshold: eval-seg's choice by val IoU, then
+# the one with the most detections per false alarm on 24 val tasks, where the estimator's aggregate needs them
+# (mask_operating_point record=true; 0.99 for the first)
 SEG_TRIAL = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 train_seg.epochs=15
 MASKS_SEG = $(SEG_TRIAL) train_seg.query_class_weight=1.0 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
 MASKS_MODEL = outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
 MASKS_FILE = docs/results/cpu/segmenter-masks-15ep.pt
+CATEGORY_MODEL = outputs/train-seg/cpu-category/model.pt
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks
@@ -106,7 +108,8 @@ reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is 
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(SEG_TRIAL) train_seg.condition=category \
 		'train_seg.out=$${out_dir}/train-seg/cpu-category'
 	test -f outputs/eval-seg/cpu-category.done || ($(VENV)/bin/objdis eval-seg profile=cpu segmenter_model=category \
-		&& touch outputs/eval-seg/cpu-category.done)
+		&& $(VENV)/bin/python -m objdis.experiments.mask_operating_point segmenter=$(CATEGORY_MODEL) episodes=24 \
+			split=val record=true && touch outputs/eval-seg/cpu-category.done)
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done
 	$(VENV)/bin/objdis report report.dir=docs/results/cpu/report report.readings=docs/results/cpu/readings.md 'report.title="objdis results (profile=cpu, 2 cores)"'
