@@ -134,6 +134,9 @@ def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
     assert a.segmenter and job_segmenter(cfg, a, ["eval.agent=mvole-pred"]) == a.segmenter
     assert job_segmenter(cfg, a, ["segmenter_model=conditional"]) == a.segmenter
     category = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter_model=category"])
+    assert shipped.category_segmenter and job_segmenter(category, shipped, ["segmenter_model=category"]) == \
+        shipped.category_segmenter  # the category arm's own shipped file
+    a = replace(a, category_segmenter=None)
     assert job_segmenter(category, a, ["segmenter_model=category"]) == str(category.segmenter.checkpoint)
     assert "category" in str(category.segmenter.checkpoint)
     named = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter.checkpoint=/x/seg.pt"])
@@ -176,3 +179,22 @@ def test_redraw_draws_the_pictures_again_from_results_csv_and_runs_nothing(tmp_p
     assert "redrew" in capsys.readouterr().out
     assert (folder / "SR.png").is_file() and (folder / "results.csv").read_text() == before
     assert not (folder / "run.json").exists() and not (folder / "runs").exists()  # nothing was run
+
+
+def test_the_category_segmenter_is_shipped_once_from_its_trained_file(tmp_path):
+    from dataclasses import replace
+
+    from objdis.cli.ablate import ship_category_segmenter
+    from objdis.config import build
+    from objdis.errors import UserError
+    from objdis.experiments.agents import AgentsSettings
+
+    a = build(AgentsSettings, load_config(["agents=cpu"]).agents, "agents")
+    target = tmp_path / "segmenter-category.pt"
+    missing = replace(a, category_segmenter=str(target), category_segmenter_from=str(tmp_path / "none.pt"))
+    with pytest.raises(UserError, match="train_seg.condition=category"):
+        ship_category_segmenter(missing)
+    target.write_bytes(b"shipped")  # there already: left as it is, the trained file not read
+    ship_category_segmenter(missing)
+    assert target.read_bytes() == b"shipped"
+    ship_category_segmenter(replace(a, category_segmenter=None))  # no category file named: nothing to ship

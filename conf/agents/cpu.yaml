@@ -20,6 +20,10 @@ mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask r
 mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once:
                               # the segmenter trial of README Measured at 15 epochs, its threshold 0.99 chosen on val
                               # tasks by mask_operating_point record=true (Makefile agents-cpu)
+category_segmenter: docs/results/cpu/segmenter-category.pt  # the segmentation table's category arm reads this
+                              # shipped file (written once by objdis experiment table_segmentation)
+category_segmenter_from: outputs/train-seg/cpu-category/model.pt  # from this trained one (Makefile reproduce-cpu:
+                              # train-seg train_seg.condition=category, eval-seg, mask_operating_point record=true)
 train: true                   # false: no training (rows that are not trained yet are skipped)
 eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
   split: test

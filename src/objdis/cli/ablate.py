@@ -85,6 +85,8 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
     points = [first_value(f"{k}={v}") for k, v in grid.items()] + [first_value(o) for o in ours]
     checked = eval_shorthands([f"profile={a.profile}", *a.eval.overrides(), *s.eval, *points])
     cfg = check_config(load_config(checked))  # every override of the jobs, checked before any runs
+    if "category" in [v.strip() for v in str(grid.get("segmenter_model", "")).split(",")]:
+        ship_category_segmenter(a)
     out = Path(str(cfg.out_dir)) / name
     passed = sorted({o.partition("=")[0].lstrip("+~") for o in ours} - set(grid))  # not in the job folders' names
     rest = [o for o in rest if o.partition("=")[0] != "profile"] + [f"profile={a.profile}"]  # the agents' profile
@@ -103,6 +105,23 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
         typer.echo(f"objdis: {group} {name}: no job finished (exit {rc}); see {out / 'runs'}", err=True)
         raise typer.Exit(1)
     return table, out, rc
+
+
+def ship_category_segmenter(a) -> None:
+    """agents.category_segmenter, written once (fp16) from agents.category_segmenter_from before a grid's category
+    arm reads it."""
+    from objdis.cli.agents import ship_segmenter
+
+    if not a.category_segmenter or Path(a.category_segmenter).is_file():
+        return
+    trained = Path(a.category_segmenter_from or "")
+    if not a.category_segmenter_from or not trained.is_file():
+        raise UserError(f"agents.category_segmenter: {a.category_segmenter} is not there yet, and there is no trained "
+                        f"category segmenter at agents.category_segmenter_from ({a.category_segmenter_from}) to ship: "
+                        f"run objdis train-seg profile={a.profile} train_seg.condition=category "
+                        f"'train_seg.out=${{out_dir}}/train-seg/{a.profile}-category', then objdis eval-seg "
+                        f"profile={a.profile} segmenter_model=category (make reproduce-cpu does both)")
+    ship_segmenter(trained, Path(a.category_segmenter), a.profile)
 
 
 def reuse_option(own: dict) -> bool:

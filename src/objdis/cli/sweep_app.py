@@ -55,14 +55,16 @@ def job_overrides(cfg: DictConfig, a, task_overrides: list[str]) -> list[str]:
 
 def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
     """The segmenter file of the job's predicted masks: the agents' shipped one (agents.mask_segmenter or
-    agents.segmenter, what their rows were trained and evaluated with) for the conditional segmenter, unless
-    the job names a file or another segmenter model (the segmentation table's category arm); else the composed
-    segmenter.checkpoint."""
+    agents.segmenter, what their rows were trained and evaluated with) for the conditional segmenter, and
+    agents.category_segmenter for the category one (the segmentation table's category arm), unless the job names a
+    file; else the composed segmenter.checkpoint."""
     given = dict(o.partition("=")[::2] for o in [*task_overrides, *map(str, cfg.sweep.eval)])
     given = {k.lstrip("+~"): v for k, v in given.items()}
-    if a.segmenter and "segmenter.checkpoint" not in given and given.get("segmenter_model", "conditional") == \
-            "conditional":
+    model = given.get("segmenter_model", "conditional")
+    if a.segmenter and "segmenter.checkpoint" not in given and model == "conditional":
         return str(a.mask_segmenter or a.segmenter)
+    if a.category_segmenter and "segmenter.checkpoint" not in given and model == "category":
+        return str(a.category_segmenter)
     return str(cfg.segmenter.checkpoint)
 
 

@@ -80,6 +80,8 @@ class AgentsSettings:
     #   (null: segmenter's); their query features stay segmenter's (policy.query_segmenter): the ones the GT-mask
     #   policies they go on from learnt with
     mask_segmenter_from: str | None = None  # the trained model.pt mask_segmenter is shipped from (once)
+    category_segmenter: str | None = None  # the segmentation table's category arm (segmenter_model=category) reads
+    category_segmenter_from: str | None = None  # this shipped file, written once from that trained model.pt
     eval: AgentsEval = field(default_factory=AgentsEval)
     recipes: dict[str, tuple[str, ...]] = field(default_factory=dict)  # name -> train-policy overrides that
     #                                                                     several rows share (a row's recipe)
