@@ -11,7 +11,9 @@ distance of its back-projected depth points, in place of the object's true dista
 trained on gated GT masks then meets predicted masks that look like them, and the estimator does not
 aggregate far-away false alarms. ``corrupted=True`` (beyond the paper) applies that judgement after a mask
 corruption too (objdis.perception.corruption): a confused frame's replacement mask, another object anywhere in
-view, then counts only when it is itself near and big, as the true object's mask had to be.
+view, then counts only when it is itself near and big, as the true object's mask had to be. Every mask after the
+corruption is judged, the frames left unreplaced too: on GT masks the two judgements differ only near the 1.5 m
+border (they agree on >= 90% of frames, tests/test_locator.py).
 """
 
 from __future__ import annotations

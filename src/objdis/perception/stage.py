@@ -76,7 +76,8 @@ class LocationEstimates(gym.Wrapper):
                  corrupted_gate: MaskGate | None = None):
         """`mask_source`: the masks (GT through `gate` by default); `seen_gate`: a gate on `mask_source`'s
         masks judged from their own depth (`MaskGate.keep_seen`: predicted masks); `corruption` is applied
-        to them, whichever they are; `corrupted_gate`: the same judgement on the corrupted masks. `write_masks`: the masks the estimator used replace the observations'
+        to them, whichever they are; `corrupted_gate`: the same judgement on the corrupted masks.
+        `write_masks`: the masks the estimator used replace the observations'
         `source_mask` / `destination_mask`, so the policy sees what the estimator sees. `depth_noise`:
         the observation's `depth` (the policy's) becomes noisy; the estimator reads the clean depth
         (the original)."""
