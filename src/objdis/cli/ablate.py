@@ -124,12 +124,17 @@ def ship_category_segmenter(a) -> None:
     ship_segmenter(trained, Path(a.category_segmenter), a.profile)
 
 
-def reuse_option(own: dict) -> bool:
-    value = own.get("reuse", "true").lower()
+def switch(own: dict, key: str, default: str, usage: str) -> bool:
+    """A command's own true/false option ``key`` (``default`` when not given); any other value -> ``usage``."""
+    value = own.get(key, default).lower()
     if value not in ("true", "false"):
-        raise UserError(f"reuse={own['reuse']}: use reuse=true (the identity points take the agent's shipped "
-                        "evaluation) or reuse=false (evaluate them)")
+        raise UserError(f"{key}={own[key]}: use {usage}")
     return value == "true"
+
+
+def reuse_option(own: dict) -> bool:
+    return switch(own, "reuse", "true", "reuse=true (the identity points take the agent's shipped evaluation) or "
+                  "reuse=false (evaluate them)")
 
 
 def split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict, list[str]]:
@@ -138,24 +143,17 @@ def split_own(overrides: list[str], keys: tuple[str, ...]) -> tuple[dict, list[s
 
 
 def run_ablate(overrides: list[str]) -> None:
-    from objdis.experiments.sweeps import path_pictures, pictures
-    from objdis.media import write_png
-
     own, rest = split_own(overrides, ("sweep", "launcher", "reuse", "redraw"))
     if "sweep" not in own:
         raise UserError(f"name the sweep: objdis ablate sweep=<name>; sweeps: {', '.join(names('sweep'))}")
     launcher = own.get("launcher", "basic")
     s, grid = read_sweep(own["sweep"])
-    if own.get("redraw", "false").lower() not in ("true", "false"):
-        raise UserError(f"redraw={own['redraw']}: use redraw=true (the pictures again from results.csv) or leave it out")
-    if own.get("redraw", "false").lower() == "true":
+    if switch(own, "redraw", "false", "redraw=true (the pictures again from results.csv) or leave it out"):
         return redraw(s, rest)
     check_launcher(launcher)
     t0 = time.monotonic()
     table, out, rc = run_grid("sweep", s.name, s, grid, rest, launcher, reuse_option(own))
-    files = [atomic_write_text(out / "results.csv", table.to_csv(index=False))]
-    for metric, img in {**pictures(table, s), **path_pictures(table, out / "runs", s)}.items():
-        files.append(write_png(out / f"{metric}.png", img))
+    files = [atomic_write_text(out / "results.csv", table.to_csv(index=False)), *draw(table, out, s)]
     files.append(write_run(out, ["objdis", "ablate", *overrides], time.monotonic() - t0, table))
     finish(f"sweep {s.name}", len(table), files, rc)
 
@@ -165,17 +163,21 @@ def redraw(s, rest: list[str]) -> None:
     its runs/ folder is still there), nothing evaluated; results.csv and run.json stay as the sweep wrote them."""
     import pandas as pd
 
-    from objdis.experiments.sweeps import path_pictures, pictures
-    from objdis.media import write_png
-
     out = Path(str(load_config([o for o in rest if not o.startswith(("hydra.", "hydra/"))]).out_dir)) / s.name
     if not (out / "results.csv").is_file():
         raise UserError(f"redraw: {out / 'results.csv'} does not exist: run `objdis ablate sweep={s.name}` first "
                         "(or point out_dir= at the folder above it)")
-    table = pd.read_csv(out / "results.csv")
-    paths = path_pictures(table, out / "runs", s) if (out / "runs").is_dir() and "job" in table else {}
-    files = [write_png(out / f"{metric}.png", img) for metric, img in {**pictures(table, s), **paths}.items()]
+    files = draw(pd.read_csv(out / "results.csv"), out, s)
     typer.echo(f"sweep {s.name}: redrew {', '.join(str(f) for f in files)}")
+
+
+def draw(table, out: Path, s) -> list[Path]:
+    """The sweep's pictures in ``out``: a line chart per metric, and its jobs' path pictures where runs/ has them."""
+    from objdis.experiments.sweeps import path_pictures, pictures
+    from objdis.media import write_png
+
+    return [write_png(out / f"{metric}.png", img)
+            for metric, img in {**pictures(table, s), **path_pictures(table, out / "runs", s)}.items()]
 
 
 def write_run(out: Path, command: list[str], seconds: float, jobs=None) -> Path:

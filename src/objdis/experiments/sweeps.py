@@ -126,6 +126,8 @@ def path_pictures(table: pd.DataFrame, sweep_dir: Path, s: SweepSettings) -> dic
     from objdis.experiments.paths import side_by_side
     from objdis.media import read_png
 
+    if "job" not in table:  # (a results table written without its job folders' names)
+        return {}
     found = []
     for _, r in table.iterrows():
         pictures = sorted((sweep_dir / str(r["job"])).glob("eval-*/latest/paths_000.png"))

@@ -133,15 +133,17 @@ class LocationEstimates(gym.Wrapper):
         hand = obs["hand_position"].astype(np.float64)
         outs = []
         masks = self.masks(obs, info)
+        def gated(gate: MaskGate, masks: tuple) -> tuple:
+            return tuple(self.gate_seen(gate, m, depth, K, info["camera_pose"], true_pose) for m in masks)
+
         if self.seen_gate is not None:
-            masks = tuple(self.gate_seen(self.seen_gate, m, depth, K, info["camera_pose"], true_pose) for m in masks)
+            masks = gated(self.seen_gate, masks)
         if self.corruption is not None:
             ids = self.env.unwrapped.world.object_index
             masks = tuple(self.corruption.apply(m, obs.get("segmentation"), ids[info[role]] + 1, self.rng)
                           for m, role in zip(masks, ("source", "destination"), strict=True))
             if self.corrupted_gate is not None:
-                masks = tuple(self.gate_seen(self.corrupted_gate, m, depth, K, info["camera_pose"], true_pose)
-                              for m in masks)
+                masks = gated(self.corrupted_gate, masks)
         self.last_masks = masks  # what the estimator used this step (the demo draws it)
         info["source_mask_pixels"], info["destination_mask_pixels"] = (int(np.count_nonzero(m)) for m in masks)
         for loc, mask in zip(self.locators, masks, strict=True):
