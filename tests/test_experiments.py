@@ -145,6 +145,17 @@ def test_qualitative_numbers_from_the_agents(tiny_agents):
         assert strip.shape == one.shape and strip.shape[0] > 3 * strip.shape[1] / 4  # six views, one under another
 
 
+def test_every_detector_row_is_the_papers_mask_rcnn_row_and_says_its_protocol():
+    rate = {f"{m}_{k}": v for m in ("PU", "SR", "SRwD") for k, v in (("mean", 10.0), ("ci95_low", 5.0),
+                                                                        ("ci95_high", 15.0))}
+    jobs = pd.DataFrame([{"eval.agent": "mvole-pred", "segmenter_model": m, "n": 300, **rate}
+                         for m in ("category", "maskrcnn", "conditional")])
+    t, pictures = tables.build_table(tables.ExperimentSettings(name="table_segmentation", table="segmentation"), jobs, "cpu")
+    assert list(t["paper_input"]) == ["MaskRCNN detection"] * 2 + ["conditional segmentation"]
+    assert list(t["paper_SR"]) == [paper.SEGMENTATION["detector"][1]] * 2 + [paper.SEGMENTATION["conditional"][1]]
+    assert t["protocol"][0] == t["protocol"][1] != t["protocol"][2] and set(pictures) == {"SR"}
+
+
 def test_segmentation_table_evaluates_the_policy_with_each_mask_model(tiny_agents, tmp_path):
     import torch
 
@@ -160,6 +171,7 @@ def test_segmentation_table_evaluates_the_policy_with_each_mask_model(tiny_agent
     assert main(["experiment", "table_segmentation", *args, f"out_dir={tmp_path}"]) == 0
     t = pd.read_csv(tmp_path / "table_segmentation" / "results.csv")
     assert list(t["masks"]) == ["category", "conditional"]
+    assert "not trained on" in t["protocol"][0] and "own masks" in t["protocol"][1]  # the protocol in the row
     assert list(t["paper_SR"]) == [paper.SEGMENTATION["detector"][1], paper.SEGMENTATION["conditional"][1]]
     import json
 

@@ -242,14 +242,20 @@ def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     return t, {"qualitative": img}
 
 
+SEGMENTATION_PROTOCOL = {  # how each row's evaluation differs from the paper's (one policy trained per input)
+    "conditional": "the policy's own masks: it was trained on the conditional segmenter's",
+    "detector": "masks the policy was not trained on: one policy, trained on the conditional segmenter's masks, "
+                "evaluated with each (the paper trains one per input)"}
+
+
 def _segmentation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    names = {"category": "detector", "conditional": "conditional"}  # ours -> the paper's row
     rows = []
     for _, r in jobs.iterrows():
+        row = "conditional" if r["segmenter_model"] == "conditional" else "detector"  # category or maskrcnn
         rows.append({"agent": r["eval.agent"], "masks": r["segmenter_model"],
-                     "paper_input": "MaskRCNN detection" if r["segmenter_model"] == "category" else
-                     "conditional segmentation", "episodes": int(r["n"]),
-                     **our_rates(r), **paper_rates(paper.SEGMENTATION[names[r["segmenter_model"]]])})
+                     "paper_input": "MaskRCNN detection" if row == "detector" else "conditional segmentation",
+                     "protocol": SEGMENTATION_PROTOCOL[row], "episodes": int(r["n"]),
+                     **our_rates(r), **paper_rates(paper.SEGMENTATION[row])})
     t = pd.DataFrame(rows)
     return t, sr_picture(e.title or "segmentation input: SR (%)", list(t["masks"]), t)
 
