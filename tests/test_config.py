@@ -30,6 +30,22 @@ def test_overrides_apply():
     assert cfg.scene == 12 and env_config(cfg).width == 128 and not env_config(cfg).reward.use_new_state
 
 
+def test_a_composed_config_is_a_fresh_copy_and_a_changed_conf_file_is_read_again(tmp_path, monkeypatch):
+    import shutil
+
+    first = load_config(["seed=5"])
+    first.seed = 99  # a caller's change stays in its own copy
+    again = load_config(["seed=5"])
+    assert again.seed == 5 and again is not first
+    assert load_config(["seed=6"]).seed == 6
+    shutil.copytree(conf_dir(), tmp_path / "conf")
+    monkeypatch.setenv("OBJDIS_CONF_DIR", str(tmp_path / "conf"))
+    assert load_config([]).seed == 0
+    top = tmp_path / "conf" / "config.yaml"
+    top.write_text(top.read_text().replace("\nseed: 0 ", "\nseed: 7 ", 1))
+    assert load_config([]).seed == 7  # the file changed: composed anew
+
+
 @pytest.mark.parametrize("bad", [["no_such_key=1"], ["profile=nope"], ["env.sensors=[rgb,lidar]"], ["scene"],
                                  ["env.split=holdout"], ["env.categories=[Apple,Banana]"]])
 def test_bad_overrides_raise_user_error(bad):

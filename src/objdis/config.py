@@ -50,25 +50,51 @@ def conf_dir() -> Path:
     raise UserError(f"no conf/config.yaml found (looked in {', '.join(map(str, candidates))}); set OBJDIS_CONF_DIR")
 
 
+_COMPOSED: dict[tuple, DictConfig] = {}  # (config name, overrides) -> the config composed from _STAMP's files
+_STAMP: list = [None]  # (conf folder, its files' stamp) that _COMPOSED was composed from
+
+
+def conf_stamp(folder: Path) -> tuple:
+    """Every YAML file of ``folder`` with its size and modification time: a changed file changes it."""
+    return tuple(sorted((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in folder.rglob("*.yaml")))
+
+
 def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = "config") -> DictConfig:
     """Compose conf/<config_name>.yaml with Hydra overrides (`key=value`, `group=option`, `+new=...`).
 
-    Unknown keys, groups or options raise UserError with Hydra's one-line reason.
+    Unknown keys, groups or options raise UserError with Hydra's one-line reason. A process composes each
+    (name, overrides) once per state of the conf files (a composition costs 0.25-0.45 s on 2 cores and the
+    agents table composes each of its rows) and gets a fresh copy after that, its interpolations unresolved
+    as composed.
     """
+    import copy
+
+    for o in overrides:
+        if "=" not in o:
+            raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
+    folder = conf_dir()
+    stamp = (str(folder), conf_stamp(folder))
+    if _STAMP[0] != stamp:  # another conf folder, or a file changed: compose everything anew
+        _COMPOSED.clear()
+        _STAMP[0] = stamp
+    key = (config_name, tuple(overrides))
+    if key not in _COMPOSED:
+        _COMPOSED[key] = _compose(folder, config_name, list(overrides))
+    return copy.deepcopy(_COMPOSED[key])
+
+
+def _compose(folder: Path, config_name: str, overrides: list[str]) -> DictConfig:
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
     from hydra.initialize import get_gh_backup, restore_gh_from_backup
 
-    for o in overrides:
-        if "=" not in o:
-            raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
     running = get_gh_backup() if GlobalHydra.instance().is_initialized() else None  # inside a Hydra app's
     if running is not None:                                                           # job (objdis ablate's):
         GlobalHydra.instance().clear()                                                # its state put back after
     try:
-        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3", job_name="objdis"):
-            cfg = compose(config_name=config_name, overrides=list(overrides))
+        with initialize_config_dir(config_dir=str(folder), version_base="1.3", job_name="objdis"):
+            cfg = compose(config_name=config_name, overrides=overrides)
     except (HydraException, OmegaConfBaseException) as e:
         msg = str(e).strip().splitlines()[0]
         raise UserError(f"bad config override: {msg}") from None
