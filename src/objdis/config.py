@@ -21,6 +21,7 @@ Range checks live with the dataclasses (``__post_init__`` raising ValueError, id
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -67,8 +68,6 @@ def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = 
     agents table composes each of its rows) and gets a fresh copy after that, its interpolations unresolved
     as composed.
     """
-    import copy
-
     for o in overrides:
         if "=" not in o:
             raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
