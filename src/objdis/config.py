@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 import os
 import types
@@ -51,13 +52,13 @@ def conf_dir() -> Path:
     raise UserError(f"no conf/config.yaml found (looked in {', '.join(map(str, candidates))}); set OBJDIS_CONF_DIR")
 
 
-_COMPOSED: dict[tuple, DictConfig] = {}  # (config name, overrides) -> the config composed from _STAMP's files
-_STAMP: list = [None]  # (conf folder, its files' stamp) that _COMPOSED was composed from
-
-
 def conf_stamp(folder: Path) -> tuple:
     """Every YAML file of ``folder`` with its size and modification time: a changed file changes it."""
-    return tuple(sorted((str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in folder.rglob("*.yaml")))
+    files = []
+    for p in folder.rglob("*.yaml"):
+        st = p.stat()
+        files.append((str(p), st.st_mtime_ns, st.st_size))
+    return tuple(sorted(files))
 
 
 def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = "config") -> DictConfig:
@@ -72,17 +73,12 @@ def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = 
         if "=" not in o:
             raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
     folder = conf_dir()
-    stamp = (str(folder), conf_stamp(folder))
-    if _STAMP[0] != stamp:  # another conf folder, or a file changed: compose everything anew
-        _COMPOSED.clear()
-        _STAMP[0] = stamp
-    key = (config_name, tuple(overrides))
-    if key not in _COMPOSED:
-        _COMPOSED[key] = _compose(folder, config_name, list(overrides))
-    return copy.deepcopy(_COMPOSED[key])
+    return copy.deepcopy(_compose(str(folder), conf_stamp(folder), config_name, tuple(overrides)))
 
 
-def _compose(folder: Path, config_name: str, overrides: list[str]) -> DictConfig:
+@functools.lru_cache(maxsize=256)
+def _compose(folder: str, stamp: tuple, config_name: str, overrides: tuple[str, ...]) -> DictConfig:
+    """The composed config (cached by ``load_config``: ``stamp`` is part of the key, so a changed file misses)."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
@@ -92,8 +88,8 @@ def _compose(folder: Path, config_name: str, overrides: list[str]) -> DictConfig
     if running is not None:                                                           # job (objdis ablate's):
         GlobalHydra.instance().clear()                                                # its state put back after
     try:
-        with initialize_config_dir(config_dir=str(folder), version_base="1.3", job_name="objdis"):
-            cfg = compose(config_name=config_name, overrides=overrides)
+        with initialize_config_dir(config_dir=folder, version_base="1.3", job_name="objdis"):
+            cfg = compose(config_name=config_name, overrides=list(overrides))
     except (HydraException, OmegaConfBaseException) as e:
         msg = str(e).strip().splitlines()[0]
         raise UserError(f"bad config override: {msg}") from None
