@@ -25,6 +25,14 @@ def test_every_experiment_config_composes_and_names_a_table():
             assert set(wanted) <= set(cfg.agents.rows), (name, agents)
 
 
+def test_the_report_orders_every_experiment_and_sweep_as_the_paper_does():
+    from objdis.experiments.report import PAPER_ORDER, paper_order
+
+    assert set(PAPER_ORDER) == set(names("experiment")) | set(names("sweep"))  # a new config takes its place
+    shuffled = sorted(PAPER_ORDER, reverse=True) + ["my_sweep", "table_mine"]
+    assert paper_order(shuffled) == [*PAPER_ORDER, "table_mine", "my_sweep"]
+
+
 def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agents, tmp_path):
     out, args = tiny_agents
     for name in ("table_main", "table_episode_lengths"):  # (launcher settings are for grids: ignored here)

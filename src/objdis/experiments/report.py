@@ -127,6 +127,18 @@ def sweep_view(t: pd.DataFrame, grid_keys: list[str], metrics: tuple[str, ...] =
     return v.rename(columns={"ep_length": "EpLen", "n": "episodes"})
 
 
+# the paper's tables, then its figures, in the order it reports them (what `report.names` is when left empty)
+PAPER_ORDER = ("table_main", "table_episode_lengths", "table_depth_noise", "table_segmentation", "table_zero_shot",
+               "table_reward_ablation", "table_qualitative", "motion_noise", "mask_dropout", "partial_masks",
+               "confusion", "trajectory_divergence")
+
+
+def paper_order(names) -> list[str]:
+    """``names`` in PAPER_ORDER; any other (a user's own experiment) after them, tables first, by name."""
+    rank = {n: i for i, n in enumerate(PAPER_ORDER)}
+    return sorted(names, key=lambda n: (rank.get(n, len(rank)), not n.startswith("table_"), n))
+
+
 def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, list[Path]]:
     """(the report's Markdown, the files copied into s.dir)."""
     from objdis.errors import UserError
@@ -137,7 +149,7 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
     sources = {p.parent.name: p.parent for p in sorted(out_dir.glob("*/results.csv"))}
     for p in sorted(earlier.glob("*/results.csv")) if earlier is not None else []:
         sources.setdefault(p.parent.name, p.parent)
-    order = list(s.names) or sorted(sources, key=lambda n: (not n.startswith("table_"), n))
+    order = list(s.names) or paper_order(sources)
     missing = [n for n in order if n not in sources]
     if s.names and missing:
         raise UserError(f"report.names: no results for {missing[0]!r} in {out_dir}"
