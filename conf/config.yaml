@@ -171,7 +171,8 @@ curves:                 # objdis curves: the snapshots of train-policy runs eval
 report:                 # objdis report: the experiments' and sweeps' results in out_dir as one Markdown report
   dir: ${out_dir}/report  # report.md and each result's folder (results.csv, pictures) copied beside it
   title: objdis results
-  names: []             # experiments / sweeps in this order (empty: every folder of out_dir with a results.csv)
+  names: []             # experiments / sweeps in this order (empty: every folder of out_dir with a results.csv,
+                        # in the paper's order)
   readings: null        # a Markdown file of readings: an introduction, then "## <name>" sections under each table
   earlier: null         # an earlier report's folder (e.g. docs/results/cpu/report): names with no results in
                         # out_dir are taken from it, and their sections say so

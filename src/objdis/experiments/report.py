@@ -30,7 +30,7 @@ HIDDEN = ("policy_sha256", "job", "profile")  # in the CSV, not in the report's 
 class ReportSettings:
     dir: str  # the report's folder: report.md, <name>/results.csv, <name>/*.png
     title: str = "objdis results"
-    names: tuple[str, ...] = ()  # experiments and sweeps, in this order (empty: every one that has results)
+    names: tuple[str, ...] = ()  # experiments and sweeps in this order (empty: all with results, PAPER_ORDER)
     readings: str | None = None  # a Markdown file: an introduction, then "## <name>" sections (the readings)
     earlier: str | None = None  # an earlier report's folder: the names with no results in out_dir come from it
 
