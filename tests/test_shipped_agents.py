@@ -59,7 +59,8 @@ SEGMENTERS = sorted((ROOT / "docs" / "results" / "cpu").glob("segmenter*.pt"))
 @pytest.mark.parametrize("segmenter", SEGMENTERS, ids=[p.stem for p in SEGMENTERS])
 def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter):
     """Not slow: no dataset needed. The files the cpu agents read (agents.segmenter: query features and masks;
-    agents.mask_segmenter: the predicted-mask rows' masks), each under issue 9's 50 MB."""
+    agents.mask_segmenter: the predicted-mask rows' masks; agents.category_segmenter: the segmentation table's
+    detector, conditioned on the category's name), each under issue 9's 50 MB."""
     import numpy as np
 
     from objdis.config import load_config
@@ -67,10 +68,11 @@ def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter)
 
     assert segmenter.stat().st_size <= 50 * 2**20
     a = load_config(["agents=cpu"]).agents
-    assert str(segmenter.relative_to(ROOT)) in (a.segmenter, a.mask_segmenter)
+    assert str(segmenter.relative_to(ROOT)) in (a.segmenter, a.mask_segmenter, a.category_segmenter)
     seg = Segmenter(segmenter)
     assert seg.header["dropped"] and seg.header["threshold"] == seg.threshold and seg.header["trained"]["epochs"] >= 1
     rng = np.random.default_rng(0)
-    masks = seg.predict(rng.integers(0, 255, (1, 224, 224, 3), dtype=np.uint8),
-                        seg.query_map(rng.integers(0, 255, (1, 96, 96, 3), dtype=np.uint8)))
+    assert seg.condition == ("category" if segmenter.name == Path(a.category_segmenter).name else "query")
+    target = seg.target_map(rng.integers(0, 255, (1, 96, 96, 3), dtype=np.uint8), ["Apple"])
+    masks = seg.predict(rng.integers(0, 255, (1, 224, 224, 3), dtype=np.uint8), target)
     assert masks.shape == (1, 1, 224, 224) and masks.dtype == bool
