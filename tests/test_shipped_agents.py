@@ -68,11 +68,12 @@ def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter)
 
     assert segmenter.stat().st_size <= 50 * 2**20
     a = load_config(["agents=cpu"]).agents
-    assert str(segmenter.relative_to(ROOT)) in (a.segmenter, a.mask_segmenter, a.category_segmenter)
+    rel = str(segmenter.relative_to(ROOT))
+    assert rel in (a.segmenter, a.mask_segmenter, a.category_segmenter)
     seg = Segmenter(segmenter)
     assert seg.header["dropped"] and seg.header["threshold"] == seg.threshold and seg.header["trained"]["epochs"] >= 1
     rng = np.random.default_rng(0)
-    assert seg.condition == ("category" if segmenter.name == Path(a.category_segmenter).name else "query")
+    assert seg.condition == ("category" if rel == a.category_segmenter else "query")
     target = seg.target_map(rng.integers(0, 255, (1, 96, 96, 3), dtype=np.uint8), ["Apple"])
     masks = seg.predict(rng.integers(0, 255, (1, 224, 224, 3), dtype=np.uint8), target)
     assert masks.shape == (1, 1, 224, 224) and masks.dtype == bool
