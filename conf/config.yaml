@@ -98,7 +98,12 @@ train_seg:              # objdis train-seg: the conditional segmenter (objdis.tr
   queries_per_scene: 1  # K > 1: each frame with K queries through one scene-trunk pass (beyond the paper: the same
                         # scene must give a different mask for each query; the original draws one pair per frame)
   dropout: 0.5
-  imagenet_weights: null  # a local torchvision-format resnet18 state dict for both trunks (nothing is downloaded)
+  backbone: resnet18    # the trunks: resnet18 (the paper's) | lite0 (EfficientNet-Lite0 behind 1x1 adapters)
+  imagenet_weights: null  # ImageNet weights for both trunks, nothing downloaded: a local torchvision resnet18
+                        # state dict (resnet18), a local Lite0 one, or package: the efficientnet-lite0 wheel's (lite0)
+  presence_weight: 0.0  # > 0: a presence output (is the query's object in the frame), this weighted in the loss;
+                        # a pair it judges absent gets no mask (beyond the paper)
+  hard_negative_share: 0.0  # share of absent-query pairs whose category looks like one in view (Pan beside a Pot)
   init_from: null       # a segmenter file (model.pt or a shipped one) whose weights start a new run: fine-tuning
                         # (beyond the paper), e.g. with a larger negative_share; same condition, query_fusion, dropout
   device: cpu           # cpu | cuda

@@ -55,6 +55,7 @@ BAD_INPUTS = [
     (["demo", "env.width=64.5"], "env.width: expected an integer, got 64.5"),
     (["demo", "env.width=100000"], "env.width: must be 1..640"),
     (["demo", "env.max_steps=0"], "env.max_steps"),
+    (["demo", "profile=tiny", "env.kitchen_size=huge"], "env.kitchen_size: unknown kitchen size 'huge'; use full or tiny"),
     (["demo", "seed=abc"], "seed: expected an integer"),
     (["demo", "seed=-1"], "seed: must be >= 0"),
     (["demo", "scene=12.5"], "scene: expected an integer, got 12.5"),

@@ -113,6 +113,8 @@ def same_summary(row, record: dict) -> bool:
     (["ablate", "sweep=mask_dropout", "reuse=maybe"], "reuse=maybe: use reuse=true"),
     (["ablate", "sweep=mask_dropout", "redraw=maybe"], "redraw=maybe: use redraw=true"),
     (["ablate", "sweep=mask_dropout", "redraw=true", "out_dir=/nonexistent/objdis"], "run `objdis ablate sweep=mask_dropout` first"),
+    (["ablate", "sweep=mask_dropout", "profile=tiny"], "profile=tiny: the agents evaluated here (agents.profile) are the cpu"),
+    (["experiment", "table_main", "profile=tiny"], "pass agents=tiny for that profile's agents"),
 ])
 def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):
     assert main(argv) == 2

@@ -72,6 +72,16 @@ def check_launcher(launcher: str) -> None:
                 from None
 
 
+def check_profile(a, overrides: list[str]) -> None:
+    """A sweep or experiment runs at its agents' profile: a ``profile=`` the user gave that is not theirs is a
+    one-line error (never a silent switch to the agents' profile)."""
+    asked = [first_value(o).partition("=")[2] for o in overrides if o.partition("=")[0] == "profile"]
+    if asked and asked[-1] != a.profile:
+        raise UserError(f"profile={asked[-1]}: the agents evaluated here (agents.profile) are the {a.profile} "
+                        f"profile's, and they set the profile of every job: pass agents={asked[-1]} for that "
+                        f"profile's agents (conf/agents/), or leave profile= out")
+
+
 def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: str, reuse: bool = True):
     """The multirun of ``grid`` (finished jobs skipped; with ``reuse``, the jobs at ``sweep.identity`` take the
     agent's shipped evaluation), gathered: (results table, output folder, exit code)."""
@@ -82,6 +92,7 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
 
     ours = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]
     a = agents_settings(load_config([first_value(o) for o in ours]))
+    check_profile(a, ours)
     points = [first_value(f"{k}={v}") for k, v in grid.items()] + [first_value(o) for o in ours]
     checked = eval_shorthands([f"profile={a.profile}", *a.eval.overrides(), *s.eval, *points])
     cfg = check_config(load_config(checked))  # every override of the jobs, checked before any runs
@@ -215,6 +226,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
         from objdis.cli.agents import run_agents
 
         a = agents_settings(cfg)
+        check_profile(a, rest)
         rows = e.rows or tuple(a.rows)
         missing = [r for r in rows if r not in a.rows]
         if missing:

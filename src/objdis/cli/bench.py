@@ -218,7 +218,8 @@ def run_bench_perception(overrides: list[str]) -> None:
     trained = checkpoint.is_file()
     try:
         segmenter = Segmenter(checkpoint if trained else None, query_size=int(cfg.train_seg.query_size),
-                              query_fusion=str(cfg.train_seg.query_fusion))
+                              query_fusion=str(cfg.train_seg.query_fusion), backbone=str(cfg.train_seg.backbone),
+                              presence=float(cfg.train_seg.presence_weight) > 0)
     except ValueError as e:
         raise UserError(f"segmenter.checkpoint: {e}") from None
     run = make_run_dir(cfg, "bench-perception")

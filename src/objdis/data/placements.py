@@ -45,6 +45,7 @@ from objdis.data.head_camera import HeadCamera
 from objdis.errors import FieldError, at_least, one_of, positive
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
+from objdis.sim.kitchen import SIZES as KITCHEN_SIZES
 from objdis.sim.kitchen import KitchenLayout, Receptacle
 from objdis.sim.kitchen.floorplan import ROBOT_RADIUS
 from objdis.sim.kitchen.placement import (
@@ -87,7 +88,7 @@ class KitchenSettings:
     min_headroom: float = 0.6
 
     def __post_init__(self):
-        one_of(self, "kitchen_size", ("full", "tiny"))
+        one_of(self, "kitchen_size", KITCHEN_SIZES)
         at_least(self, 1, "placements_per_category", "start_poses", "max_tries_factor", "min_tries")
         at_least(self, 0, "seed", "settle_seconds", "overlap_tol", "min_headroom")
         positive(self, "grid", "max_move", "max_tilt_deg", "view_distance", "grasp_distance")

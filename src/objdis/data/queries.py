@@ -33,6 +33,7 @@ from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim.compile import ROBOT_FILE, compile_xml
+from objdis.sim.kitchen import SIZES as KITCHEN_SIZES
 from objdis.sim.kitchen import KitchenLayout, generate_kitchen
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
 from objdis.sim.mjcf_common import GROUP_WORLD
@@ -58,7 +59,7 @@ class QuerySettings:
     tries: int = 40
 
     def __post_init__(self):
-        one_of(self, "kitchen_size", ("full", "tiny"))
+        one_of(self, "kitchen_size", KITCHEN_SIZES)
         at_least(self, 1, "per_category", "size", "render", "tries")
         at_least(self, 0, "seed", "margin")
         if self.size > self.render:

@@ -48,6 +48,7 @@ from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim import objects as ob
 from objdis.sim import robot as rb
 from objdis.sim import scenes
+from objdis.sim.kitchen import SIZES as KITCHEN_SIZES
 from objdis.sim.kitchen.floorplan import ROBOT_RADIUS
 from objdis.sim.kitchen.placement import DROP, draw_spot, receptacle_choices, receptacle_weights, yaw_quat
 from objdis.sim.renderer import Renderer
@@ -80,7 +81,7 @@ class SegSettings:
     seed: int = 0
 
     def __post_init__(self):
-        one_of(self, "kitchen_size", ("full", "tiny"))
+        one_of(self, "kitchen_size", KITCHEN_SIZES)
         at_least(self, 1, "layouts")
         at_least(self, 0, "seed", "settle_seconds", "aim_jitter_deg")
         if len(self.frames_per_kitchen) != 3 or min(self.frames_per_kitchen) < 0:

@@ -67,6 +67,9 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
     n = max(1, min(int(workers), len(tasks)))
     store = ChunkStore.for_run(run, evaluation_key(env_config, policy, tasks, seed, n, random_prefix))
     done = store.load()  # an interrupted run of the same evaluation: its finished chunks (partial_eval)
+    if done and progress:
+        print(f"resuming an interrupted evaluation: {len(done)} finished chunks kept in {store.folder} "
+              f"({sum(len(p) for p in done.values())} of {len(tasks)} episodes), the rest runs now")
     bar = tqdm(total=len(tasks), desc=f"eval {name} on {split} ({n} workers)", unit="ep", disable=not progress)
     try:
         df = evaluate_tasks(env_config, policy, tasks, seed=seed, workers=n, on_episodes=bar.update,

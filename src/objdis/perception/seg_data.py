@@ -100,6 +100,48 @@ class PairSampling:
     negative_share: float = 0.2  # share of pairs whose category is absent from the frame
     min_pixels: int = 4  # a positive covers at least this many pixels (at the frame's size)
     query_size: int = 224  # px of the query image given to the query trunk
+    hard_negative_share: float = 0.0  # share of negatives drawn among the absent categories that look like one in
+    # view (CONFUSABLE; beyond the paper: a Pan query beside a Pot), where the frame has such a category
+
+
+# Categories that look alike at the robot's distance (shape, colour or both): an absent one of these beside a
+# present one is a hard negative.
+CONFUSABLE = (("Pot", "Pan"), ("Mug", "Cup"), ("Apple", "Tomato"), ("Potato", "Bread"), ("Potato", "Egg"),
+              ("Egg", "Apple"), ("SoapBottle", "Cup"), ("Spatula", "Pan"), ("Lettuce", "Apple"))
+
+
+def confusable_with(present: np.ndarray) -> set[int]:
+    """Indices of the categories CONFUSABLE with any of the ``present`` category indices."""
+    names = {ob.CATEGORIES[int(c)] for c in present}
+    out = set()
+    for a, b in CONFUSABLE:
+        if a in names:
+            out.add(ob.CATEGORIES.index(b))
+        if b in names:
+            out.add(ob.CATEGORIES.index(a))
+    return out
+
+
+def _negatives(pix: np.ndarray, s: PairSampling, rng: np.random.Generator) -> tuple[list[int], list[int]]:
+    """(the absent categories in random order, those of them confusable with one in view, in random order);
+    the second is empty, and no draw is spent on it, when ``hard_negative_share`` is 0."""
+    neg = [int(c) for c in rng.permutation(np.flatnonzero(pix == 0))]
+    if not s.hard_negative_share:
+        return neg, []
+    hard = confusable_with(np.flatnonzero(pix > 0))
+    return neg, [c for c in neg if c in hard]
+
+
+def _pick_negative(neg: list[int], hard: list[int], s: PairSampling, rng: np.random.Generator) -> int:
+    """Take one absent category out of ``neg`` (and ``hard``): a hard one with ``hard_negative_share``."""
+    if hard and rng.random() < s.hard_negative_share:
+        c = hard.pop()
+        neg.remove(c)
+    else:
+        c = neg.pop()
+        if c in hard:
+            hard.remove(c)
+    return c
 
 
 def resize_query(query: np.ndarray, size: int) -> np.ndarray:
@@ -119,6 +161,9 @@ def draw_pair(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.ran
     neg = np.flatnonzero(pix == 0)
     if len(pos) and (not len(neg) or rng.random() >= s.negative_share):
         c = int(pos[rng.integers(len(pos))])
+    elif len(neg) and s.hard_negative_share:
+        negs, hard = _negatives(pix, s, rng)
+        c = _pick_negative(negs, hard, s, rng)
     else:
         c = int(neg[rng.integers(len(neg))]) if len(neg) else int(rng.integers(len(ob.CATEGORIES)))
     rgb, (target,) = _crop_and_flip(split.rgb[frame], [(split.labels[frame] == c + 1).astype(np.uint8)], s, rng)
@@ -134,13 +179,13 @@ def draw_pairs(split: SegSplit, frame: int, queries, s: PairSampling, rng: np.ra
     scene then has to give a different mask for each query: the query, not objectness, decides the mask."""
     pix = split.pixels[frame]
     pos = list(rng.permutation(np.flatnonzero(pix >= s.min_pixels)))
-    neg = list(rng.permutation(np.flatnonzero(pix == 0)))
+    neg, hard = _negatives(pix, s, rng)
     cats = []
     for _ in range(k):
         if pos and (not neg or rng.random() >= s.negative_share):
             cats.append(int(pos.pop()))
         elif neg:
-            cats.append(int(neg.pop()))
+            cats.append(_pick_negative(neg, hard, s, rng))
         else:  # every category drawn or in the 1..min_pixels-1 band: repeat one at random
             cats.append(int(rng.choice(cats)) if cats else int(rng.integers(len(ob.CATEGORIES))))
     masks = [(split.labels[frame] == c + 1).astype(np.uint8) for c in cats]

@@ -1,9 +1,10 @@
 """A trained conditional segmenter on disk (``model.pt``) and in use: the predicted-mask input.
 
 File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
-query_fusion), the query size it was trained with, the mask threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with
+query_fusion, condition, backbone, presence; a file without the last two is a ResNet18 one without presence
+output), the presence threshold, the query size it was trained with, the mask threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with
 ``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics). A shipped file
-(:func:`ship`: fp16, the trunks' unused ImageNet ``fc`` layers left out) lists what it left out in ``dropped``.
+(:func:`ship`: fp16, the trunks' unused ImageNet classifiers left out) lists what it left out in ``dropped``.
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
 :meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
@@ -18,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from objdis.perception.resnet import ResNet18, normalise
+from objdis.perception.backbone import unused_prefix
+from objdis.perception.resnet import normalise
 from objdis.perception.seg_data import resize_query
 from objdis.perception.segmenter import ConditionalSegmenter, mask_of, object_probability
 from objdis.runs import atomic_write_bytes
@@ -37,7 +39,8 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     fc = model.fuse[2]
     buf = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
-                "condition": model.condition,
+                "condition": model.condition, "backbone": model.backbone, "presence": model.presence is not None,
+                "presence_threshold": float(model.presence_threshold),
                 "query_size": int(query_size), "threshold": threshold, "state_dict": state, "trained": trained}, buf)
     atomic_write_bytes(path, buf.getvalue())
 
@@ -52,8 +55,8 @@ def set_threshold(path: str | Path, threshold: float) -> None:
 
 
 def unused_prefixes(model: ConditionalSegmenter) -> list[str]:
-    """State-dict prefixes the segmenter never runs: each ResNet18 trunk's ImageNet classifier ``fc``."""
-    return [f"{name}.fc." for name, m in model.named_modules() if isinstance(m, ResNet18)]
+    """State-dict prefixes the segmenter never runs: each trunk's ImageNet classifier."""
+    return [p for p in (unused_prefix(n, m) for n, m in model.named_children()) if p]
 
 
 def ship(source: str | Path, target: str | Path) -> dict:
@@ -88,7 +91,9 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
     if d.get("version") != VERSION:
         raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
     model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"],
-                                 condition=d.get("condition", "query"))
+                                 condition=d.get("condition", "query"), backbone=d.get("backbone", "resnet18"),
+                                 presence=bool(d.get("presence", False)))
+    model.presence_threshold = float(d.get("presence_threshold", 0.5))
     dropped = tuple(d.get("dropped", ()))  # a shipped file: these unused layers keep their fresh init
     try:
         missing, unexpected = model.load_state_dict(
@@ -107,13 +112,14 @@ class Segmenter:
     """Predicted masks from a trained model: query maps once per episode, masks per step, batched."""
 
     def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224, query_fusion: str = "spatial",
-                 threshold: float | None = None):
+                 threshold: float | None = None, backbone: str = "resnet18", presence: bool = False):
         """The model at ``path``; ``path=None``: a freshly initialised one (for timing: its speed does not
         depend on its weights). ``threshold``: the object probability a pixel needs (None: the file's
         ``threshold``, written by eval-seg's choice on the val split, else 0.5, the original's argmax)."""
         self.device = torch.device(device)
         if path is None:
-            model = ConditionalSegmenter(query_fusion=query_fusion).to(self.device).eval()
+            model = ConditionalSegmenter(query_fusion=query_fusion, backbone=backbone, presence=presence)
+            model = model.to(self.device).eval()
             self.model, self.header = model, {"query_size": query_size, "query_fusion": query_fusion, "trained": None}
         else:
             self.model, self.header = load(path, device)

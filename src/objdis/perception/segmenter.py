@@ -22,6 +22,14 @@ layer4's resolution while every scale adds object evidence of any category: its 
 ``condition="category"`` (the detector stand-in of the paper's segmentation ablation; not conditional on an
 image) replaces the query trunk by a learnt 512-d embedding of each of the 12 categories: the model knows
 the categories at training time, as a detector does, and its "query" is the category's index.
+
+``backbone`` (:mod:`objdis.perception.backbone`): the trunks, the paper's ResNet18 or an ImageNet-pretrained
+EfficientNet-Lite0 behind 1x1 adapters (beyond the paper); the decoder is the same for both.
+
+``presence=True`` (beyond the paper) adds a presence output: from the fused bottleneck (its spatial mean and
+max, one linear layer) the logit that the query's object is in the frame at all. :meth:`decode` then gives
+a pair it judges absent (probability below ``presence_threshold``) no object pixel, so a false alarm needs
+the pixels and the frame-level judgement to agree; :meth:`decode_parts` returns both outputs (training).
 """
 
 from __future__ import annotations
@@ -30,7 +38,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from objdis.perception.resnet import ResNet18
+from objdis.perception.backbone import BACKBONES, make_trunk
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
 UP_CHANNELS = (256, 128, 64, 64, 2)
@@ -64,21 +72,25 @@ class UpConv(nn.Module):
 
 
 class ConditionalSegmenter(nn.Module):
-    def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial", condition: str = "query"):
+    def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial", condition: str = "query",
+                 backbone: str = "resnet18", presence: bool = False):
         super().__init__()
+        if backbone not in BACKBONES:
+            raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
         if query_fusion not in QUERY_FUSIONS:
             raise ValueError(f"query_fusion must be one of {QUERY_FUSIONS}, got {query_fusion!r}")
         if condition not in CONDITIONS:
             raise ValueError(f"condition must be one of {CONDITIONS}, got {condition!r}")
         self.query_fusion = query_fusion
         self.condition = condition
-        self.scene = ResNet18()
+        self.backbone = backbone
+        self.scene = make_trunk(backbone)
         if condition == "category":
             from objdis.sim.objects import CATEGORIES
 
             self.query = CategoryEmbedding(len(CATEGORIES))
         else:
-            self.query = ResNet18()
+            self.query = make_trunk(backbone)
         gated = query_fusion == "gated"
         self.fuse = nn.Sequential(nn.Conv2d(1536 if gated else 1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
         self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, c) for k, c in SKIP_CHANNELS.items()}) if gated \
@@ -88,6 +100,8 @@ class ConditionalSegmenter(nn.Module):
             nn.init.zeros_(g.bias)
         cins = (64,) + UP_CHANNELS[:-1]
         self.up = nn.ModuleList(UpConv(ci, co, activate=co != 2) for ci, co in zip(cins, UP_CHANNELS, strict=True))
+        self.presence = nn.Linear(2 * 64, 1) if presence else None
+        self.presence_threshold = 0.5  # the probability below which decode() gives a pair no object pixel
 
     def query_map(self, query: torch.Tensor) -> torch.Tensor:
         """(B, 512, h, w): the query trunk's layer4 (compute once per episode, reuse every step); for the
@@ -103,27 +117,39 @@ class ConditionalSegmenter(nn.Module):
 
     def decode(self, features: dict[str, torch.Tensor], query_map: torch.Tensor) -> torch.Tensor:
         """The logits from the scene trunk's maps (`self.scene.features`) and a query map: one scene's
-        features serve several queries (m-VOLE's source and destination masks of the same frame)."""
+        features serve several queries (m-VOLE's source and destination masks of the same frame). With a
+        presence output, a pair judged absent gets no object pixel (its object logit pushed far down)."""
+        logits, presence = self.decode_parts(features, query_map)
+        if presence is None:
+            return logits
+        absent = torch.sigmoid(presence) < self.presence_threshold
+        return torch.where(absent[:, None, None, None] & (torch.arange(2, device=logits.device) == 1)[:, None, None],
+                           torch.full_like(logits, -1e4), logits)
+
+    def decode_parts(self, features: dict[str, torch.Tensor], query_map: torch.Tensor
+                     ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """(logits (B, 2, H, W), presence logits (B,) or None without a presence output), ungated."""
         f, q = features, query_map
+        gate = None
         if self.query_fusion == "gated":
             v = q.mean(dim=(2, 3))
             qb = v[:, :, None, None].expand(-1, -1, *f["layer4"].shape[-2:])
             x = self.fuse(torch.cat([f["layer4"], qb, f["layer4"] * qb], dim=1))
-            for up, skip in zip(self.up, SKIPS, strict=True):
-                x = up(x)
-                if skip is not None:
-                    x = x + f[skip] * (2 * torch.sigmoid(self.gates[skip](v)))[:, :, None, None]
-            return x
-        if self.query_fusion == "global":
-            q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
-        elif q.shape[-2:] != f["layer4"].shape[-2:]:
-            q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
-        x = self.fuse(torch.cat([f["layer4"], q], dim=1))
+            gate = {k: (2 * torch.sigmoid(g(v)))[:, :, None, None] for k, g in self.gates.items()}
+        else:
+            if self.query_fusion == "global":
+                q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
+            elif q.shape[-2:] != f["layer4"].shape[-2:]:
+                q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
+            x = self.fuse(torch.cat([f["layer4"], q], dim=1))
+        presence = None
+        if self.presence is not None:
+            presence = self.presence(torch.cat([x.mean(dim=(2, 3)), x.amax(dim=(2, 3))], 1))[:, 0]
         for up, skip in zip(self.up, SKIPS, strict=True):
             x = up(x)
             if skip is not None:
-                x = x + f[skip]
-        return x
+                x = x + (f[skip] if gate is None else f[skip] * gate[skip])
+        return x, presence
 
 
 def object_probability(logits: torch.Tensor) -> torch.Tensor:

@@ -19,7 +19,7 @@ import numpy as np
 
 from objdis.sim import scenes
 from objdis.sim.compile import ROBOT_FILE, compile_xml
-from objdis.sim.kitchen import KitchenLayout, generate_kitchen
+from objdis.sim.kitchen import SIZES, KitchenLayout, generate_kitchen
 from objdis.sim.kitchen_mjcf import kitchen_mjcf
 from objdis.sim.renderer import Renderer
 from objdis.sim.segmentation import segmentation_ids
@@ -49,8 +49,8 @@ class Scene:
 def load_scene(scene_id: int, size: str = "full", offscreen: int = 640) -> Scene:
     """Generate and compile a kitchen (ValueError for an unknown id or size)."""
     scenes.check_scene_id(scene_id)
-    if size not in ("full", "tiny"):
-        raise ValueError(f"unknown kitchen size {size!r}: use 'full' or 'tiny'")
+    if size not in SIZES:
+        raise ValueError(f"unknown kitchen size {size!r}: use {' or '.join(SIZES)}")
     layout = generate_kitchen(scene_id, size=size)
     xml = kitchen_mjcf(layout, robot_file=ROBOT_FILE, offscreen=offscreen)
     model = compile_xml(xml)

@@ -47,6 +47,7 @@ from gymnasium import spaces
 from objdis.errors import FieldError
 from objdis.sim import robot as rb
 from objdis.sim import scenes
+from objdis.sim.kitchen import SIZES as KITCHEN_SIZES
 from objdis.sim.objects import CATEGORIES
 from objdis.sim.renderer import Renderer
 from objdis.sim.scene import LoadedKitchen, LoadedKitchens, Scene
@@ -101,6 +102,9 @@ class EnvConfig:
         # FieldError is a ValueError that names the field: the config builder reports "env.<field>: ..."
         if self.split not in ("train", "val", "test"):
             raise FieldError("split", f"unknown split {self.split!r}; use train, val or test")
+        if self.kitchen_size not in KITCHEN_SIZES:
+            raise FieldError("kitchen_size", f"unknown kitchen size {self.kitchen_size!r}; use "
+                             f"{' or '.join(KITCHEN_SIZES)}")
         if self.motion_noise_units not in NOISE_UNITS:
             raise FieldError("motion_noise_units", f"unknown units {self.motion_noise_units!r}; use "
                              f"{' or '.join(NOISE_UNITS)}")

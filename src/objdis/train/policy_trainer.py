@@ -168,6 +168,8 @@ class Trainer:
             ts = dict(d["trainer_state"])
             self.recent.extend(ts.pop("recent"))
             self.state.update(ts)
+            if self.dist.is_main and s.progress:
+                print(f"resuming {path}: from update {self.state['update']}, frame {self.state['frames']:,}")
             return int(self.state["update"])
         if s.init_from:
             try:

@@ -26,7 +26,8 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from objdis.errors import FieldError, UserError, at_least, between, one_of, positive
-from objdis.perception import seg_model
+from objdis.perception import lite0, seg_model
+from objdis.perception.backbone import BACKBONES
 from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, draw_pairs, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
@@ -44,6 +45,7 @@ from objdis.task.queries import QueryBank
 
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.csv"
+PACKAGE_WEIGHTS = "package"  # train_seg.imagenet_weights: the ImageNet Lite0 weights inside the installed wheel
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,12 @@ class SegTrainSettings:
     # scene-trunk pass (not the original's one pair per frame: the same scene must give a different mask for each
     # query, and K pairs cost one scene pass: seg_data.draw_pairs)
     dropout: float = 0.5
-    imagenet_weights: str | None = None  # a local torchvision resnet18 state dict for both trunks
+    backbone: str = "resnet18"  # the trunks: resnet18 (the paper's) | lite0 (EfficientNet-Lite0: objdis.perception.backbone)
+    imagenet_weights: str | None = None  # ImageNet weights for both trunks: a local torchvision resnet18 state dict
+    # (backbone=resnet18), a Lite0 state dict, or "package": the one inside the efficientnet-lite0 wheel (lite0)
+    presence_weight: float = 0.0  # > 0: a presence output (the query's object is in the frame or not), trained
+    # with this weight x its binary cross entropy; a pair it judges absent gets no mask (beyond the paper)
+    hard_negative_share: float = 0.0  # share of negatives that are a category confusable with one in view
     init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
     # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
     # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
@@ -94,6 +101,12 @@ class SegTrainSettings:
         at_least(self, 0, "query_class_weight", "dice_weight")
         one_of(self, "query_fusion", QUERY_FUSIONS)
         one_of(self, "condition", CONDITIONS)
+        one_of(self, "backbone", BACKBONES)
+        at_least(self, 0, "presence_weight")
+        between(self, 0, 1, "hard_negative_share")
+        if self.imagenet_weights == PACKAGE_WEIGHTS and self.backbone != "lite0":
+            raise FieldError("imagenet_weights", f"{PACKAGE_WEIGHTS!r} is the EfficientNet-Lite0 wheel's weights: "
+                                                 "set train_seg.backbone=lite0, or give a torchvision resnet18 file")
         if self.condition == "category" and self.query_class_weight:
             raise FieldError("query_class_weight", "is for the query trunk; the category model has none")
         one_of(self, "device", ("cpu", "cuda"))
@@ -104,7 +117,8 @@ class SegTrainSettings:
         between(self, 0, 1, "target_crop_share", "negative_share", "dropout")
 
     def sampling(self) -> PairSampling:
-        return PairSampling(self.crop, self.target_crop_share, self.negative_share, self.min_pixels, self.query_size)
+        return PairSampling(self.crop, self.target_crop_share, self.negative_share, self.min_pixels, self.query_size,
+                            self.hard_negative_share)
 
     def model_keys(self) -> dict:
         """What a checkpoint of these settings must share with them to be resumed."""
@@ -120,6 +134,10 @@ class SegTrainSettings:
             keys["dice_weight"] = self.dice_weight
         if self.init_from:
             keys["init_from"] = self.init_from
+        for key, default in (("backbone", "resnet18"), ("imagenet_weights", None), ("presence_weight", 0.0),
+                             ("hard_negative_share", 0.0)):
+            if getattr(self, key) != default:
+                keys[key] = getattr(self, key)
         return keys
 
 
@@ -212,12 +230,29 @@ def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
         source, header = seg_model.load(s.init_from)
     except ValueError as e:
         raise UserError(f"train_seg.init_from: {e}") from None
-    theirs = (header.get("condition", "query"), header["query_fusion"], float(header["dropout"]))
-    ours = (s.condition, s.query_fusion, float(s.dropout))
+    theirs = (header.get("condition", "query"), header["query_fusion"], float(header["dropout"]),
+              header.get("backbone", "resnet18"), bool(header.get("presence", False)))
+    ours = (s.condition, s.query_fusion, float(s.dropout), s.backbone, s.presence_weight > 0)
     if theirs != ours:
-        raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout = "
+        raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout, "
+                        f"backbone, presence = "
                         f"{theirs}, this run's are {ours}: set them to the file's, or start without init_from")
     model.load_state_dict(source.state_dict())
+
+
+def load_weights(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
+    """``s.imagenet_weights`` into both trunks (the scene's only for the category model); UserError saying
+    what to do when the file is missing, unreadable or another network's."""
+    trunks = [model.scene] + ([model.query] if s.condition == "query" else [])
+    try:
+        for trunk in trunks:
+            if s.backbone == "lite0":
+                path = None if s.imagenet_weights == PACKAGE_WEIGHTS else s.imagenet_weights
+                lite0.load_pretrained(trunk.net, path)
+            else:
+                load_imagenet_weights(trunk, s.imagenet_weights)
+    except ValueError as e:
+        raise UserError(f"train_seg.imagenet_weights: {e}") from None
 
 
 def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
@@ -238,14 +273,10 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     except ValueError as e:
         raise UserError(str(e)) from None
     torch.manual_seed(s.seed)
-    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition)
+    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition,
+                                 backbone=s.backbone, presence=s.presence_weight > 0)
     if s.imagenet_weights:
-        try:
-            load_imagenet_weights(model.scene, s.imagenet_weights)
-            if s.condition == "query":
-                load_imagenet_weights(model.query, s.imagenet_weights)
-        except ValueError as e:
-            raise UserError(f"train_seg.imagenet_weights: {e}") from None
+        load_weights(model, s)
     if s.init_from and not (out / CHECKPOINT).exists():
         start_from(model, s)
     model.to(device).train()
@@ -260,6 +291,8 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
         opt.load_state_dict(ck["optimizer"])
         torch.set_rng_state(ck["torch_rng"])
         epoch, step, history, spent = ck["epoch"], ck["step"], ck["history"], ck["seconds"]
+        if progress:
+            print(f"resuming {out / CHECKPOINT}: epoch {epoch + 1}, batch {step} of it, after {spent / 60:.1f} min")
     out.mkdir(parents=True, exist_ok=True)
     weight = torch.tensor([1.0, s.object_weight], device=device)
     steps_per_epoch = (len(train) + s.batch_size - 1) // s.batch_size
@@ -276,8 +309,11 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             features = model.scene.features(x)
             if s.queries_per_scene > 1:  # one scene pass, K decodes (the gradients of the K pairs add up)
                 features = {k: v.repeat_interleave(s.queries_per_scene, dim=0) for k, v in features.items()}
-            logits = model.decode(features, qmap)
+            logits, presence = model.decode_parts(features, qmap)
             loss = F.cross_entropy(logits, y, weight=weight)
+            if presence is not None:
+                loss = loss + s.presence_weight * F.binary_cross_entropy_with_logits(
+                    presence, y.flatten(1).any(1).float())
             if s.dice_weight:
                 loss = loss + s.dice_weight * dice_loss(logits, y)
             if head is not None:

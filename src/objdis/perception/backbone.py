@@ -1,0 +1,57 @@
+"""The segmenter's trunks (``train_seg.backbone``): the paper's ResNet18, or an ImageNet-pretrained
+EfficientNet-Lite0 (beyond the paper: the weights install with the package; no ResNet18 weights do).
+
+Every trunk gives the decoder the same five maps, named by the ResNet18 stage they stand for, at the same
+strides and widths: conv1 (1/2, 64), layer1 (1/4, 64), layer2 (1/8, 128), layer3 (1/16, 256), layer4 (1/32,
+512). Lite0's own maps at those strides (16, 24, 40, 112 channels; the 1280-channel head at 1/32) reach them
+through 1x1 adapters, so the decoder, the query fusion and the policy's 512-d query feature are the same for
+both.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from objdis.perception.lite0 import HEAD, TAPS, EfficientNetLite0
+from objdis.perception.resnet import ResNet18
+
+BACKBONES = ("resnet18", "lite0")
+WIDTHS = {"conv1": 64, "layer1": 64, "layer2": 128, "layer3": 256, "layer4": 512}
+LITE0_MAPS = {"conv1": "stride2", "layer1": "stride4", "layer2": "stride8", "layer3": "stride16", "layer4": "stride32"}
+
+
+class Lite0Trunk(nn.Module):
+    """EfficientNet-Lite0 (``net``) with a 1x1 adapter per map: the ResNet18 trunk's interface."""
+
+    def __init__(self):
+        super().__init__()
+        self.net = EfficientNetLite0()
+        native = {**{k: c for k, (_, c) in TAPS.items()}, "stride32": HEAD}
+        self.adapt = nn.ModuleDict({k: nn.Conv2d(native[m], WIDTHS[k], 1) for k, m in LITE0_MAPS.items()})
+
+    def features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The five maps of an ImageNet-normalised (B, 3, H, W) batch (Lite0 renormalises it itself)."""
+        maps = self.net.maps(x)
+        return {k: self.adapt[k](maps[m]) for k, m in LITE0_MAPS.items()}
+
+    def embedding(self, x: torch.Tensor) -> torch.Tensor:
+        """(B, 512): the adapted layer4 map, average-pooled (the policy's frozen query feature)."""
+        return torch.flatten(torch.nn.functional.adaptive_avg_pool2d(self.features(x)["layer4"], 1), 1)
+
+
+def make_trunk(backbone: str) -> nn.Module:
+    if backbone == "resnet18":
+        return ResNet18()
+    if backbone == "lite0":
+        return Lite0Trunk()
+    raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
+
+
+def unused_prefix(name: str, trunk: nn.Module) -> str | None:
+    """The state-dict prefix of a trunk's ImageNet classifier, which the segmenter never runs."""
+    if isinstance(trunk, ResNet18):
+        return f"{name}.fc."
+    if isinstance(trunk, Lite0Trunk):
+        return f"{name}.net._fc."
+    return None
