@@ -82,7 +82,7 @@ agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu
 		segmenter=$(MASKS_MODEL) episodes=24 split=val record=true
 	$(VENV)/bin/objdis agents run agents=cpu
 
-# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; README Measured), and
+# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; docs/benchmarks.md), and
 # the segmentation table's category segmenter (the detector stand-in) trained the same way, less the query loss
 # (15 epochs, 134 min on 2 cores for the first). Each one's mask threshold: eval-seg's choice by val IoU, then
 # the one with the most detections per false alarm on 24 val tasks, where the estimator's aggregate needs them

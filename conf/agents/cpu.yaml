@@ -18,7 +18,7 @@ mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask r
                               # instead (their query features stay segmenter's, as their GT-mask parents learnt them);
                               # null: segmenter's
 mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once:
-                              # the segmenter trial of README Measured at 15 epochs, its threshold 0.99 chosen on val
+                              # the segmenter trial of docs/benchmarks.md at 15 epochs, its threshold 0.99 chosen on val
                               # tasks by mask_operating_point record=true (Makefile agents-cpu)
 category_segmenter: docs/results/cpu/segmenter-category.pt  # the segmentation table's category arm reads this
                               # shipped file (written once by objdis experiment table_segmentation)
