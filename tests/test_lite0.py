@@ -161,3 +161,23 @@ def test_backbone_settings_are_checked(tmp_path):
                                                 "imagenet_weights": str(tmp_path / "resnet18.pth")}))
     load_weights(model, s)
     assert torch.equal(model.scene.net._bn0.running_mean, model.query.net._bn0.running_mean)
+
+
+def test_predict_decodes_only_the_pairs_judged_present_and_matches_the_full_decode():
+    from objdis.perception.seg_model import Segmenter
+
+    torch.manual_seed(0)
+    seg = Segmenter(None, query_size=64, query_fusion="gated", presence=True)
+    rng = np.random.default_rng(0)
+    frames = rng.integers(0, 255, (3, 64, 64, 3), dtype=np.uint8)
+    q = seg.query_map(rng.integers(0, 255, (3, 64, 64, 3), dtype=np.uint8))
+    net = seg.model
+    with torch.no_grad():
+        net.presence.weight.zero_()
+        # pair 1 judged absent: its presence logit pushed down through its query map's first channel
+        net.presence.weight[0, :64].fill_(0.0)
+        net.presence.bias.fill_(50.0)
+        full = mask_of(net(normalise(torch.from_numpy(frames)), query_map=q), seg.threshold).numpy()
+        assert np.array_equal(seg.predict(frames, q)[:, 0], full)
+        net.presence.bias.fill_(-50.0)
+        assert not seg.predict(frames, q).any()

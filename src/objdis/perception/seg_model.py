@@ -151,8 +151,21 @@ class Segmenter:
         each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query."""
         x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
         f = self.model.scene.features(x)
-        return np.stack([mask_of(self.model.decode(f, q.to(self.device)), self.threshold).cpu().numpy()
-                         for q in query_maps], 1)
+        return np.stack([self._masks(f, q.to(self.device)) for q in query_maps], 1)
+
+    def _masks(self, f: dict, q: torch.Tensor) -> np.ndarray:
+        """(B, H, W) bool masks of one role; with a presence output only the pairs judged present are
+        decoded (the up-convolutions are most of the decoder's cost), the others get an empty mask."""
+        x, gate, presence = self.model.bottleneck(f, q)
+        absent = self.model.judged_absent(presence)
+        b, (h, w) = x.shape[0], f["conv1"].shape[-2:]
+        out = np.zeros((b, 2 * h, 2 * w), bool)
+        keep = torch.arange(b, device=x.device) if absent is None else torch.nonzero(~absent)[:, 0]
+        if len(keep):
+            sub = {k: v[keep] for k, v in f.items()}
+            logits = self.model.upsample(x[keep], sub, None if gate is None else {k: g[keep] for k, g in gate.items()})
+            out[keep.cpu().numpy()] = mask_of(logits, self.threshold).cpu().numpy()
+        return out
 
     @torch.no_grad()
     def probabilities(self, frames: np.ndarray, query_maps: torch.Tensor) -> np.ndarray:

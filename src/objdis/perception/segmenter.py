@@ -120,15 +120,21 @@ class ConditionalSegmenter(nn.Module):
         features serve several queries (m-VOLE's source and destination masks of the same frame). With a
         presence output, a pair judged absent gets no object pixel (its object logit pushed far down)."""
         logits, presence = self.decode_parts(features, query_map)
-        if presence is None:
+        absent = self.judged_absent(presence)
+        if absent is None:
             return logits
-        absent = torch.sigmoid(presence) < self.presence_threshold
         return torch.where(absent[:, None, None, None] & (torch.arange(2, device=logits.device) == 1)[:, None, None],
                            torch.full_like(logits, -1e4), logits)
 
     def decode_parts(self, features: dict[str, torch.Tensor], query_map: torch.Tensor
                      ) -> tuple[torch.Tensor, torch.Tensor | None]:
         """(logits (B, 2, H, W), presence logits (B,) or None without a presence output), ungated."""
+        x, gate, presence = self.bottleneck(features, query_map)
+        return self.upsample(x, features, gate), presence
+
+    def bottleneck(self, features: dict[str, torch.Tensor], query_map: torch.Tensor):
+        """(the fused 1/32 map (B, 64, h, w), the skips' per-channel gates or None, presence logits (B,) or None):
+        everything before the up-convolutions, so a caller can decode only the pairs judged present."""
         f, q = features, query_map
         gate = None
         if self.query_fusion == "gated":
@@ -145,11 +151,19 @@ class ConditionalSegmenter(nn.Module):
         presence = None
         if self.presence is not None:
             presence = self.presence(torch.cat([x.mean(dim=(2, 3)), x.amax(dim=(2, 3))], 1))[:, 0]
+        return x, gate, presence
+
+    def upsample(self, x: torch.Tensor, features: dict[str, torch.Tensor], gate: dict | None) -> torch.Tensor:
+        """The five up-convolutions with the (gated) skips: the logits at the input size."""
         for up, skip in zip(self.up, SKIPS, strict=True):
             x = up(x)
             if skip is not None:
-                x = x + (f[skip] if gate is None else f[skip] * gate[skip])
-        return x, presence
+                x = x + (features[skip] if gate is None else features[skip] * gate[skip])
+        return x
+
+    def judged_absent(self, presence: torch.Tensor | None) -> torch.Tensor | None:
+        """(B,) bool: the pairs whose presence probability is below ``presence_threshold`` (None: no output)."""
+        return None if presence is None else torch.sigmoid(presence) < self.presence_threshold
 
 
 def object_probability(logits: torch.Tensor) -> torch.Tensor:
