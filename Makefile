@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
-.PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu \
+.PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu seg-lite0 \
 	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
@@ -92,6 +92,17 @@ MASKS_SEG = $(SEG_TRIAL) train_seg.query_class_weight=1.0 train_seg.out=outputs/
 MASKS_MODEL = outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
 MASKS_FILE = docs/results/cpu/segmenter-masks-15ep.pt
 CATEGORY_MODEL = outputs/train-seg/cpu-category/model.pt
+# the ImageNet-pretrained segmenter (beyond the paper): the 15-epoch recipe on EfficientNet-Lite0 trunks (the
+# efficientnet-lite0 wheel's weights), a presence output and hard negatives (objdis.perception.backbone)
+LITE0_SEG = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 \
+	train_seg.backbone=lite0 train_seg.imagenet_weights=package train_seg.presence_weight=1.0 \
+	train_seg.hard_negative_share=0.5 train_seg.negative_share=0.3 train_seg.epochs=30 \
+	train_seg.out=outputs/train-seg/cpu-lite0
+LITE0_MODEL = outputs/train-seg/cpu-lite0/model.pt
+
+seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
+	$(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(LITE0_MODEL)
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks

@@ -7,7 +7,7 @@ defaults:
   - motion_noise: none  # presets: none | locobot (composable with the two below)
   - depth_noise: none   # none | redwood
   - mask_corruption: none  # none | missing | partial | confusion
-  - agents: cpu         # objdis agents: the trained rows of the main table (conf/agents/: cpu | tiny)
+  - agents: cpu         # objdis agents: the trained rows of the main table (conf/agents/: cpu | tiny | paper)
   - segmenter_model: conditional  # the predicted masks' model: conditional | category (conf/segmenter_model/)
   - object_set: all     # eval's task filter: all | seen | novel (the zero-shot table's objects, conf/object_set/)
   - model: mvole        # the policy: nomask | mdm | locmdm | mvole | armpointnav (conf/model/); mask=gt|pred picks its masks
@@ -57,14 +57,14 @@ demo:
                         # perception.masks (predicted: the segmenter's mask is drawn in its own panel)
 
 eval:
-  policy: random        # random | expert (trained models: later issues)
+  policy: random        # random | expert; a trained policy: eval.checkpoint or eval.agent (below), which replace it
   split: val            # val | test: the fixed task sets of the dataset
   episodes: null        # null = the whole split (~1,100); N = the first N tasks (or N drawn by subset_seed)
   subset_seed: null     # with episodes: N tasks drawn by this seed, in split order (the test set is stored kitchen
                         # by kitchen: its first 300 hold two of the five test kitchens); curves uses it too
   workers: 2            # processes, one env each
   random_prefix: 0      # K uniform random actions first, then the policy takes over (K more steps allowed):
-                        # how well the expert recovers from states a learner leaves (issue 11)
+                        # how well the expert recovers from states a learner leaves
   expert_noise: 0.0     # policy=expert: each action uniformly random with this probability, the expert re-planning
                         # after each: how well its DAgger labels lead back (docs/training.md)
   dataset_dir: ${paths.tasks}  # the task dataset evaluated (set paths.tasks to move it for gen-dataset too)

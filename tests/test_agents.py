@@ -1,5 +1,5 @@
 """`objdis agents run|table` on agents=tiny: rows trained, shipped once, evaluated on the same seeded tasks,
-tabulated beside the paper's numbers; a second run redoes nothing (issue 9's pipeline, in seconds)."""
+tabulated beside the paper's numbers; a second run redoes nothing (the agents pipeline, in seconds)."""
 
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2
     assert "eval.agent: no row 'nope'" in capsys.readouterr().err
     s = agents_settings(load_config(args))
-    # a record backfilled with the table's columns only ("partial") serves a caller reading those columns (the
+    # a record holding the table's columns only ("partial") serves a caller reading those columns (the
     # main table), not one reading others (the episode lengths): that caller evaluates the row again, in full
     import json
 

@@ -82,8 +82,8 @@ def test_env_gives_expert_labels_and_following_them_succeeds():
 
 
 def test_a_failed_reach_leads_elsewhere(env):
-    """Issue 6.6's livelock: Egg in a sink (tiny kitchen, seed 5). The reach fails at the first pose;
-    the retreat must drive to another pose (it went straight back to reaching: no pickup in 200 steps),
+    """Egg in a sink (tiny kitchen, seed 5): the reach fails at the first pose; the retreat must drive to
+    another pose (going straight back to reaching livelocks: no pickup in 200 steps),
     lift the wrist clear when it is stuck under the rim, and never repeat a refused turn."""
     env.reset(seed=5)
     assert (env.task.source, env.task.destination) == ("Egg", "Apple")
@@ -118,9 +118,9 @@ def _another_arm_action(label: int) -> int:
 
 
 def test_a_wrong_wrist_step_while_reaching_is_corrected_not_answered_by_tucking(env):
-    """DAgger's labels after the student's slip: the expert goes on reaching from where the hand is. The first
-    version restarted from tucking the arm (resume_arm_phase=False), so the same state near the source had the
-    label "reach" in the expert's own episodes and "go home" after a deviation."""
+    """DAgger's labels after the student's slip: the expert goes on reaching from where the hand is. With
+    resume_arm_phase=False it restarts from tucking the arm, so the same state near the source has the label
+    "reach" in the expert's own episodes and "go home" after a deviation."""
     from objdis.task.expert import REACH_PHASES, ExpertConfig
 
     out = _deviate_in(env, Expert(), ("reach_over",), _another_arm_action)
@@ -133,8 +133,8 @@ def test_a_wrong_wrist_step_while_reaching_is_corrected_not_answered_by_tucking(
 
 def test_the_expert_recovers_from_random_actions(env):
     """A quarter of the actions uniformly random (labels re-planned after each): the expert still solves the
-    task, so its labels off its own path lead somewhere (4 of these 4; the first version, resume_arm_phase=False,
-    solved 2)."""
+    task, so its labels off its own path lead somewhere (4 of these 4; 2 with
+    resume_arm_phase=False)."""
     from objdis.task.wrappers import ExpertLabels
 
     labelled = ExpertLabels(env)

@@ -1,8 +1,8 @@
-"""Issue 11's property: whatever drives the robot, env.step and the expert's labels never raise.
+"""Whatever drives the robot, env.step and the expert's labels never raise.
 
 Episodes in tiny kitchens where each action is the expert's label with probability p_expert and
-uniform random otherwise, with expert labels on. The fast layer runs a sample; the slow layer the
-issue's 200 mixed + 50 random-only episodes.
+uniform random otherwise, with expert labels on. The fast layer runs a sample; the slow layer
+200 mixed + 50 random-only episodes.
 """
 
 from __future__ import annotations

@@ -129,7 +129,8 @@ def test_hard_negatives_are_the_confusable_absent_categories_at_their_share():
 
 
 def test_share_zero_draws_exactly_what_the_sampler_drew_before():
-    """hard_negative_share=0 spends no extra random draw: earlier runs resume onto the same pairs."""
+    """hard_negative_share=0 spends no extra random draw: a run saved without the option resumes onto the same
+    pairs."""
     split = _split({"Pot": 100, "Apple": 50})
     s = PairSampling(negative_share=0.5, query_size=32)
     for seed in range(10):
@@ -153,7 +154,7 @@ def test_backbone_settings_are_checked(tmp_path):
         SegTrainSettings(**base, hard_negative_share=1.5)
     s = SegTrainSettings(**base, backbone="lite0", imagenet_weights="package", presence_weight=1.0)
     assert {"backbone", "imagenet_weights", "presence_weight"} <= set(s.model_keys())
-    assert "backbone" not in SegTrainSettings(**base).model_keys()  # earlier checkpoints keep resuming
+    assert "backbone" not in SegTrainSettings(**base).model_keys()  # a checkpoint saved without it resumes
     torch.save(ResNet18().state_dict(), tmp_path / "resnet18.pth")
     model = ConditionalSegmenter(backbone="lite0")
     with pytest.raises(UserError, match="train_seg.imagenet_weights: .*torchvision ResNet18"):

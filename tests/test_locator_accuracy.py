@@ -25,8 +25,8 @@ def test_bad_corruption_is_the_usage(capsys):
 
 def test_corrupt_gate_leaves_the_estimator_fewer_confused_frames(tiny_tasks):
     """Every frame confused: with the corrupted masks gated by their own depth the estimator has an estimate on
-    fewer steps than without (far replacement masks no longer start one). One seeded episode (the tiny test
-    split's first draw: 200 against 193 estimated steps); two episodes took 8x as long."""
+    fewer steps than without (the gate keeps far replacement masks from starting one). One seeded episode (the
+    tiny test split's first draw: 200 against 193 estimated steps); two episodes take 8x as long."""
     confused = MaskCorruption("confusion", 1.0)
     plain = la.run(episodes=1, width=64, dataset=str(tiny_tasks), corruption=confused)
     gated = la.run(episodes=1, width=64, dataset=str(tiny_tasks), corruption=confused, corrupt_gate=True)

@@ -126,7 +126,7 @@ def test_gate_predicted_gates_predicted_masks_by_their_own_depth(stand_in_querie
     finally:
         plain.close()
         gated.close()
-    # a run saved before the option existed resumes: its perception settings read with the new key's default
+    # a run saved without an option resumes: its perception settings read with that key's default
     old = asdict(PerceptionSettings())
     del old["gate"]["predicted"]
     assert with_defaults(old, asdict(PerceptionSettings())) == asdict(PerceptionSettings())

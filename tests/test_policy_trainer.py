@@ -194,7 +194,7 @@ def test_sigterm_between_checkpoints_saves_the_updates_done_and_exits_130(tiny_t
 
 def test_sigterm_mid_update_waits_for_that_update_and_saves_it(tiny_tasks, stand_in_queries, tmp_path, monkeypatch):
     """A SIGTERM that lands inside an update (objdis.train.interrupts) comes after its metrics row: the handler
-    saves that update too (it used to skip the save, losing every update since the last checkpoint)."""
+    saves that update too (skipping the save would lose every update since the last checkpoint)."""
     from objdis.train import policy_trainer as pt
 
     real, calls = pt.Trainer.update, []

@@ -1,4 +1,4 @@
-"""Issue 11: no state the world can be in makes a later action or probe raise (the reach limit)."""
+"""No state the world can be in makes a later action or probe raise (the reach limit)."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ from objdis.sim.world import OUT_OF_REACH, World
 
 
 def caught_at_reach_limit() -> World:
-    """The path of the crash: the hand at full reach (0.65 m), yawed 30 deg, lowered onto the apple;
-    the magnet catches part-way and the state is read back from forward kinematics (which gave
-    0.6500000000000001 m before the fix: out of reach for every later action)."""
+    """The hand at full reach (0.65 m), yawed 30 deg, lowered onto the apple: the magnet catches part-way
+    and the state is read back from forward kinematics (0.6500000000000001 m unrounded: out of reach for
+    every later action)."""
     yaw = math.radians(30.0)
     w = World(compile_xml(TEST_ROOM), TEST_OBJECTS)
     w.reset()

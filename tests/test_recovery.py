@@ -1,4 +1,4 @@
-"""eval.random_prefix: K random actions, then the policy takes over with its full budget (issue 11)."""
+"""eval.random_prefix: K random actions, then the policy takes over with its full budget."""
 
 from __future__ import annotations
 

@@ -334,7 +334,7 @@ def test_the_dice_loss_against_its_analytic_values():
 def test_the_dice_weight_is_checked_and_part_of_a_run(data, tmp_path):
     with pytest.raises(FieldError, match="dice_weight"):
         settings(data, tmp_path, dice_weight=-1.0)
-    assert "dice_weight" not in settings(data, tmp_path).model_keys()  # (runs from before the option resume)
+    assert "dice_weight" not in settings(data, tmp_path).model_keys()  # (runs saved without the option resume)
     assert settings(data, tmp_path, dice_weight=1.0).model_keys()["dice_weight"] == 1.0
     out = tmp_path / "dice"
     train_segmenter(settings(data, out, epochs=1, dice_weight=1.0), progress=False)

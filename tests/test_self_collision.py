@@ -1,4 +1,4 @@
-"""Issue 6.6: the arm never passes through the robot's own head camera (a self-collision is refused)."""
+"""The arm never passes through the robot's own head camera (a self-collision is refused)."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def camera_inside_arm(world) -> list[str]:
 def test_raising_the_arm_from_the_start_pose_stops_before_the_camera(room_world):
     w = room_world
     results = [w.step_action(rb.ACTION_INDEX["MoveArmHeightP"]) for _ in range(12)]
-    assert any(r.reason == "self_collision" for r in results)  # the audit's six raises went into the camera
+    assert any(r.reason == "self_collision" for r in results)  # else the arm would reach the camera
     assert not camera_inside_arm(w)
 
 

@@ -1,4 +1,4 @@
-"""Slow: every policy shipped under docs/results/cpu/ loads and runs on a few test tasks (issue 9); the shipped
+"""Slow: every policy shipped under docs/results/cpu/ loads and runs on a few test tasks; the shipped
 segmenter loads and predicts (not slow).
 
 Needs the full datasets (`make datasets`): the shipped policies carry the query-feature table of the
@@ -21,7 +21,7 @@ POLICIES = [p for p in SHIPPED if not p.name.startswith("segmenter")]
 
 @pytest.mark.slow
 def test_some_policy_is_shipped():
-    assert POLICIES, "docs/results/cpu/ holds no policy: issue 9 ships them there"
+    assert POLICIES, "docs/results/cpu/ holds no policy: objdis agents run (make agents-cpu) ships them there"
 
 
 @pytest.mark.slow
@@ -60,7 +60,7 @@ SEGMENTERS = sorted((ROOT / "docs" / "results" / "cpu").glob("segmenter*.pt"))
 def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter):
     """Not slow: no dataset needed. The files the cpu agents read (agents.segmenter: query features and masks;
     agents.mask_segmenter: the predicted-mask rows' masks; agents.category_segmenter: the segmentation table's
-    detector, conditioned on the category's name), each under issue 9's 50 MB."""
+    detector, conditioned on the category's name), each at most 50 MB."""
     import numpy as np
 
     from objdis.config import load_config

@@ -1,10 +1,10 @@
 # @package agents
-# Issue 9: the paper's main table, rows 1-8, trained, shipped and evaluated on profile=cpu (2 cores).
+# The paper's main table, rows 1-8, trained, shipped and evaluated on profile=cpu (2 cores).
 # Trainer: staged imitation of the privileged expert, two rows a model: <model>-bc, behaviour cloning (the expert
 # drives; 160k frames), then <model>, DAgger at a constant beta of 0.5 (the student's own sampled action executed
 # half the time, the expert's labels for every state; 40k frames) from the first stage's shipped policy (`after`).
-# Measured on m-VOLE (GT): BC alone SR 26.7%, then the DAgger stage 37.0% (docs/training.md, where the expert's
-# labels after a deviation were found to send the arm home: what had made DAgger collapse before).
+# Measured on m-VOLE (GT): BC alone SR 26.7%, then the DAgger stage 37.0% (docs/training.md); DAgger learns
+# from the expert's labels after the student's deviations, which go on from the arm's state (resume_arm_phase).
 # `objdis agents run` goes down the rows: train-policy (resume=true; a finished run is skipped), the fp16
 # policy.pt copied once to ship_dir/<row>.pt, eval of that shipped file on the fixed test subset (skipped
 # when done for the same file and tasks), then the table in ship_dir/README.md. agents.only=[row,...] picks rows.

@@ -1,6 +1,7 @@
-# Query images: `objdis gen-dataset dataset=queries` (objdis.task.queries): canonical crops of each category's
-# query instances (never placed in task kitchens) rendered in the training segmentation kitchens.
-name: queries                   # which generator runs (tasks | queries)
+# Query images: `objdis gen-dataset dataset=queries` (objdis.data.queries; read by objdis.task.queries):
+# canonical crops of each category's query instances (never placed in task kitchens) rendered in the training
+# segmentation kitchens.
+name: queries                   # which generator runs (tasks | queries | seg)
 out: ${paths.queries}           # output folder: <Category>/<k>.png + manifest.json (paths.queries)
 kitchen_size: ${env.kitchen_size}  # full kitchens, tiny ones under profile=tiny
 kitchens: null                  # segmentation kitchen ids to draw from (train split 1001-1080); null = all, seeded order

@@ -1,5 +1,5 @@
-# The task dataset: `objdis gen-dataset dataset=tasks` (objdis.task.generate; format in objdis.task.dataset).
-name: tasks                     # which generator runs (tasks | queries)
+# The task dataset: `objdis gen-dataset dataset=tasks` (objdis.data.tasks; format in objdis.task.dataset).
+name: tasks                     # which generator runs (tasks | queries | seg)
 out: ${paths.tasks}             # output folder (paths.tasks: data/tasks, data/tasks-tiny under profile=tiny)
 kitchen_size: ${env.kitchen_size}  # full kitchens, tiny ones under profile=tiny (the env must load the same)
 kitchens: null                  # task kitchen ids (1-30); null = all 30: train 1-20, val 21-25, test 26-30

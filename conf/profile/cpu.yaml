@@ -1,5 +1,6 @@
 # @package _global_
-# CPU: the paper's settings scaled to a 2-core machine (later issues scale training here).
+# CPU: the paper's settings scaled to a 2-core machine: the segmenter's training and each policy's take about
+# an hour.
 profile_name: cpu
 train_seg:              # sized with gen-dataset dataset=seg (8,000 train frames) to about an hour in all
   epochs: 3             # ~9-14 min an epoch at 10-15 pairs/s on 2 cores; val IoU by epoch measured 0.05, 0.07,

@@ -195,7 +195,7 @@ def write_run(out: Path, command: list[str], seconds: float, jobs=None) -> Path:
     """run.json: the command that made the folder's results and how long this run of it took (a rerun that
     skips finished jobs takes less). With the gathered ``jobs`` table of a grid: ``job_seconds``, its jobs'
     evaluations summed over whichever runs did them (a reused record counts 0), and ``jobs_untimed``, the jobs
-    finished before their times were kept (not in the sum)."""
+    whose done.json holds no time (not in the sum)."""
     meta = {"command": " ".join(command), "seconds": seconds}
     if jobs is not None and "job_seconds" in jobs:  # (a grid's gathered jobs; the agents table's have none)
         known = jobs["job_seconds"].dropna()

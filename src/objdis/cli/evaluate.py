@@ -88,7 +88,7 @@ def trained_policy(cfg, overrides: list[str], ev, env_cfg):
         raise UserError(f"eval.checkpoint: {ev.checkpoint} was trained with another query bank than "
                         f"{cfg.paths.queries} (its rows differ): regenerate it with objdis gen-dataset dataset=queries "
                         "and the policy's profile, or set paths.queries")
-    trained = header.get("masks_segmenter")  # a predicted-mask policy's masks (policy files since 2026-12-20)
+    trained = header.get("masks_segmenter")  # a predicted-mask policy's masks (None: GT masks, or no such key)
     try:
         stack = trained_policy_stack(cfg, overrides, header, env_cfg)
     except UserError as e:

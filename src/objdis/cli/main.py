@@ -95,8 +95,8 @@ def bench_env(overrides: list[str] = OVERRIDES):
 
 @bench_app.command("perception")
 def bench_perception(overrides: list[str] = OVERRIDES):
-    """The location estimator's ms per frame as a share of the env step, timed in the same run
-    (bench.resolutions, bench.steps); the segmenter joins with the perception issue."""
+    """The location estimator's and the conditional segmenter's ms per frame beside the env step's, timed in
+    the same run (bench.resolutions, bench.steps; segmenter.checkpoint, or an untrained one of the same speed)."""
     from objdis.cli.bench import run_bench_perception
     from objdis.cli.settings import bench_settings
     from objdis.config import load_config

@@ -87,7 +87,7 @@ def _arm_ok(world: World, i: int, x: float, y: float, yaw: float, h: float, hand
         return False
     yaw_rad = math.radians(yaw)
     states = [rb.RobotState(x, y, yaw_rad, h, hd, horizon) for hd in (hand, high, rb.ARM_START_HAND)]
-    if any(rb.self_collision(st) for st in states):  # the arm in the base or the head (issue 6.6)
+    if any(rb.self_collision(st) for st in states):  # the arm in the base or the head
         return False
     if any(world.check_state(st)[0] for st in states):
         return False

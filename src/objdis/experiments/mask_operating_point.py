@@ -45,7 +45,7 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
     """role x threshold: frames with the target visible / absent, the detection and false-alarm rates, and
     detection frames per false-alarm frame."""
     out = []
-    if "picked_up" in frames:  # (frames.csv files from before the column: every frame counts)
+    if "picked_up" in frames:  # (a frames.csv without the column: every frame counts)
         frames = frames[~((frames["role"] == "source") & frames["picked_up"].astype(bool))]
     for role, f in frames.groupby("role", sort=False):
         visible = f["gt_px"] >= min_pixels

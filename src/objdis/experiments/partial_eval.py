@@ -1,10 +1,10 @@
 """An evaluation's finished chunks kept on disk while it runs, so that an interrupted evaluation (a session's
 end, Ctrl-C, SIGKILL) goes on where it stopped when the same command runs again.
 
-A predicted-mask row's 300 test tasks take about 50 minutes on 2 cores; without this a cut at minute 45 lost
-them all. The episode loop (`objdis.train.evaluate.evaluate_tasks`) splits the tasks into chunks whose
-episodes and policy seed depend only on the chunk's index, so a chunk's rows from the interrupted run are the
-rows this run would compute. Each finished chunk is written atomically to
+A predicted-mask row's 300 test tasks take about 50 minutes on 2 cores; without this a cut at minute 45
+would lose them all. The episode loop (`objdis.train.evaluate.evaluate_tasks`) splits the tasks into chunks
+whose episodes and policy seed depend only on the chunk's index, so a chunk's rows from the interrupted run are
+the rows this run would compute. Each finished chunk is written atomically to
 ``<command folder>/.partial/<key>/chunk-<i>.pkl``; the key is a hash of everything the rows depend on: the
 env (its config and stack), the policy and the sha256 of its file, the segmenter file's sha256, the tasks,
 the seed, the number of workers (the chunking), the random prefix and the source of the objdis package (a

@@ -56,7 +56,8 @@ class ExpertConfig:
     heuristic_weight: float = 1.5  # weighted A* (fast, near-optimal)
     max_tuck_lifts: int = 4  # arm-height raises a stuck tuck may use to lift the wrist clear (~27 cm)
     resume_arm_phase: bool = True  # after another policy's action (DAgger), an arm phase goes on from the state
-    # (False: the first version's restart from tucking the arm, whose labels after a deviation sent the arm home)
+    # (False: it restarts from tucking the arm, so a state near the source is labelled "reach" in the expert's own
+    # episodes and "go home" after a deviation; 25% random actions: SR 13% against 63%, docs/training.md)
 
 
 class Expert:

@@ -10,7 +10,7 @@ layout, measured in one run.
 The two alternate in rounds (``paired_rounds``): env only, then training, then env only again, ... Each
 round's ratio compares two measurements a minute apart, and the ratio reported is the median over rounds.
 On a shared 2-core machine the speed drifts by 50% over minutes (env only, the same seed, the same
-episodes: 78 then 51 frames/s, 4 minutes apart, 2026-12-21), so one env-only measurement against a
+episodes: 78 then 51 frames/s, 4 minutes apart), so one env-only measurement against a
 training run minutes later measures the machine's drift as much as the trainer's cost.
 
 Also reported: the time split of an update (collect / learn), and minutes per 100k frames, from which

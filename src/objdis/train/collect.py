@@ -32,7 +32,7 @@ class Collector:
     @torch.no_grad()
     def collect(self, envs, rollout: Rollout, state: torch.Tensor, beta: float):
         """One rollout. With ``overlap_workers`` each worker's block of envs acts on its own: its next actions
-        are computed (and sent) while the other workers still step theirs, so inference no longer leaves the
+        are computed (and sent) while the other workers still step theirs, so inference does not leave the
         workers waiting; for the same actions the rollout holds the same rows either way (sampled actions
         draw their random numbers block by block, so they differ from the synchronous run's)."""
         s = self.s

@@ -1,8 +1,8 @@
 """The episode loop: a policy on a list of tasks, one metrics row per episode
 (:class:`objdis.task.metrics.EpisodeRecorder`), in this process or spread over spawned workers.
 
-`objdis eval` runs it on the dataset's fixed val/test sets; the trainer's periodic evaluation will
-run the same loop. Episode ``k`` of the list is reset with seed ``seed + k`` and worker ``i``'s policy
+`objdis eval` runs it on the dataset's fixed val/test sets, `objdis curves` on a training run's
+snapshots. Episode ``k`` of the list is reset with seed ``seed + k`` and worker ``i``'s policy
 is seeded ``seed + i``, so a run is reproducible for a given number of workers (the expert is
 deterministic whatever the workers).
 """

@@ -56,8 +56,8 @@ def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: En
 
 
 def with_defaults(saved: dict, defaults: dict) -> dict:
-    """A saved settings dict with the keys added since (e.g. perception.gate.predicted) at their defaults,
-    so a run started before a new option resumes."""
+    """A saved settings dict with every key it lacks (e.g. perception.gate.predicted) at its default, so a run
+    saved without an option resumes."""
     out = dict(saved)
     for k, v in defaults.items():
         if k not in out:
