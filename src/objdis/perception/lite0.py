@@ -9,10 +9,13 @@ BN after each, eps 1e-3; a residual where the stride is 1 and the width unchange
 TF Lite's release): for a stride-2 layer on an even input, one pixel more on the right and bottom.
 
 Input: the trunk takes the ImageNet-normalised batch every objdis trunk takes (:func:`objdis.perception.resnet.normalise`)
-and maps it, exactly (a per-channel affine), to the (x - 127.5) / 128 the weights were trained on. That
-normalisation was read off the weights themselves (``input_statistics``): with it the stem's outputs on the
-segmentation frames have the mean and variance its first BatchNorm recorded in training, with ImageNet
-mean/std they do not (docs/benchmarks.md has the measurement).
+and maps it, exactly (a per-channel affine), to the (x - 127.5) / 128 of TF Lite's EfficientNet-Lite release.
+Measured, not assumed (`python -m objdis.experiments.feature_probe size=<px>`: seg test object crops matched to
+the nearest category's mean query feature, chance 8.3%): (x - 127.5) / 128 gives the better features at every
+crop size, 41.6 / 46.0 / 39.8 / 30.7 / 13.6% at 64 / 96 / 128 / 160 / 224 px against ImageNet mean/std's
+41.3 / 38.9 / 31.3 / 26.0 / 8.0%. (The stem BatchNorm's running statistics do not decide it on these renders:
+the batch means sit closer to them with (x - 127.5) / 128, the variances with ImageNet mean/std, whose larger
+scale makes up for the renders' smoother texture.)
 """
 
 from __future__ import annotations
@@ -157,24 +160,3 @@ def load_pretrained(model: EfficientNetLite0, path: str | Path | None = None) ->
         raise ValueError(f"{path} is not an EfficientNet-Lite0 state dict: missing {missing[:3]}, unexpected "
                          f"{unexpected[:3]}, wrong shapes {wrong[:3]}")
     model.load_state_dict(state)
-
-
-@torch.no_grad()
-def input_statistics(model: EfficientNetLite0, rgb_uint8: torch.Tensor) -> dict[str, float]:
-    """How well each candidate input normalisation matches what the stem's BatchNorm saw in training: the
-    mean over channels of |batch mean - running mean| / running std and of |log(batch var / running var)|
-    for (B, H, W, 3) uint8 images, with the TF Lite (x - 127.5) / 128 and with ImageNet mean/std (0..1). The
-    stem's dead channels (running variance 0: 4 of 32 in the shipped weights) are left out."""
-    from objdis.perception.resnet import normalise
-
-    x = normalise(rgb_uint8)
-    bn = model._bn0
-    live = bn.running_var > 1e-6
-    rm, rv = bn.running_mean[live], bn.running_var[live]
-    out = {}
-    for name, conv_input in (("tflite", x * model.input_scale + model.input_shift), ("imagenet", x)):
-        y = model._conv_stem(conv_input)[:, live]
-        m, v = y.mean(dim=(0, 2, 3)), y.var(dim=(0, 2, 3))
-        out[f"{name}_mean_gap"] = float(((m - rm).abs() / rv.sqrt()).mean())
-        out[f"{name}_log_var_gap"] = float((v / rv).log().abs().mean())
-    return out
