@@ -103,13 +103,9 @@ class EfficientNetLite0(nn.Module):
         self.register_buffer("input_scale", torch.tensor(scale).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("input_shift", torch.tensor(shift).view(1, 3, 1, 1), persistent=False)
 
-    def stem(self, x: torch.Tensor) -> torch.Tensor:
-        """The stem's BN input for an ImageNet-normalised batch (what ``input_statistics`` compares)."""
-        return self._conv_stem(x * self.input_scale + self.input_shift)
-
     def maps(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         """The maps at strides 2, 4, 8, 16 (each stage's last block) and the head's at 32 (1280 channels)."""
-        y = F.relu6(self._bn0(self.stem(x)))
+        y = F.relu6(self._bn0(self._conv_stem(x * self.input_scale + self.input_shift)))
         taps = {i: name for name, (i, _) in TAPS.items()}
         out = {}
         for i, block in enumerate(self._blocks):
