@@ -182,3 +182,14 @@ def test_predict_decodes_only_the_pairs_judged_present_and_matches_the_full_deco
         assert np.array_equal(seg.predict(frames, q)[:, 0], full)
         net.presence.bias.fill_(-50.0)
         assert not seg.predict(frames, q).any()
+
+
+def test_the_feature_probe_crops_each_large_object_around_its_mask():
+    from objdis.experiments.feature_probe import crops
+
+    split = _split({"Pot": 200, "Apple": 10})
+    split.labels[0, 4:20, 6:18] = 1 + CATEGORIES.index("Pot")  # 16 x 12 px
+    split.rgb[0, 4:20, 6:18] = 255
+    images, labels = crops(split, min_pixels=150, size=24)
+    assert images.shape == (1, 24, 24, 3) and [CATEGORIES[c] for c in labels] == ["Pot"]  # Apple: too small
+    assert images[0, 12, 12].min() == 255 and images[0].mean() < 255  # the object in the middle, a margin round it
