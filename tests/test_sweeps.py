@@ -59,7 +59,7 @@ def test_a_sweep_runs_skips_finished_jobs_and_gathers(tiny_agents, tmp_path, cap
     said = capfd.readouterr().out
     assert said.count("done already, skipped") == 1 and said.count("objdis eval") == 1
     assert len(pd.read_csv(out / "mask_dropout" / "results.csv")) == 2
-    # a done.json from before the times were kept is still the job's: skipped, and counted as untimed
+    # a done.json without the job's time is still the job's: skipped, and counted as untimed
     done = json.loads((jobs[0] / "done.json").read_text())
     (jobs[0] / "done.json").write_text(json.dumps({k: v for k, v in done.items() if k != "seconds"}))
     assert main(sweep) == 0

@@ -48,7 +48,7 @@ def train_run(s: ag.AgentsSettings, name: str, extra: list[str], check: bool = T
 
 def run_agents(overrides: list[str], action: str, columns: Collection[str] | None = ()) -> None:
     """``columns``: the eval summary columns the caller reads (None: every column; empty: the agents table's,
-    which every record holds); a row whose shipped record was backfilled without them is evaluated again (an
+    which every record holds); a row whose shipped record is partial, without them, is evaluated again (an
     experiment reading e.g. EpLen PU)."""
     overrides = list(overrides)
     own, extra = split_overrides(overrides)
@@ -156,8 +156,8 @@ def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
 
 
 def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str], segmenter: str | None = None) -> None:
-    from objdis.experiments.bar_chart import one_above_another
-    from objdis.experiments.line_chart import learning_curves
+    from objdis.experiments.charts import one_above_another
+    from objdis.experiments.curves import learning_curves
     from objdis.media import write_png
 
     table = ag.results_table(s, runs, trainers, extra, segmenter)

@@ -1,4 +1,4 @@
-"""The trained agents of the paper's main table (issue 9): the rows as data (``conf/agents/<profile>.yaml``),
+"""The trained agents of the paper's main table: the rows as data (``conf/agents/<profile>.yaml``),
 what is done for each (trained, shipped, evaluated), and the results table beside the paper's numbers.
 
 `objdis agents run` (objdis.cli.agents) drives the commands; this module decides and tabulates:
@@ -240,8 +240,8 @@ def eval_record(s: AgentsSettings, name: str, summary: Path, command_line: str) 
 def shipped_eval_row(s: AgentsSettings, name: str, columns: Collection[str] | None = ()) -> dict | None:
     """The summary row of the shipped record when it is of the same policy file and tasks and serves a caller
     reading the summary ``columns`` (None: every column), else None. A record written by an evaluation holds
-    every column; one marked ``partial`` (backfilled with the agents table's columns only) serves only callers
-    whose columns it holds."""
+    every column; one marked ``partial`` (the agents table's columns only, not written by an evaluation) serves
+    only callers whose columns it holds."""
     record = _read_json(shipped_eval(s, name))
     if not isinstance(record, dict) or record.get("key") != eval_key(s, name):
         return None

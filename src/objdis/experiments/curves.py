@@ -3,8 +3,11 @@
 "recent success" is the teacher-forced episodes', not the student's).
 
 `objdis curves runs=[<run folder>, ...] labels=[...] split=test episodes=50` writes ``curves.csv`` (one row
-per run and snapshot: frames, PU / SR / SRwD with 95% intervals) and ``curves.png`` (the student's SR
-against frames, and each run's training loss).
+per run and snapshot: frames, PU / SR / SRwD with 95% intervals) and ``curves.png`` (the student's SR and PU
+against frames with their 95% intervals, and each run's training loss).
+
+:func:`learning_curves` draws the curves of the runs' metrics.csv alone (success, return and loss against
+frames; the agents table's learning_curves.png), one panel per metric, one line per run.
 """
 
 from __future__ import annotations
@@ -14,9 +17,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from objdis.experiments.bar_chart import side_by_side
-from objdis.experiments.line_chart import line_chart
+from objdis.experiments.charts import line_chart, side_by_side
 from objdis.task.metrics import summarize
+
+CURVES = (("success_recent", "success (last 100 episodes, as run)", 1.0),  # imitation: the expert runs a beta share
+          ("return_recent", "return (last 100 episodes)", None),
+          ("accuracy", "agreement with the expert's labels", 1.0),  # imitation runs only
+          ("loss", "loss", None))
 
 
 def snapshots(run: Path) -> list[tuple[int, Path]]:
@@ -50,13 +57,37 @@ def evaluate_snapshots(stack_for, runs: dict[str, Path], tasks, seed: int, worke
     return pd.DataFrame(rows)
 
 
+def column(t: pd.DataFrame, name: str) -> np.ndarray:
+    return t[name].to_numpy(float) if name in t else np.full(len(t), np.nan)
+
+
 def curves_picture(table: pd.DataFrame, runs: dict[str, Path], title: str) -> np.ndarray:
-    sr = {label: (g["frames"].to_numpy(float), g["SR_mean"].to_numpy(float)) for label, g in table.groupby("run", sort=False)}
-    pu = {label: (g["frames"].to_numpy(float), g["PU_mean"].to_numpy(float)) for label, g in table.groupby("run", sort=False)}
+    """The snapshots' SR and PU (%) against frames, each point with its 95% interval, and the training loss."""
+    panels = []
+    for m in ("SR", "PU"):
+        series, intervals = {}, {}
+        for label, g in table.groupby("run", sort=False):
+            series[label] = (g["frames"].to_numpy(float), g[f"{m}_mean"].to_numpy(float))
+            intervals[label] = (column(g, f"{m}_ci95_low"), column(g, f"{m}_ci95_high"))
+        panels.append(line_chart(f"{title}: {m} (%) of the snapshots, 95% intervals", series, "frames", 0.0, 100.0,
+                                 intervals=intervals))
     loss = {}
     for label, run in runs.items():
         m = pd.read_csv(Path(run) / "metrics.csv")
         loss[label] = (m["frames"].to_numpy(float), pd.to_numeric(m["loss"], errors="coerce").to_numpy(float))
-    return side_by_side([line_chart(f"{title}: SR (%) of the snapshots", sr, "frames", 0.0, 100.0),
-                         line_chart(f"{title}: PU (%) of the snapshots", pu, "frames", 0.0, 100.0),
-                         line_chart(f"{title}: training loss", loss, "frames")])
+    return side_by_side([*panels, line_chart(f"{title}: training loss", loss, "frames")])
+
+
+def learning_curves(runs: dict[str, str | Path], title: str = "") -> np.ndarray:
+    """One panel per curve (success, return, the imitation runs' agreement with the expert, loss vs frames) that
+    some run logs, a line per run (label -> run folder, or its metrics.csv under another name)."""
+    tables = {label: pd.read_csv(Path(run) if Path(run).suffix == ".csv" else Path(run) / "metrics.csv")
+              for label, run in runs.items()}
+    panels = []
+    for key, name, top in CURVES:
+        series = {label: (t["frames"].to_numpy(float), pd.to_numeric(t[key], errors="coerce").to_numpy(float))
+                  for label, t in tables.items() if key in t}
+        if series:
+            panels.append(line_chart(f"{title}{': ' if title else ''}{name}", series, "frames",
+                                     y_min=0.0 if top else None, y_max=top))
+    return side_by_side(panels)

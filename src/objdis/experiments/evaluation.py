@@ -6,7 +6,7 @@
 | episodes.csv         | one row per episode (columns: objdis.task.metrics)                |
 | summary.csv          | one row: policy, split, the means and 95 % intervals              |
 | summary_by_pair.csv  | the same per source->destination pair                             |
-| summary.png          | the rates with their intervals and SR per pair (OpenCV drawing)   |
+| summary.png          | the rates with their 95% intervals and SR per pair (matplotlib)   |
 
 An interrupted evaluation goes on where it stopped when run again (objdis.experiments.partial_eval).
 """
@@ -22,9 +22,10 @@ import pandas as pd
 from tqdm import tqdm
 
 from objdis import formats
+from objdis.experiments.charts import summary_plot
 from objdis.experiments.partial_eval import ChunkStore, evaluation_key
-from objdis.experiments.summary_plot import encode_png, summary_plot
-from objdis.runs import atomic_write_bytes, atomic_write_text
+from objdis.media import write_png
+from objdis.runs import atomic_write_text
 from objdis.task.metrics import summarize
 from objdis.task.spec import Task
 from objdis.train.evaluate import evaluate_tasks
@@ -86,7 +87,7 @@ def evaluate_policy(env_config, policy, split: str, tasks: Sequence[Task], run: 
              atomic_write_text(run / "summary.csv", summary.to_csv(index=False)),
              atomic_write_text(run / "summary_by_pair.csv", by_pair.to_csv(index=False))]
     title = f"{name} on {split}: {len(df)} episodes"
-    files.append(atomic_write_bytes(run / "summary.png", encode_png(summary_plot(row, df, title))))
+    files.append(write_png(run / "summary.png", summary_plot(row, df, title)))
     files += write_videos(env_config, policy, tasks[:videos], run, seed, video_height)
     if paths:
         from objdis.experiments.paths import write_paths
@@ -100,7 +101,7 @@ def write_videos(env_source, policy, tasks: Sequence[Task], run: Path, seed: int
     """One video per task, re-run in this process (see evaluate_policy), and its strip of STRIP_FRAMES steps
     (episode_<k>.png: the qualitative figure's egocentric frames, masks, estimate and map over time)."""
     from objdis.experiments.demo import record_episode, strip
-    from objdis.media import write_png, write_video
+    from objdis.media import write_video
     from objdis.train.evaluate import rerun_tasks
 
     def each(env, agent, k, task, task_seed):

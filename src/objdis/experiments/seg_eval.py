@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from objdis.experiments.bar_chart import grouped_bars, side_by_side, text
+from objdis.experiments.charts import caption, grouped_bars, side_by_side
 from objdis.media import write_png
 from objdis.perception.seg_data import load_split
 from objdis.perception.seg_metrics import SIZE_LABELS, pair_counts, pair_rows, size_bin, summarise
@@ -197,10 +197,7 @@ def plot(summary: pd.DataFrame, path: Path, title: str) -> Path:
                      series(list(SIZE_LABELS), "miss_object_pct"), 100.0, width=420),
     ]
     img = side_by_side(panels)
-    bar = np.full((26, img.shape[1], 3), 255, np.uint8)
-
-    text(bar, title, (8, 18), 0.45)
-    write_png(path, np.concatenate([bar, img], 0))
+    write_png(path, np.concatenate([caption(title, img.shape[1]), img], 0))
     return path
 
 

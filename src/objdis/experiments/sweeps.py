@@ -83,13 +83,13 @@ def gather(sweep_dir: Path, grid: dict[str, str]) -> pd.DataFrame:
         done = json.loads((j.folder / "done.json").read_text())
         rows.append({**j.values, **s, "job": j.folder.name, "policy_sha256": done.get("policy_sha256"),
                      "evaluation": f"reused {done['reused_from']}" if done.get("reused_from") else "run",
-                     "job_seconds": float(done.get("seconds", math.nan))})  # (NaN: a job finished before they were kept)
+                     "job_seconds": float(done.get("seconds", math.nan))})  # (NaN: a done.json without its time)
     return pd.DataFrame(rows)
 
 
 def pictures(table: pd.DataFrame, s: SweepSettings) -> dict[str, np.ndarray]:
     """metric -> its line chart against s.x (a line per s.series value)."""
-    from objdis.experiments.line_chart import line_chart
+    from objdis.experiments.charts import line_chart
 
     if s.x is None or table.empty:
         return {}

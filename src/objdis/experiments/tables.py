@@ -102,10 +102,11 @@ def paper_rates(ref) -> dict:
 
 
 def sr_picture(title: str, groups: list[str], t: pd.DataFrame, legend: tuple[str, str] = ("ours", "paper")) -> dict:
-    """{"SR": bars of our SR beside the paper's for each group}."""
-    from objdis.experiments.bar_chart import grouped_bars
+    """{"SR": bars of our SR, each with its 95% interval, beside the paper's (no interval) for each group}."""
+    from objdis.experiments.charts import grouped_bars
 
-    return {"SR": grouped_bars(title, groups, {legend[0]: list(t["SR"]), legend[1]: list(t["paper_SR"])}, 100.0, "%")}
+    return {"SR": grouped_bars(title, groups, {legend[0]: list(t["SR"]), legend[1]: list(t["paper_SR"])}, 100.0, "%",
+                               intervals={legend[0]: (list(t["SR_low"]), list(t["SR_high"]))})}
 
 
 def build_table(e: ExperimentSettings, jobs: pd.DataFrame, profile: str, agents=None) -> tuple[pd.DataFrame, dict]:
@@ -150,7 +151,7 @@ def _main(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
 
 
 def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
+    from objdis.experiments.charts import grouped_bars
 
     rows = []
     for _, r in jobs.iterrows():
@@ -160,15 +161,26 @@ def _episode_lengths(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
                      "EpLen_success": r["eplen_success_mean"], **ours(r, "SRwD"),
                      "paper_EpLen_PU": ref[0], "paper_EpLen_success": ref[1], "paper_SRwD": ref[2]})
     t = pd.DataFrame(rows)
+    intervals = {f"ours {k}": mean_interval(jobs, f"eplen_{c}") for k, c in (("PU", "pickup"), ("success", "success"))}
     img = grouped_bars(e.title or "episode lengths (steps)", list(t["label"]),
                        {"ours PU": list(t["EpLen_PU"]), "paper PU": list(t["paper_EpLen_PU"]),
                         "ours success": list(t["EpLen_success"]), "paper success": list(t["paper_EpLen_success"])},
-                       200.0, "steps")
+                       200.0, "steps", intervals=intervals)
     return t, {"episode_lengths": img}
 
 
+def mean_interval(jobs: pd.DataFrame, m: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per job, the 95% interval of a continuous metric's mean (mean -/+ its ``_ci95`` half-width); NaN where
+    the summary has no half-width (a shipped record keeps only the means)."""
+    def column(c: str) -> np.ndarray:
+        return pd.to_numeric(jobs[c], errors="coerce").to_numpy(float) if c in jobs else np.full(len(jobs), np.nan)
+
+    mean, half = column(f"{m}_mean"), column(f"{m}_ci95")
+    return mean - half, mean + half
+
+
 def _depth_noise(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
+    from objdis.experiments.charts import grouped_bars
 
     rows = []
     for agent, g in jobs.groupby("eval.agent", sort=False):
@@ -225,20 +237,25 @@ def _reward_ablation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
 
 
 def _qualitative(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
-    from objdis.experiments.bar_chart import grouped_bars
+    from objdis.experiments.charts import grouped_bars
 
-    rows = []
+    rows, low, high = [], [], []
     for key, column, what, masks in QUALITATIVE:
         for _, r in jobs.iterrows():
             if masks is not None and not r["eval.agent"].endswith(f"-{masks}"):
                 continue
             value = 100.0 * float(r[column]) if column in r and pd.notna(r[column]) else math.nan
+            half = r.get(column.replace("_mean", "_ci95"))  # the mean's 95% half-width (a shipped record has none)
+            half = 100.0 * float(half) if half is not None and pd.notna(half) else math.nan
             rows.append({"quantity": key, "what": what, "agent": r["eval.agent"], "ours_pct": value,
                          "paper_pct": paper.QUALITATIVE[key]})
+            low.append(value - half)
+            high.append(value + half)
     t = pd.DataFrame(rows)
     labels = [f"{q} ({a})" for q, a in zip(t["quantity"], t["agent"], strict=True)]
     img = grouped_bars(e.title or "the paper's qualitative numbers (%)", labels,
-                       {"ours": list(t["ours_pct"]), "paper": list(t["paper_pct"])}, 100.0, "%", height=460)
+                       {"ours": list(t["ours_pct"]), "paper": list(t["paper_pct"])}, 100.0, "%", height=460,
+                       intervals={"ours": (low, high)})
     return t, {"qualitative": img}
 
 
