@@ -1,11 +1,13 @@
 """The segmenter's trunks (``train_seg.backbone``): the paper's ResNet18, or an ImageNet-pretrained
 EfficientNet-Lite0 (beyond the paper: the weights install with the package; no ResNet18 weights do).
 
-Every trunk gives the decoder the same five maps, named by the ResNet18 stage they stand for, at the same
-strides and widths: conv1 (1/2, 64), layer1 (1/4, 64), layer2 (1/8, 128), layer3 (1/16, 256), layer4 (1/32,
-512). Lite0's own maps at those strides (16, 24, 40, 112 channels; the 1280-channel head at 1/32) reach them
-through 1x1 adapters, so the decoder, the query fusion and the policy's 512-d query feature are the same for
-both.
+Every trunk gives the decoder five maps, named by the ResNet18 stage they stand for, at the same strides:
+conv1 (1/2), layer1 (1/4), layer2 (1/8), layer3 (1/16), layer4 (1/32, 512 channels for every trunk: the query
+fusion and the policy's 512-d query feature). Their widths (``WIDTHS``) are the decoder's: its up-convolutions
+add each skip to a map of the skip's width. ResNet18's are its own (64, 64, 128, 256); Lite0's native maps at
+those strides (16, 24, 40, 112 channels; the 1280-channel head at 1/32) reach half of them (16, 32, 64, 128)
+through 1x1 adapters, a decoder of a fifth of the paper's cost (about 0.2 against 1 GMAC a role at 224 px: the
+up-convolutions at 1/4 and 1/8 dominate it), cheaper than the trunk itself.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from objdis.perception.lite0 import HEAD, TAPS, EfficientNetLite0
 from objdis.perception.resnet import ResNet18
 
 BACKBONES = ("resnet18", "lite0")
-WIDTHS = {"conv1": 64, "layer1": 64, "layer2": 128, "layer3": 256, "layer4": 512}
+WIDTHS = {"resnet18": {"conv1": 64, "layer1": 64, "layer2": 128, "layer3": 256, "layer4": 512},
+          "lite0": {"conv1": 16, "layer1": 32, "layer2": 64, "layer3": 128, "layer4": 512}}
 LITE0_MAPS = {"conv1": "stride2", "layer1": "stride4", "layer2": "stride8", "layer3": "stride16", "layer4": "stride32"}
 
 
@@ -28,7 +31,8 @@ class Lite0Trunk(nn.Module):
         super().__init__()
         self.net = EfficientNetLite0()
         native = {**{k: c for k, (_, c) in TAPS.items()}, "stride32": HEAD}
-        self.adapt = nn.ModuleDict({k: nn.Conv2d(native[m], WIDTHS[k], 1) for k, m in LITE0_MAPS.items()})
+        widths = WIDTHS["lite0"]
+        self.adapt = nn.ModuleDict({k: nn.Conv2d(native[m], widths[k], 1) for k, m in LITE0_MAPS.items()})
 
     def features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
         """The five maps of an ImageNet-normalised (B, 3, H, W) batch (Lite0 renormalises it itself)."""

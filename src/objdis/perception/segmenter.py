@@ -24,7 +24,8 @@ image) replaces the query trunk by a learnt 512-d embedding of each of the 12 ca
 the categories at training time, as a detector does, and its "query" is the category's index.
 
 ``backbone`` (:mod:`objdis.perception.backbone`): the trunks, the paper's ResNet18 or an ImageNet-pretrained
-EfficientNet-Lite0 behind 1x1 adapters (beyond the paper); the decoder is the same for both.
+EfficientNet-Lite0 behind 1x1 adapters (beyond the paper); the decoder's widths are the trunk's skip widths
+(``backbone.WIDTHS``: the paper's 256 / 128 / 64 / 64 for ResNet18, half of them for Lite0).
 
 ``presence=True`` (beyond the paper) adds a presence output: from the fused bottleneck (its spatial mean and
 max, one linear layer) the logit that the query's object is in the frame at all. :meth:`decode` then gives
@@ -38,12 +39,10 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from objdis.perception.backbone import BACKBONES, make_trunk
+from objdis.perception.backbone import BACKBONES, WIDTHS, make_trunk
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
-UP_CHANNELS = (256, 128, 64, 64, 2)
 QUERY_FUSIONS = ("spatial", "global", "gated")
-SKIP_CHANNELS = {"layer3": 256, "layer2": 128, "layer1": 64, "conv1": 64}
 QUERY_CHANNELS = 512
 CONDITIONS = ("query", "category")
 
@@ -93,13 +92,15 @@ class ConditionalSegmenter(nn.Module):
             self.query = make_trunk(backbone)
         gated = query_fusion == "gated"
         self.fuse = nn.Sequential(nn.Conv2d(1536 if gated else 1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
-        self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, c) for k, c in SKIP_CHANNELS.items()}) if gated \
-            else None
+        widths = WIDTHS[backbone]
+        self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, widths[k]) for k in SKIPS if k}) if gated else None
         for g in (self.gates or {}).values():
             nn.init.zeros_(g.weight)
             nn.init.zeros_(g.bias)
-        cins = (64,) + UP_CHANNELS[:-1]
-        self.up = nn.ModuleList(UpConv(ci, co, activate=co != 2) for ci, co in zip(cins, UP_CHANNELS, strict=True))
+        outs = tuple(widths[k] for k in SKIPS if k) + (2,)  # each up-convolution ends at its skip's width
+        cins = (64,) + outs[:-1]
+        self.up = nn.ModuleList(UpConv(ci, co, activate=i < len(outs) - 1)
+                                for i, (ci, co) in enumerate(zip(cins, outs, strict=True)))
         self.presence = nn.Linear(2 * 64, 1) if presence else None
         self.presence_threshold = 0.5  # the probability below which decode() gives a pair no object pixel
 
