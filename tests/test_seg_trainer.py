@@ -370,3 +370,25 @@ def test_init_from_a_missing_file_or_another_architecture_says_what_to_do(straig
     with pytest.raises(UserError, match="query_fusion"):
         train_segmenter(settings(data, tmp_path / "b", init_from=str(trained / seg_model.MODEL_FILE),
                                  query_fusion="gated"), progress=False)
+
+
+def test_a_presence_segmenter_gets_both_thresholds_chosen_on_val_and_recorded(data, tmp_path):
+    from objdis.experiments.seg_eval import MAX_FALSE_ALARM_PCT, PRESENCE_THRESHOLDS, THRESHOLDS, choose_threshold
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    seg_root, queries = data
+    torch.manual_seed(0)
+    path = tmp_path / "model.pt"
+    seg_model.save(path, ConditionalSegmenter(query_fusion="gated", presence=True), 64, {})
+    segmenter = Segmenter(path)
+    threshold, table = choose_threshold(segmenter, str(seg_root), str(queries), 4, 0, progress=False)
+    assert len(table) == len(PRESENCE_THRESHOLDS) * len(THRESHOLDS) and threshold in THRESHOLDS
+    chosen = segmenter.model.presence_threshold
+    row = table[(table["presence_threshold"] == chosen) & (table["threshold"] == threshold)].iloc[0]
+    best = table.loc[table.groupby("presence_threshold")["mean_iou"].idxmax()]  # each presence threshold's best
+    assert row["mean_iou"] == best[best["presence_threshold"] == chosen]["mean_iou"].iloc[0]
+    ok = best[best["false_alarm_pct"] <= MAX_FALSE_ALARM_PCT]
+    assert chosen == (ok.iloc[0] if len(ok) else best.loc[best["false_alarm_pct"].idxmin()])["presence_threshold"]
+    seg_model.set_threshold(path, threshold, chosen)
+    again = Segmenter(path)
+    assert again.threshold == threshold and again.model.presence_threshold == chosen

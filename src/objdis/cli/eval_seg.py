@@ -29,8 +29,11 @@ def run_eval_seg(overrides: list[str], progress: bool = True) -> dict:
     if choose:
         from objdis.perception.seg_model import set_threshold
 
-        set_threshold(seg.checkpoint, report["threshold"])
-        typer.echo(f"mask threshold {report['threshold']:g} (best mean IoU on the val split), recorded in {seg.checkpoint}")
+        set_threshold(seg.checkpoint, report["threshold"], report.get("presence_threshold"))
+        presence = report.get("presence_threshold")
+        typer.echo(f"mask threshold {report['threshold']:g} (best mean IoU on the val split)"
+                   + (f", presence threshold {presence:g} (the lowest with <= 5% false alarms on val, else the fewest)"
+                      if presence is not None else "") + f", recorded in {seg.checkpoint}")
     s = report["summary"]
     for name in dict.fromkeys(s["set"]):
         row = s[(s["set"] == name) & (s["group"] == "all")].iloc[0]

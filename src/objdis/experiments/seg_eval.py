@@ -38,6 +38,8 @@ IN_VIEW_SEP = "|"  # pairs_seg.csv's in_view: the other categories in view of th
 NOTHING, ANY = "(nothing)", "(any)"  # false_alarms.csv's in_view groups besides the categories
 BATCH = 8
 THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98, 0.99)
+PRESENCE_THRESHOLDS = (0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.98)  # a segmenter with a presence output: these too
+MAX_FALSE_ALARM_PCT = 5.0  # the presence threshold: the lowest whose val false alarms are at most this
 
 
 def split_pairs(data, seed: int) -> list[tuple[int, int]]:
@@ -53,35 +55,54 @@ def split_pairs(data, seed: int) -> list[tuple[int, int]]:
     return pairs
 
 
-def _batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool):
-    """(chunk, object probabilities (B, H, W), true masks (B, H, W)) per batch of pairs."""
+def _batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool, parts: bool = False):
+    """(chunk, object probabilities (B, H, W), true masks (B, H, W)) per batch of pairs; with ``parts`` the
+    second item is (ungated probabilities, presence probabilities or None): ``Segmenter.parts``."""
     for b in tqdm(range(0, len(pairs), BATCH), desc=desc, unit="batch", disable=not progress):
         chunk = pairs[b:b + BATCH]
         qs = np.stack([bank.sample(ob.CATEGORIES[c], np.random.default_rng([seed, QUERY_STREAM, f, c]))
                        for f, c in chunk])
-        prob = segmenter.probabilities(data.rgb[[f for f, _ in chunk]],
-                                       segmenter.target_map(qs, [ob.CATEGORIES[c] for _, c in chunk]))
+        frames = data.rgb[[f for f, _ in chunk]]
+        target = segmenter.target_map(qs, [ob.CATEGORIES[c] for _, c in chunk])
+        prob = segmenter.parts(frames, target) if parts else segmenter.probabilities(frames, target)
         yield chunk, prob, np.stack([data.labels[f] == c + 1 for f, c in chunk])
+
+
+def has_presence(segmenter) -> bool:
+    """Whether the segmenter's network has a presence output (a Mask R-CNN or an older file has none)."""
+    return getattr(getattr(segmenter, "model", None), "presence", None) is not None
 
 
 def choose_threshold(segmenter, root: str, queries_dir: str, frames: int | None, seed: int,
                      progress: bool = True) -> tuple[float, pd.DataFrame]:
     """The object-probability threshold with the best mean IoU on the val split's pairs (visible objects
-    with >= 20 px), and the table of every threshold tried (THRESHOLDS)."""
+    with >= 20 px), and the table of every threshold tried (THRESHOLDS). A segmenter with a presence output
+    first gets its presence threshold (``segmenter.model.presence_threshold``, set here): the lowest of
+    PRESENCE_THRESHOLDS whose val pairs give false alarms on at most MAX_FALSE_ALARM_PCT of the absent ones
+    (else the one with the fewest), at the pixel threshold best for it; the table has one row per pair."""
     data = load_split(root, "val", limit=frames)
     bank = QueryBank(queries_dir)
-    counts = {t: [] for t in THRESHOLDS}
-    for _, prob, true in _batches(segmenter, data, bank, split_pairs(data, seed), seed, "seg val (threshold)", progress):
-        for t in THRESHOLDS:
-            counts[t].append(pair_rows(*pair_counts(prob > t, true)))
+    presence_grid = PRESENCE_THRESHOLDS if has_presence(segmenter) else (None,)
+    counts = {(pt, t): [] for pt in presence_grid for t in THRESHOLDS}
+    for _, (prob, presence), true in _batches(segmenter, data, bank, split_pairs(data, seed), seed,
+                                              "seg val (threshold)", progress, parts=True):
+        for pt, t in counts:
+            pred = prob > t if pt is None else (prob > t) & (presence >= pt)[:, None, None]
+            counts[(pt, t)].append(pair_rows(*pair_counts(pred, true)))
     rows = []
-    for t in THRESHOLDS:
-        df = pd.concat(counts[t], ignore_index=True)
+    for pt, t in counts:
+        df = pd.concat(counts[(pt, t)], ignore_index=True)
         s = summarise(df[(df["true"] >= 20) | (df["true"] == 0)]).iloc[0]
-        rows.append({"threshold": t, "mean_iou": s["mean_iou"], "precision": s["precision"], "recall": s["recall"],
-                     "miss_rate_pct": s["miss_rate_pct"], "false_alarm_pct": s["false_alarm_pct"]})
+        rows.append({"presence_threshold": pt, "threshold": t, "mean_iou": s["mean_iou"], "precision": s["precision"],
+                     "recall": s["recall"], "miss_rate_pct": s["miss_rate_pct"], "false_alarm_pct": s["false_alarm_pct"]})
     table = pd.DataFrame(rows)
-    return float(table.loc[table["mean_iou"].idxmax(), "threshold"]), table
+    if presence_grid != (None,):
+        best = table.loc[table.groupby("presence_threshold")["mean_iou"].idxmax()]
+        ok = best[best["false_alarm_pct"] <= MAX_FALSE_ALARM_PCT]
+        pick = ok.iloc[0] if len(ok) else best.loc[best["false_alarm_pct"].idxmin()]
+        segmenter.model.presence_threshold = float(pick["presence_threshold"])
+        return float(pick["threshold"]), table
+    return float(table.loc[table["mean_iou"].idxmax(), "threshold"]), table.drop(columns="presence_threshold")
 
 
 def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int | None, seed: int,
@@ -229,4 +250,5 @@ def evaluate_segmenter(segmenter, run: Path, seg_root: str, queries_dir: str, sp
     title = (f"conditional segmenter ({trained.get('epochs', '?')} epochs, {trained.get('frames', '?')} frames, "
              f"mask threshold {segmenter.threshold:g}); paper: misses 70.5% of visible ObjDis frames")
     files += [run / "summary.csv", plot(summary, run / "seg_eval.png", title)]
-    return {"summary": summary, "files": files, "seconds": time.perf_counter() - t0, "threshold": segmenter.threshold}
+    return {"summary": summary, "files": files, "seconds": time.perf_counter() - t0, "threshold": segmenter.threshold,
+            "presence_threshold": segmenter.model.presence_threshold if has_presence(segmenter) else None}

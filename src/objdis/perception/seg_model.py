@@ -2,8 +2,9 @@
 
 File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
 query_fusion, condition, backbone, presence; a file without the last two is a ResNet18 one without presence
-output), the presence threshold, the query size it was trained with, the mask threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with
-``half=True``) and ``trained`` (epochs, frames, data, settings, validation metrics). A shipped file
+output), the presence threshold, the query size it was trained with, the mask threshold (None: 0.5, the argmax),
+``state_dict`` (float32, or float16 when written with ``half=True``) and ``trained`` (epochs, frames, data,
+settings, validation metrics). A shipped file
 (:func:`ship`: fp16, the trunks' unused ImageNet classifiers left out) lists what it left out in ``dropped``.
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
@@ -45,10 +46,13 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     atomic_write_bytes(path, buf.getvalue())
 
 
-def set_threshold(path: str | Path, threshold: float) -> None:
-    """Record the mask threshold in the model file (rewritten atomically): its later users apply it."""
+def set_threshold(path: str | Path, threshold: float, presence_threshold: float | None = None) -> None:
+    """Record the mask threshold (and the presence output's) in the model file (rewritten atomically): its
+    later users apply them."""
     d = torch.load(path, map_location="cpu", weights_only=False)
     d["threshold"] = float(threshold)
+    if presence_threshold is not None:
+        d["presence_threshold"] = float(presence_threshold)
     buf = io.BytesIO()
     torch.save(d, buf)
     atomic_write_bytes(path, buf.getvalue())
@@ -111,8 +115,9 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
 class Segmenter:
     """Predicted masks from a trained model: query maps once per episode, masks per step, batched."""
 
-    def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224, query_fusion: str = "spatial",
-                 threshold: float | None = None, backbone: str = "resnet18", presence: bool = False):
+    def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224,
+                 query_fusion: str = "spatial", threshold: float | None = None, backbone: str = "resnet18",
+                 presence: bool = False):
         """The model at ``path``; ``path=None``: a freshly initialised one (for timing: its speed does not
         depend on its weights). ``threshold``: the object probability a pixel needs (None: the file's
         ``threshold``, written by eval-seg's choice on the val split, else 0.5, the original's argmax)."""
@@ -168,8 +173,17 @@ class Segmenter:
         return out
 
     @torch.no_grad()
+    def parts(self, frames: np.ndarray, query_maps: torch.Tensor) -> tuple[np.ndarray, np.ndarray | None]:
+        """((B, H, W) object probabilities not gated by presence, (B,) presence probabilities or None without a
+        presence output): what choosing both thresholds needs."""
+        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
+        logits, presence = self.model.decode_parts(self.model.scene.features(x), query_maps.to(self.device))
+        return (object_probability(logits).cpu().numpy(),
+                None if presence is None else torch.sigmoid(presence).cpu().numpy())
+
+    @torch.no_grad()
     def probabilities(self, frames: np.ndarray, query_maps: torch.Tensor) -> np.ndarray:
-        """(B, H, W) float32 object probabilities (for choosing a threshold)."""
+        """(B, H, W) float32 object probabilities, 0 where the presence output judges the pair absent."""
         x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
         return object_probability(self.model(x, query_map=query_maps.to(self.device))).cpu().numpy()
 
