@@ -22,7 +22,8 @@ TEST_ROOM = f"""
   <option timestep="0.005" integrator="implicitfast"/>
   <include file="robot.xml"/>
   <statistic extent="1" center="0 0 1"/>
-  <visual><global offwidth="256" offheight="256"/><quality shadowsize="0" offsamples="0"/><map znear="0.01" zfar="20"/></visual>
+  <visual><global offwidth="256" offheight="256"/><quality shadowsize="0" offsamples="0"/>
+    <map znear="0.01" zfar="20"/></visual>
   {DEFAULTS_XML}
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" castshadow="false"/>
@@ -106,7 +107,8 @@ def tiny_agents(tiny_tasks, stand_in_queries, tmp_path_factory):
     torch.manual_seed(0)  # an untrained segmenter stands in for the predicted-mask rows'
     seg_model.save(out / "segmenter.pt", ConditionalSegmenter(query_fusion="global"), query_size=64, trained={},
                    half=True)
-    args = ["agents=tiny", f"segmenter.checkpoint={out / 'segmenter.pt'}", f"paths.tasks={tiny_tasks}", f"paths.queries={stand_in_queries}", "env.query_size=64",
+    args = ["agents=tiny", f"segmenter.checkpoint={out / 'segmenter.pt'}", f"paths.tasks={tiny_tasks}",
+            f"paths.queries={stand_in_queries}", "env.query_size=64",
             "policy.query_extractor=random", "env.max_steps=20", f"agents.ship_dir={out / 'ship'}",
             f"agents.out={out / 'agents'}"]
     assert main(["agents", "run", *args, f"out_dir={out}"]) == 0

@@ -72,7 +72,8 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     assert (ship / "mvole-gt.pt").stat().st_mtime_ns == stamp
     # eval agent=<row>: the row's shipped file (or its scripted policy), by name
     for agent, folder in (("mdm-gt", "eval-mdm-gt-test"), ("expert", "eval-expert-test")):
-        assert main(["eval", "profile=tiny", *args, f"agent={agent}", "split=test", "episodes=1", "eval.workers=1"]) == 0
+        assert main(["eval", "profile=tiny", *args, f"agent={agent}", "split=test", "episodes=1",
+                     "eval.workers=1"]) == 0
         assert (tmp_path / folder / "latest" / "summary.csv").is_file()
     capsys.readouterr()
     assert main(["eval", "profile=tiny", *args, "agent=nope", "split=test"]) == 2

@@ -10,7 +10,8 @@ from objdis.errors import UserError
 
 
 def test_bench_env_measures_both_mixes_and_resets_and_says_pass_or_fail(tmp_path, capsys):
-    run_bench_env(["profile=tiny", "bench.processes=1", "bench.steps=6", "bench.physics_steps=20", f"out_dir={tmp_path}"])
+    run_bench_env(["profile=tiny", "bench.processes=1", "bench.steps=6", "bench.physics_steps=20",
+                   f"out_dir={tmp_path}"])
     out = capsys.readouterr().out
     steps = pd.read_csv(next(tmp_path.glob("bench-env/*/bench_env.csv")))
     resets = pd.read_csv(next(tmp_path.glob("bench-env/*/bench_resets.csv")))

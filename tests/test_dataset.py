@@ -267,13 +267,15 @@ def test_format_and_version_errors(tiny_dir, tmp_path):
     (bad / "manifest.json").write_text(json.dumps({**m, "version": 2}))
     with pytest.raises(ValueError) as e:
         ds.TaskSampler(bad)
-    assert str(e.value) == f"dataset at {bad} is version 2, this objdis reads 1: regenerate with objdis gen-dataset dataset=tasks"
+    assert str(e.value) == (f"dataset at {bad} is version 2, this objdis reads 1: "
+                            "regenerate with objdis gen-dataset dataset=tasks")
     (bad / "manifest.json").write_text(json.dumps({**m, "format": "something-else"}))
     with pytest.raises(ValueError, match="not an 'objdis-tasks' file"):
         ds.load_tasks(bad, "val")
     (bad / "manifest.json").write_text(json.dumps(m))
     (bad / "kitchens" / "1.json").unlink()
-    with pytest.raises(ValueError, match=r"kitchens/1.json is missing; create it with objdis gen-dataset dataset=tasks"):
+    with pytest.raises(ValueError,
+                       match=r"kitchens/1.json is missing; create it with objdis gen-dataset dataset=tasks"):
         ds.load_kitchen(bad, 1)
     with open(bad / "test.jsonl", "a") as f:
         f.write("\n")

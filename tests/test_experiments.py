@@ -48,14 +48,16 @@ def test_main_and_episode_length_tables_from_the_agents_and_the_report(tiny_agen
     assert (out / "table_main" / "SR.png").is_file() and (out / "table_main" / "run.json").is_file()
     e = pd.read_csv(out / "table_episode_lengths" / "results.csv")
     assert list(e["agent"]) == ["armpointnav-gt", "mvole-gt"]
-    assert list(e["paper_EpLen_success"]) == [paper.EPISODE_LENGTHS["armpointnav"][1], paper.EPISODE_LENGTHS["mvole"][1]]
+    assert list(e["paper_EpLen_success"]) == [paper.EPISODE_LENGTHS["armpointnav"][1],
+                                              paper.EPISODE_LENGTHS["mvole"][1]]
     # the report: both tables, their pictures copied beside report.md
     report = tmp_path / "report"
     assert main(["report", f"out_dir={out}", f"report.dir={report}",
                  "report.names=[table_main,table_episode_lengths]"]) == 0
     text = (report / "report.md").read_text()
     assert text.index("## table_main") < text.index("## table_episode_lengths")
-    assert "| agent | label | trainer | frames | train_minutes | paper_row |" in text and "59.6" in text and "Command: `objdis experiment table_main" in text
+    assert "| agent | label | trainer | frames | train_minutes | paper_row |" in text and "59.6" in text
+    assert "Command: `objdis experiment table_main" in text
     assert "](table_main/SR.png)" in text and (report / "table_main" / "SR.png").is_file()
     assert main(["report", f"out_dir={out}", f"report.dir={report}", "report.names=[table_nope]"]) == 2
     # a report's folder feeds a later one (report.earlier): its run.json copied, the section marked as taken
@@ -158,7 +160,8 @@ def test_every_detector_row_is_the_papers_mask_rcnn_row_and_says_its_protocol():
                                                                         ("ci95_high", 15.0))}
     jobs = pd.DataFrame([{"eval.agent": "mvole-pred", "segmenter_model": m, "n": 300, **rate}
                          for m in ("category", "maskrcnn", "conditional")])
-    t, pictures = tables.build_table(tables.ExperimentSettings(name="table_segmentation", table="segmentation"), jobs, "cpu")
+    t, pictures = tables.build_table(tables.ExperimentSettings(name="table_segmentation", table="segmentation"),
+                                     jobs, "cpu")
     assert list(t["paper_input"]) == ["MaskRCNN detection"] * 2 + ["conditional segmentation"]
     assert list(t["paper_SR"]) == [paper.SEGMENTATION["detector"][1]] * 2 + [paper.SEGMENTATION["conditional"][1]]
     assert t["protocol"][0] == t["protocol"][1] != t["protocol"][2] and set(pictures) == {"SR"}

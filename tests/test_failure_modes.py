@@ -25,7 +25,8 @@ def table():
 def test_shares_sum_to_100_and_match_the_hand_count():
     f = failure_modes(table())
     assert f["episodes"] == 5
-    assert (f["never_seen"], f["seen_not_picked"], f["picked_not_delivered"], f["delivered"]) == (20.0, 20.0, 20.0, 40.0)
+    assert (f["never_seen"], f["seen_not_picked"], f["picked_not_delivered"], f["delivered"]) == \
+        (20.0, 20.0, 20.0, 40.0)
     assert f["arm_actions"] == pytest.approx((0 + 10 + 2 + 2 + 4) / 5)
     assert f["median_pickup_step"] == 40.0
     assert f["SR_source_in_view_at_start"] == 50.0

@@ -25,7 +25,8 @@ def test_lite0_has_the_shipped_state_dicts_layout_and_loads_it_strictly():
     model = lite0.EfficientNetLite0()
     sd = model.state_dict()
     assert len(sd) == 296 and len(model._blocks) == 16
-    assert "_blocks.0._expand_conv.weight" not in sd and tuple(sd["_blocks.1._expand_conv.weight"].shape) == (96, 16, 1, 1)
+    assert "_blocks.0._expand_conv.weight" not in sd
+    assert tuple(sd["_blocks.1._expand_conv.weight"].shape) == (96, 16, 1, 1)
     assert tuple(sd["_conv_head.weight"].shape) == (1280, 320, 1, 1)
     assert sum(p.numel() for p in model.parameters()) == 4_652_008
     lite0.load_pretrained(model)

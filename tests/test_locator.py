@@ -146,7 +146,8 @@ def test_in_the_env_the_estimate_matches_the_ground_truth_vector_and_survives_tu
     from objdis.sim import robot as rb
     from objdis.task.env import EnvConfig, ObjDisEnv
 
-    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)), gate=MaskGate(enabled=False))
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)),
+                            gate=MaskGate(enabled=False))
     try:
         for seed in range(40):
             obs, info = env.reset(seed=seed)
@@ -171,8 +172,8 @@ def test_corrupted_masks_reach_the_policy_and_the_estimator_alike():
     from objdis.perception.stage import LocationEstimates
     from objdis.task.env import EnvConfig, ObjDisEnv
 
-    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=64, height=64)), gate=MaskGate(enabled=False),
-                            corruption=MaskCorruption("missing", 0.0), write_masks=True)
+    env = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=64, height=64)),
+                            gate=MaskGate(enabled=False), corruption=MaskCorruption("missing", 0.0), write_masks=True)
     try:
         for seed in range(40):
             obs, info = env.reset(seed=seed)

@@ -84,7 +84,8 @@ def test_predicted_masks_replace_the_gt_masks_and_corruption_applies_to_them(sta
     s = PerceptionSettings(masks="predicted")
     env = wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)), s, seg)
     gone = wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)),
-                PerceptionSettings(masks="predicted", corruption=MaskCorruption("missing", 0.0)), _EverywhereSegmenter())
+                PerceptionSettings(masks="predicted", corruption=MaskCorruption("missing", 0.0)),
+                _EverywhereSegmenter())
     try:
         obs, info = env.reset(seed=0)
         assert obs["source_mask"].all() and obs["destination_mask"].all()  # the segmenter's, not the GT's

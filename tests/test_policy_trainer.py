@@ -1,6 +1,6 @@
 """Layer 4: the policy trainer -- a few tiny updates of every trainer through the CLI, identical runs from
-one seed, resume after SIGKILL, a checkpoint on SIGTERM, DD-PPO on 2 gloo ranks with torchrun, the bad-input contract, and a
-memory task that a recurrent policy solves and a memoryless one cannot."""
+one seed, resume after SIGKILL, a checkpoint on SIGTERM, DD-PPO on 2 gloo ranks with torchrun, the bad-input
+contract, and a memory task that a recurrent policy solves and a memoryless one cannot."""
 
 from __future__ import annotations
 

@@ -74,7 +74,8 @@ def test_bank_errors(query_dir, tmp_path):
     shutil.copytree(query_dir, bad)
     m = json.loads((bad / "manifest.json").read_text())
     (bad / "manifest.json").write_text(json.dumps({**m, "version": 2}))
-    with pytest.raises(ValueError, match="version 2, this objdis reads 1: regenerate with objdis gen-dataset dataset=queries"):
+    with pytest.raises(ValueError,
+                       match="version 2, this objdis reads 1: regenerate with objdis gen-dataset dataset=queries"):
         QueryBank(bad)
     (bad / "manifest.json").write_text(json.dumps(m))
     (bad / m["images"][0]["file"]).unlink()

@@ -69,9 +69,11 @@ def test_mask_operating_point_counts_detections_and_false_alarms():
     assert t.loc[0.5, "detections_per_false_alarm"] == 0.5
     assert t.loc[0.9, "false_alarm_rate"] == 1.0 and t.loc[0.9, "detections_per_false_alarm"] == 0.5  # 25 px left
     small = operating_points(frames, (0.9,), min_pixels=30).iloc[0]  # 25 px marked: below min_pixels
-    assert small["visible"] == 0 and small["false_alarm_rate"] == 0.0 and small["detections_per_false_alarm"] == float("inf")
+    assert small["visible"] == 0 and small["false_alarm_rate"] == 0.0
+    assert small["detections_per_false_alarm"] == float("inf")
     # the source once held: its frames do not count (the gripper hides it from the GT mask); the destination's do
-    held = pd.DataFrame([{"role": r, "picked_up": up, **absent} for r in ("source", "destination") for up in (False, True)])
+    held = pd.DataFrame([{"role": r, "picked_up": up, **absent}
+                         for r in ("source", "destination") for up in (False, True)])
     t = operating_points(pd.concat([frames.assign(picked_up=False), held]), (0.5,)).set_index("role")
     assert t.loc["source", "absent"] == 3 and t.loc["destination", "absent"] == 2
 
@@ -110,5 +112,6 @@ def test_false_alarms_by_context_counts_absent_pairs_by_what_is_in_view():
     assert t.loc[("Pan", ANY), "pairs"] == 2 and t.loc[("Pan", "Egg"), "false_alarm_pct"] == 0.0
     assert t.loc[("Pot", "Egg"), "false_alarm_pct"] == 100.0 and t.loc[("Pot", NOTHING), "pairs"] == 0
     assert np.isnan(t.loc[("Pot", NOTHING), "false_alarm_pct"])
-    assert t.loc[("all", ANY), "pairs"] == 3 and t.loc[("all", "Egg"), "false_alarm_pct"] == 50.0  # the positive not counted
+    # the positive not counted
+    assert t.loc[("all", ANY), "pairs"] == 3 and t.loc[("all", "Egg"), "false_alarm_pct"] == 50.0
     assert ("Pan", "Pan") not in t.index

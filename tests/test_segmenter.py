@@ -62,7 +62,8 @@ def test_normalise_is_imagenet_mean_std():
     white = torch.full((1, 2, 2, 3), 255, dtype=torch.uint8)
     x = normalise(white)
     assert x.shape == (1, 3, 2, 2)
-    assert torch.allclose(x[0, :, 0, 0], (1 - torch.tensor([0.485, 0.456, 0.406])) / torch.tensor([0.229, 0.224, 0.225]))
+    assert torch.allclose(x[0, :, 0, 0],
+                          (1 - torch.tensor([0.485, 0.456, 0.406])) / torch.tensor([0.229, 0.224, 0.225]))
 
 
 @pytest.mark.parametrize("fusion", ["spatial", "gated"])

@@ -17,7 +17,8 @@ from objdis.config import load_config
 
 
 def test_every_sweep_config_composes_with_both_agent_profiles():
-    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise", "trajectory_divergence"} <= set(names("sweep"))
+    assert {"mask_dropout", "partial_masks", "confusion", "motion_noise", "trajectory_divergence"} <= \
+        set(names("sweep"))
     for name in names("sweep"):
         s, grid = read_sweep(name)
         assert s.name == name and grid
@@ -112,8 +113,10 @@ def same_summary(row, record: dict) -> bool:
     (["ablate", "sweep=mask_dropout", "eval.nope=1"], "eval.nope"),
     (["ablate", "sweep=mask_dropout", "reuse=maybe"], "reuse=maybe: use reuse=true"),
     (["ablate", "sweep=mask_dropout", "redraw=maybe"], "redraw=maybe: use redraw=true"),
-    (["ablate", "sweep=mask_dropout", "redraw=true", "out_dir=/nonexistent/objdis"], "run `objdis ablate sweep=mask_dropout` first"),
-    (["ablate", "sweep=mask_dropout", "profile=tiny"], "profile=tiny: the agents evaluated here (agents.profile) are the cpu"),
+    (["ablate", "sweep=mask_dropout", "redraw=true", "out_dir=/nonexistent/objdis"],
+     "run `objdis ablate sweep=mask_dropout` first"),
+    (["ablate", "sweep=mask_dropout", "profile=tiny"],
+     "profile=tiny: the agents evaluated here (agents.profile) are the cpu"),
     (["experiment", "table_main", "profile=tiny"], "pass agents=tiny for that profile's agents"),
 ])
 def test_bad_sweeps_and_overrides_are_one_line_exit_2(argv, message, capsys):

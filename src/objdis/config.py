@@ -161,39 +161,53 @@ def _coerce(tp: Any, value: Any, path: str) -> Any:
         return _build_dataclass(tp, value, path)
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin is typing.Union or origin is types.UnionType:
-        if value is None and type(None) in args:
-            return None
-        options = [a for a in args if a is not type(None)]
-        errors = []
-        for a in options:
-            try:
-                return _coerce(a, value, path)
-            except UserError as e:
-                errors.append(str(e))
-        if len(options) == 1:
-            raise UserError(errors[0])
-        raise UserError(f"{path}: expected {' or '.join(_kind(a) for a in args)}, got {value!r}")
+        return _coerce_union(args, value, path)
     if origin is typing.Literal:
         if value in args:
             return value
         raise UserError(f"{path}: expected one of {', '.join(map(str, args))}, got {value!r}")
     if origin in (tuple, list) or tp in (tuple, list):
-        if not isinstance(value, list | tuple):
-            raise UserError(f"{path}: expected a list, got {value!r}")
-        if origin is tuple and args and not (len(args) == 2 and args[1] is Ellipsis):
-            if len(value) != len(args):
-                raise UserError(f"{path}: expected a list of {len(args)} items, got {value!r}")
-            items = [_coerce(a, v, key_path(path, i)) for i, (a, v) in enumerate(zip(args, value, strict=True))]
-        else:
-            item = args[0] if args else Any
-            items = [_coerce(item, v, key_path(path, i)) for i, v in enumerate(value)]
-        return tuple(items) if (origin or tp) is tuple else items
+        return _coerce_sequence(tp, origin, args, value, path)
     if origin is dict or tp is dict:
         if not isinstance(value, Mapping):
             raise UserError(f"{path}: expected a mapping, got {value!r}")
         if len(args) == 2:
             return {k: _coerce(args[1], v, key_path(path, str(k))) for k, v in value.items()}
         return dict(value)
+    if tp in (bool, int, float, str):
+        return _coerce_scalar(tp, value, path)
+    raise TypeError(f"{path}: the config builder does not handle fields of type {tp!r}")
+
+
+def _coerce_union(args: tuple, value: Any, path: str) -> Any:
+    if value is None and type(None) in args:
+        return None
+    options = [a for a in args if a is not type(None)]
+    errors = []
+    for a in options:
+        try:
+            return _coerce(a, value, path)
+        except UserError as e:
+            errors.append(str(e))
+    if len(options) == 1:
+        raise UserError(errors[0])
+    raise UserError(f"{path}: expected {' or '.join(_kind(a) for a in args)}, got {value!r}")
+
+
+def _coerce_sequence(tp: Any, origin: Any, args: tuple, value: Any, path: str) -> list | tuple:
+    if not isinstance(value, list | tuple):
+        raise UserError(f"{path}: expected a list, got {value!r}")
+    if origin is tuple and args and not (len(args) == 2 and args[1] is Ellipsis):
+        if len(value) != len(args):
+            raise UserError(f"{path}: expected a list of {len(args)} items, got {value!r}")
+        items = [_coerce(a, v, key_path(path, i)) for i, (a, v) in enumerate(zip(args, value, strict=True))]
+    else:
+        item = args[0] if args else Any
+        items = [_coerce(item, v, key_path(path, i)) for i, v in enumerate(value)]
+    return tuple(items) if (origin or tp) is tuple else items
+
+
+def _coerce_scalar(tp: type, value: Any, path: str) -> Any:
     if tp is bool:
         if isinstance(value, bool):
             return value
@@ -208,11 +222,9 @@ def _coerce(tp: Any, value: Any, path: str) -> Any:
                 raise UserError(f"{path}: expected a finite number, got {value!r}")
             return float(value)
         raise UserError(f"{path}: expected a number, got {value!r}")
-    if tp is str:
-        if isinstance(value, str):
-            return value
-        raise UserError(f"{path}: expected a string, got {value!r}")
-    raise TypeError(f"{path}: the config builder does not handle fields of type {tp!r}")
+    if isinstance(value, str):
+        return value
+    raise UserError(f"{path}: expected a string, got {value!r}")
 
 
 def _kind(tp: Any) -> str:

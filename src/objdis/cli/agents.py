@@ -155,7 +155,8 @@ def ship_segmenter(trained: Path, target: Path, profile: str) -> None:
     typer.echo(f"shipped the segmenter {trained} -> {target} ({target.stat().st_size / 2**20:.1f} MB)")
 
 
-def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str], segmenter: str | None = None) -> None:
+def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[str],
+                segmenter: str | None = None) -> None:
     from objdis.experiments.charts import one_above_another
     from objdis.experiments.curves import learning_curves
     from objdis.media import write_png

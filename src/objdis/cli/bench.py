@@ -147,7 +147,8 @@ def _check(b) -> tuple[list[int], int, int, int]:
         return v
 
     widths = [positive("resolutions", r) for r in b.resolutions]
-    return widths, positive("steps", b.steps), positive("physics_steps", b.physics_steps), positive("processes", b.processes)
+    return (widths, positive("steps", b.steps), positive("physics_steps", b.physics_steps),
+            positive("processes", b.processes))
 
 
 def _verdict(ok: bool) -> str:
@@ -198,7 +199,8 @@ def run_bench_env(overrides: list[str]) -> None:
             ratio += f"; no steps/s goal at {r.width}x{r.width} (set at {GOAL_WIDTH}x{GOAL_WIDTH})"
         typer.echo(ratio)
     for r in rf.itertuples():
-        typer.echo(f"  {r.width}x{r.width} reset, revisited kitchen: {r.reset_revisited_s:.3f} s <= {GOAL_RESET_S:.2f} s "
+        typer.echo(f"  {r.width}x{r.width} reset, revisited kitchen: "
+                   f"{r.reset_revisited_s:.3f} s <= {GOAL_RESET_S:.2f} s "
                    f"{_verdict(r.reset_revisited_s <= GOAL_RESET_S)}")
     typer.echo(f"wrote {run / 'bench_env.csv'}, {run / 'bench_resets.csv'}")
 

@@ -22,7 +22,8 @@ def run_curves(overrides: list[str]) -> None:
     c = cfg.curves
     runs_list = [Path(str(r)) for r in (c.runs or [])]
     if not runs_list:
-        raise UserError("curves.runs: list the run folders, e.g. curves.runs=[outputs/train-policy/tiny/mvole-gt-dagger]")
+        raise UserError("curves.runs: list the run folders, "
+                        "e.g. curves.runs=[outputs/train-policy/tiny/mvole-gt-dagger]")
     labels = [str(x) for x in (c.labels or [r.name for r in runs_list])]
     if len(labels) != len(runs_list):
         raise UserError(f"curves.labels: {len(labels)} labels for {len(runs_list)} runs")

@@ -27,7 +27,8 @@ def run_train_seg(overrides: list[str], progress: bool = True) -> dict:
     last = result["history"][-1] if result["history"] else {}
     if last:
         typer.echo(f"segmenter: {result['epochs']} epochs, {last['frames']} frames, "
-                   f"{formats.seconds(last['seconds'])} of training; val mean IoU {formats.fixed(last['mean_iou'], 3)}, "
+                   f"{formats.seconds(last['seconds'])} of training; "
+                   f"val mean IoU {formats.fixed(last['mean_iou'], 3)}, "
                    f"miss rate {formats.percent(last['miss_rate_pct'])}")
     typer.echo(f"wrote {out / 'model.pt'}, {out / 'metrics.csv'}")
     return result

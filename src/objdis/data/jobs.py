@@ -127,7 +127,8 @@ def check_out(out: str, key: str = "dataset.out") -> Path:
     if path.exists() and not path.is_dir():
         raise UserError(f"{key}: {path} is a file, not a dataset folder")
     if path.is_symlink() and not path.exists():
-        raise UserError(f"{key}: {path} is a link to {path.readlink()}, which does not exist: create it or remove the link")
+        raise UserError(f"{key}: {path} is a link to {path.readlink()}, which does not exist: "
+                        "create it or remove the link")
     return path
 
 
@@ -176,11 +177,13 @@ def summary_tasks(report) -> str:
     lines = [
         f"tasks dataset at {report.out}: {len(report.kitchens)} kitchens ({len(report.generated)} generated, "
         f"{len(report.skipped)} up to date) in {formats.seconds(report.seconds)}",
-        f"  start poses per kitchen: min {min(starts)} max {max(starts)}; reachable poses: min {min(poses)} max {max(poses)}",
+        f"  start poses per kitchen: min {min(starts)} max {max(starts)}; "
+        f"reachable poses: min {min(poses)} max {max(poses)}",
         "  placements per category (min / mean / max over kitchens):",
     ]
     for j, c in enumerate(cats):
-        lines.append(f"    {c:<11s} {pools[:, j].min():4d} / {formats.fixed(pools[:, j].mean(), 1):>6s} / {pools[:, j].max():4d}")
+        lines.append(f"    {c:<11s} {pools[:, j].min():4d} / {formats.fixed(pools[:, j].mean(), 1):>6s} / "
+                     f"{pools[:, j].max():4d}")
     lines.append(f"  val: {m['counts']['val']} tasks, test: {m['counts']['test']} tasks")
     return "\n".join(lines)
 

@@ -67,7 +67,8 @@ class QuerySettings:
         if not 0 < self.distance[0] <= self.distance[1]:
             raise FieldError("distance", f"must be [near, far] with 0 < near <= far, got {list(self.distance)}")
         if not 0 <= self.elevation[0] <= self.elevation[1] <= 90:
-            raise FieldError("elevation", f"must be [low, high] with 0 <= low <= high <= 90, got {list(self.elevation)}")
+            raise FieldError("elevation",
+                             f"must be [low, high] with 0 <= low <= high <= 90, got {list(self.elevation)}")
         if not 0 < self.coverage <= 1:
             raise FieldError("coverage", f"must be in (0, 1], got {self.coverage}")
 

@@ -85,9 +85,11 @@ class SegSettings:
         at_least(self, 1, "layouts")
         at_least(self, 0, "seed", "settle_seconds", "aim_jitter_deg")
         if len(self.frames_per_kitchen) != 3 or min(self.frames_per_kitchen) < 0:
-            raise FieldError("frames_per_kitchen", f"must be [train, val, test] counts >= 0, got {list(self.frames_per_kitchen)}")
+            raise FieldError("frames_per_kitchen",
+                             f"must be [train, val, test] counts >= 0, got {list(self.frames_per_kitchen)}")
         if not 32 <= self.size <= 640 or self.size % 32:
-            raise FieldError("size", f"must be a multiple of 32 in 32..640 px (the segmenter's stride), got {self.size}")
+            raise FieldError("size",
+                             f"must be a multiple of 32 in 32..640 px (the segmenter's stride), got {self.size}")
         between(self, 0, 1, "move_share", "aimed_share")
         if not 0 < self.distance[0] <= self.distance[1]:
             raise FieldError("distance", f"must be [near, far] with 0 < near <= far, got {list(self.distance)}")

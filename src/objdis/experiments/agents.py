@@ -3,15 +3,18 @@ what is done for each (trained, shipped, evaluated), and the results table besid
 
 `objdis agents run` (objdis.cli.agents) drives the commands; this module decides and tabulates:
 
-| step    | done when                                                          | where                          |
-|---------|--------------------------------------------------------------------|--------------------------------|
-| train   | the run's metrics.csv reached its frames (train-policy's updates)  | train_policy.out of the row    |
-| segmenter | agents.segmenter exists (written once, fp16, from the trained segmenter.checkpoint) | ship_dir  |
-| ship    | ship_dir/<row>.pt exists (written once: a retrained row is not copied over it), with its training's | |
-|         | metrics.csv as ship_dir/<row>.metrics.csv: a shipped row is not trained again (a fresh clone)  | ship_dir |
-| eval    | <out>/<row>/done.json names the same policy file (sha256) and tasks | <out>/<row>/eval-*/latest/     |
-|         | or the shipped ship_dir/<row>.eval.json does (its summary row, kept in git: a fresh clone's table) | ship_dir |
-| table   | always rebuilt: results.csv, learning_curves.png, README.md's table | ship_dir                       |
+| step      | done when                                                                  | where                       |
+|-----------|----------------------------------------------------------------------------|-----------------------------|
+| train     | the run's metrics.csv reached its frames (train-policy's updates)          | train_policy.out of the row |
+| segmenter | agents.segmenter exists (written once, fp16, from the trained              | ship_dir                    |
+|           | segmenter.checkpoint)                                                      |                             |
+| ship      | ship_dir/<row>.pt exists (written once: a retrained row is not copied over | ship_dir                    |
+|           | it), with its training's metrics.csv as ship_dir/<row>.metrics.csv: a      |                             |
+|           | shipped row is not trained again (a fresh clone)                           |                             |
+| eval      | <out>/<row>/done.json names the same policy file (sha256) and tasks or the | <out>/<row>/eval-*/latest/  |
+|           | shipped ship_dir/<row>.eval.json does (its summary row, kept in git: a     | or ship_dir                 |
+|           | fresh clone's table)                                                       |                             |
+| table     | always rebuilt: results.csv, learning_curves.png, README.md's table        | ship_dir                    |
 """
 
 from __future__ import annotations
@@ -360,7 +363,8 @@ def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
         num = _row_number(r["paper_row"])
         ref = " / ".join(formats.fixed(r[f"paper_{m}"], 1) for m in paper.METRICS) if num else "-"
         trained = bool(r["frames"])
-        lines.append(f"| {num or '-'} | {label(s, r['row'])} | {r['trainer']} | {f'{r.frames:,}' if trained else '-'} | "
+        lines.append(f"| {num or '-'} | {label(s, r['row'])} | {r['trainer']} | "
+                     f"{f'{r.frames:,}' if trained else '-'} | "
                      f"{f'{r.train_minutes:.0f} min' if trained else '-'} | {ours[0]} | {ours[1]} | {ours[2]} | "
                      f"{r['EpLen']:.1f} | {ref} | {r['note']} |")
     cmds = ["", f"Evaluated on {int(table['episodes'].iloc[0]) if len(table) else 0} {s.eval.split} tasks "

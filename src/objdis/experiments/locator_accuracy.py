@@ -85,8 +85,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
         ec = with_predicted_sensors(ec, queries)
         masks = predicted_masks(open_segmenter(segmenter, threshold=threshold))
-    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m, restart_roles=restart_roles,
-                                                          mode_radius_m=mode_radius_m),
+    env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
+                                                          restart_roles=restart_roles, mode_radius_m=mode_radius_m),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
                             corruption=corruption, seed=seed,
@@ -118,7 +118,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 
 USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
          "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both] "
-         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>] [corrupt_gate=off|on]")
+         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>] "
+         "[corrupt_gate=off|on]")
 
 
 def main(argv: list[str]) -> None:
@@ -150,8 +151,10 @@ def main(argv: list[str]) -> None:
              corrupt_gate=corrupt_gate)
     out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
     atomic_write_text(out / "steps.csv", df.to_csv(index=False))
-    what = (f"gate {'on' if gate else 'off'}, {width} px, {weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
-            f"{f', threshold {threshold:g}' if threshold is not None else ''}, motion noise {noise:g}, restart {restart} ({roles}), "
+    what = (f"gate {'on' if gate else 'off'}, {width} px, "
+            f"{weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
+            f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
+            f"motion noise {noise:g}, restart {restart} ({roles}), "
             f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"
             f"{' (gated by their own depth)' if corrupt_gate else ''}")
@@ -160,7 +163,8 @@ def main(argv: list[str]) -> None:
         moved = g.moved_m > 0.02
         print(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
               f"p90 {100 * d.quantile(0.9):.1f} cm; target moved > 2 cm on {100 * moved.mean():.0f}% of steps "
-              f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, {100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
+              f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, "
+              f"{100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
     print(f"wrote {out / 'steps.csv'}")
 
 

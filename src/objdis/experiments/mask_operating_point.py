@@ -54,7 +54,8 @@ def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pi
             detected = int(((px >= min_pixels) & (iou > 0.1) & visible).sum())
             alarms = int(((px >= min_pixels) & ~visible).sum())
             out.append({"role": role, "threshold": t, "visible": int(visible.sum()), "absent": int((~visible).sum()),
-                        "detections": detected, "false_alarms": alarms, "detection_rate": detected / max(int(visible.sum()), 1),
+                        "detections": detected, "false_alarms": alarms,
+                        "detection_rate": detected / max(int(visible.sum()), 1),
                         "false_alarm_rate": alarms / max(int((~visible).sum()), 1),
                         "detections_per_false_alarm": detected / alarms if alarms else float("inf")})
     return pd.DataFrame(out)
@@ -115,18 +116,20 @@ def main(argv: list[str]) -> None:
     from objdis.runs import atomic_write_text
 
     args = dict(a.split("=", 1) for a in argv if "=" in a)
-    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split", "record"} or "segmenter" not in args \
-            or any("=" not in a for a in argv):
+    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split", "record"} \
+            or "segmenter" not in args or any("=" not in a for a in argv):
         raise SystemExit(f"usage: {USAGE}")
     thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
     min_pixels, split = int(args.get("min_pixels", 20)), args.get("split", "test")
     record = args.get("record", "false").lower() == "true"
     if record and split != "val":
-        raise SystemExit("record=true chooses the threshold the segmenter keeps: only on split=val (not the test tasks)")
+        raise SystemExit("record=true chooses the threshold the segmenter keeps: "
+                         "only on split=val (not the test tasks)")
     if record:
         from objdis.perception.seg_model import load
         if load(args["segmenter"])[1].get("dropped"):
-            raise SystemExit(f"{args['segmenter']} is a shipped segmenter (written once): record on the trained model.pt")
+            raise SystemExit(f"{args['segmenter']} is a shipped segmenter (written once): "
+                             "record on the trained model.pt")
     frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
                  int(args.get("seed", 0)), split=split)
     out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
@@ -136,13 +139,15 @@ def main(argv: list[str]) -> None:
         print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
               f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
               f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
-    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {split} episodes, every {args.get('every', 2)} steps)")
+    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {split} episodes, "
+          f"every {args.get('every', 2)} steps)")
     if record:
         from objdis.perception.seg_model import set_threshold
 
         best = best_threshold(points)
         set_threshold(args["segmenter"], best)
-        print(f"mask threshold {best:g} (most detection frames per false-alarm frame, both roles), recorded in {args['segmenter']}")
+        print(f"mask threshold {best:g} (most detection frames per false-alarm frame, both roles), "
+              f"recorded in {args['segmenter']}")
 
 
 if __name__ == "__main__":

@@ -41,7 +41,8 @@ def evaluation_key(env_config, policy, tasks, seed: int, workers: int, random_pr
     """The hash the chunks of this evaluation are kept under; None when some part has no stable text (an
     object printed by its address): then nothing is kept."""
     files = [file_sha256(p) if Path(p).is_file() else "missing"
-             for p in (getattr(policy, "path", None), getattr(getattr(env_config, "segmenter", None), "checkpoint", None))
+             for p in (getattr(policy, "path", None),
+                       getattr(getattr(env_config, "segmenter", None), "checkpoint", None))
              if p]
     text = repr((env_config, policy, [repr(t) for t in tasks], int(seed), int(workers), int(random_prefix),
                  files, code_fingerprint()))

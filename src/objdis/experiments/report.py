@@ -167,7 +167,8 @@ def build_report(out_dir: Path, conf: Path, s: ReportSettings) -> tuple[str, lis
         stray = next((n for n in readings if n not in order), None)
         if stray is not None:
             raise UserError(f"report.readings={s.readings}: a reading for {stray!r}, which has no results in "
-                            f"{out_dir}{' or is not in report.names' if s.names else ''}: run it first or drop the reading")
+                            f"{out_dir}{' or is not in report.names' if s.names else ''}: "
+                            "run it first or drop the reading")
     dest = Path(s.dir)
     copied: list[Path] = []
     parts = [f"# {s.title}", "", f"Machine: {hardware()}.", ""] + ([intro, ""] if intro else [])

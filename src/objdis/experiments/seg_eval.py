@@ -94,7 +94,8 @@ def choose_threshold(segmenter, root: str, queries_dir: str, frames: int | None,
         df = pd.concat(counts[(pt, t)], ignore_index=True)
         s = summarise(df[(df["true"] >= 20) | (df["true"] == 0)]).iloc[0]
         rows.append({"presence_threshold": pt, "threshold": t, "mean_iou": s["mean_iou"], "precision": s["precision"],
-                     "recall": s["recall"], "miss_rate_pct": s["miss_rate_pct"], "false_alarm_pct": s["false_alarm_pct"]})
+                     "recall": s["recall"], "miss_rate_pct": s["miss_rate_pct"],
+                     "false_alarm_pct": s["false_alarm_pct"]})
     table = pd.DataFrame(rows)
     if presence_grid != (None,):
         best = table.loc[table.groupby("presence_threshold")["mean_iou"].idxmax()]

@@ -36,9 +36,9 @@ class SweepSettings:
     series: str | None = None  # the grid key whose values are the picture's lines
     metrics: tuple[str, ...] = ("SR",)
     eval: tuple[str, ...] = ()  # overrides every job's eval gets (split, episodes, a corruption preset, ...)
-    identity: dict[str, float | str] = field(default_factory=dict)  # grid key -> the value at which a job is the agent's
-    # own test evaluation (no corruption, no noise): such a job takes the row's shipped record (objdis.cli.sweep_app;
-    # `objdis ablate ... reuse=false` evaluates it anyway)
+    # grid key -> the value at which a job is the agent's own test evaluation (no corruption, no noise): such a
+    # job takes the row's shipped record (objdis.cli.sweep_app; `objdis ablate ... reuse=false` evaluates it anyway)
+    identity: dict[str, float | str] = field(default_factory=dict)
 
     def __post_init__(self):
         from objdis.task.metrics import CONTINUOUS_METRICS

@@ -39,8 +39,9 @@ QUALITATIVE = (  # (the paper's key, our summary column, what it is, which masks
     ("source_initially_visible", "source_initially_visible_mean", "episodes whose source is visible at the start",
      None),
 )
+# -> the paper's (exploration, arm, visibility)
 REWARDS = {"no_arm_control": (True, False, True), "no_exploration": (False, True, True),
-           "no_visibility": (True, True, False), "original": (True, True, True)}  # -> the paper's (exploration, arm, visibility)
+           "no_visibility": (True, True, False), "original": (True, True, True)}
 METRICS = paper.METRICS
 RATE_COLUMNS = ("n", *(f"{m}_{k}" for m in METRICS for k in ("mean", "ci95_low", "ci95_high")))
 AGENT_COLUMNS = {  # table (source=agents) -> the eval summary columns its builder reads

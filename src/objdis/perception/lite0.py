@@ -8,8 +8,9 @@ BN after each, eps 1e-3; a residual where the stride is 1 and the width unchange
 (expand, kernel, stride, channels, repeats). Convolutions pad as TensorFlow's "same" (the weights come from
 TF Lite's release): for a stride-2 layer on an even input, one pixel more on the right and bottom.
 
-Input: the trunk takes the ImageNet-normalised batch every objdis trunk takes (:func:`objdis.perception.resnet.normalise`)
-and maps it, exactly (a per-channel affine), to the (x - 127.5) / 128 of TF Lite's EfficientNet-Lite release.
+Input: the trunk takes the ImageNet-normalised batch every objdis trunk takes
+(:func:`objdis.perception.resnet.normalise`) and maps it, exactly (a per-channel affine), to the
+(x - 127.5) / 128 of TF Lite's EfficientNet-Lite release.
 Measured, not assumed (`python -m objdis.experiments.feature_probe size=<px>`: seg test object crops matched to
 the nearest category's mean query feature, chance 8.3%): (x - 127.5) / 128 gives the better features at every
 crop size, 41.6 / 46.0 / 39.8 / 30.7 / 13.6% at 64 / 96 / 128 / 160 / 224 px against ImageNet mean/std's

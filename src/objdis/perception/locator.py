@@ -89,7 +89,8 @@ class ObjectLocator:
         if n < self.cfg.min_points:
             return
         mean = agent_to_start(belief, points_agent).mean(axis=0)
-        if self.cfg.restart_m is not None and self.seen and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m:
+        if (self.cfg.restart_m is not None and self.seen
+                and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m):
             self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
             self.means, self.counts, self.support = [], [], []
         if self.cfg.weighting == "mode":

@@ -66,7 +66,8 @@ class PolicyObservation(gym.ObservationWrapper):
         self.last_raw: dict | None = None
         s = self.size
         loc = env.observation_space["object_location"]
-        self.gps_key = "arm_pointnav_signed" if "arm_pointnav_signed" in env.observation_space.spaces else "arm_pointnav"
+        signed = "arm_pointnav_signed" in env.observation_space.spaces
+        self.gps_key = "arm_pointnav_signed" if signed else "arm_pointnav"
         gps_low = -VECTOR_RANGE if self.gps_key == "arm_pointnav_signed" else 0.0
         self.observation_space = spaces.Dict({
             "rgb": spaces.Box(0, 255, (3, s, s), np.uint8),

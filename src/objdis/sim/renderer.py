@@ -79,7 +79,8 @@ class Renderer:
     """Offscreen renderer for one MuJoCo model, on the process's shared GL context.
 
     `geom_instance` maps each model geom id to the value its pixels take in the segmentation image
-    (`objdis.sim.segmentation.segmentation_ids`). Close it when done (its MjrContext holds ~8 MB of buffers and textures).
+    (`objdis.sim.segmentation.segmentation_ids`). Close it when done (its MjrContext holds ~8 MB of buffers
+    and textures).
     """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int, geom_instance: np.ndarray):
@@ -87,7 +88,8 @@ class Renderer:
         self.width, self.height = int(width), int(height)
         buf_w, buf_h = model.vis.global_.offwidth, model.vis.global_.offheight
         if self.width > buf_w or self.height > buf_h:
-            raise ValueError(f"render size {self.width}x{self.height} exceeds the model's offscreen buffer {buf_w}x{buf_h}")
+            raise ValueError(f"render size {self.width}x{self.height} exceeds the model's offscreen buffer "
+                             f"{buf_w}x{buf_h}")
         self._pid = os.getpid()
         self._gl = _SharedGL.get(buf_w, buf_h)
         self._gl.make_current()

@@ -230,7 +230,8 @@ def arm_hits_head(state: RobotState) -> bool:
     camera = np.array([0.0, CAMERA_HEIGHT_M, CAMERA_FORWARD_M])
     carriage_c = (0.0, state.lift_m, CARRIAGE_FORWARD_M)
     # the carriage box against the head box: overlap of two axis-aligned boxes
-    if all(abs(c1 - c2) < h1 + h2 + m for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
+    if all(abs(c1 - c2) < h1 + h2 + m
+           for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
         return True
     links = [
         (shoulder[None], SHOULDER_RADIUS_M),

@@ -91,7 +91,8 @@ def colorize_depth(depth: np.ndarray, max_m: float = 6.0) -> np.ndarray:
     return bgr[..., ::-1].copy()  # OpenCV's colour maps are BGR
 
 
-def colorize_segmentation(seg: np.ndarray, source_id: int | None = None, destination_id: int | None = None) -> np.ndarray:
+def colorize_segmentation(seg: np.ndarray, source_id: int | None = None,
+                          destination_id: int | None = None) -> np.ndarray:
     """Instances in greys (structure dark), the source green, the destination blue, the arm white.
 
     source_id / destination_id are segmentation values (object index + 1)."""
@@ -185,7 +186,8 @@ def composite(world: World, renderer: Renderer, frames: dict[str, np.ndarray], s
     if predicted is not None:
         view = frames.get("rgb_gripper_free", frames.get("rgb"))
         true = frames["segmentation"] == target_id if "segmentation" in frames else np.zeros_like(predicted)
-        panels.append(titled(fit(predicted_panel(view, predicted, true), height), "predicted mask (true: outline)", bar))
+        panels.append(titled(fit(predicted_panel(view, predicted, true), height), "predicted mask (true: outline)",
+                             bar))
     mapview = topdown_view(world, renderer, height, source, destination, estimate)
     panels.append(titled(fit(mapview, height), "top-down map", bar))
     body = np.concatenate(panels, axis=1)

@@ -205,7 +205,8 @@ class World:
         touching = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
         depth = float(-dist[touching].min()) if touching.any() else 0.0
         hit = touching & (dist < -(allowed_depth + PENETRATION_TOL_M))
-        near_idx = set(r2[mover1 & (r2 >= 0) & (r2 != held)].tolist()) | set(r1[mover2 & (r1 >= 0) & (r1 != held)].tolist())
+        near_idx = (set(r2[mover1 & (r2 >= 0) & (r2 != held)].tolist())
+                    | set(r1[mover2 & (r1 >= 0) & (r1 != held)].tolist()))
         names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
         return names, {self.object_names[i] for i in near_idx}, max(depth, 0.0)
 

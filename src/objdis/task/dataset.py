@@ -167,7 +167,8 @@ def _verify(root: Path, manifest: dict, rel: str) -> Path:
         raise DataError(f"{root / 'manifest.json'}: field 'files' has no entry for {rel} (hand-edited?): "
                         f"regenerate with {COMMAND}")
     if sha256_file(path) != want:
-        raise DataError(f"{path} does not match the manifest's sha256 (modified or half-written): regenerate with {COMMAND}")
+        raise DataError(f"{path} does not match the manifest's sha256 (modified or half-written): "
+                        f"regenerate with {COMMAND}")
     return path
 
 
@@ -259,7 +260,8 @@ def load_tasks(root: str | Path, split: str) -> list[Task]:
             try:
                 tasks.append(Task.from_dict(json.loads(line)))
             except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
-                raise DataError(f"{path}:{n}: not a task ({type(e).__name__}: {e}): regenerate with {COMMAND}") from None
+                raise DataError(f"{path}:{n}: not a task ({type(e).__name__}: {e}): "
+                                f"regenerate with {COMMAND}") from None
     return tasks
 
 
@@ -351,8 +353,8 @@ class TaskSampler:
         self.split = split
         self.kitchens = [k for k in self.manifest["kitchens"] if scenes.scene_split(k) == split]
         if not self.kitchens:
-            raise DataError(f"the dataset at {self.root} has no {split} kitchens (kitchens {self.manifest['kitchens']}): "
-                             f"generate them with {COMMAND}")
+            raise DataError(f"the dataset at {self.root} has no {split} kitchens "
+                            f"(kitchens {self.manifest['kitchens']}): generate them with {COMMAND}")
         self.categories = tuple(categories) if categories is not None else CATEGORIES
         bad = [c for c in self.categories if c not in CATEGORIES]
         if bad or len(set(self.categories)) < 2:

@@ -117,7 +117,8 @@ class EnvConfig:
                 raise FieldError(key, f"must be a positive integer, got {v!r}")
         queries = [s for s in self.sensors if s in QUERY_SENSORS]
         if self.queries_dir is not None and not queries:
-            raise FieldError("queries_dir", f"is set but no query sensor is listed: add {list(QUERY_SENSORS)} to sensors")
+            raise FieldError("queries_dir",
+                             f"is set but no query sensor is listed: add {list(QUERY_SENSORS)} to sensors")
         if queries and self.queries_dir is None:
             raise FieldError("queries_dir", f"sensor(s) {queries} need queries_dir: the query images "
                              "(objdis gen-dataset dataset=queries)")
@@ -241,7 +242,8 @@ class ObjDisEnv(gym.Env):
     @staticmethod
     def robot_start(pose) -> rb.RobotState:
         """The robot's configuration at a start pose: arm in its start pose, camera at the pose's horizon."""
-        return rb.RobotState(pose.x, pose.y, math.radians(pose.yaw), rb.ARM_START_HEIGHT, rb.ARM_START_HAND, pose.horizon)
+        return rb.RobotState(pose.x, pose.y, math.radians(pose.yaw), rb.ARM_START_HEIGHT, rb.ARM_START_HAND,
+                             pose.horizon)
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -279,7 +281,8 @@ class ObjDisEnv(gym.Env):
         for s in self.sensors:
             s.reset(task, self.np_random)
         self._render(ep)
-        reward = RewardTracker(self.cfg.reward, step_facts(w, ep, self.cfg.reward, action_failed=False, picked_now=False))
+        reward = RewardTracker(self.cfg.reward,
+                               step_facts(w, ep, self.cfg.reward, action_failed=False, picked_now=False))
         ep.reward = reward
         self._episode = ep
         return self._observation(ep), info_dict(w, ep, result=None, terms=None)
@@ -302,7 +305,8 @@ class ObjDisEnv(gym.Env):
         self._render(ep)
         src, dst = w.object_position(ep.task.source), w.object_position(ep.task.destination)
         ep.success = ep.picked_up and bool(np.all(np.abs(src - dst) < SUCCESS_DISTANCE_M))
-        terms = ep.reward.step(step_facts(w, ep, self.cfg.reward, action_failed=not result.success, picked_now=picked_now))
+        terms = ep.reward.step(step_facts(w, ep, self.cfg.reward, action_failed=not result.success,
+                                          picked_now=picked_now))
         reward = float(sum(terms.values()))
         terminated = ep.success
         truncated = (not terminated) and ep.steps >= self.cfg.max_steps

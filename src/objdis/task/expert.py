@@ -3,18 +3,18 @@
 It is a teacher (action labels for imitation / DAgger) and a check that the tasks are solvable,
 not a baseline. It acts only through the 11 actions, in phases:
 
-| phase           | what it does                                                                 | next                 |
-|-----------------|------------------------------------------------------------------------------|----------------------|
-| tuck            | hand in over the base edge (so driving never sweeps it over a counter)       | drive                |
-| drive           | A* on the occupancy grid over the robot's own lattice to a pose with the     | reach_up / place_up  |
-|                 | target within arm's reach, in front (`objdis.task.expert_planner`)           |                      |
-| reach_up        | hand above everything near its path to the source                            | reach_over           |
-| reach_over      | hand over the source, height kept                                            | reach_down           |
-| reach_down      | descend until the magnet picks the source up                                 | carry_up             |
-| carry_up        | the source clear of the furniture                                            | carry_tuck           |
-| carry_tuck      | hand in, height kept                                                         | drive                |
-| place_up / over | above the destination's neighbours, then over the destination               | place_down           |
-| place_down      | lower the source into the 0.20 m success box                                 | (success)            |
+| phase           | what it does                                                             | next                |
+|-----------------|--------------------------------------------------------------------------|---------------------|
+| tuck            | hand in over the base edge (so driving never sweeps it over a counter)   | drive               |
+| drive           | A* on the occupancy grid over the robot's own lattice to a pose with the | reach_up / place_up |
+|                 | target within arm's reach, in front (`objdis.task.expert_planner`)       |                     |
+| reach_up        | hand above everything near its path to the source                        | reach_over          |
+| reach_over      | hand over the source, height kept                                        | reach_down          |
+| reach_down      | descend until the magnet picks the source up                             | carry_up            |
+| carry_up        | the source clear of the furniture                                        | carry_tuck          |
+| carry_tuck      | hand in, height kept                                                     | drive               |
+| place_up / over | above the destination's neighbours, then over the destination            | place_down          |
+| place_down      | lower the source into the 0.20 m success box                             | (success)           |
 
 A refused action (the simulator's check) marks what was tried as blocked and the plan is redone; a
 reach or place that cannot go on marks the base pose as a bad goal and drives elsewhere.
@@ -240,7 +240,8 @@ class Expert:
             return a
         # the wrist is stuck under something (a counter's edge, a sink's rim): lift it clear, then tuck
         st = self.world.state
-        if self.lifts < self.cfg.max_tuck_lifts and float(np.abs(np.subtract(st.hand, self.cfg.tuck_hand)).max()) > 1e-3:
+        if (self.lifts < self.cfg.max_tuck_lifts
+                and float(np.abs(np.subtract(st.hand, self.cfg.tuck_hand)).max()) > 1e-3):
             nxt = rb.apply_action(st, A["MoveArmHeightP"])
             if nxt is not None and not self.world.check_state(nxt)[0]:
                 self.lifts += 1

@@ -7,41 +7,41 @@ into means and 95 % confidence intervals, overall or per group (e.g. per `pair` 
 
 Per-episode columns (`EpisodeRecorder.result()`):
 
-| column                         | paper name    | meaning                                                                 |
-|--------------------------------|---------------|-------------------------------------------------------------------------|
-| task_id, scene                 |               | copied from the reset info                                              |
-| source, destination            |               | object categories of the task                                           |
-| pair                           |               | category pair, `"<source>-><destination>"`, e.g. `"Apple->Pot"`         |
-| PU                             | PU            | 1.0 if the source was picked up at any time, else 0.0                   |
-| SR                             | SR            | 1.0 if the episode succeeded (after pickup, abs dx, dy, dz between      |
-|                                |               | source and destination each < 0.20 m; computed by the env), else 0.0    |
-| SRwD                           | SRwD          | 1.0 if SR and no object other than source / destination moved > 0.02 m |
-|                                |               | on any axis since the episode start (`moved_objects` empty at the end)  |
-| ep_length                      | EpLen         | number of steps of the episode                                          |
-| eplen_pickup                   | EpLen PU      | step index (`info["step"]`) of the first pickup; NaN if never picked up |
-| eplen_success                  | EpLen Success | step index at success; NaN if no success                                |
-| unwanted_moved                 |               | number of other objects moved > 0.02 m at the end of the episode        |
-| failed_actions                 |               | number of steps whose action failed (`action_success` False)            |
-| frames_source_visible          |               | number of step frames with the source visible (reset frame excluded)    |
-| frames_destination_visible     |               | the same for the destination                                            |
-| frac_source_visible            |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
-| belief_error_final             |               | the believed position's distance from the true one at the end (m): the  |
-|                                |               | odometry's drift (0 without motion noise; NaN when the infos lack it)   |
-| belief_error_mean              |               | the same, averaged over the episode's steps                             |
-| source_initially_visible       |               | 1.0 if the source is visible in the reset frame, else 0.0 (NaN when the |
-|                                |               | reset info does not say)                                                |
-| frac_destination_visible       |               | frames_destination_visible / ep_length                                  |
-| frac_source_missed             |               | of the frames with the source visible, the share whose policy mask    |
-|                                |               | (`info["source_mask_pixels"]`, set by the perception stage) is empty: |
-|                                |               | the gate's or the segmenter's misses; NaN when never visible or the   |
-|                                |               | env has no perception stage                                            |
-| frac_destination_missed        |               | the same for the destination                                            |
-| percent_room_visited           |               | 100 * visited_cells (end) / free_cells of the room, in percent;         |
-|                                |               | NaN when the caller gives no `free_cells`                               |
-| return                         |               | sum of the step rewards                                                 |
-| return_<term>                  |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
-| count_<action>                 |               | number of steps taking <action> (all 11 actions, 0 when unused)         |
-| success_rate_<action>          |               | fraction of those steps whose action succeeded; NaN when count is 0     |
+| column                     | paper name    | meaning                                                                 |
+|----------------------------|---------------|-------------------------------------------------------------------------|
+| task_id, scene             |               | copied from the reset info                                              |
+| source, destination        |               | object categories of the task                                           |
+| pair                       |               | category pair, `"<source>-><destination>"`, e.g. `"Apple->Pot"`         |
+| PU                         | PU            | 1.0 if the source was picked up at any time, else 0.0                   |
+| SR                         | SR            | 1.0 if the episode succeeded (after pickup, abs dx, dy, dz between      |
+|                            |               | source and destination each < 0.20 m; computed by the env), else 0.0    |
+| SRwD                       | SRwD          | 1.0 if SR and no object other than source / destination moved > 0.02 m  |
+|                            |               | on any axis since the episode start (`moved_objects` empty at the end)  |
+| ep_length                  | EpLen         | number of steps of the episode                                          |
+| eplen_pickup               | EpLen PU      | step index (`info["step"]`) of the first pickup; NaN if never picked up |
+| eplen_success              | EpLen Success | step index at success; NaN if no success                                |
+| unwanted_moved             |               | number of other objects moved > 0.02 m at the end of the episode        |
+| failed_actions             |               | number of steps whose action failed (`action_success` False)            |
+| frames_source_visible      |               | number of step frames with the source visible (reset frame excluded)    |
+| frames_destination_visible |               | the same for the destination                                            |
+| frac_source_visible        |               | frames_source_visible / ep_length (NaN when ep_length is 0)             |
+| belief_error_final         |               | the believed position's distance from the true one at the end (m): the  |
+|                            |               | odometry's drift (0 without motion noise; NaN when the infos lack it)   |
+| belief_error_mean          |               | the same, averaged over the episode's steps                             |
+| source_initially_visible   |               | 1.0 if the source is visible in the reset frame, else 0.0 (NaN when the |
+|                            |               | reset info does not say)                                                |
+| frac_destination_visible   |               | frames_destination_visible / ep_length                                  |
+| frac_source_missed         |               | of the frames with the source visible, the share whose policy mask      |
+|                            |               | (`info["source_mask_pixels"]`, set by the perception stage) is empty:   |
+|                            |               | the gate's or the segmenter's misses; NaN when never visible or the     |
+|                            |               | env has no perception stage                                             |
+| frac_destination_missed    |               | the same for the destination                                            |
+| percent_room_visited       |               | 100 * visited_cells (end) / free_cells of the room, in percent;         |
+|                            |               | NaN when the caller gives no `free_cells`                               |
+| return                     |               | sum of the step rewards                                                 |
+| return_<term>              |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
+| count_<action>             |               | number of steps taking <action> (all 11 actions, 0 when unused)         |
+| success_rate_<action>      |               | fraction of those steps whose action succeeded; NaN when count is 0     |
 
 Summary columns (`summarize`), one row per group (group keys as columns) or one row overall:
 

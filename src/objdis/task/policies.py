@@ -109,5 +109,6 @@ def make_policy(name, seed: int = 0):
     if isinstance(name, NoisyExpert):
         return NoisyExpertPolicy(seed, name.noise)
     if name not in POLICIES:
-        raise UserError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)} (trained models come with train-policy)")
+        raise UserError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)} "
+                        "(trained models come with train-policy)")
     return POLICIES[name](seed)

@@ -34,7 +34,8 @@ class QueryBank:
         if not isinstance(images, list) or not all(
                 isinstance(im, dict) and isinstance(im.get("category"), str) and isinstance(im.get("file"), str)
                 for im in images):
-            raise ValueError(f"{path}: 'images' must be a list of {{category, file, ...}} entries: regenerate with {COMMAND}")
+            raise ValueError(f"{path}: 'images' must be a list of {{category, file, ...}} entries: "
+                             f"regenerate with {COMMAND}")
         for im in images:
             self.files.setdefault(im["category"], []).append(im["file"])
         for fs in self.files.values():

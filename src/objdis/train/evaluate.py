@@ -139,7 +139,8 @@ def evaluate_tasks(env_config, policy_name, tasks: Sequence[Task], seed: int = 0
         if isinstance(env_config, EnvConfig):
             env_config = replace(env_config, max_steps=env_config.max_steps + int(random_prefix))
         else:
-            env_config = replace(env_config, env=replace(env_config.env, max_steps=env_config.env.max_steps + int(random_prefix)))
+            env_config = replace(env_config, env=replace(env_config.env,
+                                                         max_steps=env_config.env.max_steps + int(random_prefix)))
     workers = max(1, min(int(workers), len(tasks)))
     done = done or {}
     jobs = [(i, (env_config, policy_name, c, int(seed), i, int(random_prefix)))

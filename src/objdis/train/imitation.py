@@ -10,7 +10,8 @@
 A DAgger learner aggregates what it has collected: ``replay`` = N keeps the last N rollouts (each with the
 recurrent state it started from) and every update trains on ``replay_sample`` of them drawn at random (all
 N when null), so a frame costs one env step but serves many updates (labels stay valid whatever policy
-visited the state), and the expert-driven rollouts of the first stages stay in the mix after beta is 0. The loss in every stage is the cross entropy of the policy's logits against the expert's label of each
+visited the state), and the expert-driven rollouts of the first stages stay in the mix after beta is 0.
+The loss in every stage is the cross entropy of the policy's logits against the expert's label of each
 state the rollout visited (the label comes from `ExpertLabels`: the expert re-plans from the state the
 agent left), with states where the expert has no answer (label < 0) masked out. PPO can follow from a
 checkpoint (``train_policy.init_from``; a critic-only warm-up first, as PIRLNav does).

@@ -235,7 +235,8 @@ class Trainer:
                         done_updates += 1
                         row = self.metrics_row(stats, frames, t1 - t0, t2 - t1)
                         if s.snapshot_frames and self.dist.is_main and \
-                                self.state["frames"] // s.snapshot_frames > (self.state["frames"] - frames) // s.snapshot_frames:
+                                self.state["frames"] // s.snapshot_frames > \
+                                (self.state["frames"] - frames) // s.snapshot_frames:
                             ckpt.save(self.out / "snapshots" / f"policy_{self.state['frames']:09d}.pt", self.header(),
                                       self.model, half=True)
                         if log is not None:
@@ -296,10 +297,12 @@ class Trainer:
             self.replay.append({k: ({kk: vv.clone() for kk, vv in v.items()} if isinstance(v, dict) else v.clone())
                                 for k, v in rollout.batch().items()})
         for _ in range(cfg_epochs):
-            k = len(self.replay) if s.imitation.replay_sample is None else min(s.imitation.replay_sample, len(self.replay))
+            k = len(self.replay) if s.imitation.replay_sample is None else \
+                min(s.imitation.replay_sample, len(self.replay))
             sources = [self.replay[int(i)] for i in torch.randperm(len(self.replay), generator=gen)[:k]] if imitation \
                 else [None]
-            for src, envs in ((src, envs) for src in sources for envs in recurrent_minibatches(rollout.envs, cfg_mb, gen)):
+            for src, envs in ((src, envs) for src in sources
+                              for envs in recurrent_minibatches(rollout.envs, cfg_mb, gen)):
                 b = rollout.batch(envs) if src is None else _select(src, envs)
                 o = {k: v.to(self.device) for k, v in b["obs"].items()}
                 logits, values, _ = self.model(o, b["state0"].to(self.device), b["starts"].to(self.device))

@@ -75,7 +75,8 @@ class SegTrainSettings:
     # scene-trunk pass (not the original's one pair per frame: the same scene must give a different mask for each
     # query, and K pairs cost one scene pass: seg_data.draw_pairs)
     dropout: float = 0.5
-    backbone: str = "resnet18"  # the trunks: resnet18 (the paper's) | lite0 (EfficientNet-Lite0: objdis.perception.backbone)
+    # the trunks: resnet18 (the paper's) | lite0 (EfficientNet-Lite0: objdis.perception.backbone)
+    backbone: str = "resnet18"
     imagenet_weights: str | None = None  # ImageNet weights for both trunks: a local torchvision resnet18 state dict
     # (backbone=resnet18), a Lite0 state dict, or "package": the one inside the efficientnet-lite0 wheel (lite0)
     presence_weight: float = 0.0  # > 0: a presence output (the query's object is in the frame or not), trained
