@@ -78,7 +78,7 @@ agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu
 	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis eval-seg profile=cpu
 	test -f $(MASKS_FILE) || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
 	test -f $(MASKS_FILE) || $(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(MASKS_MODEL)
-	test -f $(MASKS_FILE) || $(VENV)/bin/python -m objdis.experiments.mask_operating_point \
+	test -f $(MASKS_FILE) || $(VENV)/bin/objdis diagnose mask-operating-point \
 		segmenter=$(MASKS_MODEL) episodes=24 split=val record=true
 	$(VENV)/bin/objdis agents run agents=cpu
 
@@ -119,7 +119,7 @@ reproduce-cpu: agents-cpu ## a day on 2 cores, resumable (a rerun skips what is 
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(SEG_TRIAL) train_seg.condition=category \
 		'train_seg.out=$${out_dir}/train-seg/cpu-category'
 	test -f outputs/eval-seg/cpu-category.done || ($(VENV)/bin/objdis eval-seg profile=cpu segmenter_model=category \
-		&& $(VENV)/bin/python -m objdis.experiments.mask_operating_point segmenter=$(CATEGORY_MODEL) episodes=24 \
+		&& $(VENV)/bin/objdis diagnose mask-operating-point segmenter=$(CATEGORY_MODEL) episodes=24 \
 			split=val record=true && touch outputs/eval-seg/cpu-category.done)
 	for e in $(EXPERIMENTS); do $(VENV)/bin/objdis experiment $$e agents=cpu || exit 1; done
 	for s in $(SWEEPS); do $(VENV)/bin/objdis ablate sweep=$$s agents=cpu || exit 1; done

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from objdis.cli.agents import agents_settings, run_agents
+from objdis.cli.agents import agents_settings, row_picks, run_agents
 from objdis.cli.main import main
 from objdis.config import load_config
 from objdis.errors import UserError
@@ -223,8 +223,9 @@ def test_a_row_after_another_starts_from_its_shipped_policy_and_counts_its_train
     assert ag.training_cost(s, "m-bc", {}) == (1000, 1.0)
     assert ag.training_cost(s, "m", {}) == (1300, 1.5)
     assert ag.training_cost(s, "m-ppo", {}) == (1350, 1.6)
-    assert ag.label(s, "m-bc") == "m-VOLE (GT mask): the first stage of m" and ag.label(s, "m") == "m-VOLE (GT mask)"
-    assert ag.label(s, "m-ppo") == "m-VOLE (GT mask)"
+    picks = row_picks(s)
+    assert ag.label(s, "m-bc", picks) == "m-VOLE (GT mask): the first stage of m"
+    assert ag.label(s, "m", picks) == ag.label(s, "m-ppo", picks) == "m-VOLE (GT mask)"
     with pytest.raises(FieldError, match="rows.m.after: must name a row listed before it"):
         ag.AgentsSettings(rows={"m": rows["m"], "m-bc": rows["m-bc"]})
 
@@ -247,7 +248,7 @@ def test_learning_curves_put_each_stage_in_its_own_row_of_panels(tmp_path):
             "m-ppo": ag.AgentRow(after="m", train=("model=mvole", "trainer=ppo"))}
     s = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, recipes={"mix": ("trainer=dagger",)})
     records = {n: tmp_path / f"{n}.csv" for n in rows}
-    assert ag.curve_groups(s, records) == {
+    assert ag.curve_groups(s, records, row_picks(s)) == {
         "trainer=bc": {"m-bc": records["m-bc"], "a-bc": records["a-bc"]}, "mix": {"m": records["m"]},
         "trainer=ppo": {"m-ppo": records["m-ppo"]}}
 
@@ -273,11 +274,26 @@ def test_a_recipe_is_put_before_the_rows_own_overrides_and_must_exist():
     assert ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows={"r": ag.AgentRow(recipe="stage2")}), "r")
     labelled = ag.AgentsSettings(recipes={"gt-mvole": ("model=mvole", "mask=gt")},
                                  rows={"x": ag.AgentRow(recipe="gt-mvole", train=("trainer=bc",))})
-    assert ag.label(labelled, "x") == "m-VOLE (GT mask)"  # model and mask read from the recipe too
+    assert ag.label(labelled, "x", row_picks(labelled)) == "m-VOLE (GT mask)"  # model and mask from the recipe too
     named = ag.AgentsSettings(rows={"y": ag.AgentRow(train=("model=mvole", "mask=gt"), label="m-VOLE (no gate)")})
-    assert ag.label(named, "y") == "m-VOLE (no gate)"  # a row beyond the paper names itself
+    assert ag.label(named, "y", row_picks(named)) == "m-VOLE (no gate)"  # a row beyond the paper names itself
     with pytest.raises(FieldError, match="rows.m.recipe: no recipe 'stage2'; recipes: none"):
         ag.AgentsSettings(rows=rows)
+
+
+def test_a_rows_picks_are_what_its_overrides_give_last():
+    """The CLI reads a row's model=, mask=, trainer= and reward= off its recipe's then its own overrides (the row's
+    win); the table, the charts and the reward ablation name it by them. A policy row picks nothing."""
+    s = ag.AgentsSettings(recipes={"r": ("trainer=dagger", "model=mdm")},
+                          rows={"x": ag.AgentRow(recipe="r", train=("model=mvole", "mask=pred", "reward=no_visibility",
+                                                                     "train_policy.frames=3")),
+                                "e": ag.AgentRow(policy="expert")})
+    picks = row_picks(s)
+    assert picks["x"] == ag.RowPicks(model="mvole", mask="pred", trainer="dagger", reward="no_visibility")
+    assert picks["e"] == ag.RowPicks()
+    assert ag.label(s, "x", picks) == "m-VOLE (predicted mask)" and ag.label(s, "e", picks) == "expert"
+    assert ag.train_overrides(s, "x")[1:6] == ["trainer=dagger", "model=mdm", "model=mvole", "mask=pred",
+                                               "reward=no_visibility"]  # passed on as given
 
 
 def test_the_cpu_second_stages_share_one_recipe():

@@ -1,11 +1,13 @@
-"""The failure-mode breakdown quoted in the agents' Reading, on a hand-made episodes table."""
+"""The failure-mode breakdown quoted in the agents' Reading (`objdis diagnose failure-modes`), on a hand-made
+episodes table."""
 
 import math
 
 import pandas as pd
 import pytest
 
-from objdis.experiments.failure_modes import episodes_path, failure_modes, main
+from objdis.cli.main import main
+from objdis.experiments.failure_modes import episodes_path, failure_modes
 
 
 def table():
@@ -45,19 +47,23 @@ def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
         failure_modes(table().iloc[:0])
     with pytest.raises(FileNotFoundError, match="no test evaluation of row 'nope'"):
         episodes_path("nope", agents_out=tmp_path)
-    assert main([str(tmp_path / "missing.csv")]) == 2
-    assert "no such file" in capsys.readouterr().err
-    other = tmp_path / "other.csv"
-    pd.DataFrame({"x": [1]}).to_csv(other, index=False)
-    assert main([str(other)]) == 2
-    assert "not an episodes.csv of objdis eval" in capsys.readouterr().err
+    for given, needle in (([str(tmp_path / "missing.csv")], "no such file"),
+                          ([str(tmp_path / "other.csv")], "not an episodes.csv of objdis eval"),
+                          ([str(tmp_path / "empty.csv")], "no episodes"),
+                          ([f"out={tmp_path / 'x.csv'}"], "name an agent row or an episodes.csv")):
+        pd.DataFrame({"x": [1]}).to_csv(tmp_path / "other.csv", index=False)
+        table().iloc[:0].to_csv(tmp_path / "empty.csv", index=False)
+        capsys.readouterr()
+        assert main(["diagnose", "failure-modes", *given]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("objdis: error: ") and err.count("\n") == 1 and needle in err, err
 
 
 def test_main_writes_the_table(tmp_path):
     src = tmp_path / "episodes.csv"
     table().to_csv(src, index=False)
     out = tmp_path / "modes" / "modes.csv"
-    assert main([str(src), f"out={out}"]) == 0
+    assert main(["diagnose", "failure-modes", str(src), f"out={out}"]) == 0
     written = pd.read_csv(out, index_col="agent")
     assert written.loc[str(src), "delivered"] == 40.0
 

@@ -1,10 +1,12 @@
-"""`python -m objdis.experiments.locator_accuracy`: the expert drives, the estimator watches; a mask ablation
+"""`objdis diagnose locator-accuracy`: the expert drives, the estimator watches; a mask ablation
 (corruption=...) reaches what the estimator reads."""
 
 from __future__ import annotations
 
+import pandas as pd
 import pytest
 
+from objdis.cli.main import main
 from objdis.experiments import locator_accuracy as la
 from objdis.perception.corruption import MaskCorruption
 
@@ -16,11 +18,24 @@ def test_a_mask_ablation_reaches_the_estimator(tiny_tasks):
     assert none.empty  # every mask removed: no estimate on any step
 
 
-def test_bad_corruption_is_the_usage(capsys):
-    with pytest.raises(SystemExit, match="kind must be one of"):
-        la.main(["corruption=sometimes"])
-    with pytest.raises(SystemExit, match="p must be in"):
-        la.main(["corruption=confusion", "p=2"])
+@pytest.mark.parametrize("args,needle", [
+    (["corruption=sometimes"], "corruption: use one of none, missing, partial, confusion, got 'sometimes'"),
+    (["corruption=confusion", "p=2"], "p: must be 0..1, got 2"),
+])
+def test_bad_corruption_is_one_line(args, needle, capsys):
+    capsys.readouterr()
+    assert main(["diagnose", "locator-accuracy", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("objdis: error: locator-accuracy: ") and err.count("\n") == 1 and needle in err, err
+
+
+def test_the_command_writes_the_steps_and_a_line_a_role(tiny_tasks, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["diagnose", "locator-accuracy", "episodes=1", "width=64", f"dataset={tiny_tasks}"]) == 0
+    out = capsys.readouterr().out
+    steps = list(tmp_path.glob("outputs/locator-accuracy/*/steps.csv"))
+    assert len(steps) == 1 and len(pd.read_csv(steps[0])) > 0
+    assert "source: " in out and "(gate on, 64 px, count, motion noise 0, restart None (source), masks GT)" in out
 
 
 def test_corrupt_gate_leaves_the_estimator_fewer_confused_frames(tiny_tasks):

@@ -111,11 +111,24 @@ def run_grid(group: str, name: str, s, grid: dict, rest: list[str], launcher: st
         cmd.append("++sweep.reuse=false")
     typer.echo(f"{group} {name}: {' x '.join(grid)} -> {out}")
     rc = subprocess.run(cmd, env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}).returncode
-    table = gather(out / "runs", grid)
+    table = gather(sweep_jobs(out / "runs", list(grid)), grid)
     if table.empty:
         typer.echo(f"objdis: {group} {name}: no job finished (exit {rc}); see {out / 'runs'}", err=True)
         raise typer.Exit(1)
     return table, out, rc
+
+
+def sweep_jobs(sweep_dir: Path, grid_keys: list[str]):
+    """The job folders of a multirun (each with Hydra's .hydra/overrides.yaml), each with its values of the grid
+    keys, read off the job's overrides (sweeps.Job)."""
+    from objdis.experiments.sweeps import Job
+
+    found = []
+    for over in sorted(sweep_dir.glob("*/.hydra/overrides.yaml")):
+        items = OmegaConf.to_container(OmegaConf.load(over)) or []
+        values = dict(str(o).lstrip("+").split("=", 1) for o in items if "=" in str(o))
+        found.append(Job(over.parent.parent, {k: values[k] for k in grid_keys if k in values}))
+    return found
 
 
 def ship_category_segmenter(a) -> None:
@@ -211,7 +224,7 @@ def finish(what: str, jobs: int, files: list, rc: int) -> None:
 
 
 def run_experiment(name: str, overrides: list[str]) -> None:
-    from objdis.cli.agents import agents_settings
+    from objdis.cli.agents import agents_settings, row_picks
     from objdis.experiments import tables
 
     own, rest = split_own(overrides, ("launcher", "reuse"))
@@ -233,7 +246,7 @@ def run_experiment(name: str, overrides: list[str]) -> None:
             raise UserError(f"experiment {name}: agents={a.profile} has no row {missing[0]!r}")
         plain = [o for o in rest if not o.startswith(("hydra.", "hydra/"))]  # (launcher settings: grids only)
         run_agents([*plain, f"agents.only=[{','.join(rows)}]"], "run", columns=tables.summary_columns(e.table))
-        jobs, rc = tables.agents_jobs(a, rows), 0
+        jobs, rc = tables.agents_jobs(a, rows, row_picks(a)), 0
         strips = {f"strip_{r}": draw_strip(a, r, e.strips, plain, out / "strips" / r) for r in rows if e.strips}
     else:
         jobs, _, rc = run_grid("experiment", e.name, s, grid, rest, launcher, reuse)

@@ -23,6 +23,20 @@ def agents_settings(cfg) -> ag.AgentsSettings:
     return build(ag.AgentsSettings, cfg.get("agents"), "agents")
 
 
+PICKED = ("model", "mask", "trainer", "reward")  # the keys of agents.RowPicks
+
+
+def row_picks(s: ag.AgentsSettings) -> dict[str, ag.RowPicks]:
+    """Each row's model=, mask=, trainer= and reward=, the last its overrides give (agents.row_overrides: its
+    recipe's, then its own): what the table and the charts name it by. The one place the rows' overrides are
+    read; below the CLI they are only passed on."""
+    picks = {}
+    for name in s.rows:
+        given = dict(o.partition("=")[::2] for o in ag.row_overrides(s, name))  # (a key given twice: the last)
+        picks[name] = ag.RowPicks(**{k: given.get(k) for k in PICKED})
+    return picks
+
+
 def split_overrides(overrides: list[str]) -> tuple[list[str], list[str]]:
     """(the agents command's own overrides, those passed on to each step)."""
     own = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") == "agents"
@@ -169,12 +183,13 @@ def write_table(s: ag.AgentsSettings, runs: dict, trainers: dict, extra: list[st
         return
     atomic_write_text(ship_dir / "results.csv", table.to_csv(index=False))
     readme = ship_dir / "README.md"
-    atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table)))
+    picks = row_picks(s)
+    atomic_write_text(readme, ag.write_readme_table(readme, ag.markdown(s, table, picks)))
     trained = ag.curve_records(s, list(table["row"]), runs)
     files = [ship_dir / "results.csv", readme]
     if trained:
         write_png(ship_dir / "learning_curves.png", one_above_another(
-            [learning_curves(runs_of, stage) for stage, runs_of in ag.curve_groups(s, trained).items()]))
+            [learning_curves(runs_of, stage) for stage, runs_of in ag.curve_groups(s, trained, picks).items()]))
         files.append(ship_dir / "learning_curves.png")
     typer.echo(f"wrote {', '.join(str(f) for f in files)}")
 

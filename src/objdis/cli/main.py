@@ -19,6 +19,9 @@ app = typer.Typer(
 )
 bench_app = typer.Typer(no_args_is_help=True, help="Speed benchmarks (ratios measured in one run).")
 app.add_typer(bench_app, name="bench")
+diagnose_app = typer.Typer(no_args_is_help=True, help="One-off measurements that docs/benchmarks.md and the "
+                           "Readings quote; each takes key=value arguments (its own, not Hydra overrides).")
+app.add_typer(diagnose_app, name="diagnose")
 
 OVERRIDES = typer.Argument(None, help="Hydra overrides, e.g. scene=12 profile=tiny env.width=128", show_default=False)
 
@@ -112,6 +115,58 @@ def bench_train(overrides: list[str] = OVERRIDES):
     from objdis.cli.bench import run_bench_train
 
     run_bench_train(overrides or [])
+
+
+ARGUMENTS = typer.Argument(None, help="key=value arguments (listed above)", show_default=False)
+
+
+@diagnose_app.command("locator-accuracy")
+def diagnose_locator_accuracy(args: list[str] = ARGUMENTS):
+    """How far m-VOLE's location estimate is from the object, the expert driving on seeded test tasks.
+
+    Arguments (defaults): episodes=200 gate=on|off width=224 weighting=count|recency|mode mode_radius=0.3
+    noise=0 (LoCoBot motion noise) restart=none|<m> restart_roles=source|both segmenter=<model.pt> (predicted
+    masks) threshold=<p> pred_gate=off|on corruption=none|missing|partial|confusion p=<p> corrupt_gate=off|on
+    dataset=data/tasks. Writes outputs/locator-accuracy/<time>/steps.csv, prints a line a role."""
+    from objdis.cli.diagnose import run_locator_accuracy
+
+    run_locator_accuracy(args or [])
+
+
+@diagnose_app.command("mask-operating-point")
+def diagnose_mask_operating_point(args: list[str] = ARGUMENTS):
+    """A segmenter's detections against false alarms by threshold on task frames, the expert driving.
+
+    Arguments (defaults): segmenter=<model.pt> (required) episodes=12 every=2
+    thresholds=0.5,0.9,0.95,0.98,0.99,0.995 min_pixels=20 seed=0 split=test|val record=false|true (split=val:
+    the best threshold written into the model file) dataset=data/tasks. Writes
+    outputs/mask-operating-point/<time>/frames.csv, prints a line a role and threshold."""
+    from objdis.cli.diagnose import run_mask_operating_point
+
+    run_mask_operating_point(args or [])
+
+
+@diagnose_app.command("feature-probe")
+def diagnose_feature_probe(args: list[str] = ARGUMENTS):
+    """How well frozen trunks' features tell the categories apart on seg test crops (no training).
+
+    Arguments (defaults): frames=800 (seg test frames) min_pixels=150 size=96 segmenter=<model.pt> (its query
+    trunk probed too) threads=2 data=data/seg queries=data/queries. Prints each trunk's nearest-prototype
+    accuracy."""
+    from objdis.cli.diagnose import run_feature_probe
+
+    run_feature_probe(args or [])
+
+
+@diagnose_app.command("failure-modes")
+def diagnose_failure_modes(args: list[str] = ARGUMENTS):
+    """Where agents' episodes fail: the search, the pickup or the delivery.
+
+    Arguments: row names (their latest test evaluation under outputs/agents/cpu/<row>/) or episodes.csv files,
+    and out=<csv> to write the table too."""
+    from objdis.cli.diagnose import run_failure_modes
+
+    run_failure_modes(args or [])
 
 
 @app.command("curves")

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +54,18 @@ class AgentRow:
             raise FieldError("policy", f"must be random or expert, got {self.policy!r}")
         if self.paper_row is not None and self.paper_row not in paper.MAIN:
             raise FieldError("paper_row", f"must be one of the paper's rows 1-8, got {self.paper_row!r}")
+
+
+@dataclass(frozen=True)
+class RowPicks:
+    """What a row's training picks by name: the model=, mask=, trainer= and reward= that its train-policy
+    overrides give last (its recipe's, then its own train; None: not given, the profile's). Read off the
+    overrides by the CLI (objdis.cli.agents.row_picks), the one parser of override strings: below it the rows'
+    overrides are only passed on, and what the tables and charts need of them comes as these."""
+    model: str | None = None
+    mask: str | None = None  # gt | pred
+    trainer: str | None = None
+    reward: str | None = None
 
 
 @dataclass(frozen=True)
@@ -317,43 +329,43 @@ def curve_records(s: AgentsSettings, evaluated: list[str], train_runs: dict[str,
     return {n: r for n in evaluated if n in train_runs and (r := training_record(s, n, train_runs[n])) is not None}
 
 
-def curve_groups(s: AgentsSettings, records: dict[str, Path]) -> dict[str, dict[str, Path]]:
+def curve_groups(s: AgentsSettings, records: dict[str, Path], picks: Mapping[str, RowPicks]) \
+        -> dict[str, dict[str, Path]]:
     """The learning curves' panels, one row of them a stage: rows grouped by their recipe, or their trainer=
     where they have none (the first stages), so that runs of one frames axis share a chart."""
     groups: dict[str, dict[str, Path]] = {}
     for name, record in records.items():
         recipe = s.rows[name].recipe
-        trainer = next((o.split("=", 1)[1] for o in reversed(row_overrides(s, name)) if o.startswith("trainer=")),
-                       "the profile's trainer")
+        trainer = picks[name].trainer or "the profile's trainer"
         groups.setdefault(recipe or f"trainer={trainer}", {})[name] = record
     return groups
 
 
-def label(s: AgentsSettings, name: str) -> str:
+def label(s: AgentsSettings, name: str, picks: Mapping[str, RowPicks]) -> str:
+    """The row's name in tables and charts: its own label, its policy, or its model and masks (``picks``: every
+    row's, as objdis.cli.agents.row_picks reads them)."""
     row = s.rows[name]
     if row.label:
         return row.label
     if row.policy:
         return row.policy
-    model, masks = _model_and_masks(s, name)
+    model, masks = _model_and_masks(name, picks[name])
     shown = paper.PAPER_NAMES.get(model, model)
     if model != "nomask":
         shown = f"{shown} ({'GT mask' if masks == 'gt' else 'predicted mask'})"
     # a row of no paper row that a paper row of the same model and masks goes on from: its first stage
     stage_of = None if row.paper_row else next(
-        (n for n, r in s.rows.items() if r.after == name and r.paper_row and _model_and_masks(s, n) == (model, masks)),
-        None)
+        (n for n, r in s.rows.items()
+         if r.after == name and r.paper_row and _model_and_masks(n, picks[n]) == (model, masks)), None)
     return f"{shown}: the first stage of {stage_of}" if stage_of else shown
 
 
-def _model_and_masks(s: AgentsSettings, name: str) -> tuple[str, str]:
-    """The row's model= and mask= (the last given, its recipe's first: as train_overrides orders them)."""
-    given = row_overrides(s, name)
-    model = next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("model=")), name)
-    return model, next((o.split("=", 1)[1] for o in reversed(given) if o.startswith("mask=")), "")
+def _model_and_masks(name: str, picks: RowPicks) -> tuple[str, str]:
+    """The row's model (its name when it picks none) and masks ("" when it picks none)."""
+    return picks.model or name, picks.mask or ""
 
 
-def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
+def markdown(s: AgentsSettings, table: pd.DataFrame, picks: Mapping[str, RowPicks]) -> str:
     """The results as a Markdown table (ours with 95% intervals | the paper's), then each row's commands."""
     head = ("| # | agent | trainer | frames | train time | PU | SR | SRwD | EpLen | paper PU / SR / SRwD | note |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|\n")
@@ -363,7 +375,7 @@ def markdown(s: AgentsSettings, table: pd.DataFrame) -> str:
         num = _row_number(r["paper_row"])
         ref = " / ".join(formats.fixed(r[f"paper_{m}"], 1) for m in paper.METRICS) if num else "-"
         trained = bool(r["frames"])
-        lines.append(f"| {num or '-'} | {label(s, r['row'])} | {r['trainer']} | "
+        lines.append(f"| {num or '-'} | {label(s, r['row'], picks)} | {r['trainer']} | "
                      f"{f'{r.frames:,}' if trained else '-'} | "
                      f"{f'{r.train_minutes:.0f} min' if trained else '-'} | {ours[0]} | {ours[1]} | {ours[2]} | "
                      f"{r['EpLen']:.1f} | {ref} | {r['note']} |")

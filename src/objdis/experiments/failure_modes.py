@@ -1,27 +1,28 @@
 """Where an agent's episodes fail: the search, the pickup, or the delivery.
 
-    python -m objdis.experiments.failure_modes <row or episodes.csv> [...] [out=<csv>]
+    objdis diagnose failure-modes <row or episodes.csv> [...] [out=<csv>]
 
 reads each evaluation's per-episode table (`episodes.csv`, columns of `objdis.task.metrics`) and prints
 one line an agent: the share of episodes whose source was never in view (the search failed), in view but
 never picked up (the arm failed), picked up but not delivered, and delivered; the arm actions an
 episode; the median step of the pickup; SR split by whether the source was in view at the start. A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
-Reading of docs/results/cpu/README.md quotes these numbers.
+Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
+arguments and calls :func:`failure_table`.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 from pathlib import Path
 
 import pandas as pd
 
+from objdis.errors import UserError
 from objdis.experiments.agents import latest_eval_file
-from objdis.runs import atomic_write_text
 
 ARM_PREFIX = "count_MoveArm"
+AGENTS_OUT = Path("outputs/agents/cpu")  # where a row name's evaluations are
 
 
 def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
@@ -50,7 +51,7 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-def episodes_path(arg: str, agents_out: Path = Path("outputs/agents/cpu")) -> Path:
+def episodes_path(arg: str, agents_out: Path = AGENTS_OUT) -> Path:
     """An episodes.csv path as given, or a row's latest test evaluation under agents_out."""
     path = Path(arg)
     if path.suffix == ".csv":
@@ -64,36 +65,19 @@ def episodes_path(arg: str, agents_out: Path = Path("outputs/agents/cpu")) -> Pa
     return found
 
 
-def main(argv: list[str]) -> int:
-    out = None
-    names = []
-    for arg in argv:
-        if arg.startswith("out="):
-            out = Path(arg.split("=", 1)[1])
-        else:
-            names.append(arg)
-    if not names:
-        print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
-        return 2
+def failure_table(names: list[str], agents_out: Path = AGENTS_OUT) -> pd.DataFrame:
+    """One row an agent (``names``: row names or episodes.csv paths, as given), indexed by ``agent``; UserError
+    naming the file when one is missing, empty or not an episodes table of objdis eval."""
     rows = []
     for name in names:
         try:
-            path = episodes_path(name)
+            path = episodes_path(name, agents_out)
         except FileNotFoundError as err:
-            print(f"objdis: {err}", file=sys.stderr)
-            return 2
+            raise UserError(str(err)) from None
         try:
             rows.append({"agent": name, **failure_modes(pd.read_csv(path))})
         except KeyError as err:
-            print(f"objdis: {path}: no column {err}: not an episodes.csv of objdis eval", file=sys.stderr)
-            return 2
-    table = pd.DataFrame(rows).set_index("agent")
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
-        print(table.round(1).to_string())
-    if out is not None:
-        atomic_write_text(out, table.to_csv())
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1:]))
+            raise UserError(f"{path}: no column {err}: not an episodes.csv of objdis eval") from None
+        except ValueError as err:  # (an empty table; pandas: a file with no columns)
+            raise UserError(f"{path}: {err}") from None
+    return pd.DataFrame(rows).set_index("agent")

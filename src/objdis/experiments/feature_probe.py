@@ -1,7 +1,8 @@
 """How well a frozen trunk's features tell the 12 categories apart on this project's images, with no training:
 the measurement that decides EfficientNet-Lite0's input normalisation.
 
-    python -m objdis.experiments.feature_probe [frames=800] [min_pixels=150] [size=96]
+    objdis diagnose feature-probe [frames=800] [min_pixels=150] [size=96] [segmenter=<model.pt>] [threads=2]
+        [data=data/seg] [queries=data/queries]
 
 Each category's mean feature over its query images (the query bank's crops) is its prototype; every object of
 at least ``min_pixels`` pixels in a seg test frame is cropped (its mask's bounding box, 10% margin, square,
@@ -12,12 +13,13 @@ resized to ``size``) and labelled with the nearest prototype (cosine). Prints th
 - ``lite0-random``: Lite0 with no pretrained weights (what the features owe to ImageNet);
 - ``segmenter`` (with ``segmenter=<model.pt>``): a trained segmenter's query trunk, its 512-d embedding.
 
-The normalisation whose features separate the categories better is the one the weights were trained with.
+The normalisation whose features separate the categories better is the one the weights were trained with. The
+command (objdis.cli.diagnose) reads its arguments and prints the lines of :func:`probe`.
 """
 
 from __future__ import annotations
 
-import sys
+from collections.abc import Iterator
 
 import cv2
 import numpy as np
@@ -68,31 +70,27 @@ def lite0_feature(model: lite0.EfficientNetLite0, tflite: bool):
     return fn
 
 
-def main(argv: list[str]) -> None:
-    args = dict(a.split("=", 1) for a in argv)
-    frames, min_px, size = int(args.get("frames", 800)), int(args.get("min_pixels", 150)), int(args.get("size", 96))
-    torch.set_num_threads(int(args.get("threads", 2)))
-    split = load_split(args.get("data", "data/seg"), "test", limit=frames)
-    objects, labels = crops(split, min_px, size)
-    bank = QueryBank(args.get("queries", "data/queries"))
+def probe(frames: int = 800, min_pixels: int = 150, size: int = 96, data: str = "data/seg",
+          queries: str = "data/queries", segmenter: str | None = None) -> Iterator[str]:
+    """The probe's report, a line at a time: what was cropped, then each feature's nearest-prototype accuracy
+    (each computed as its line is asked for). ``segmenter``: a trained model.pt whose query trunk is probed too."""
+    split = load_split(data, "test", limit=frames)
+    objects, labels = crops(split, min_pixels, size)
+    bank = QueryBank(queries)
     entries = bank.entries()
-    queries = np.stack([cv2.resize(bank.image(c, k), (size, size), interpolation=cv2.INTER_AREA) for c, k in entries])
+    images = np.stack([cv2.resize(bank.image(c, k), (size, size), interpolation=cv2.INTER_AREA) for c, k in entries])
     query_labels = torch.tensor([CATEGORIES.index(c) for c, _ in entries])
     pretrained = lite0.EfficientNetLite0().eval()
     lite0.load_pretrained(pretrained)
     torch.manual_seed(0)
     probes = {"lite0-tflite": lite0_feature(pretrained, True), "lite0-imagenet": lite0_feature(pretrained, False),
               "lite0-random": lite0_feature(lite0.EfficientNetLite0().eval(), True)}
-    if "segmenter" in args:
+    if segmenter is not None:
         from objdis.perception.seg_model import load
 
-        model, _ = load(args["segmenter"])
+        model, _ = load(segmenter)
         probes["segmenter"] = model.query.embedding
-    print(f"{len(objects)} object crops (>= {min_px} px) of {len(split)} seg test frames, {len(queries)} query images, "
-          f"{size} px; chance {1 / len(CATEGORIES):.1%}")
+    yield (f"{len(objects)} object crops (>= {min_pixels} px) of {len(split)} seg test frames, {len(images)} query "
+           f"images, {size} px; chance {1 / len(CATEGORIES):.1%}")
     for name, fn in probes.items():
-        print(f"{name}: nearest-prototype accuracy {accuracy(fn, queries, query_labels, objects, labels):.1%}")
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
+        yield f"{name}: nearest-prototype accuracy {accuracy(fn, images, query_labels, objects, labels):.1%}"

@@ -1,9 +1,9 @@
 """How far m-VOLE's location estimate is from the object: the expert drives, the estimator watches.
 
-    python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224]
+    objdis diagnose locator-accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
         [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]
-        [corrupt_gate=off|on]
+        [corrupt_gate=off|on] [dataset=data/tasks]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
@@ -16,13 +16,13 @@ gate judged by their own pixels and depth, perception.gate.predicted); ``corrupt
 ablations on whichever masks (objdis.perception.corruption, its parameter ``p``), what the estimator reads in
 `objdis ablate sweep=mask_dropout|partial_masks|confusion` (``corrupt_gate=on``: the corrupted masks through the
 gate judged by their own pixels and depth, perception.gate.corrupted). Writes outputs/locator-accuracy/<time>/steps.csv
-and prints the summary.
+and prints the summary (the command, objdis.cli.diagnose, reads its arguments and calls :func:`run`, then
+:func:`summary_lines`).
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import replace
 
@@ -116,57 +116,30 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
     return pd.DataFrame(rows)
 
 
-USAGE = ("python -m objdis.experiments.locator_accuracy [episodes=200] [gate=on|off] [width=224] "
-         "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both] "
-         "[segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>] "
-         "[corrupt_gate=off|on]")
-
-
-def main(argv: list[str]) -> None:
-    from pathlib import Path
-
-    from objdis.runs import atomic_write_text
-
-    args = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(args) - {"episodes", "gate", "width", "weighting", "noise", "restart", "restart_roles", "segmenter",
-                           "pred_gate", "threshold", "mode_radius", "corruption", "p", "corrupt_gate"}
-    if unknown or any("=" not in a for a in argv):
-        raise SystemExit(f"usage: {USAGE}")
-    episodes, width = int(args.get("episodes", 200)), int(args.get("width", 224))
-    gate = args.get("gate", "on") != "off"
-    weighting, noise = args.get("weighting", "count"), float(args.get("noise", 0.0))
-    restart = None if args.get("restart", "none") == "none" else float(args["restart"])
-    seg = args.get("segmenter")
-    roles = args.get("restart_roles", "source")
-    pred_gate = args.get("pred_gate", "off") == "on"
-    corrupt_gate = args.get("corrupt_gate", "off") == "on"
-    threshold = float(args["threshold"]) if "threshold" in args else None
-    radius = float(args.get("mode_radius", 0.3))
-    try:
-        corruption = MaskCorruption(args.get("corruption", "none"), float(args.get("p", 1.0)))
-    except ValueError as e:
-        raise SystemExit(f"{e}\nusage: {USAGE}") from None
-    df = run(episodes, gate, width, weighting=weighting, motion_noise=noise, restart_m=restart, segmenter=seg,
-             restart_roles=roles, pred_gate=pred_gate, threshold=threshold, mode_radius_m=radius, corruption=corruption,
-             corrupt_gate=corrupt_gate)
-    out = Path("outputs/locator-accuracy") / time.strftime("%Y%m%d-%H%M%S")
-    atomic_write_text(out / "steps.csv", df.to_csv(index=False))
-    what = (f"gate {'on' if gate else 'off'}, {width} px, "
-            f"{weighting}{f' ({radius:g} m)' if weighting == 'mode' else ''}"
+def description(gate: bool = True, width: int = 224, weighting: str = "count", mode_radius_m: float = 0.3,
+                threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
+                restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
+                corruption: MaskCorruption | None = None, corrupt_gate: bool = False) -> str:
+    """What a run measured, in words (the summary lines' parenthesis)."""
+    corruption = corruption or MaskCorruption()
+    masks = f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}" if segmenter else "GT"
+    return (f"gate {'on' if gate else 'off'}, {width} px, "
+            f"{weighting}{f' ({mode_radius_m:g} m)' if weighting == 'mode' else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
-            f"motion noise {noise:g}, restart {restart} ({roles}), "
-            f"masks {'predicted: ' + seg + (' (gated by their own depth)' if pred_gate else '') if seg else 'GT'}"
+            f"motion noise {motion_noise:g}, restart {restart_m} ({restart_roles}), masks {masks}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"
             f"{' (gated by their own depth)' if corrupt_gate else ''}")
-    for role, g in df.groupby("role"):
+
+
+def summary_lines(steps: pd.DataFrame, what: str) -> list[str]:
+    """One line a role of the steps table: its steps and episodes, the distance's median and p90, and how often
+    (and how far off) the target had moved from where the episode began (``what``: :func:`description`)."""
+    lines = []
+    for role, g in steps.groupby("role"):
         d = g.distance_m
         moved = g.moved_m > 0.02
-        print(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
-              f"p90 {100 * d.quantile(0.9):.1f} cm; target moved > 2 cm on {100 * moved.mean():.0f}% of steps "
-              f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, "
-              f"{100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
-    print(f"wrote {out / 'steps.csv'}")
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
+        lines.append(f"{role}: {len(d)} steps in {g.task.nunique()} episodes | median {100 * d.median():.1f} cm, "
+                     f"p90 {100 * d.quantile(0.9):.1f} cm; target moved > 2 cm on {100 * moved.mean():.0f}% of steps "
+                     f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, "
+                     f"{100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
+    return lines

@@ -1,8 +1,9 @@
 """Whether a threshold makes a segmenter's masks usable by the estimator: true detections against false alarms
 on ObjDis task frames (the test tasks, or val), the expert driving.
 
-    python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2]
-        [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0] [split=test]
+    objdis diagnose mask-operating-point segmenter=<model.pt> [episodes=12] [every=2]
+        [thresholds=0.5,0.9,0.95,0.98,0.99,0.995] [min_pixels=20] [seed=0] [split=test|val] [record=false]
+        [dataset=data/tasks]
 
 runs the privileged expert on a seeded sample of the task split (`data/tasks`; ``split=val`` to choose a
 threshold without looking at the test tasks; ``record=true`` then writes the threshold with the most detections
@@ -16,13 +17,15 @@ many as detection frames no aggregate finds the object: their ratio is the numbe
 count only before its pickup (the policy reads the source's mask and estimate only then; once held, the gripper
 hides it from the GT mask while the gripper-free frame still shows it, so a correct mask would read as a false
 alarm); the destination's count throughout (its estimate aggregates from its first sighting on). Writes
-outputs/mask-operating-point/<time>/frames.csv and prints one line a role and threshold.
+outputs/mask-operating-point/<time>/frames.csv and prints one line a role and threshold (the command,
+objdis.cli.diagnose, reads its arguments and calls :func:`run`, :func:`operating_points`, :func:`summary_lines`
+and, with record=true, :func:`record_threshold`).
 """
 
 from __future__ import annotations
 
-import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -106,49 +109,18 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     return pd.DataFrame(rows)
 
 
-USAGE = ("python -m objdis.experiments.mask_operating_point segmenter=<model.pt> [episodes=12] [every=2] "
-         "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0] [split=test|val] [record=false]")
+def summary_lines(points: pd.DataFrame) -> list[str]:
+    """One line a role and threshold of :func:`operating_points`."""
+    return [f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
+            f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
+            f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame" for r in points.itertuples()]
 
 
-def main(argv: list[str]) -> None:
-    from pathlib import Path
+def record_threshold(segmenter: str | Path, points: pd.DataFrame) -> float:
+    """Write :func:`best_threshold` of ``points`` into the trained model file ``segmenter`` (the mask threshold
+    the segmenter keeps, and ships with); returns it."""
+    from objdis.perception.seg_model import set_threshold
 
-    from objdis.runs import atomic_write_text
-
-    args = dict(a.split("=", 1) for a in argv if "=" in a)
-    if set(args) - {"segmenter", "episodes", "every", "thresholds", "min_pixels", "seed", "split", "record"} \
-            or "segmenter" not in args or any("=" not in a for a in argv):
-        raise SystemExit(f"usage: {USAGE}")
-    thresholds = tuple(float(t) for t in args.get("thresholds", "0.5,0.9,0.95,0.98,0.99,0.995").split(","))
-    min_pixels, split = int(args.get("min_pixels", 20)), args.get("split", "test")
-    record = args.get("record", "false").lower() == "true"
-    if record and split != "val":
-        raise SystemExit("record=true chooses the threshold the segmenter keeps: "
-                         "only on split=val (not the test tasks)")
-    if record:
-        from objdis.perception.seg_model import load
-        if load(args["segmenter"])[1].get("dropped"):
-            raise SystemExit(f"{args['segmenter']} is a shipped segmenter (written once): "
-                             "record on the trained model.pt")
-    frames = run(args["segmenter"], int(args.get("episodes", 12)), int(args.get("every", 2)), thresholds,
-                 int(args.get("seed", 0)), split=split)
-    out = Path("outputs/mask-operating-point") / time.strftime("%Y%m%d-%H%M%S")
-    atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
-    points = operating_points(frames, thresholds, min_pixels)
-    for r in points.itertuples():
-        print(f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
-              f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
-              f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame")
-    print(f"wrote {out / 'frames.csv'} ({args['segmenter']}, {frames.task.nunique()} {split} episodes, "
-          f"every {args.get('every', 2)} steps)")
-    if record:
-        from objdis.perception.seg_model import set_threshold
-
-        best = best_threshold(points)
-        set_threshold(args["segmenter"], best)
-        print(f"mask threshold {best:g} (most detection frames per false-alarm frame, both roles), "
-              f"recorded in {args['segmenter']}")
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
+    best = best_threshold(points)
+    set_threshold(segmenter, best)
+    return best

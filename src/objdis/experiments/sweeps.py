@@ -50,32 +50,22 @@ class SweepSettings:
 
 @dataclass
 class Job:
+    """A job folder of a multirun and its grid values (key -> the value as the grid writes it), read from the
+    job's record of its overrides by the CLI (objdis.cli.ablate.sweep_jobs)."""
     folder: Path
     values: dict[str, str] = field(default_factory=dict)
 
 
-def jobs(sweep_dir: Path, grid_keys: list[str]) -> list[Job]:
-    """The job folders of a multirun (each with .hydra/overrides.yaml), their grid values."""
-    from omegaconf import OmegaConf
-
-    found = []
-    for over in sorted(sweep_dir.glob("*/.hydra/overrides.yaml")):
-        items = OmegaConf.to_container(OmegaConf.load(over)) or []
-        values = dict(str(o).lstrip("+").split("=", 1) for o in items if "=" in str(o))
-        found.append(Job(over.parent.parent, {k: values[k] for k in grid_keys if k in values}))
-    return found
-
-
-def gather(sweep_dir: Path, grid: dict[str, str]) -> pd.DataFrame:
-    """One row per finished job (done.json and an eval summary.csv): grid values + the summary, in the grid's
-    order (``grid``: key -> its comma-separated values, as in hydra.sweeper.params)."""
+def gather(found: list[Job], grid: dict[str, str]) -> pd.DataFrame:
+    """One row per finished job of ``found`` (done.json and an eval summary.csv): grid values + the summary, in
+    the grid's order (``grid``: key -> its comma-separated values, as in hydra.sweeper.params)."""
     order = {k: [x.strip() for x in str(v).split(",")] for k, v in grid.items()}
 
     def rank(j: Job) -> tuple:
         return tuple(order[k].index(j.values[k]) if j.values.get(k) in order[k] else len(order[k]) for k in order)
 
     rows = []
-    for j in sorted(jobs(sweep_dir, list(grid)), key=rank):
+    for j in sorted(found, key=rank):
         summaries = sorted(j.folder.glob("eval-*/latest/summary.csv"))
         if not (j.folder / "done.json").is_file() or not summaries:
             continue

@@ -75,15 +75,17 @@ def summary_columns(table: str) -> tuple[str, ...] | None:
     return AGENT_COLUMNS.get(table)
 
 
-def agents_jobs(a, rows: tuple[str, ...]) -> pd.DataFrame:
-    """The agents pipeline's evaluations of ``rows`` as jobs (eval.agent + the summary)."""
+def agents_jobs(a, rows: tuple[str, ...], picks) -> pd.DataFrame:
+    """The agents pipeline's evaluations of ``rows`` as jobs (eval.agent + the summary, the row's paper row, label
+    and reward preset: ``picks``, every row's agents.RowPicks, as objdis.cli.agents.row_picks reads them)."""
     from objdis.experiments import agents as ag
 
     out = []
     for name in rows:
         summary = ag.eval_row(a, name)
         if summary is not None:
-            out.append({"eval.agent": name, **summary, "paper_row": a.rows[name].paper_row, "label": ag.label(a, name)})
+            out.append({"eval.agent": name, **summary, "paper_row": a.rows[name].paper_row,
+                        "label": ag.label(a, name, picks), "reward": picks[name].reward or "original"})
     return pd.DataFrame(out)
 
 
@@ -219,16 +221,10 @@ def _zero_shot(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     return t, sr_picture(e.title or "zero-shot: SR (%)", groups, t)
 
 
-def row_reward(agents, name: str) -> str:
-    """The reward preset a row trains with (its ``reward=`` override; the original's without one)."""
-    train = agents.rows[name].train if agents is not None and name in agents.rows else ()
-    return next((o.split("=", 1)[1] for o in train if o.startswith("reward=")), "original")
-
-
 def _reward_ablation(e: ExperimentSettings, jobs: pd.DataFrame, agents=None):
     rows = []
     for _, r in jobs.iterrows():
-        reward = row_reward(agents, r["eval.agent"])
+        reward = r.get("reward", "original")  # (the row's reward preset: agents_jobs; the original's without one)
         flags = REWARDS.get(reward)
         rows.append({"agent": r["eval.agent"], "reward": reward,
                      **dict(zip(("exploration", "arm_control", "visibility"), flags or (None,) * 3, strict=True)),
