@@ -11,7 +11,7 @@ TF Lite's release): for a stride-2 layer on an even input, one pixel more on the
 Input: the trunk takes the ImageNet-normalised batch every objdis trunk takes
 (:func:`objdis.perception.resnet.normalise`) and maps it, exactly (a per-channel affine), to the
 (x - 127.5) / 128 of TF Lite's EfficientNet-Lite release.
-Measured, not assumed (`python -m objdis.experiments.feature_probe size=<px>`: seg test object crops matched to
+Measured, not assumed (`objdis diagnose feature-probe size=<px>`: seg test object crops matched to
 the nearest category's mean query feature, chance 8.3%): (x - 127.5) / 128 gives the better features at every
 crop size, 41.6 / 46.0 / 39.8 / 30.7 / 13.6% at 64 / 96 / 128 / 160 / 224 px against ImageNet mean/std's
 41.3 / 38.9 / 31.3 / 26.0 / 8.0%. (The stem BatchNorm's running statistics do not decide it on these renders:
