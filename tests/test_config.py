@@ -42,7 +42,7 @@ def test_a_composed_config_is_a_fresh_copy_and_a_changed_conf_file_is_read_again
     monkeypatch.setenv("OBJDIS_CONF_DIR", str(tmp_path / "conf"))
     assert load_config([]).seed == 0
     top = tmp_path / "conf" / "config.yaml"
-    top.write_text(top.read_text().replace("\nseed: 0 ", "\nseed: 7 ", 1))
+    top.write_text(top.read_text() + "\nseed: 7\n")
     assert load_config([]).seed == 7  # the file changed: composed anew
 
 
@@ -256,3 +256,127 @@ def test_config_command_checks_what_it_prints(capsys):
     assert main(["config", "profile=tiny"]) == 0 and "kitchen_size: tiny" in capsys.readouterr().out
     assert main(["config", "env.motion.arm_speed=abc"]) == 2
     assert capsys.readouterr().err.strip() == "objdis: error: env.motion.arm_speed: expected a number, got 'abc'"
+
+
+# --------------------------------------------------------------------------- one schema: each default written once
+import dataclasses  # noqa: E402
+import re  # noqa: E402
+import types  # noqa: E402
+import typing  # noqa: E402
+
+# (conf file, key) -> why it says a dataclass default again: it undoes a value an earlier config of the defaults
+# list sets (the defaults list: the schema, config.yaml, the groups, the profile, then mask and trainer)
+RESTATED = {
+    ("trainer/ppo.yaml", "train_policy.trainer"): "trainer=ppo must give PPO after a profile's trainer (cpu: dagger)",
+}
+
+
+def _same(a, b) -> bool:
+    """Equal as config values: 1 == 1.0, lists == tuples, but True is not 1."""
+    if isinstance(a, bool) or isinstance(b, bool):
+        return isinstance(a, bool) and isinstance(b, bool) and a == b
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return a == b
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return type(a) is type(b) and a == b
+
+
+def _dataclass_in(tp):
+    """The dataclass of an annotation (``X`` or ``X | None``), else None."""
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        return next((a for a in typing.get_args(tp) if dataclasses.is_dataclass(a)), None)
+    return tp if dataclasses.is_dataclass(tp) else None
+
+
+def _repeats(cls, node: dict, path: str, skip=()) -> list[str]:
+    """The keys of ``node`` (a YAML mapping read into ``cls``) whose value is its field's default."""
+    from objdis.cli.schema import as_config, field_default
+
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init and f.name not in skip}
+    out = []
+    for key, value in node.items():
+        if key not in fields:
+            continue
+        sub, where = _dataclass_in(hints[key]), f"{path}.{key}" if path else key
+        args = typing.get_args(hints[key])
+        if sub is not None and isinstance(value, dict):
+            out += _repeats(sub, value, where)
+        elif typing.get_origin(hints[key]) is dict and len(args) == 2 and dataclasses.is_dataclass(args[1]) \
+                and isinstance(value, dict):  # agents.rows: name -> AgentRow
+            out += [r for name, row in value.items() if isinstance(row, dict)
+                    for r in _repeats(args[1], row, f"{where}.{name}")]
+        elif (d := field_default(fields[key])) is not dataclasses.MISSING and _same(value, as_config(d)):
+            out.append(f"{where} = {value!r}")
+    return out
+
+
+def yaml_repeats(path: Path, conf: Path) -> list[str]:
+    """Every value of the conf file ``path`` that is its settings field's default (objdis.cli.schema's nodes; the
+    dataset node by the file's dataset: dataset/<name>.yaml, dataset_profile/<name>_<profile>.yaml)."""
+    from objdis.cli.schema import NOT_KEYS, dataset_classes, node_classes
+
+    text = path.read_text()
+    rel = path.relative_to(conf)
+    header = re.search(r"^# @package (\S+)", text, re.MULTILINE)
+    package = header.group(1) if header else ".".join(rel.parts[:-1])  # a group file's own package: its group
+    node = OmegaConf.to_container(OmegaConf.load(path), resolve=False) or {}
+    node = {k: v for k, v in node.items() if k not in ("defaults", "hydra")}
+    for part in reversed([] if package in ("", "_global_") else package.split(".")):
+        node = {part: node}
+    classes = node_classes()
+    datasets = dataset_classes()
+    dataset = rel.stem.split("_")[0] if rel.parts[0] in ("dataset", "dataset_profile") else None
+    found = _repeats(classes[""], {k: v for k, v in node.items() if k not in classes}, "")
+    for name, value in node.items():
+        if not isinstance(value, dict):
+            continue
+        if name in classes and name:
+            found += _repeats(classes[name], value, name, NOT_KEYS.get(name, ()))
+        elif name == "dataset":
+            found += sorted({r for cls in datasets.get(dataset, ()) for r in _repeats(cls, value, name)})
+    return [r for r in found if (str(rel), r.split(" = ")[0]) not in RESTATED]
+
+
+def test_no_yaml_value_repeats_its_dataclass_default():
+    """Each default is written once, in its settings dataclass: conf/ holds the folders, the options, the profiles
+    and the experiments, never a second copy of a default (which would drift from the first)."""
+    conf = Path(conf_dir())
+    found = {str(p.relative_to(conf)): r for p in sorted(conf.rglob("*.yaml")) if (r := yaml_repeats(p, conf))}
+    assert not found, f"YAML values that repeat their dataclass default (delete them, or say in RESTATED why): {found}"
+    assert all((conf / file).is_file() for file, _ in RESTATED)
+
+
+def test_the_check_finds_a_repeated_default(tmp_path):
+    conf = tmp_path / "conf"
+    (conf / "profile").mkdir(parents=True)
+    (conf / "config.yaml").write_text("demo: {steps: 200, fps: 6}\nenv: {motion: {sleep: true}}\nseed: 0\n")
+    (conf / "profile" / "x.yaml").write_text("# @package _global_\ntrain_policy: {ppo: {rollout: 128}}\n")
+    assert yaml_repeats(conf / "config.yaml", conf) == ["seed = 0", "demo.steps = 200", "env.motion.sleep = True"]
+    assert yaml_repeats(conf / "profile" / "x.yaml", conf) == ["train_policy.ppo.rollout = 128"]
+
+
+def test_the_composed_config_has_every_settings_key():
+    """`objdis config` prints every key: the schema holds each field of each node's dataclass."""
+    from objdis.cli.schema import NOT_KEYS, dataset_classes, node_classes
+
+    for dataset, parts in dataset_classes().items():
+        cfg = load_config([f"dataset={dataset}"])
+        for name, cls in node_classes().items():
+            node = cfg if name == "" else cfg[name]
+            missing = {f.name for f in dataclasses.fields(cls) if f.init} - set(node) - set(NOT_KEYS.get(name, ()))
+            assert not missing, (name, missing)
+        assert {f.name for cls in parts for f in dataclasses.fields(cls)} == set(cfg.dataset)
+
+
+def test_mask_and_trainer_are_config_groups():
+    assert load_config([]).perception.masks == "gt" and load_config(["mask=pred"]).perception.masks == "predicted"
+    assert load_config(["mask=pred", "mask=gt"]).perception.masks == "gt"  # given twice: the last
+    cpu = load_config(["profile=cpu"]).train_policy
+    assert cpu.trainer == "dagger" and load_config(["profile=cpu", "trainer=ppo"]).train_policy.trainer == "ppo"
+    assert load_config(["trainer=bc", "mask=pred"]).train_policy.out.endswith("/mvole-predicted-bc")
+    with pytest.raises(UserError, match=r"^mask=maybe: no such option; use mask=gt\|pred \(conf/mask/\)$"):
+        load_config(["mask=maybe"])

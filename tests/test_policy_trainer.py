@@ -259,7 +259,8 @@ def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path
     cases = [
         (["model=transformer"], "model"),
         (["mask=maybe"], "mask=maybe"),
-        (["trainer=sarsa"], "train_policy.trainer"),
+        (["trainer=sarsa"], "trainer=sarsa: no such option; use trainer=bc|dagger|ppo"),
+        (["train_policy.trainer=sarsa"], "train_policy.trainer"),
         (["train_policy.workers=-1"], "train_policy.workers: must be >= 0"),
         ([f"train_policy.out={broken}", "resume=true"], "not a readable policy"),
         ([f"train_policy.out={run}"], "resume=true continues it"),

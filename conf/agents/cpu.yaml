@@ -8,10 +8,12 @@
 # `objdis agents run` goes down the rows: train-policy (resume=true; a finished run is skipped), the fp16
 # policy.pt copied once to ship_dir/<row>.pt, eval of that shipped file on the fixed test subset (skipped
 # when done for the same file and tasks), then the table in ship_dir/README.md. agents.only=[row,...] picks rows.
-profile: cpu
-ship_dir: docs/results/cpu    # the weights behind the reported numbers (in git), results.csv, README.md's table
+# The keys and their defaults, this file's (objdis.experiments.agents.AgentsSettings): profile cpu; ship_dir
+# docs/results/cpu, the weights behind the reported numbers (in git), results.csv, README.md's table; every row
+# trained; the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0, 2 workers (agents.eval).
+# agents.only=[row,...]: those rows only (null: every row, in this order); agents.train=false: no training (rows
+# not trained yet are skipped).
 out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out of git
-only: null                    # null: every row, in this order; or a list of row names
 segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
                               # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
 mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask rows' masks from this shipped file
@@ -24,12 +26,6 @@ category_segmenter: docs/results/cpu/segmenter-category.pt  # the segmentation t
                               # shipped file (written once by objdis experiment table_segmentation)
 category_segmenter_from: outputs/train-seg/cpu-category/model.pt  # from this trained one (Makefile reproduce-cpu:
                               # train-seg train_seg.condition=category, eval-seg, mask_operating_point record=true)
-train: true                   # false: no training (rows that are not trained yet are skipped)
-eval:                         # the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0
-  split: test
-  episodes: 300
-  subset_seed: 0
-  workers: 2
 recipes:                      # name -> train-policy overrides several rows share (a row's recipe, before its train)
   dagger-mix40k:              # the second stage: DAgger at a constant beta of 0.5, 40k frames
     [trainer=dagger, train_policy.frames=40960, train_policy.imitation.beta_start=0.5,

@@ -6,10 +6,7 @@
 profile: paper
 ship_dir: ${out_dir}/agents/paper/ship   # paper-scale weights are not committed
 out: ${out_dir}/agents/paper
-only: null
-train: true
 eval:                         # all 1,110 test tasks
-  split: test
   episodes: null
   subset_seed: null
   workers: 8

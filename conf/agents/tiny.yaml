@@ -3,12 +3,8 @@
 profile: tiny
 ship_dir: ${out_dir}/agents/tiny/ship
 out: ${out_dir}/agents/tiny
-only: null
-train: true
 eval:
-  split: test
   episodes: 2
-  subset_seed: 0
   workers: 1
 rows:
   mvole-gt:

@@ -1,4 +1,2 @@
 # @package perception.depth_noise
-# No depth noise (training, and the default evaluation).
-enabled: false
-multiplier: 1.0
+# No depth noise (training, and the default evaluation): DepthNoiseSettings' defaults (objdis.perception.settings).

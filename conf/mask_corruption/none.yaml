@@ -1,3 +1,2 @@
 # @package perception.corruption
-kind: none
-p: 1.0
+# No corruption: objdis.perception.corruption.MaskCorruption's defaults (kind none).

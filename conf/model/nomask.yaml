@@ -1,8 +1,3 @@
-# No-Mask baseline: depth + RGB + the query feature (no mask channel) (objdis.policy.models.ModelSpec)
+# No-Mask baseline: depth + RGB + the query feature (no mask channel).
+# The network's shape: objdis.policy.models.ModelSpec's defaults (the profiles size it).
 name: nomask
-mask: null              # the mask channel (null: the model's own; see objdis.policy.models)
-vector: default         # location | pose | gps | null (default: the model's own)
-image_size: 224         # px of the policy's image input (the render is area-downsampled, the mask max-pooled)
-hidden: 512             # GRU state (the original's 512)
-core: gru               # gru (the original's code) | lstm (the paper's text) | none (memoryless)
-embed: 512              # the CNN's and the vector MLP's output

@@ -1,3 +1,2 @@
 # @package env
-# Exact odometry (training, and the default evaluation).
-motion_noise: 0.0
+# Exact odometry (training, and the default evaluation): env.motion_noise's default, 0.

@@ -1,3 +1,2 @@
 # @package eval
-# Every test task (no category filter).
-categories: null
+# Every test task (no category filter): eval.categories' default, null.

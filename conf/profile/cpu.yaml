@@ -24,11 +24,8 @@ train_policy:           # sized with `objdis bench train profile=cpu` (2 cores):
   num_envs: 8
   workers: 2            # one env process per core
   checkpoint_minutes: 5.0
-  ppo:
-    rollout: 128
   snapshot_frames: 20000  # snapshots for the learning curves (objdis curves)
   imitation:
-    forcing_frames: 50000
     anneal_frames: 40000
     replay: 48          # DAgger's aggregate as a window of 48 rollouts (49k frames), 8 drawn per update
     replay_sample: 8

@@ -1,3 +1,3 @@
 # @package _global_
-# The default profile: the paper's sensor settings, full kitchens. Runs on a laptop-class CPU.
-profile_name: default
+# The default profile: the paper's sensor settings, full kitchens (the dataclasses' defaults, profile_name default
+# included). Runs on a laptop-class CPU.

@@ -1,6 +1,7 @@
 # @package _global_
 # Tiny: everything runs in seconds (tests, quickstart). Small kitchens, 64x64 images, short rollouts.
-# The datasets' tiny sizes: conf/dataset_profile/<dataset>_tiny.yaml.
+# The datasets' tiny sizes: conf/dataset_profile/<dataset>_tiny.yaml. The demo keeps its 224 px render and panels
+# (demo.render, demo.view_height): a picture a person can read.
 profile_name: tiny
 paths:
   tasks: ${paths.data}/tasks-tiny      # never overwrites the full datasets
@@ -11,15 +12,12 @@ env:
   height: 64
   kitchen_size: tiny
 demo:
-  steps: 200
   strip_frames: 4
-  view_height: 224      # the demo renders at demo.render (224): a picture a person can read
 eval:
   episodes: 4
   workers: 1
 bench:
   steps: 20
-  processes: 2
   resolutions: [64]
   physics_steps: 200
 train_seg:

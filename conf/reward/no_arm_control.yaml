@@ -1,6 +1,3 @@
 # Reward ablation (paper appendix): the original reward with one group of terms switched off.
-defaults:
-  - original
-
 use_hand_to_source: false  # row 'arm control: no': no distance shaping
 use_source_to_destination: false

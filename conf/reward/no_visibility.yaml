@@ -1,5 +1,2 @@
 # Reward ablation (paper appendix): the original reward with one group of terms switched off.
-defaults:
-  - original
-
 use_object_observed: false  # row 'object visibility: no'

@@ -3,6 +3,11 @@
 dataclass, strictly: an unknown key, a value of the wrong type or out of its range is a UserError
 that names the key's full path (``env.motion.arm_speed: expected a number, got 'abc'``).
 
+One schema: the settings dataclasses. Their defaults are composed first (the ``schema`` entry of Hydra's
+ConfigStore, objdis.cli.schema, registered when Hydra starts by src/hydra_plugins/objdis_schema.py), then
+conf/config.yaml, its groups and the profile; so each default is written once, in its dataclass, and conf/ holds
+the folders, the options and the profiles. The schema is stored untyped: the types and ranges are this builder's.
+
 What the builder accepts for a field annotated as
 
 | annotation              | accepted value                                                        |
@@ -26,6 +31,7 @@ import dataclasses
 import functools
 import math
 import os
+import re
 import types
 import typing
 from collections.abc import Mapping
@@ -91,13 +97,26 @@ def _compose(folder: str, stamp: tuple, config_name: str, overrides: tuple[str, 
         with initialize_config_dir(config_dir=folder, version_base="1.3", job_name="objdis"):
             cfg = compose(config_name=config_name, overrides=list(overrides))
     except (HydraException, OmegaConfBaseException) as e:
-        msg = str(e).strip().splitlines()[0]
-        raise UserError(f"bad config override: {msg}") from None
+        raise UserError(override_error(str(e))) from None
     finally:
         if running is not None:
             restore_gh_from_backup(running)
     OmegaConf.set_readonly(cfg, False)
     return cfg
+
+
+MISSING_OPTION = re.compile(r"Could not find '([\w/]+)/([^/']+)'")
+
+
+def override_error(text: str) -> str:
+    """Hydra's composition error as one line: a group option that does not exist with the group's options
+    (``mask=maybe: no such option; use mask=gt|pred (conf/mask/)``), else its first line."""
+    m = MISSING_OPTION.search(text)
+    options = re.findall(r"^\t(\S+)$", text.split("Config search path")[0], re.MULTILINE)
+    if m and options:
+        group, option = m.groups()
+        return f"{group}={option}: no such option; use {group}={'|'.join(options)} (conf/{group}/)"
+    return f"bad config override: {text.strip().splitlines()[0]}"
 
 
 def to_yaml(cfg: DictConfig) -> str:

@@ -10,12 +10,13 @@ from objdis.task.make import MAX_IMAGE_SIDE
 
 @dataclass(frozen=True)
 class BenchSettings:
-    steps: int = 200
-    processes: int = 2
-    resolutions: tuple[int, ...] = (224, 128)
-    physics_steps: int = 2000
-    train_updates: int = 1  # bench train: updates timed after the first, each round
-    train_rounds: int = 3  # bench train: alternating rounds of env only, then training
+    steps: int = 200  # env steps timed per measurement
+    processes: int = 2  # N for the multi-process measurement (one renderer per process)
+    resolutions: tuple[int, ...] = (224, 128)  # px, the env's width and height of each measurement
+    physics_steps: int = 2000  # raw mj_step calls timed
+    train_updates: int = 1  # bench train: updates timed after the first, each round (env-only: as many rollouts)
+    train_rounds: int = 3  # bench train: alternating rounds of env only, then training (the ratio: their median;
+    # this machine's speed drifts over minutes, so each ratio compares neighbours)
     train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
 
     def __post_init__(self):

@@ -18,6 +18,9 @@ typed and range-checked up front, before any work starts (objdis.config.build do
 | model     | ModelSpec (objdis.policy.models) | train-policy (eval reads the checkpoint's) |
 | policy    | PolicySettings                   | train-policy, eval of trained policies |
 | train_policy | TrainPolicySettings (objdis.train.policy_trainer) | `objdis train-policy`     |
+
+The dataclasses are the config's schema: their defaults are the config's (objdis.cli.schema puts them first in
+the composition, conf/ overrides them), and their field comments say what each key means.
 """
 
 from __future__ import annotations
@@ -54,11 +57,12 @@ class PathsSettings:
 @dataclass(frozen=True)
 class RunSettings:
     seed: int = 0  # seeds env sampling and rollouts (numpy needs >= 0)
-    scene: int | None = None  # a kitchen id (demo)
-    source: str | None = None  # demo's source category
-    destination: str | None = None  # demo's destination category
-    out_dir: str = "outputs"  # run folders go here
-    profile_name: str = "default"
+    scene: int | None = None  # demo's kitchen id: 1-30 task kitchens (train 1-20, val 21-25, test 26-30),
+    # 1001-1120 segmentation kitchens (None: sampled)
+    source: str | None = None  # demo's source category, e.g. Apple (None: sampled)
+    destination: str | None = None  # demo's destination category, e.g. Pot (None: sampled)
+    out_dir: str = "outputs"  # run folders go here: <out_dir>/<command>/<time>/, and <command>/latest
+    profile_name: str = "default"  # set by the profile (conf/profile/<name>.yaml); names its run folders
 
     def __post_init__(self):
         at_least(self, 0, "seed")
@@ -77,13 +81,14 @@ class RunSettings:
 
 @dataclass(frozen=True)
 class DemoSettings:
-    steps: int = 200  # episode steps (the episode ends earlier on success)
-    policy: str = "expert"
-    fps: int = 5
-    strip_frames: int = 6
-    view_height: int = 224  # px of each panel (the top-down view renders at this size)
+    steps: int = 200  # episode steps to roll out (the episode ends earlier on success)
+    policy: str = "expert"  # expert (the privileged planner) | random
+    fps: int = 5  # video frame rate
+    strip_frames: int = 6  # frames in the PNG strip
+    view_height: int = 224  # px of each panel in the video / strip (the top-down view renders at this size)
     render: int = 224  # px of the robot's camera in the demo (env.width/height are set to it)
-    estimate: bool = True  # draw m-VOLE's location estimate of the current target
+    estimate: bool = True  # draw m-VOLE's location estimate of the current target (yellow cross); its masks are
+    # perception.masks (predicted: the segmenter's mask is drawn in its own panel)
 
     def __post_init__(self):
         one_of(self, "policy", tuple(POLICIES))
@@ -95,18 +100,25 @@ class DemoSettings:
 @dataclass(frozen=True)
 class EvalSettings:
     dataset_dir: str  # the task dataset whose fixed sets are run (conf: ${paths.tasks})
-    policy: str = "random"
-    split: str = "val"
-    episodes: int | None = None  # None = the whole split
-    subset_seed: int | None = None  # with episodes: N tasks drawn by this seed (None: the first N)
-    workers: int = 2
-    random_prefix: int = 0  # K uniform random actions before the policy takes over (recovery check)
-    expert_noise: float = 0.0  # policy=expert: each action uniformly random with this probability (it re-plans)
-    checkpoint: str | None = None  # a trained policy (policy.pt / checkpoint.pt of train-policy): replaces policy
-    agent: str | None = None  # a row of the agents config (agents.rows): its shipped policy, or random / expert
+    policy: str = "random"  # random | expert; a trained policy: checkpoint or agent (below), which replace it
+    split: str = "val"  # val | test: the fixed task sets of the dataset
+    episodes: int | None = None  # None = the whole split (~1,100); N = the first N tasks (or N drawn by subset_seed)
+    subset_seed: int | None = None  # with episodes: N tasks drawn by this seed, in split order (None: the first N;
+    # the test set is stored kitchen by kitchen: its first 300 hold two of the five test kitchens); curves uses it too
+    workers: int = 2  # processes, one env each
+    random_prefix: int = 0  # K uniform random actions first, then the policy takes over (K more steps allowed):
+    # how well the expert recovers from states a learner leaves
+    expert_noise: float = 0.0  # policy=expert: each action uniformly random with this probability, the expert
+    # re-planning after each: how well its DAgger labels lead back (docs/training.md)
+    checkpoint: str | None = None  # a trained policy (train-policy's policy.pt / checkpoint.pt): replaces policy;
+    # its perception settings and render size, except those this command overrides (noise, corruption, masks)
+    agent: str | None = None  # a row of the agents config (objdis agents, agents.rows): its shipped policy
+    # (agents.ship_dir/<row>.pt) or random / expert; replaces policy and checkpoint
     categories: tuple[str, ...] | None = None  # only the tasks whose source and destination are both of these
+    # (the zero-shot table: object_set=seen|novel)
     sample: bool = True  # a trained policy samples its actions (seeded); false: the most likely action
-    videos: int = 0  # the first K tasks also as videos (re-run and drawn)
+    videos: int = 0  # the first K tasks also as videos (re-run and drawn: episode_<k>.mp4 with the views, the
+    # mask, the estimate and the top-down map)
     paths: int = 0  # the first K tasks' true and believed paths (re-run): paths.csv, paths_<k>.png
 
     def __post_init__(self):
@@ -121,8 +133,8 @@ class EvalSettings:
 
 @dataclass(frozen=True)
 class SegmenterSettings:
-    checkpoint: str  # model.pt of a train-seg run
-    device: str = "cpu"
+    checkpoint: str  # model.pt of a train-seg run (conf: the segmenter_model group's)
+    device: str = "cpu"  # cpu | cuda
 
     def __post_init__(self):
         one_of(self, "device", ("cpu", "cuda"))
@@ -131,14 +143,15 @@ class SegmenterSettings:
 @dataclass(frozen=True)
 class EvalSegSettings:
     dataset_dir: str  # the task dataset whose test tasks give the ObjDis frames
-    split: str = "test"
-    frames: int | None = None
-    episodes: int = 40
-    min_pixels: int = 20
+    split: str = "test"  # val | test: the segmentation split scored
+    frames: int | None = None  # None = every frame of the split
+    episodes: int = 40  # ObjDis test tasks run by the expert whose frames are scored (0: skip)
+    min_pixels: int = 20  # ObjDis frames count when the target has >= this many px at 224 (the original's gate)
     seed: int = 0
-    threshold: float | None = None  # the mask threshold (None: the model file's, else 0.5)
-    choose_threshold: bool = True  # pick it on the val split first and record it in the model file
-    val_frames: int | None = 400
+    threshold: float | None = None  # the object probability a pixel needs (None: the model file's, else 0.5 = the
+    # argmax)
+    choose_threshold: bool = True  # pick it on the val split first (best mean IoU) and record it in the model file
+    val_frames: int | None = 400  # val frames the choice is made on
 
     def __post_init__(self):
         one_of(self, "split", ("val", "test"))
@@ -150,8 +163,11 @@ class EvalSegSettings:
 
 @dataclass(frozen=True)
 class PolicySettings:
-    query_extractor: str = "segmenter"  # segmenter | random (objdis.policy.query_features)
-    query_segmenter: str | None = None  # the features' segmenter file (None: segmenter.checkpoint, the masks')
+    query_extractor: str = "segmenter"  # the frozen query feature (objdis.policy.query_features): segmenter (the
+    # trained segmenter's query trunk) | random (a fixed-seed untrained ResNet18: tests, a control)
+    query_segmenter: str | None = None  # the features' segmenter file (None: segmenter.checkpoint, the masks'); set
+    # it when a policy's masks come from another segmenter than its query features (a predicted-mask row fine-tuned
+    # from a GT-mask policy: train_policy.init_from must have the same features)
 
     def __post_init__(self):
         one_of(self, "query_extractor", ("segmenter", "random"))
@@ -243,24 +259,14 @@ def eval_seg_settings(cfg: DictConfig) -> tuple[RunSettings, SegmenterSettings, 
 def dataset_settings(cfg: DictConfig) -> tuple:
     """The checked ``dataset`` node: (TasksJob, KitchenSettings, TaskSetSettings) for dataset=tasks,
     (QueriesJob, QuerySettings) for dataset=queries, (SegJob, SegSettings) for dataset=seg."""
+    from objdis.cli.schema import dataset_classes
     from objdis.config import build_parts
-    from objdis.data import jobs
 
     name = cfg.dataset.get("name") if "dataset" in cfg else None
-    if name == "tasks":
-        from objdis.data.placements import KitchenSettings
-        from objdis.data.tasks import TaskSetSettings
-
-        return build_parts(cfg.dataset, "dataset", jobs.TasksJob, KitchenSettings, TaskSetSettings)
-    if name == "queries":
-        from objdis.data.queries import QuerySettings
-
-        return build_parts(cfg.dataset, "dataset", jobs.QueriesJob, QuerySettings)
-    if name == "seg":
-        from objdis.data.seg_frames import SegSettings
-
-        return build_parts(cfg.dataset, "dataset", jobs.SegJob, SegSettings)
-    raise UserError(f"unknown dataset {name!r}; use dataset=tasks, dataset=queries or dataset=seg")
+    classes = dataset_classes()
+    if name not in classes:
+        raise UserError(f"unknown dataset {name!r}; use dataset=tasks, dataset=queries or dataset=seg")
+    return build_parts(cfg.dataset, "dataset", *classes[name])
 
 
 def model_spec(cfg: DictConfig):
@@ -306,13 +312,14 @@ def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConf
     return EnvStack(ec, str(cfg.paths.queries), per, image_size, expert_labels, seg)
 
 
-PERCEPTION_GROUPS = {"depth_noise": "depth_noise", "mask_corruption": "corruption", "motion_noise": None}
+PERCEPTION_GROUPS = {"depth_noise": "depth_noise", "mask_corruption": "corruption", "mask": "masks",
+                     "motion_noise": None}  # group -> the perception key it sets
 
 
 def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec: EnvConfig):
     """The env a trained policy is evaluated in: its checkpoint's perception settings and render size,
     except what this command's overrides set (``perception.<key>=...``, ``depth_noise=``,
-    ``mask_corruption=``, ``env.width`` / ``env.height``): evaluation-time noise and corruption on a
+    ``mask_corruption=``, ``mask=``, ``env.width`` / ``env.height``): evaluation-time noise and corruption on a
     policy trained without them."""
     from dataclasses import replace
 
@@ -366,19 +373,14 @@ def train_policy_settings(cfg: DictConfig):
 
 def check_config(cfg: DictConfig) -> DictConfig:
     """Every node of the composed config through its builder (what `objdis config` prints is valid)."""
+    from objdis.cli.schema import node_classes
+
     run_settings(cfg)
-    env_config(cfg)
+    env_config(cfg)  # env and reward
     dataset_settings(cfg)
     perception_settings(cfg)
-    from objdis.experiments.agents import AgentsSettings
-    from objdis.experiments.report import ReportSettings
-    from objdis.train.policy_trainer import TrainPolicySettings
-    from objdis.train.seg_trainer import SegTrainSettings
-
     model_spec(cfg)
-    for node, cls in (("demo", DemoSettings), ("eval", EvalSettings), ("bench", BenchSettings),
-                      ("train_seg", SegTrainSettings), ("segmenter", SegmenterSettings), ("eval_seg", EvalSegSettings),
-                      ("policy", PolicySettings), ("train_policy", TrainPolicySettings), ("agents", AgentsSettings),
-                      ("report", ReportSettings)):
-        build(cls, cfg.get(node), node)
+    for node, cls in node_classes().items():
+        if node not in ("", "env", "reward", "perception", "model"):
+            build(cls, cfg.get(node), node)
     return cfg

@@ -1,9 +1,12 @@
 """The command line's shorthands: short keys for the nodes a command reads (`resume=true` for
-train_seg.resume=true, `mask=pred` for perception.masks=predicted, ...). Applying them twice is harmless."""
+train_seg.resume=true, `policy=expert` for eval.policy=expert, ...). Applying them twice is harmless.
+
+A choice among a key's values is a config group instead, the same for every command: `mask=gt|pred`
+(conf/mask/: perception.masks), `trainer=ppo|bc|dagger` (conf/trainer/: train_policy.trainer). What stays here
+names a key of the command's own node, whatever its value (a number, a path), or a key several nodes have
+(`split`, `device`, `episodes`): a group for it would need an option per value, or would set every node's."""
 
 from __future__ import annotations
-
-from objdis.errors import UserError
 
 
 def shorthands(overrides: list[str], node: str, keys: tuple[str, ...]) -> list[str]:
@@ -13,27 +16,9 @@ def shorthands(overrides: list[str], node: str, keys: tuple[str, ...]) -> list[s
 
 def eval_shorthands(overrides: list[str]) -> list[str]:
     """`policy=expert split=test` as short for eval.policy=expert eval.split=test."""
-    return shorthands(mask_shorthand(overrides), "eval", ("policy", "split", "episodes", "workers", "checkpoint",
-                                                          "agent"))
+    return shorthands(overrides, "eval", ("policy", "split", "episodes", "workers", "checkpoint", "agent"))
 
 
 def policy_shorthands(overrides: list[str]) -> list[str]:
-    """`mask=gt|pred` for perception.masks, and resume/frames/trainer/... for train_policy.<key>."""
-    return shorthands(mask_shorthand(overrides), "train_policy",
-                      ("resume", "frames", "trainer", "device", "init_from", "max_minutes"))
-
-
-MASK_SHORTHANDS = {"gt": "gt", "pred": "predicted", "predicted": "predicted"}
-
-
-def mask_shorthand(overrides: list[str]) -> list[str]:
-    """`mask=gt|pred` as short for perception.masks=gt|predicted."""
-    out = []
-    for o in overrides:
-        key, _, value = o.partition("=")
-        if key == "mask":
-            if value not in MASK_SHORTHANDS:
-                raise UserError(f"mask={value}: use mask=gt or mask=pred")
-            o = f"perception.masks={MASK_SHORTHANDS[value]}"
-        out.append(o)
-    return out
+    """resume/frames/device/... for train_policy.<key> (`mask=` and `trainer=` are config groups)."""
+    return shorthands(overrides, "train_policy", ("resume", "frames", "device", "init_from", "max_minutes"))

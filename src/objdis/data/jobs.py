@@ -61,10 +61,12 @@ class TasksJob:
     """The job keys of ``dataset=tasks``."""
 
     out: str  # the dataset folder (conf: ${paths.tasks})
-    name: str = "tasks"
-    kitchens: int | tuple[int, ...] | None = None  # task kitchen ids; None = all 30
-    kitchens_per_split: int | None = None  # or the first N of each split
-    workers: int = 2
+    name: str = "tasks"  # which generator runs (tasks | queries | seg: the dataset group's option)
+    kitchens: int | tuple[int, ...] | None = None  # task kitchen ids (1-30); None = all 30: train 1-20, val 21-25,
+    # test 26-30
+    kitchens_per_split: int | None = None  # or the first N kitchens of each split (profile=tiny: 1 -> kitchens 1,
+    # 21, 26)
+    workers: int = 2  # processes, one kitchen at a time each (a 2-core machine)
 
     def __post_init__(self):
         _check_ids(self, "task", None)
@@ -80,8 +82,9 @@ class QueriesJob:
     """The job keys of ``dataset=queries``."""
 
     out: str  # the query image folder (conf: ${paths.queries})
-    name: str = "queries"
-    kitchens: int | tuple[int, ...] | None = None  # training segmentation kitchens; None = all, seeded order
+    name: str = "queries"  # which generator runs (tasks | queries | seg)
+    kitchens: int | tuple[int, ...] | None = None  # training segmentation kitchens (1001-1080); None = all, seeded
+    # order
     kitchens_per_split: int | None = None  # crops come from the first N of that order (more if needed)
 
     def __post_init__(self):
@@ -94,10 +97,11 @@ class SegJob:
     """The job keys of ``dataset=seg``."""
 
     out: str  # the frames folder (conf: ${paths.seg})
-    name: str = "seg"
-    kitchens: int | tuple[int, ...] | None = None  # segmentation kitchen ids; None = all 120
+    name: str = "seg"  # which generator runs (tasks | queries | seg)
+    kitchens: int | tuple[int, ...] | None = None  # segmentation kitchen ids (train 1001-1080, val 1081-1100, test
+    # 1101-1120); None = all 120
     kitchens_per_split: int | None = None  # or the first N kitchens of each split
-    workers: int = 2
+    workers: int = 2  # processes, one kitchen at a time each
 
     def __post_init__(self):
         _check_ids(self, "seg", None)

@@ -71,21 +71,22 @@ PUSH_TOL = 1e-3  # another object that moved more than this while a candidate se
 class KitchenSettings:
     """Everything a kitchen file depends on (stored in it; a file whose settings differ is regenerated)."""
 
-    kitchen_size: str = "full"
-    placements_per_category: int = 400
-    start_poses: int = 130
-    seed: int = 0
-    grid: float = 0.25
-    horizon: float = 30.0
-    max_tries_factor: int = 8
-    min_tries: int = 300
-    settle_seconds: float = 1.0
-    max_move: float = 0.01
-    max_tilt_deg: float = 15.0
-    overlap_tol: float = 0.001
-    view_distance: float = 2.5
-    grasp_distance: float = 1.0
-    min_headroom: float = 0.6
+    kitchen_size: str = "full"  # full | tiny (conf: ${env.kitchen_size}: the env must load the same)
+    placements_per_category: int = 400  # pool size per category and kitchen (~9 min for all 30 kitchens on 2 cores)
+    start_poses: int = 130  # start poses kept per kitchen (the original's ~130 per scene)
+    seed: int = 0  # every draw of the generator and of the fixed sets derives from it
+    grid: float = 0.25  # m, lattice of reachable poses (the original's THOR grid)
+    horizon: float = 30.0  # deg, camera pitch of start poses (the original's 30 down)
+    max_tries_factor: int = 8  # candidates tried per category: factor x placements (crowded kitchens stop short)
+    min_tries: int = 300  # ... but at least this many (small pools in tiny configs)
+    settle_seconds: float = 1.0  # s of physics before the stability check (the original's 1 s after placing)
+    max_move: float = 0.01  # m, a stable placement moves less than this while settling
+    max_tilt_deg: float = 15.0  # deg, ... and stays this upright
+    overlap_tol: float = 0.001  # m, deepest contact allowed with another object or structure when placed
+    view_distance: float = 2.5  # m, a placement must be visible from a reachable pose this close
+    grasp_distance: float = 1.0  # m, radius of base positions searched for a pose that can grasp the object
+    min_headroom: float = 0.6  # m free above an object's top on its receptacle: room to reach down and lift
+    # (rules out shelf levels, which the privileged expert mostly failed on)
 
     def __post_init__(self):
         one_of(self, "kitchen_size", KITCHEN_SIZES)

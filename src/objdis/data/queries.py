@@ -47,16 +47,16 @@ FRONT_SPREAD_DEG = 60.0  # camera azimuth: within this of the receptacle's worki
 
 @dataclass(frozen=True)
 class QuerySettings:
-    kitchen_size: str = "full"
-    per_category: int = 8
-    seed: int = 0
-    size: int = 224
-    render: int = 448
-    margin: int = 10
-    distance: tuple[float, float] = (0.5, 0.9)
-    elevation: tuple[float, float] = (20.0, 45.0)
-    coverage: float = 0.5
-    tries: int = 40
+    kitchen_size: str = "full"  # full | tiny (conf: ${env.kitchen_size})
+    per_category: int = 8  # crops per category (an episode draws one per role, as the original)
+    seed: int = 0  # kitchen order and camera draws
+    size: int = 224  # px, side of a crop (the policy's query-image input, the original's 224)
+    render: int = 448  # px, side of the render a crop is cut from (objects span about half of it)
+    margin: int = 10  # px around the object's mask bounding box before squaring
+    distance: tuple[float, float] = (0.5, 0.9)  # m, camera distance to the object
+    elevation: tuple[float, float] = (20.0, 45.0)  # deg, camera elevation above the object
+    coverage: float = 0.5  # share of the render's width the object's diameter spans (sets the fov)
+    tries: int = 40  # camera draws per crop before moving on to the next kitchen
 
     def __post_init__(self):
         one_of(self, "kitchen_size", KITCHEN_SIZES)

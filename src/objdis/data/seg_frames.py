@@ -68,16 +68,17 @@ CLUTTER_WEIGHTS = {"countertop": 2, "table": 1.5, "shelf": 2, "sink": 0.5, "stov
 class SegSettings:
     """Everything a shard depends on (stored in it; a shard made with other settings is remade)."""
 
-    kitchen_size: str = "full"
-    frames_per_kitchen: tuple[int, int, int] = (40, 10, 20)  # train, val, test kitchens
-    layouts: int = 4  # placement rounds per kitchen
-    size: int = 224  # px of a frame
-    horizon: float = 30.0  # deg, camera pitch
-    move_share: float = 0.7
-    aimed_share: float = 0.75
-    distance: tuple[float, float] = (0.6, 3.0)
-    aim_jitter_deg: float = 25.0
-    settle_seconds: float = 1.0
+    kitchen_size: str = "full"  # full | tiny (conf: ${env.kitchen_size})
+    frames_per_kitchen: tuple[int, int, int] = (40, 10, 20)  # train, val, test kitchens (conf/dataset/seg.yaml's
+    # are the paper's scale)
+    layouts: int = 4  # placement rounds per kitchen (objects moved and settled again each round)
+    size: int = 224  # px of a frame (the estimator's and the segmenter's 224)
+    horizon: float = 30.0  # deg, camera pitch (the env's)
+    move_share: float = 0.7  # share of the objects moved in each round
+    aimed_share: float = 0.75  # share of frames looking at a random task object (the rest: random spot and heading)
+    distance: tuple[float, float] = (0.6, 3.0)  # m, camera distance of an aimed frame to its object
+    aim_jitter_deg: float = 25.0  # deg, heading error of an aimed frame
+    settle_seconds: float = 1.0  # s of physics after each round's placements (what falls over stays fallen)
     seed: int = 0
 
     def __post_init__(self):

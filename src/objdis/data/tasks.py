@@ -33,11 +33,11 @@ FINGERPRINT_TAG = "objdis.task.generate"  # the generator's name in the fingerpr
 class TaskSetSettings:
     """What the fixed val/test sets (and the sampler's defaults) depend on."""
 
-    seed: int = 0
-    min_distance: float = 1.0
-    start_clearance: float = 0.6
-    per_pair: int = 2
-    rare_per_pair: int = 1
+    seed: int = 0  # the fixed sets' draws (with KitchenSettings.seed: one dataset.seed)
+    min_distance: float = 1.0  # m, horizontal source-destination distance of a task (the original's > 1.0 m)
+    start_clearance: float = 0.6  # m, start pose to source and destination: the robot never starts inside one
+    per_pair: int = 2  # fixed val/test tasks per ordered category pair and kitchen (the original's 2)
+    rare_per_pair: int = 1  # ... and 1 where Egg or Spatula is involved (5 x (90*2 + 42) = 1110 per split)
 
     def __post_init__(self):
         at_least(self, 0, "seed", "min_distance", "start_clearance", "rare_per_pair")

@@ -23,7 +23,7 @@ KINDS = ("none", "missing", "partial", "confusion")
 
 @dataclass(frozen=True)
 class MaskCorruption:
-    kind: str = "none"
+    kind: str = "none"  # none | missing | partial | confusion (mask_corruption=<kind>: conf/mask_corruption/)
     p: float = 1.0  # missing / partial: the probability of keeping; confusion: of replacing
 
     def __post_init__(self):

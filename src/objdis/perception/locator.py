@@ -38,6 +38,7 @@ WEIGHTINGS = ("count", "recency", "mode")
 @dataclass(frozen=True)
 class LocatorConfig:
     weighting: str = "count"  # count (no noise, the original's default) | recency ((i + 1) * n_i, under noise)
+    # | mode: the place marked most (beyond the paper: for predicted masks' false alarms)
     signed: bool = False  # False: |hand - estimate| per axis (the original); True: signed + validity flag
     min_points: int = 1  # a frame with fewer masked points is not an observation
     restart_m: float | None = None  # a frame this far from the aggregate restarts it (None: never, the original)

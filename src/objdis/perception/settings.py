@@ -35,8 +35,8 @@ PREDICTED_SENSORS = ("rgb_gripper_free", "query_source", "query_destination")
 
 @dataclass(frozen=True)
 class DepthNoiseSettings:
-    enabled: bool = False
-    multiplier: float = 1.0
+    enabled: bool = False  # Redwood depth noise on the policy's depth input (depth_noise=redwood)
+    multiplier: float = 1.0  # x the disparity noise
 
     def noise(self) -> RedwoodDepthNoise | None:
         return RedwoodDepthNoise(self.multiplier) if self.enabled else None
@@ -44,11 +44,12 @@ class DepthNoiseSettings:
 
 @dataclass(frozen=True)
 class PerceptionSettings:
-    masks: str = "gt"
-    gate: MaskGate = field(default_factory=MaskGate)
-    locator: LocatorConfig = field(default_factory=LocatorConfig)
-    corruption: MaskCorruption = field(default_factory=MaskCorruption)
-    depth_noise: DepthNoiseSettings = field(default_factory=DepthNoiseSettings)
+    masks: str = "gt"  # gt: the env's instance masks through the gate | predicted: the trained segmenter's
+    # (segmenter.checkpoint) on the gripper-free frame with the episode's query images (mask=gt|pred)
+    gate: MaskGate = field(default_factory=MaskGate)  # the original's gate on GT masks
+    locator: LocatorConfig = field(default_factory=LocatorConfig)  # the object location estimator
+    corruption: MaskCorruption = field(default_factory=MaskCorruption)  # the mask_corruption group's (kind, p)
+    depth_noise: DepthNoiseSettings = field(default_factory=DepthNoiseSettings)  # the depth_noise group's
 
     def __post_init__(self):
         one_of(self, "masks", MASKS)

@@ -29,9 +29,9 @@ MIN_IMAGE = 36  # the CNN's three convolutions need at least this many pixels
 
 @dataclass(frozen=True)
 class ModelSpec:
-    """One policy network's shape (``conf/model/<name>.yaml`` sets it; the checkpoint stores it)."""
+    """One policy network's shape (model=<name> picks the name, the profiles size it; the checkpoint stores it)."""
 
-    name: str = "mvole"
+    name: str = "mvole"  # nomask | mdm | locmdm | mvole | armpointnav (model=<name>: conf/model/<name>.yaml)
     mask: bool | None = None  # the mask channel (None: the model's own, table above)
     vector: str | None = "default"  # location | pose | gps | None ("default": the model's own)
     image_size: int = 224  # px of the policy's image input (the render is area-downsampled to it)

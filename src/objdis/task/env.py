@@ -71,20 +71,21 @@ DEFAULT_SENSORS = ("rgb", "depth", "segmentation", "source_mask", "destination_m
 
 @dataclass(frozen=True)
 class EnvConfig:
-    width: int = 224
+    width: int = 224  # px of the head camera (the original's 224x224)
     height: int = 224
-    sensors: tuple[str, ...] = DEFAULT_SENSORS  # the observations built (objdis.task.sensors), in this order
+    sensors: tuple[str, ...] = DEFAULT_SENSORS  # the observations built (objdis.task.sensors), in this order; add
+    # rgb_gripper_free for predicted-mask models, query_source + query_destination with queries_dir
     split: str = "train"  # kitchens sampled when reset() gets no task
     kitchen_size: str = "full"  # "tiny" for fast tests
     categories: tuple[str, ...] = CATEGORIES  # categories sampled when reset() gets no task
     horizon: float = 30.0  # camera pitch of sampled start poses (deg down)
-    max_steps: int = MAX_STEPS
+    max_steps: int = MAX_STEPS  # the original's episode length (200)
     settle_seconds: float = 1.0  # physics after placing objects, before the disturbance snapshot
     dataset_dir: str | None = None  # task dataset (objdis gen-dataset dataset=tasks): sample training tasks
     # from its placement pools like the original; None = the kitchens' own placements, random start poses
     queries_dir: str | None = None  # query images (objdis gen-dataset dataset=queries) for the
     # query_source / query_destination sensors, one crop per role drawn per episode
-    query_size: int = 224
+    query_size: int = 224  # px of the query images (the original's 224)
     expert_labels: bool = False  # info["expert_action"]: the privileged expert's action for the state
     # (imitation / DAgger labels; the expert re-plans when the agent does something else). Applied by
     # the ExpertLabels wrapper: objdis.task.factory.create_env / gymnasium.make wrap when it is set
@@ -94,8 +95,8 @@ class EnvConfig:
     # paper's Fig. 5 x axis): the robot moves exactly, the belief pose drifts; 0 = exact odometry
     motion_noise_units: str = "habitat"  # habitat (sample in m / rad, ~a 20 cm step of noise at 1) | mvole_code
     # (the released m-VOLE code's 0.01 m / 1 deg scale, ~100x smaller)
-    motion: MotionConfig = field(default_factory=MotionConfig)
-    reward: RewardConfig = field(default_factory=RewardConfig)
+    motion: MotionConfig = field(default_factory=MotionConfig)  # how motions are carried out (objdis.sim.motion)
+    reward: RewardConfig = field(default_factory=RewardConfig)  # the config's root reward node (task.make.env_config)
 
     def __post_init__(self):
         check_sensor_names(self.sensors)

@@ -41,6 +41,9 @@ TERMS = (
 
 @dataclass(frozen=True)
 class RewardConfig:
+    """The original m-VOLE reward (conf: reward=original); each term has a weight and a use_ switch (the reward
+    ablation's reward=no_exploration | no_arm_control | no_visibility switch groups of them off)."""
+
     step: float = -0.01
     failed_action: float = -0.03
     pickup: float = 5.0

@@ -55,17 +55,18 @@ class SegTrainSettings:
     queries_dir: str  # the query bank (paths.queries)
     epochs: int = 100  # the paper's 100
     batch_size: int = 8
-    lr: float = 1e-4
-    crop: int | None = None  # px of the random crop (None: whole frames)
-    target_crop_share: float = 0.8
-    negative_share: float = 0.2
-    min_pixels: int = 4
-    query_size: int = 224
+    lr: float = 1e-4  # Adam, the paper's
+    crop: int | None = None  # px of the random square crop of a 224 frame (None: whole frames); plus a random flip
+    target_crop_share: float = 0.8  # share of crops placed to contain the target
+    negative_share: float = 0.2  # share of pairs whose category is absent from the frame (target: empty mask)
+    min_pixels: int = 4  # a positive pair's object covers at least this many pixels at 224
+    query_size: int = 224  # px of the query image (the original's 224)
     object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
     dice_weight: float = 0.0  # > 0: + this x the soft Dice loss of each pair's object probability (not the
     # original's: it scores the overlap whatever the object's size, so small objects count without the object
     # weight's push to mark a blob around them; an absent category's pair asks for no object pixel)
-    query_fusion: str = "spatial"
+    query_fusion: str = "spatial"  # spatial: the query's layer4 map beside the scene's (the original) | global: its
+    # mean | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
     condition: str = "query"  # query (an image of the object: the paper's) | category (its index: the detector
     # stand-in of the segmentation ablation, objdis.perception.segmenter)
     query_class_weight: float = 0.0  # > 0: + this x the cross entropy of the query's category from the query
@@ -85,12 +86,12 @@ class SegTrainSettings:
     init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
     # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
     # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
-    device: str = "cpu"
+    device: str = "cpu"  # cpu | cuda
     threads: int | None = None  # torch threads (None: torch's default)
     seed: int = 0
-    checkpoint_minutes: float = 5.0
+    checkpoint_minutes: float = 5.0  # a checkpoint this often inside an epoch (and after each)
     val_frames: int | None = 400  # val frames scored after each epoch (None: all)
-    resume: bool = False
+    resume: bool = False  # continue the run in out from its checkpoint
 
     def __post_init__(self):
         at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames", "queries_per_scene")

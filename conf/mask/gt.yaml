@@ -1,0 +1,2 @@
+# @package perception
+# mask=gt: the env's instance masks through the original's gate (perception.masks=gt, the default).
