@@ -15,7 +15,7 @@ the key.
 
 Hydra imports ``hydra_plugins.objdis_schema`` (src/hydra_plugins/) when it starts, in every process that composes
 (:func:`objdis.config.load_config`, the Hydra app of ``objdis ablate``), and that calls :func:`register`. It
-imports every settings dataclass, torch with the trainers' (~2 s once a process).
+imports every settings dataclass (none imports torch: the trainers' settings live in objdis.train.settings).
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ def node_classes() -> dict[str, type]:
     from objdis.policy.models import ModelSpec
     from objdis.task.env import EnvConfig
     from objdis.task.reward import RewardConfig
-    from objdis.train.policy_trainer import TrainPolicySettings
-    from objdis.train.seg_trainer import SegTrainSettings
+    from objdis.train.settings import TrainPolicySettings
+    from objdis.train.settings import SegTrainSettings
 
     return {"": RunSettings, "env": EnvConfig, "reward": RewardConfig, "perception": PerceptionSettings,
             "demo": DemoSettings, "eval": EvalSettings, "bench": BenchSettings, "train_seg": SegTrainSettings,

@@ -239,7 +239,7 @@ def bench_settings(cfg: DictConfig) -> tuple[RunSettings, BenchSettings]:
 
 def train_seg_settings(cfg: DictConfig):
     """The checked root and train_seg settings."""
-    from objdis.train.seg_trainer import SegTrainSettings
+    from objdis.train.settings import SegTrainSettings
 
     run_settings(cfg)
     return build(SegTrainSettings, cfg.get("train_seg"), "train_seg")
@@ -352,7 +352,7 @@ def train_policy_settings(cfg: DictConfig):
     """(run settings, TrainPolicySettings, ModelSpec, EnvStack): every key checked, the datasets too."""
     from dataclasses import replace
 
-    from objdis.train.policy_trainer import TrainPolicySettings
+    from objdis.train.settings import TrainPolicySettings
 
     run = run_settings(cfg)
     s = build(TrainPolicySettings, cfg.get("train_policy"), "train_policy")

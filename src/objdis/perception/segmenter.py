@@ -39,12 +39,11 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from objdis.perception.backbone import BACKBONES, WIDTHS, make_trunk
+from objdis.perception.backbone import WIDTHS, make_trunk
+from objdis.perception.seg_options import BACKBONES, CONDITIONS, QUERY_FUSIONS  # noqa: F401 - re-exported
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
-QUERY_FUSIONS = ("spatial", "global", "gated")
 QUERY_CHANNELS = 512
-CONDITIONS = ("query", "category")
 
 
 class CategoryEmbedding(nn.Module):

@@ -19,40 +19,13 @@ checkpoint (``train_policy.init_from``; a critic-only warm-up first, as PIRLNav 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from objdis.errors import FieldError, at_least, between
+from objdis.train.settings import ImitationConfig  # noqa: F401 - the settings live torch-free; read here
 
 NO_LABEL = -1  # a state the expert has no answer for (masked out of the loss)
-
-
-@dataclass(frozen=True)
-class ImitationConfig:
-    forcing_frames: int = 50_000  # dagger: stage 1, the expert's actions executed (beta = beta_start)
-    anneal_frames: int = 50_000  # dagger: stage 2, beta falls linearly to 0 over these frames
-    beta_start: float = 1.0  # the probability of executing the expert's action in stage 1
-    lr: float = 1.0e-3  # Adam, constant (measured on tiny: 3e-4 decayed over the run left the accuracy at the
-    # action prior, 0.33, after 30k frames; 1e-3 with replay 8 reached 0.75 in 17k)
-    epochs: int = 1  # passes over the rollouts kept
-    minibatches: int = 1  # split over envs (whole sequences)
-    replay: int = 1  # the last N rollouts are kept (1: the current one only, AllenAct's on-policy way;
-    # more: DAgger's aggregated dataset, as a window: more gradient steps per frame collected)
-    replay_sample: int | None = None  # rollouts of the window trained on per update (None: all of them)
-    greedy: bool = False  # dagger: the student executes its most likely action (not a sample of its policy)
-    expert_envs: int = 0  # dagger: the first K envs of every rank execute the expert's action the whole run, so
-    # demonstrations stay in every rollout once beta is 0 (a window of the student's own rollouts alone forgot
-    # them: measured on the cpu profile, docs/training.md); the recent-success metrics count the other envs
-
-    def __post_init__(self):
-        at_least(self, 0, "forcing_frames", "anneal_frames", "expert_envs")
-        at_least(self, 1, "epochs", "minibatches", "replay", "replay_sample")
-        if not self.lr > 0:
-            raise FieldError("lr", f"must be > 0, got {self.lr!r}")
-        between(self, 0, 1, "beta_start")
 
 
 def teacher_forcing_beta(trainer: str, frames: int, cfg: ImitationConfig) -> float:

@@ -24,14 +24,14 @@ import functools
 import math
 import time
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch.distributions import Categorical
 
-from objdis.errors import UserError, at_least, one_of, positive
+from objdis.errors import UserError
 from objdis.policy import checkpoint as ckpt
 from objdis.policy.models import ModelSpec
 from objdis.policy.network import ActorCritic
@@ -44,50 +44,16 @@ from objdis.train.distributed import (
     broadcast_module,
 )
 from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
-from objdis.train.imitation import ImitationConfig, imitation_terms, teacher_forcing_beta
+from objdis.train.imitation import imitation_terms, teacher_forcing_beta
 from objdis.train.interrupts import deferred_interrupts
 from objdis.train.metrics_log import MetricsLog
-from objdis.train.ppo import PPOConfig, compute_gae, linear_lr, ppo_loss, recurrent_minibatches
+from objdis.train.ppo import compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
 from objdis.train.run_header import differs_from, rng_state, run_header
+from objdis.train.settings import TRAINERS, TrainPolicySettings  # noqa: F401 - re-exported
 
-TRAINERS = ("ppo", "bc", "dagger")
 RECENT_EPISODES = 100  # episodes the "recent" success rate and return average over
 SEED_STRIDE = 10_007  # rank r's envs are seeded seed + r * stride (+ update * stride * 64 after a resume)
-
-
-@dataclass(frozen=True)
-class TrainPolicySettings:
-    out: str  # the run folder: checkpoint.pt, policy.pt, metrics.csv, tb/ (conf: ${out_dir}/train-policy/...)
-    trainer: str = "ppo"  # ppo (the paper's) | bc | dagger (imitation of the privileged expert: beyond the paper);
-    # trainer=<name> (conf/trainer/)
-    frames: int = 20_000_000  # env frames over all ranks (the paper's 20M)
-    num_envs: int = 20  # envs per rank (the original's 20)
-    workers: int | None = None  # env processes per rank (None: one per env; 0: the envs step in this process)
-    seed: int = 0
-    device: str = "cpu"  # cpu | cuda
-    threads: int | None = None  # torch threads of the update (None: torch's default)
-    collect_threads: int | None = 1  # torch threads while the env workers run (1: the cores are theirs)
-    overlap_workers: bool = False  # each worker's envs act as soon as they are back, while the other workers
-    # still step theirs (inference overlaps the envs; same rows, other random draws than without)
-    checkpoint_minutes: float = 10.0  # a checkpoint this often (and at the end)
-    max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
-    snapshot_frames: int | None = None  # also keep snapshots/policy_<frames>.pt every this many frames (curves)
-    resume: bool = False  # continue out from its checkpoint.pt
-    init_from: str | None = None  # start from this policy's weights (e.g. PPO after imitation); with resume=true
-    # and a checkpoint in out, the run's own checkpoint is continued (it started from these weights)
-    critic_warmup_frames: int = 0  # with init_from: frames during which only the critic learns (PIRLNav)
-    progress: bool = True  # a progress bar
-    ppo: PPOConfig = field(default_factory=PPOConfig)  # the original's PPO (objdis.train.ppo)
-    imitation: ImitationConfig = field(default_factory=ImitationConfig)  # trainer=bc | dagger (objdis.train.imitation)
-
-    def __post_init__(self):
-        one_of(self, "trainer", TRAINERS)
-        one_of(self, "device", ("cpu", "cuda"))
-        at_least(self, 1, "frames", "num_envs", "threads", "collect_threads")
-        at_least(self, 0, "seed", "critic_warmup_frames", "workers")
-        at_least(self, 1, "snapshot_frames")
-        positive(self, "checkpoint_minutes", "max_minutes")
 
 
 def _select(batch: dict, envs: torch.Tensor) -> dict:

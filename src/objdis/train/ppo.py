@@ -38,42 +38,13 @@ whole env sequences (a subset of the envs, all their steps), never a shuffle of 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import torch
 from torch import Tensor
 
-from objdis.errors import FieldError, at_least, between, positive
+from objdis.errors import FieldError
+from objdis.train.settings import PPOConfig  # noqa: F401 - the settings live torch-free; read here
 
 ADVANTAGE_EPS = 1e-5  # added to the advantages' standard deviation when normalising them
-
-
-@dataclass(frozen=True)
-class PPOConfig:
-    lr: float = 3e-4  # Adam, linearly decayed to 0 over the run when linear_lr_decay
-    linear_lr_decay: bool = True
-    rollout: int = 128  # steps per env per update
-    epochs: int = 4  # passes over each rollout
-    minibatches: int = 1  # split over envs (recurrent): each minibatch holds whole env sequences
-    gamma: float = 0.99  # discount
-    gae_lambda: float = 0.95
-    clip: float = 0.1  # the ratio's clip range (1 - clip, 1 + clip), also the value clip
-    value_coef: float = 0.5
-    entropy_coef: float = 0.01
-    clipped_value_loss: bool = True
-    normalize_advantages: bool = True
-    max_grad_norm: float = 0.5  # clip of the gradients' global norm
-
-    def __post_init__(self):
-        at_least(self, 1, "rollout", "epochs", "minibatches")
-        at_least(self, 0, "value_coef", "entropy_coef")
-        positive(self, "lr", "clip", "max_grad_norm")
-        if not 0 < self.gamma <= 1:
-            raise FieldError("gamma", f"must be in (0, 1], got {self.gamma!r}")
-        between(self, 0, 1, "gae_lambda")
-        for key in ("linear_lr_decay", "clipped_value_loss", "normalize_advantages"):
-            if not isinstance(getattr(self, key), bool):
-                raise FieldError(key, f"must be true or false, got {getattr(self, key)!r}")
 
 
 def compute_gae(rewards: Tensor, values: Tensor, dones: Tensor, gamma: float, lam: float) -> tuple[Tensor, Tensor]:

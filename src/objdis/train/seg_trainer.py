@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import io
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -25,16 +25,13 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
-from objdis.errors import FieldError, UserError, at_least, between, one_of, positive
+from objdis.errors import UserError
 from objdis.perception import lite0, seg_model
-from objdis.perception.backbone import BACKBONES
 from objdis.perception.resnet import load_imagenet_weights, normalise
 from objdis.perception.seg_data import PairSampling, draw_pair, draw_pairs, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
 from objdis.perception.segmenter import (
-    CONDITIONS,
     QUERY_CHANNELS,
-    QUERY_FUSIONS,
     ConditionalSegmenter,
     mask_of,
     object_probability,
@@ -42,105 +39,10 @@ from objdis.perception.segmenter import (
 from objdis.runs import atomic_write_bytes, atomic_write_text
 from objdis.sim.objects import CATEGORIES
 from objdis.task.queries import QueryBank
+from objdis.train.settings import PACKAGE_WEIGHTS, SegTrainSettings
 
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.csv"
-PACKAGE_WEIGHTS = "package"  # train_seg.imagenet_weights: the ImageNet Lite0 weights inside the installed wheel
-
-
-@dataclass(frozen=True)
-class SegTrainSettings:
-    out: str  # run folder: checkpoint.pt, model.pt, metrics.csv
-    data_dir: str  # the segmentation frames (paths.seg)
-    queries_dir: str  # the query bank (paths.queries)
-    epochs: int = 100  # the paper's 100
-    batch_size: int = 8
-    lr: float = 1e-4  # Adam, the paper's
-    crop: int | None = None  # px of the random square crop of a 224 frame (None: whole frames); plus a random flip
-    target_crop_share: float = 0.8  # share of crops placed to contain the target
-    negative_share: float = 0.2  # share of pairs whose category is absent from the frame (target: empty mask)
-    min_pixels: int = 4  # a positive pair's object covers at least this many pixels at 224
-    query_size: int = 224  # px of the query image (the original's 224)
-    object_weight: float = 1.0  # cross-entropy weight of the object class (1: the original's plain loss)
-    dice_weight: float = 0.0  # > 0: + this x the soft Dice loss of each pair's object probability (not the
-    # original's: it scores the overlap whatever the object's size, so small objects count without the object
-    # weight's push to mark a blob around them; an absent category's pair asks for no object pixel)
-    query_fusion: str = "spatial"  # spatial: the query's layer4 map beside the scene's (the original) | global: its
-    # mean | gated: its mean, multiplied in at the bottleneck and gating every skip (beyond the paper)
-    condition: str = "query"  # query (an image of the object: the paper's) | category (its index: the detector
-    # stand-in of the segmentation ablation, objdis.perception.segmenter)
-    query_class_weight: float = 0.0  # > 0: + this x the cross entropy of the query's category from the query
-    # trunk's pooled map (a training-only linear head; not the original's: it makes the query trunk tell the
-    # 12 categories apart early, which the mask loss alone teaches slowly from scratch)
-    queries_per_scene: int = 1  # K > 1: each frame with K queries (its positives, then absent categories) through one
-    # scene-trunk pass (not the original's one pair per frame: the same scene must give a different mask for each
-    # query, and K pairs cost one scene pass: seg_data.draw_pairs)
-    dropout: float = 0.5
-    # the trunks: resnet18 (the paper's) | lite0 (EfficientNet-Lite0: objdis.perception.backbone)
-    backbone: str = "resnet18"
-    imagenet_weights: str | None = None  # ImageNet weights for both trunks: a local torchvision resnet18 state dict
-    # (backbone=resnet18), a Lite0 state dict, or "package": the one inside the efficientnet-lite0 wheel (lite0)
-    presence_weight: float = 0.0  # > 0: a presence output (the query's object is in the frame or not), trained
-    # with this weight x its binary cross entropy; a pair it judges absent gets no mask (beyond the paper)
-    hard_negative_share: float = 0.0  # share of negatives that are a category confusable with one in view
-    init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
-    # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
-    # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
-    device: str = "cpu"  # cpu | cuda
-    threads: int | None = None  # torch threads (None: torch's default)
-    seed: int = 0
-    checkpoint_minutes: float = 5.0  # a checkpoint this often inside an epoch (and after each)
-    val_frames: int | None = 400  # val frames scored after each epoch (None: all)
-    resume: bool = False  # continue the run in out from its checkpoint
-
-    def __post_init__(self):
-        at_least(self, 1, "epochs", "batch_size", "min_pixels", "threads", "val_frames", "queries_per_scene")
-        if self.queries_per_scene > len(CATEGORIES):
-            raise FieldError("queries_per_scene", f"must be at most {len(CATEGORIES)} (the categories), "
-                                                  f"got {self.queries_per_scene}")
-        at_least(self, 0, "seed")
-        positive(self, "lr", "object_weight", "checkpoint_minutes")
-        at_least(self, 0, "query_class_weight", "dice_weight")
-        one_of(self, "query_fusion", QUERY_FUSIONS)
-        one_of(self, "condition", CONDITIONS)
-        one_of(self, "backbone", BACKBONES)
-        at_least(self, 0, "presence_weight")
-        between(self, 0, 1, "hard_negative_share")
-        if self.imagenet_weights == PACKAGE_WEIGHTS and self.backbone != "lite0":
-            raise FieldError("imagenet_weights", f"{PACKAGE_WEIGHTS!r} is the EfficientNet-Lite0 wheel's weights: "
-                                                 "set train_seg.backbone=lite0, or give a torchvision resnet18 file")
-        if self.condition == "category" and self.query_class_weight:
-            raise FieldError("query_class_weight", "is for the query trunk; the category model has none")
-        one_of(self, "device", ("cpu", "cuda"))
-        for key in ("crop", "query_size"):
-            v = getattr(self, key)
-            if v is not None and (v < 32 or v % 32):
-                raise FieldError(key, f"must be a multiple of 32 px (the trunk's stride), got {v}")
-        between(self, 0, 1, "target_crop_share", "negative_share", "dropout")
-
-    def sampling(self) -> PairSampling:
-        return PairSampling(self.crop, self.target_crop_share, self.negative_share, self.min_pixels, self.query_size,
-                            self.hard_negative_share)
-
-    def model_keys(self) -> dict:
-        """What a checkpoint of these settings must share with them to be resumed."""
-        keys = {k: getattr(self, k) for k in ("query_size", "query_fusion", "dropout", "crop", "batch_size",
-                                              "seed", "negative_share", "min_pixels", "object_weight")}
-        if self.query_class_weight:  # (absent when 0: checkpoints from before the option resume)
-            keys["query_class_weight"] = self.query_class_weight
-        if self.condition != "query":
-            keys["condition"] = self.condition
-        if self.queries_per_scene != 1:
-            keys["queries_per_scene"] = self.queries_per_scene
-        if self.dice_weight:
-            keys["dice_weight"] = self.dice_weight
-        if self.init_from:
-            keys["init_from"] = self.init_from
-        for key, default in (("backbone", "resnet18"), ("imagenet_weights", None), ("presence_weight", 0.0),
-                             ("hard_negative_share", 0.0)):
-            if getattr(self, key) != default:
-                keys[key] = getattr(self, key)
-        return keys
 
 
 def dice_loss(logits: torch.Tensor, target: torch.Tensor, smooth: float = 1.0) -> torch.Tensor:
