@@ -96,9 +96,10 @@ def test_a_pair_judged_absent_gets_no_mask_and_a_present_one_keeps_its_pixels():
     net = ConditionalSegmenter(query_fusion="gated", presence=True).eval()
     scene, query = torch.randn(2, 3, 64, 64), torch.randn(2, 3, 64, 64)
     with torch.no_grad():
-        net.presence.bias.fill_(-50.0)  # judged absent
+        net.presence[-1].weight.zero_()
+        net.presence[-1].bias.fill_(-50.0)  # judged absent
         assert not mask_of(net(scene, query)).any()
-        net.presence.bias.fill_(50.0)  # judged present: the ungated logits
+        net.presence[-1].bias.fill_(50.0)  # judged present: the ungated logits
         logits, presence = net.decode_parts(net.scene.features(scene), net.query_map(query))
         assert torch.equal(net(scene, query), logits) and (presence > 0).all()
 
@@ -175,13 +176,11 @@ def test_predict_decodes_only_the_pairs_judged_present_and_matches_the_full_deco
     q = seg.query_map(rng.integers(0, 255, (3, 64, 64, 3), dtype=np.uint8))
     net = seg.model
     with torch.no_grad():
-        net.presence.weight.zero_()
-        # pair 1 judged absent: its presence logit pushed down through its query map's first channel
-        net.presence.weight[0, :64].fill_(0.0)
-        net.presence.bias.fill_(50.0)
+        net.presence[-1].weight.zero_()
+        net.presence[-1].bias.fill_(50.0)
         full = mask_of(net(normalise(torch.from_numpy(frames)), query_map=q), seg.threshold).numpy()
         assert np.array_equal(seg.predict(frames, q)[:, 0], full)
-        net.presence.bias.fill_(-50.0)
+        net.presence[-1].bias.fill_(-50.0)
         assert not seg.predict(frames, q).any()
 
 
@@ -194,3 +193,24 @@ def test_the_feature_probe_crops_each_large_object_around_its_mask():
     images, labels = crops(split, min_pixels=150, size=24)
     assert images.shape == (1, 24, 24, 3) and [CATEGORIES[c] for c in labels] == ["Pot"]  # Apple: too small
     assert images[0, 12, 12].min() == 255 and images[0].mean() < 255  # the object in the middle, a margin round it
+
+
+def test_fine_tuning_switches_freeze_the_query_network_and_batchnorm_and_scale_the_trunks_rate(tmp_path):
+    from objdis.train.seg_trainer import param_groups, set_train_mode
+
+    base = dict(out=str(tmp_path), data_dir=".", queries_dir=".", backbone="lite0")
+    s = SegTrainSettings(**base, freeze_query_trunk=True, frozen_bn=True, trunk_lr_scale=0.1, lr=1e-3)
+    model = ConditionalSegmenter(backbone="lite0")
+    for p in model.query.net.parameters():
+        p.requires_grad_(False)
+    set_train_mode(model, s)
+    assert model.training and model.fuse.training and not model.query.net.training
+    assert not model.scene.net._bn0.training and model.scene.adapt.training
+    other, trunk = param_groups(model, None, s)
+    ids = {id(p) for p in trunk["params"]}
+    assert trunk["lr"] == pytest.approx(1e-4) and ids == {id(p) for p in model.scene.net.parameters()}
+    assert not {id(p) for p in model.query.net.parameters()} & ({id(p) for p in other["params"]} | ids)
+    assert {id(p) for p in model.query.adapt.parameters()} <= {id(p) for p in other["params"]}
+    assert len(param_groups(model, None, SegTrainSettings(**base))) == 1  # no option: one group, as before
+    with pytest.raises(FieldError, match="freeze_query_trunk"):
+        SegTrainSettings(**base, condition="category", freeze_query_trunk=True)

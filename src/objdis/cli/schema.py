@@ -49,8 +49,7 @@ def node_classes() -> dict[str, type]:
     from objdis.policy.models import ModelSpec
     from objdis.task.env import EnvConfig
     from objdis.task.reward import RewardConfig
-    from objdis.train.settings import TrainPolicySettings
-    from objdis.train.settings import SegTrainSettings
+    from objdis.train.settings import SegTrainSettings, TrainPolicySettings
 
     return {"": RunSettings, "env": EnvConfig, "reward": RewardConfig, "perception": PerceptionSettings,
             "demo": DemoSettings, "eval": EvalSettings, "bench": BenchSettings, "train_seg": SegTrainSettings,

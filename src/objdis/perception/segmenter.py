@@ -27,10 +27,11 @@ the categories at training time, as a detector does, and its "query" is the cate
 EfficientNet-Lite0 behind 1x1 adapters (beyond the paper); the decoder's widths are the trunk's skip widths
 (``backbone.WIDTHS``: the paper's 256 / 128 / 64 / 64 for ResNet18, half of them for Lite0).
 
-``presence=True`` (beyond the paper) adds a presence output: from the fused bottleneck (its spatial mean and
-max, one linear layer) the logit that the query's object is in the frame at all. :meth:`decode` then gives
-a pair it judges absent (probability below ``presence_threshold``) no object pixel, so a false alarm needs
-the pixels and the frame-level judgement to agree; :meth:`decode_parts` returns both outputs (training).
+``presence=True`` (beyond the paper) adds a presence output: from the fused bottleneck before its dropout
+(its spatial mean and max, a two-layer MLP) the logit that the query's object is in the frame at all.
+:meth:`decode` then gives a pair it judges absent (probability below ``presence_threshold``) no object
+pixel, so a false alarm needs the pixels and the frame-level judgement to agree; :meth:`decode_parts`
+returns both outputs (training).
 """
 
 from __future__ import annotations
@@ -100,7 +101,7 @@ class ConditionalSegmenter(nn.Module):
         cins = (64,) + outs[:-1]
         self.up = nn.ModuleList(UpConv(ci, co, activate=i < len(outs) - 1)
                                 for i, (ci, co) in enumerate(zip(cins, outs, strict=True)))
-        self.presence = nn.Linear(2 * 64, 1) if presence else None
+        self.presence = nn.Sequential(nn.Linear(2 * 64, 64), nn.LeakyReLU(), nn.Linear(64, 1)) if presence else None
         self.presence_threshold = 0.5  # the probability below which decode() gives a pair no object pixel
 
     def query_map(self, query: torch.Tensor) -> torch.Tensor:
@@ -140,18 +141,18 @@ class ConditionalSegmenter(nn.Module):
         if self.query_fusion == "gated":
             v = q.mean(dim=(2, 3))
             qb = v[:, :, None, None].expand(-1, -1, *f["layer4"].shape[-2:])
-            x = self.fuse(torch.cat([f["layer4"], qb, f["layer4"] * qb], dim=1))
+            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], qb, f["layer4"] * qb], dim=1)))
             gate = {k: (2 * torch.sigmoid(g(v)))[:, :, None, None] for k, g in self.gates.items()}
         else:
             if self.query_fusion == "global":
                 q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
             elif q.shape[-2:] != f["layer4"].shape[-2:]:
                 q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
-            x = self.fuse(torch.cat([f["layer4"], q], dim=1))
-        presence = None
+            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], q], dim=1)))
+        presence = None  # read before the bottleneck's dropout
         if self.presence is not None:
-            presence = self.presence(torch.cat([x.mean(dim=(2, 3)), x.amax(dim=(2, 3))], 1))[:, 0]
-        return x, gate, presence
+            presence = self.presence(torch.cat([y.mean(dim=(2, 3)), y.amax(dim=(2, 3))], 1))[:, 0]
+        return self.fuse[2](y), gate, presence
 
     def upsample(self, x: torch.Tensor, features: dict[str, torch.Tensor], gate: dict | None) -> torch.Tensor:
         """The five up-convolutions with the (gated) skips: the logits at the input size."""

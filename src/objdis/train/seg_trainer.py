@@ -98,7 +98,7 @@ def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, d
                 normalise(torch.from_numpy(np.stack(qs))).to(device)
             pred = mask_of(model(x, q)).cpu().numpy()
             rows.append(pair_rows(*pair_counts(pred, np.stack(ts))))
-    model.train()
+    set_train_mode(model, s)
     summary = summarise(pd.concat(rows, ignore_index=True)).iloc[0]
     return {k: float(summary[k]) for k in ("mean_iou", "precision", "recall", "miss_rate_pct", "false_alarm_pct")}
 
@@ -144,6 +144,36 @@ def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
     model.load_state_dict(source.state_dict())
 
 
+def trunk_network(trunk: torch.nn.Module) -> torch.nn.Module:
+    """The pretrained network of a trunk: Lite0's without its adapters, ResNet18 itself."""
+    return getattr(trunk, "net", trunk)
+
+
+def set_train_mode(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
+    """``model.train()``, except the frozen query network and, with ``frozen_bn``, the trunks' BatchNorm layers,
+    which stay in eval mode (their running statistics fixed)."""
+    model.train()
+    if s.freeze_query_trunk:
+        trunk_network(model.query).eval()
+    if s.frozen_bn:
+        for trunk in (model.scene, model.query):
+            for m in trunk.modules():
+                if isinstance(m, torch.nn.BatchNorm2d):
+                    m.eval()
+
+
+def param_groups(model: ConditionalSegmenter, head, s: SegTrainSettings) -> list[dict]:
+    """Adam's parameter groups: the trunks' pretrained networks at ``trunk_lr_scale`` x lr, the rest (decoder,
+    adapters, query head) at lr; frozen parameters left out."""
+    nets = {id(p) for t in (model.scene, model.query) for p in trunk_network(t).parameters()}
+    rest = [*model.parameters(), *(head.parameters() if head is not None else ())]
+    if s.trunk_lr_scale == 1.0:  # one group, as runs without the option have (their checkpoints resume)
+        return [{"params": [p for p in rest if p.requires_grad]}]
+    trunk = [p for p in rest if id(p) in nets and p.requires_grad]
+    other = [p for p in rest if id(p) not in nets and p.requires_grad]
+    return [{"params": other}, {"params": trunk, "lr": s.lr * s.trunk_lr_scale}]
+
+
 def load_weights(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
     """``s.imagenet_weights`` into both trunks (the scene's only for the category model); UserError saying
     what to do when the file is missing, unreadable or another network's."""
@@ -157,6 +187,23 @@ def load_weights(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
                 load_imagenet_weights(trunk, s.imagenet_weights)
     except ValueError as e:
         raise UserError(f"train_seg.imagenet_weights: {e}") from None
+
+
+def build_model(s: SegTrainSettings, out: Path, device) -> ConditionalSegmenter:
+    """The run's network on ``device`` in training mode: its ImageNet weights or init_from's (a new run), the
+    frozen query network and BatchNorm as ``s`` says."""
+    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition,
+                                 backbone=s.backbone, presence=s.presence_weight > 0)
+    if s.imagenet_weights:
+        load_weights(model, s)
+    if s.init_from and not (out / CHECKPOINT).exists():
+        start_from(model, s)
+    model.to(device)
+    if s.freeze_query_trunk:
+        for param in trunk_network(model.query).parameters():
+            param.requires_grad_(False)
+    set_train_mode(model, s)
+    return model
 
 
 def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
@@ -177,15 +224,9 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     except ValueError as e:
         raise UserError(str(e)) from None
     torch.manual_seed(s.seed)
-    model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition,
-                                 backbone=s.backbone, presence=s.presence_weight > 0)
-    if s.imagenet_weights:
-        load_weights(model, s)
-    if s.init_from and not (out / CHECKPOINT).exists():
-        start_from(model, s)
-    model.to(device).train()
+    model = build_model(s, out, device)
     head = torch.nn.Linear(QUERY_CHANNELS, len(CATEGORIES)).to(device) if s.query_class_weight else None
-    opt = torch.optim.Adam([*model.parameters(), *(head.parameters() if head is not None else ())], lr=s.lr)
+    opt = torch.optim.Adam(param_groups(model, head, s), lr=s.lr)
     epoch, step, history, spent = 0, 0, [], 0.0
     if (out / CHECKPOINT).exists():
         ck = _load_checkpoint(out, s)

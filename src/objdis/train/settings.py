@@ -137,6 +137,13 @@ class SegTrainSettings:
     presence_weight: float = 0.0  # > 0: a presence output (the query's object is in the frame or not), trained
     # with this weight x its binary cross entropy; a pair it judges absent gets no mask (beyond the paper)
     hard_negative_share: float = 0.0  # share of negatives that are a category confusable with one in view
+    # fine-tuning pretrained trunks (beyond the paper; train_seg.imagenet_weights): with the whole query trunk
+    # trained, Lite0's pooled query feature lost its category information within two epochs (the feature probe:
+    # 46% -> 10%, chance 8%) and the presence output told present from absent at an AUC of 0.57
+    freeze_query_trunk: bool = False  # the query trunk's pretrained network fixed (its 1x1 adapters still learn)
+    frozen_bn: bool = False  # the trunks' BatchNorm layers keep their running statistics (eval mode) in training:
+    # batches of 8 frames give noisy batch statistics
+    trunk_lr_scale: float = 1.0  # the trained trunks' learning rate as a share of lr (the decoder's)
     init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
     # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
     # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
@@ -160,6 +167,9 @@ class SegTrainSettings:
         one_of(self, "backbone", BACKBONES)
         at_least(self, 0, "presence_weight")
         between(self, 0, 1, "hard_negative_share")
+        positive(self, "trunk_lr_scale")
+        if self.freeze_query_trunk and self.condition != "query":
+            raise FieldError("freeze_query_trunk", "is for the query trunk; the category model has none")
         if self.imagenet_weights == PACKAGE_WEIGHTS and self.backbone != "lite0":
             raise FieldError("imagenet_weights", f"{PACKAGE_WEIGHTS!r} is the EfficientNet-Lite0 wheel's weights: "
                                                  "set train_seg.backbone=lite0, or give a torchvision resnet18 file")
@@ -191,7 +201,8 @@ class SegTrainSettings:
         if self.init_from:
             keys["init_from"] = self.init_from
         for key, default in (("backbone", "resnet18"), ("imagenet_weights", None), ("presence_weight", 0.0),
-                             ("hard_negative_share", 0.0)):
+                             ("hard_negative_share", 0.0), ("freeze_query_trunk", False), ("frozen_bn", False),
+                             ("trunk_lr_scale", 1.0)):
             if getattr(self, key) != default:
                 keys[key] = getattr(self, key)
         return keys
