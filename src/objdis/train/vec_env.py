@@ -49,6 +49,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from objdis.train.interrupts import deferred_interrupts
 from objdis.train.vec_worker import SEED_BOUND, EnvBlock, worker_main
 
 __all__ = ["SEED_BOUND", "VecEnv", "check_observation_space", "split_envs"]
@@ -331,9 +332,12 @@ class VecEnv:
             raise RuntimeError(f"step_wait() first: a step is in flight (blocks {sorted(self._in_flight)})")
 
     def _run_here(self, fn, *args):
-        """in_process: `fn`, its exception reported like a worker's (a RuntimeError naming the env)."""
+        """in_process: `fn`, its exception reported like a worker's (a RuntimeError naming the env). A Ctrl-C or
+        SIGTERM waits for it to finish (deferred_interrupts): raised inside the renderer's ctypes calls it would
+        come out as a ctypes.ArgumentError, not the KeyboardInterrupt the trainer saves its updates on."""
         try:
-            return fn(*args)
+            with deferred_interrupts():
+                return fn(*args)
         except Exception as e:
             tb = traceback.format_exc()
             raise RuntimeError(f"env {self._block.current} (in process) raised:\n{tb}") from e
