@@ -10,6 +10,8 @@ from pathlib import Path
 import torch
 from torch import nn
 
+from objdis.perception.weights import load_strict, read_state_dict
+
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 
@@ -80,17 +82,5 @@ def load_imagenet_weights(model: ResNet18, path: str | Path) -> None:
     """Load a torchvision-format resnet18 state dict from a local file (e.g. saved with
     `torch.save(torchvision.models.resnet18(weights=...).state_dict(), path)` on a machine that has
     torchvision). ValueError naming the keys when the file is not such a state dict."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"no weights file at {path}")
-    state = torch.load(path, map_location="cpu", weights_only=True)
-    if not isinstance(state, dict):
-        raise ValueError(f"{path} holds a {type(state).__name__}, not a state dict")
-    own = model.state_dict()
-    missing = sorted(set(own) - set(state))
-    unexpected = sorted(set(state) - set(own))
-    wrong = sorted(k for k in set(own) & set(state) if tuple(own[k].shape) != tuple(state[k].shape))
-    if missing or unexpected or wrong:
-        raise ValueError(f"{path} is not a torchvision resnet18 state dict: missing {missing[:5]}, "
-                         f"unexpected {unexpected[:5]}, wrong shapes {wrong[:5]}")
-    model.load_state_dict(state)
+    state = read_state_dict(path, "save one with torchvision on a machine that has it (see above)")
+    load_strict(model, state, path, "a torchvision resnet18 state dict")
