@@ -135,7 +135,7 @@ def test_agents_unknown_action_is_exit_2(capsys):
 def test_agents_ship_the_segmenter_once_with_its_threshold_and_every_row_reads_it(tmp_path, capsys):
     import torch
 
-    from objdis.cli.agents import ship_segmenter
+    from objdis.experiments.agents.pipeline import ship_segmenter
     from objdis.perception import seg_model
     from objdis.perception.segmenter import ConditionalSegmenter
 

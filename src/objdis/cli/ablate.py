@@ -134,7 +134,7 @@ def sweep_jobs(sweep_dir: Path, grid_keys: list[str]):
 def ship_category_segmenter(a) -> None:
     """agents.category_segmenter, written once (fp16) from agents.category_segmenter_from before a grid's category
     arm reads it."""
-    from objdis.cli.agents import ship_segmenter
+    from objdis.experiments.agents.pipeline import ship_segmenter
 
     if not a.category_segmenter or Path(a.category_segmenter).is_file():
         return
@@ -145,7 +145,7 @@ def ship_category_segmenter(a) -> None:
                         f"run objdis train-seg profile={a.profile} train_seg.condition=category "
                         f"'train_seg.out=${{out_dir}}/train-seg/{a.profile}-category', then objdis eval-seg "
                         f"profile={a.profile} segmenter_model=category (make reproduce-cpu does both)")
-    ship_segmenter(trained, Path(a.category_segmenter), a.profile)
+    ship_segmenter(trained, Path(a.category_segmenter), a.profile, typer.echo)
 
 
 def switch(own: dict, key: str, default: str, usage: str) -> bool:
@@ -269,9 +269,9 @@ def draw_strip(a, row: str, episodes: int, overrides: list[str], out: Path):
     under the other (re-drawn only when missing)."""
     import numpy as np
 
-    from objdis.cli.agents import agents_segmenter
     from objdis.cli.evaluate import run_eval
     from objdis.experiments import agents as ag
+    from objdis.experiments.agents.pipeline import agents_segmenter
     from objdis.media import read_png
 
     found = sorted(out.glob("eval-*/latest/episode_*.png"))

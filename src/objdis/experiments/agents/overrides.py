@@ -1,0 +1,42 @@
+"""The commands of a row: its train-policy and eval override lists, and the shell command a user types."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from objdis.experiments.agents.files import shipped
+from objdis.experiments.agents.settings import AgentsSettings
+
+
+def predicted(s: AgentsSettings, name: str) -> bool:
+    """The row's policy reads predicted masks (mask=pred)."""
+    return "mask=pred" in row_overrides(s, name)
+
+
+def train_overrides(s: AgentsSettings, name: str) -> list[str]:
+    seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
+    if s.mask_segmenter and predicted(s, name):
+        seg = [f"segmenter.checkpoint={s.mask_segmenter}", f"policy.query_segmenter={s.segmenter}"]
+    start = [f"init_from={shipped(s, after)}"] if (after := s.rows[name].after) else []
+    return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, "resume=true"]
+
+
+def row_overrides(s: AgentsSettings, name: str) -> list[str]:
+    """The row's own train-policy overrides: its recipe's, then its train (which win where both set a key)."""
+    row = s.rows[name]
+    return [*(s.recipes[row.recipe] if row.recipe else ()), *row.train]
+
+
+def eval_overrides(s: AgentsSettings, name: str, segmenter: str | None = None) -> list[str]:
+    """The row's eval overrides; ``segmenter``: the segmenter file of a predicted-mask row, given explicitly
+    (its default path follows out_dir, which the eval's own out_dir would move)."""
+    row = s.rows[name]
+    who = f"policy={row.policy}" if row.policy else f"checkpoint={shipped(s, name)}"
+    segmenter = s.mask_segmenter or segmenter
+    seg = [f"segmenter.checkpoint={segmenter}"] if segmenter and predicted(s, name) else []
+    return [f"profile={s.profile}", who, *s.eval.overrides(), *seg, f"out_dir={Path(s.out) / name}"]
+
+
+def command(verb: str, overrides: list[str], extra: list[str] = ()) -> str:
+    """The shell command a user types for the step (the extra overrides passed to `objdis agents`)."""
+    return " ".join(["objdis", verb, *overrides, *extra])
