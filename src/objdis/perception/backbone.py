@@ -17,7 +17,7 @@ from torch import nn
 
 from objdis.perception.lite0 import HEAD, TAPS, EfficientNetLite0
 from objdis.perception.resnet import ResNet18
-from objdis.perception.seg_options import BACKBONES  # noqa: F401 - re-exported
+from objdis.perception.seg_options import BACKBONES
 
 WIDTHS = {"resnet18": {"conv1": 64, "layer1": 64, "layer2": 128, "layer3": 256, "layer4": 512},
           "lite0": {"conv1": 16, "layer1": 32, "layer2": 64, "layer3": 128, "layer4": 512}}

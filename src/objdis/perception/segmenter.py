@@ -41,7 +41,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from objdis.perception.backbone import WIDTHS, make_trunk
-from objdis.perception.seg_options import BACKBONES, CONDITIONS, QUERY_FUSIONS  # noqa: F401 - re-exported
+from objdis.perception.seg_options import BACKBONES, CONDITIONS, QUERY_FUSIONS
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
 QUERY_CHANNELS = 512
