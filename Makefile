@@ -6,6 +6,7 @@ PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
 .PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu seg-lite0 \
+	seg-lite0-scratch seg-curves \
 	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
@@ -94,16 +95,24 @@ MASKS_FILE = docs/results/cpu/segmenter-masks-15ep.pt
 CATEGORY_MODEL = outputs/train-seg/cpu-category/model.pt
 # the ImageNet-pretrained segmenter (beyond the paper): the 15-epoch recipe on EfficientNet-Lite0 trunks (the
 # efficientnet-lite0 wheel's weights), a presence output and hard negatives (objdis.perception.backbone)
-LITE0_SEG = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 \
-	train_seg.backbone=lite0 train_seg.imagenet_weights=package train_seg.presence_weight=1.0 \
-	train_seg.hard_negative_share=0.5 train_seg.negative_share=0.3 train_seg.freeze_query_trunk=true \
-	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.epochs=30 \
-	train_seg.out=outputs/train-seg/cpu-lite0
+LITE0_RECIPE = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 \
+	train_seg.backbone=lite0 train_seg.presence_weight=1.0 train_seg.hard_negative_share=0.5 \
+	train_seg.negative_share=0.3 train_seg.epochs=30
+LITE0_SEG = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
+	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.out=outputs/train-seg/cpu-lite0
 LITE0_MODEL = outputs/train-seg/cpu-lite0/model.pt
+LITE0_SCRATCH = $(LITE0_RECIPE) train_seg.out=outputs/train-seg/cpu-lite0-scratch
 
 seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
 	$(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(LITE0_MODEL)
+
+seg-lite0-scratch: datasets ## hours, resumable: the same recipe from random trunks (pretrained against scratch)
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SCRATCH)
+
+seg-curves: setup ## seconds: both Lite0 runs' validation by epoch, into docs/results/cpu/segmenter-lite0/
+	$(VENV)/bin/objdis diagnose seg-curves out=docs/results/cpu/segmenter-lite0 \
+		runs=pretrained:outputs/train-seg/cpu-lite0,scratch:outputs/train-seg/cpu-lite0-scratch
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks

@@ -36,6 +36,11 @@ BAD_INPUTS = [
     (["failure-modes", "out="], "out: expected a value"),
     (["failure-modes", "{missing}.csv"], "no such file"),
     (["failure-modes", "no-such-row"], "no test evaluation of row 'no-such-row'"),
+    (["seg-curves"], "seg-curves: name the runs: runs=<label>:<train_seg.out>"),
+    (["seg-curves", "runs=scratch"], "runs: expected label:folder, got 'scratch'"),
+    (["seg-curves", "runs=a:x,a:y"], "the label 'a' is given twice"),
+    (["seg-curves", "runs=a:{missing}"], "metrics.csv does not exist: name a train-seg run folder"),
+    (["seg-curves", "runs=a:{dir}"], "is not a segmenter run's metrics"),
     (["no-such-measurement"], "No such command 'no-such-measurement'"),
 ]
 
@@ -44,7 +49,9 @@ BAD_INPUTS = [
 def test_bad_input_exits_2_with_one_line_before_any_work(args, needle, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)  # (a measurement writes under outputs/: none may appear)
     (tmp_path / "file").write_text("not a model")
-    args = [a.format(missing=tmp_path / "missing", file=tmp_path / "file") for a in args]
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "metrics.csv").write_text("epoch,loss\n1,0.5\n")  # a policy run's, not a segmenter's
+    args = [a.format(missing=tmp_path / "missing", file=tmp_path / "file", dir=tmp_path / "run") for a in args]
     capsys.readouterr()
     rc = main(["diagnose", *args])
     err = capsys.readouterr().err
@@ -59,7 +66,7 @@ def test_bare_diagnose_lists_the_measurements(capsys):
     assert main(["diagnose"]) == 2  # (as a bare `objdis bench`: the usage, no error line)
     captured = capsys.readouterr()
     assert captured.err.strip() == ""
-    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes"):
+    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes", "seg-curves"):
         assert name in captured.out
 
 
@@ -82,3 +89,28 @@ def test_record_on_a_shipped_segmenter_is_refused_before_any_episode(tmp_path, c
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is a shipped segmenter (written once): record on the trained model.pt" in err
     assert not (tmp_path / "outputs").exists()
+
+
+def test_seg_curves_puts_two_runs_side_by_side(tmp_path, capsys):
+    """Two train-seg runs' metrics.csv: one table with a row per run and epoch (in the runs' order), a plot, a
+    line per run naming its best epoch."""
+    import pandas as pd
+
+    from objdis.media import read_png
+
+    head = "epoch,frames,train_loss,seconds,mean_iou,precision,recall,miss_rate_pct,false_alarm_pct\n"
+    for name, ious in (("pre", (0.2, 0.4, 0.35)), ("scratch", (0.05, 0.1))):
+        (tmp_path / name).mkdir()
+        rows = "".join(f"{e + 1},{8000 * (e + 1)},1.0,{60.0 * (e + 1)},{v},0.5,0.5,30,20\n" for e, v in enumerate(ious))
+        (tmp_path / name / "metrics.csv").write_text(head + rows)
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert main(["diagnose", "seg-curves", f"runs=pretrained:{tmp_path / 'pre'},scratch:{tmp_path / 'scratch'}",
+                 f"out={out}"]) == 0
+    table = pd.read_csv(out / "curves.csv")
+    assert table["run"].tolist() == ["pretrained"] * 3 + ["scratch"] * 2
+    assert table["mean_iou"].tolist() == [0.2, 0.4, 0.35, 0.05, 0.1]
+    assert read_png(out / "val_curves.png").shape[1] > 1000  # three panels
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("pretrained: 3 epochs, best val IoU 0.400 at epoch 2; epoch 3: IoU 0.350")
+    assert lines[1].startswith("scratch: 2 epochs, best val IoU 0.100 at epoch 2")

@@ -1,5 +1,5 @@
 """`objdis diagnose <name> key=value ...`: the one-off measurements that docs/benchmarks.md and the Readings
-quote (objdis.experiments.locator_accuracy, mask_operating_point, feature_probe, failure_modes).
+quote (objdis.experiments.locator_accuracy, mask_operating_point, feature_probe, failure_modes, seg_curves).
 
 This module is their command line: it reads the ``key=value`` arguments once, checks every one before any work
 (an argument without ``=``, an unknown key, a value of the wrong kind: one line ``objdis: error: ...``, exit 2)
@@ -32,6 +32,7 @@ USAGES = {
     "feature-probe": "objdis diagnose feature-probe [frames=800] [min_pixels=150] [size=96] [segmenter=<model.pt>] "
                      "[threads=2] [data=data/seg] [queries=data/queries]",
     "failure-modes": "objdis diagnose failure-modes <row or episodes.csv> [...] [out=<csv>]",
+    "seg-curves": "objdis diagnose seg-curves runs=<label>:<train_seg.out>[,...] [title=<text>] [out=<folder>]",
 }
 
 
@@ -251,3 +252,40 @@ def run_failure_modes(argv: list[str]) -> None:
         typer.echo(table.round(1).to_string())
     if "out" in given:
         atomic_write_text(Path(given["out"]), table.to_csv())
+
+
+def labelled_folders(value: str) -> dict[str, str]:
+    """``label:folder,label:folder`` as {label: folder} (labels unique)."""
+    out = {}
+    for item in value.split(","):
+        label, colon, folder = item.strip().partition(":")
+        if not colon or not label or not folder:
+            raise ValueError(f"expected label:folder, got {item!r}")
+        if label in out:
+            raise ValueError(f"the label {label!r} is given twice")
+        out[label] = folder
+    return out
+
+
+SEG_CURVES_KEYS = {"runs": labelled_folders, "title": text, "out": text}
+
+
+def run_seg_curves(argv: list[str]) -> None:
+    from objdis.experiments import seg_curves
+    from objdis.media import write_png
+
+    name = "seg-curves"
+    a = parse(name, argv, SEG_CURVES_KEYS)
+    if "runs" not in a:
+        raise UserError(f"{name}: name the runs: runs=<label>:<train_seg.out>,...; usage: {USAGES[name]}")
+    try:
+        table = seg_curves.curves(a["runs"])
+    except ValueError as e:
+        raise UserError(f"{name}: runs: {e}") from None
+    out = Path(a["out"]) if "out" in a else run_folder(name)
+    atomic_write_text(out / "curves.csv", table.to_csv(index=False))
+    title = a.get("title", "segmenter training: validation after each epoch (" + ", ".join(a["runs"]) + ")")
+    write_png(out / "val_curves.png", seg_curves.plot(table, title))
+    for line in seg_curves.summary_lines(table):
+        typer.echo(line)
+    typer.echo(f"wrote {out / 'curves.csv'} and {out / 'val_curves.png'}")

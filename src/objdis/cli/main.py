@@ -169,6 +169,17 @@ def diagnose_failure_modes(args: list[str] = ARGUMENTS):
     run_failure_modes(args or [])
 
 
+@diagnose_app.command("seg-curves")
+def diagnose_seg_curves(args: list[str] = ARGUMENTS):
+    """Segmenter training runs side by side: val IoU, misses and false alarms after each epoch.
+
+    Arguments: runs=<label>:<train_seg.out>[,<label>:<folder>...] (required) title=<text> out=<folder>
+    (default outputs/seg-curves/<time>/). Writes curves.csv and val_curves.png, prints a line a run."""
+    from objdis.cli.diagnose import run_seg_curves
+
+    run_seg_curves(args or [])
+
+
 @app.command("curves")
 def curves(overrides: list[str] = OVERRIDES):
     """Learning curves: every snapshot of the runs (curves.runs=[<train_policy.out>, ...]) evaluated on the
