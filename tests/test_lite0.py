@@ -214,3 +214,31 @@ def test_fine_tuning_switches_freeze_the_query_network_and_batchnorm_and_scale_t
     assert len(param_groups(model, None, SegTrainSettings(**base))) == 1  # no option: one group, as before
     with pytest.raises(FieldError, match="freeze_query_trunk"):
         SegTrainSettings(**base, condition="category", freeze_query_trunk=True)
+
+
+@pytest.mark.parametrize("trunk", [Lite0Trunk, ResNet18])
+def test_folding_batchnorm_keeps_the_trunks_maps_and_removes_every_bn(trunk):
+    """objdis.perception.folding: each BatchNorm (with trained-looking statistics, not the identity of a fresh
+    one) inside its convolution; the maps agree to float rounding and no BatchNorm is left."""
+    from objdis.perception.folding import fold_batchnorm
+
+    torch.manual_seed(0)
+    model = trunk()
+    for m in model.modules():
+        if isinstance(m, torch.nn.BatchNorm2d):
+            m.running_mean.uniform_(-0.5, 0.5)
+            m.running_var.uniform_(0.5, 2.0)
+            m.weight.data.uniform_(0.5, 1.5)
+            m.bias.data.uniform_(-0.2, 0.2)
+    model.eval()
+    x = torch.randn(2, 3, 64, 64)
+    with torch.no_grad():
+        before = model.features(x)
+        bns = sum(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+        assert fold_batchnorm(model) == bns
+        after = model.features(x)
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())
+    for key in before:
+        assert torch.allclose(before[key], after[key], atol=1e-4, rtol=1e-4), key
+    with pytest.raises(ValueError, match="eval mode"):
+        fold_batchnorm(trunk().train())

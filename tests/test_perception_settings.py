@@ -177,3 +177,53 @@ def test_gate_corrupted_gates_the_confused_masks_by_their_own_depth():
         plain.close()
         gated.close()
     assert 0 < kept["gated"] < kept["plain"]
+
+
+class _FrameSegmenter:
+    """A stand-in whose mask depends on the frame alone (red above its mean, per role a different cut), and
+    that records the batch size of every call."""
+
+    def __init__(self):
+        self.batches = []
+
+    def query_map(self, queries):
+        return np.zeros((len(queries), 1))
+
+    def predict(self, frames, *maps):
+        self.batches.append(len(frames))
+        red = frames[..., 0].astype(float)
+        cut = red.mean(axis=(1, 2), keepdims=True)
+        return np.stack([red > cut + k for k in range(len(maps))], 1)
+
+
+def test_step_together_answers_every_envs_frame_in_one_pass_and_changes_nothing(stand_in_queries):
+    """Three predicted-mask envs stepped together give what each gives stepped alone (same masks, estimates
+    and rewards), with one segmenter call a step for the three frames instead of three."""
+    from objdis.perception.stage import step_together
+
+    s = PerceptionSettings(masks="predicted", gate=_no_gate())
+
+    def envs(seg):
+        return [wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)), s, seg)
+                for _ in range(3)]
+
+    alone_seg, together_seg = _FrameSegmenter(), _FrameSegmenter()
+    alone, together = envs(alone_seg), envs(together_seg)
+    try:
+        for j in range(3):
+            alone[j].reset(seed=j)
+            together[j].reset(seed=j)
+        together_seg.batches.clear()
+        actions = [[0, 2, 1], [3, 0, 0], [1, 1, 2]]
+        for step in actions:
+            a = [env.step(act) for env, act in zip(alone, step, strict=True)]
+            b = step_together(together, step)
+            for (oa, ra, *_), (ob, rb, *_) in zip(a, b, strict=True):
+                assert ra == rb
+                for key in ("source_mask", "destination_mask", "source_location", "object_location"):
+                    assert np.array_equal(oa[key], ob[key]), key
+        assert together_seg.batches == [3, 3, 3]
+        assert ob["source_mask"].any()  # (the stand-in marks something: the comparison is not of empties)
+    finally:
+        for env in alone + together:
+            env.close()

@@ -9,7 +9,8 @@ settings, validation metrics). A shipped file
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
 :meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
-GPU. Frames are whatever size they come at (a multiple of 32; the env's 224).
+GPU, with the trunks' BatchNorm folded into their convolutions (objdis.perception.folding). Frames are
+whatever size they come at (a multiple of 32; the env's 224).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import numpy as np
 import torch
 
 from objdis.perception.backbone import unused_prefix
+from objdis.perception.folding import fold_batchnorm
 from objdis.perception.resnet import normalise
 from objdis.perception.seg_data import resize_query
 from objdis.perception.segmenter import ConditionalSegmenter, mask_of, object_probability
@@ -128,6 +130,7 @@ class Segmenter:
             self.model, self.header = model, {"query_size": query_size, "query_fusion": query_fusion, "trained": None}
         else:
             self.model, self.header = load(path, device)
+        fold_batchnorm(self.model)  # inference only: the trunks' BatchNorm inside their convolutions
         self.query_size = int(self.header["query_size"])
         self.condition = self.model.condition  # query (an image of the object) | category (its name)
         self.threshold = float(threshold if threshold is not None else self.header.get("threshold") or 0.5)

@@ -15,8 +15,9 @@ Needed from the env: obs `depth`, `source_mask`, `destination_mask`, `relative_a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import replace
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -52,20 +53,104 @@ def target_map(segmenter, obs: dict, info: dict, role: str):
     return segmenter.query_map(obs[f"query_{role}"][None])
 
 
-def predicted_masks(segmenter) -> Callable[[dict, dict], tuple[np.ndarray, np.ndarray]]:
-    """The predicted-mask input: `segmenter` (an `objdis.perception.seg_model.Segmenter`) on the
-    gripper-free frame (obs `rgb_gripper_free`) with the episode's query images (obs `query_source`,
-    `query_destination`). The query trunk runs once per episode (at its step 0), the scene trunk once per
-    step, the decoder once per role. For vectorised envs call `Segmenter.predict` on the batch instead."""
-    maps: list = []
+class MaskRequest(NamedTuple):
+    """What one env's step asks the segmenter for: its gripper-free frame and the episode's two target maps."""
 
-    def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
-        if int(info["step"]) == 0 or not maps:
-            maps[:] = [target_map(segmenter, obs, info, role) for role in ("source", "destination")]
-        m = segmenter.predict(obs["rgb_gripper_free"][None], *maps)[0]
-        return m[0], m[1]
+    segmenter: object
+    frame: np.ndarray  # (H, W, 3) uint8
+    maps: tuple  # (source map, destination map), each with a batch dimension of 1
 
-    return masks
+
+def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(source mask, destination mask) for each request: one forward pass per segmenter over all the frames
+    that ask it (the frames of a worker's envs: `step_together`)."""
+    out: list = [None] * len(requests)
+    groups: dict[int, list[int]] = {}
+    for k, r in enumerate(requests):
+        groups.setdefault(id(r.segmenter), []).append(k)
+    for ks in groups.values():
+        seg = requests[ks[0]].segmenter
+        maps = [_concatenated([requests[k].maps[role] for k in ks]) for role in (0, 1)]
+        m = seg.predict(np.stack([requests[k].frame for k in ks]), *maps)
+        for j, k in enumerate(ks):
+            out[k] = (m[j, 0], m[j, 1])
+    return out
+
+
+def _concatenated(maps: list):
+    """Maps of one role stacked along their batch dimension (torch tensors, or arrays of a stand-in)."""
+    if isinstance(maps[0], np.ndarray):
+        return np.concatenate(maps)
+    import torch
+
+    return torch.cat(maps)
+
+
+class PredictedMasks:
+    """The predicted-mask input: `segmenter` (an `objdis.perception.seg_model.Segmenter`) on the gripper-free
+    frame (obs `rgb_gripper_free`) with the episode's query images (obs `query_source`, `query_destination`).
+    The query trunk runs once per episode (at its step 0), the scene trunk once per step, the decoder once per
+    role. `request` gives what a step asks for (the stage yields it: `step_together` answers the requests of
+    several envs in one pass); calling it answers one at once."""
+
+    def __init__(self, segmenter):
+        self.segmenter = segmenter
+        self.maps: tuple = ()
+
+    def request(self, obs: dict, info: dict) -> MaskRequest:
+        if int(info["step"]) == 0 or not self.maps:
+            self.maps = tuple(target_map(self.segmenter, obs, info, role) for role in ("source", "destination"))
+        return MaskRequest(self.segmenter, obs["rgb_gripper_free"], self.maps)
+
+    def __call__(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
+        return resolve([self.request(obs, info)])[0]
+
+
+def predicted_masks(segmenter) -> PredictedMasks:
+    """The segmenter's masks as the stage's ``mask_source`` (:class:`PredictedMasks`)."""
+    return PredictedMasks(segmenter)
+
+
+def run_alone(phases: Generator):
+    """What a phased step (`LocationEstimates.step_phases`) returns, its requests answered one at a time."""
+    try:
+        request = next(phases)
+        while True:
+            request = phases.send(resolve([request])[0])
+    except StopIteration as done:
+        return done.value
+
+
+def step_together(envs: Sequence[gym.Env], actions: Sequence, on_env: Callable[[int], None] | None = None) -> list:
+    """``env.step(action)`` of every env, their segmenter requests answered together (one forward pass a round
+    for the frames of all the envs, not one per env): the envs' step results in order. Envs without
+    ``step_phases`` step on their own. ``on_env(j)``: called before env j's code runs (error reports)."""
+    results: list = [None] * len(envs)
+    pending: dict[int, MaskRequest] = {}
+    phases: dict[int, Generator] = {}
+
+    def advance(j: int, answer) -> None:
+        if on_env is not None:
+            on_env(j)
+        try:
+            pending[j] = next(phases[j]) if answer is None else phases[j].send(answer)
+        except StopIteration as done:
+            results[j] = done.value
+
+    for j, (env, action) in enumerate(zip(envs, actions, strict=True)):
+        if hasattr(env, "step_phases"):
+            phases[j] = env.step_phases(action)
+            advance(j, None)
+        else:
+            if on_env is not None:
+                on_env(j)
+            results[j] = env.step(action)
+    while pending:
+        asked = sorted(pending)
+        answers = resolve([pending.pop(j) for j in asked])
+        for j, answer in zip(asked, answers, strict=True):
+            advance(j, answer)
+    return results
 
 
 class LocationEstimates(gym.Wrapper):
@@ -109,8 +194,14 @@ class LocationEstimates(gym.Wrapper):
         return self.add_estimates(obs, info), info
 
     def step(self, action):
+        return run_alone(self.step_phases(action))
+
+    def step_phases(self, action) -> Generator:
+        """`step` as a generator: it yields its `MaskRequest` (predicted masks; none for GT masks), is sent the
+        masks and returns the step's result (`step_together` steps several envs so)."""
         obs, r, term, trunc, info = self.env.step(action)
-        return self.add_estimates(obs, info), r, term, trunc, info
+        out = yield from self.estimate_phases(obs, info)
+        return out, r, term, trunc, info
 
     @staticmethod
     def gate_seen(gate: MaskGate, mask: np.ndarray, depth: np.ndarray, K: np.ndarray, camera_pose: np.ndarray,
@@ -125,6 +216,14 @@ class LocationEstimates(gym.Wrapper):
 
     def add_estimates(self, obs: dict, info: dict) -> dict:
         """The observations of a step with the estimates added (updates the locators: call once a step)."""
+        return run_alone(self.estimate_phases(obs, info))
+
+    def estimate_phases(self, obs: dict, info: dict) -> Generator:
+        """`add_estimates` as a generator: a predicted-mask source's request is yielded and answered."""
+        if isinstance(self.masks, PredictedMasks):
+            masks = yield self.masks.request(obs, info)
+        else:
+            masks = self.masks(obs, info)
         belief = belief_of(obs["relative_agent_pose"])
         x, y, yaw_deg = (float(v) for v in info["agent_pose"][:3])
         true_pose = (x, y, math.radians(yaw_deg))
@@ -132,7 +231,7 @@ class LocationEstimates(gym.Wrapper):
         K = self.env.unwrapped.intrinsics
         hand = obs["hand_position"].astype(np.float64)
         outs = []
-        masks = self.masks(obs, info)
+
         def gated(gate: MaskGate, masks: tuple) -> tuple:
             return tuple(self.gate_seen(gate, m, depth, K, info["camera_pose"], true_pose) for m in masks)
 

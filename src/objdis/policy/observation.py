@@ -80,6 +80,12 @@ class PolicyObservation(gym.ObservationWrapper):
             "pickup": spaces.Box(0.0, 1.0, (1,), np.float32),
         })
 
+    def step_phases(self, action):
+        """`step` as a generator: the perception stage's segmenter request passes through (several envs' requests
+        are answered in one pass: objdis.perception.stage.step_together)."""
+        obs, r, term, trunc, info = yield from self.env.step_phases(action)
+        return self.observation(obs), r, term, trunc, info
+
     def observation(self, obs: dict) -> dict:
         self.last_raw = obs  # the perception stage's full observation (pictures of an episode draw from it)
         held = bool(obs["pickup"][0])

@@ -4,7 +4,8 @@
     noise, corruption: objdis.perception.settings.wrap) -> PolicyObservation (the policy's small inputs)
 
 `EnvStack` is the picklable recipe (frozen settings only); `build(index)` runs in the worker, after the
-spawn, so every worker makes its own renderer and, for predicted masks, its own segmenter (one torch thread).
+spawn, so every worker makes its own renderer and, for predicted masks, one segmenter (one torch thread) that
+all its envs share: their frames go through it together (objdis.perception.stage.step_together).
 """
 
 from __future__ import annotations
@@ -32,6 +33,21 @@ class SegmenterRef:
     threshold: float | None = None
 
 
+_OPEN: dict[tuple, object] = {}  # this process's segmenters: (ref, file mtime, size) -> segmenter
+
+
+def shared_segmenter(ref: SegmenterRef):
+    """The process's segmenter of ``ref``, opened once (a rewritten file is opened again)."""
+    st = os.stat(ref.checkpoint) if os.path.isfile(ref.checkpoint) else None
+    key = (ref, st and st.st_mtime_ns, st and st.st_size)
+    if key not in _OPEN:
+        from objdis.perception.seg_model import open_segmenter
+
+        _OPEN.clear()
+        _OPEN[key] = open_segmenter(ref.checkpoint, ref.device, threshold=ref.threshold)
+    return _OPEN[key]
+
+
 @dataclass(frozen=True)
 class EnvStack:
     env: EnvConfig  # the task env (its sensors: the defaults; the stack adds the query sensors and what the
@@ -54,10 +70,8 @@ class EnvStack:
         if self.perception.masks == "predicted":
             import torch
 
-            from objdis.perception.seg_model import open_segmenter
-
             torch.set_num_threads(1)
-            seg = open_segmenter(self.segmenter.checkpoint, self.segmenter.device, threshold=self.segmenter.threshold)
+            seg = shared_segmenter(self.segmenter)
         env = create_env(replace(self.env, expert_labels=self.expert_labels))
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
 

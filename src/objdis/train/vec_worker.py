@@ -1,6 +1,8 @@
 """The worker side of the trainer's vector env (objdis.train.vec_env): a block of envs stepped one after
 the other in one spawned process, writing its observations into the shared arrays, auto-resetting ended
-episodes in the same step, sending back only the small things (rewards, flags, the info keys asked for)."""
+episodes in the same step, sending back only the small things (rewards, flags, the info keys asked for).
+With predicted masks the block's frames go through the segmenter together, one forward pass a step
+(objdis.perception.stage.step_together)."""
 
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from objdis.parallel import ignore_interrupts
+from objdis.perception.stage import step_together
 
 SEED_BOUND = 2**31  # reset seeds drawn from the per-env generators lie in [0, SEED_BOUND)
 
@@ -52,6 +55,9 @@ class EnvBlock:
     def attach(self, rows: dict[str, np.ndarray]) -> None:
         self.rows = rows
 
+    def _working_on(self, j: int) -> None:
+        self.current = self.indices[j]
+
     def _seed_for(self, j: int) -> int:
         if self.first_reset[j]:
             self.first_reset[j] = False
@@ -87,9 +93,10 @@ class EnvBlock:
         terminated = np.zeros(n, dtype=bool)
         truncated = np.zeros(n, dtype=bool)
         infos = []
+        stepped = step_together(self.envs, actions, on_env=self._working_on)
         for j, i in enumerate(self.indices):
             self.current = i
-            obs, reward, term, trunc, info = self.envs[j].step(actions[j])
+            obs, reward, term, trunc, info = stepped[j]
             rewards[j], terminated[j], truncated[j] = reward, term, trunc
             self.returns[j] += float(reward)
             self.lengths[j] += 1
