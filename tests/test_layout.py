@@ -12,7 +12,8 @@ FILES = sorted(p for p in SRC.rglob("*.py"))
 # the pipeline's floors, lowest first: a module may import its own floor and those below it
 FLOORS = ["sim", "task", "data", "perception", "policy", "train", "experiments", "cli"]
 # the shared modules, below every floor
-SHARED = {"errors", "config", "runs", "media", "formats", "parallel", "manifests", "hashing", "__init__", "__main__"}
+SHARED = {"errors", "config", "runs", "media", "formats", "parallel", "manifests", "hashing", "stage_clock", "__init__",
+          "__main__"}
 
 
 def floor_of(module: str) -> int | None:

@@ -498,6 +498,13 @@ def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_ov
         assert abs(row["ratio_median"] - mine["training_over_env_only"].median()) < 1e-9
         assert abs(row["training_fps"] - mine["frames"].sum() / mine["seconds"].sum()) < 1e-9
     assert said.count("goals (overlap_workers=") == 2 and "median of 2 rounds" in said
+    # where a frame's time goes (objdis.stage_clock): the workers' stages while env-only, the trainer's own
+    for stage in ("physics", "render", "sensors", "expert", "estimator", "policy_input", "transport", "wait",
+                  "inference", "update"):
+        assert (rounds[f"ms_{stage}"] > 0).all(), stage
+        assert (table[f"ms_{stage}"] > 0).all(), stage
+    assert (rounds["ms_render"] < 1e3 / rounds["env_only_fps"] * 2).all()  # a share of the frames' wall time
+    assert said.count("ms per frame by stage (overlap_workers=") == 2
 
 
 def test_bench_train_summary_takes_the_median_of_the_rounds_ratios_and_pools_the_frames():

@@ -247,7 +247,7 @@ def run_bench_train(overrides: list[str]) -> None:
     is timed both without and with ``overlap_workers`` in every round."""
     from objdis.cli.settings import bench_settings, query_features, train_policy_settings
     from objdis.cli.shorthands import policy_shorthands
-    from objdis.train.bench import paired_rounds, summarise_rounds
+    from objdis.train.bench import STAGE_PREFIX, paired_rounds, summarise_rounds
 
     overrides = policy_shorthands(list(overrides))
     cfg = load_config(overrides)
@@ -271,6 +271,12 @@ def run_bench_train(overrides: list[str]) -> None:
     typer.echo(per_round[["round", "overlap_workers", "env_only_fps", "training_fps",
                           "training_over_env_only"]].to_string(index=False, float_format=table_number))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
+    for row in summary:
+        stages = ", ".join(f"{k.removeprefix(STAGE_PREFIX)} {v:.1f}" for k, v in row.items()
+                           if k.startswith(STAGE_PREFIX))
+        typer.echo(f"ms per frame by stage (overlap_workers={str(row['overlap_workers']).lower()}; every process's "
+                   f"time added up, mean of the rounds; a frame's wall time env-only: "
+                   f"{1e3 / row['env_only_fps']:.1f} ms over {workers} worker(s)): {stages}")
     for row in summary:
         ok_ratio = row["ratio_median"] >= TRAIN_GOAL_RATIO
         ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS

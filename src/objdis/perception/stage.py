@@ -15,6 +15,7 @@ Needed from the env: obs `depth`, `source_mask`, `destination_mask`, `relative_a
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import replace
 from typing import NamedTuple
@@ -23,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from objdis import stage_clock
 from objdis.perception.corruption import MaskCorruption
 from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
@@ -64,6 +66,7 @@ class MaskRequest(NamedTuple):
 def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarray]]:
     """(source mask, destination mask) for each request: one forward pass per segmenter over all the frames
     that ask it (the frames of a worker's envs: `step_together`)."""
+    t0 = time.perf_counter()
     out: list = [None] * len(requests)
     groups: dict[int, list[int]] = {}
     for k, r in enumerate(requests):
@@ -74,6 +77,7 @@ def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarra
         m = seg.predict(np.stack([requests[k].frame for k in ks]), *maps)
         for j, k in enumerate(ks):
             out[k] = (m[j, 0], m[j, 1])
+    stage_clock.add("segmenter", time.perf_counter() - t0)
     return out
 
 
@@ -222,8 +226,15 @@ class LocationEstimates(gym.Wrapper):
         """`add_estimates` as a generator: a predicted-mask source's request is yielded and answered."""
         if isinstance(self.masks, PredictedMasks):
             masks = yield self.masks.request(obs, info)
+            t0 = time.perf_counter()
         else:
+            t0 = time.perf_counter()
             masks = self.masks(obs, info)
+        out = self._estimates(obs, info, masks)
+        stage_clock.add("estimator", time.perf_counter() - t0)
+        return out
+
+    def _estimates(self, obs: dict, info: dict, masks: tuple) -> dict:
         belief = belief_of(obs["relative_agent_pose"])
         x, y, yaw_deg = (float(v) for v in info["agent_pose"][:3])
         true_pose = (x, y, math.radians(yaw_deg))

@@ -30,6 +30,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from objdis import stage_clock
+
 POSE_RANGE = 360.0
 VECTOR_RANGE = 50.0
 NEEDS = ("rgb", "depth", "source_mask", "destination_mask", "relative_agent_pose", "arm_pointnav", "pickup",
@@ -87,6 +89,10 @@ class PolicyObservation(gym.ObservationWrapper):
         return self.observation(obs), r, term, trunc, info
 
     def observation(self, obs: dict) -> dict:
+        with stage_clock.timed("policy_input"):
+            return self._observation(obs)
+
+    def _observation(self, obs: dict) -> dict:
         self.last_raw = obs  # the perception stage's full observation (pictures of an episode draw from it)
         held = bool(obs["pickup"][0])
         role = "destination" if held else "source"

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
@@ -44,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from objdis import stage_clock
 from objdis.errors import FieldError
 from objdis.sim import robot as rb
 from objdis.sim import scenes
@@ -248,6 +250,10 @@ class ObjDisEnv(gym.Env):
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        with stage_clock.timed("reset"):
+            return self._reset(seed, options)
+
+    def _reset(self, seed: int | None, options: dict | None):
         super().reset(seed=seed)
         self._episode = None  # until this reset succeeds, step() asks for a reset
         options = {} if options is None else options
@@ -289,6 +295,7 @@ class ObjDisEnv(gym.Env):
         return self._observation(ep), info_dict(w, ep, result=None, terms=None)
 
     def step(self, action):
+        t0 = time.perf_counter()
         ep = self._require_episode()
         action = check_action(action, self.action_space)
         w = self.world
@@ -303,7 +310,9 @@ class ObjDisEnv(gym.Env):
         if not ep.picked_up and (result.picked_up or w.held_name == ep.task.source):
             ep.picked_up = picked_now = True
         ep.steps += 1
+        t1 = time.perf_counter()
         self._render(ep)
+        t2 = time.perf_counter()
         src, dst = w.object_position(ep.task.source), w.object_position(ep.task.destination)
         ep.success = ep.picked_up and bool(np.all(np.abs(src - dst) < SUCCESS_DISTANCE_M))
         terms = ep.reward.step(step_facts(w, ep, self.cfg.reward, action_failed=not result.success,
@@ -312,7 +321,11 @@ class ObjDisEnv(gym.Env):
         terminated = ep.success
         truncated = (not terminated) and ep.steps >= self.cfg.max_steps
         info = info_dict(w, ep, result, terms)
-        return self._observation(ep), reward, terminated, truncated, info
+        obs = self._observation(ep)
+        stage_clock.add("physics", t1 - t0)
+        stage_clock.add("render", t2 - t1)
+        stage_clock.add("sensors", time.perf_counter() - t2)
+        return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ observation
     def _render(self, ep: Episode) -> None:

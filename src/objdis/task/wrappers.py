@@ -28,6 +28,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from objdis import stage_clock
 from objdis.task.expert import Expert, ExpertConfig
 from objdis.task.sensors.agent import GPS_MAX_M
 
@@ -45,14 +46,16 @@ class ExpertLabels(gym.Wrapper):
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
-        view = self.env.unwrapped.expert_view()
-        self.expert.reset(view)
-        info["expert_action"] = self.expert.label_after(None, view)
+        with stage_clock.timed("expert"):
+            view = self.env.unwrapped.expert_view()
+            self.expert.reset(view)
+            info["expert_action"] = self.expert.label_after(None, view)
         return obs, info
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        info["expert_action"] = self.expert.label_after(action, self.env.unwrapped.expert_view())
+        with stage_clock.timed("expert"):
+            info["expert_action"] = self.expert.label_after(action, self.env.unwrapped.expert_view())
         return obs, reward, terminated, truncated, info
 
 

@@ -13,8 +13,11 @@ On a shared 2-core machine the speed drifts by 50% over minutes (env only, the s
 episodes: 78 then 51 frames/s, 4 minutes apart), so one env-only measurement against a
 training run minutes later measures the machine's drift as much as the trainer's cost.
 
-Also reported: the time split of an update (collect / learn), and minutes per 100k frames, from which
-``profile=cpu``'s budget is sized.
+Also reported: the time split of an update (collect / learn), minutes per 100k frames, from which
+``profile=cpu``'s budget is sized, and where a frame's time goes: each stage's ms per frame
+(objdis.stage_clock: physics, render, sensors, expert, segmenter, estimator, policy_input, transport in the
+workers, wait in the main process while env-only; inference and update while training), every process's
+time added up, so with two workers the stages sum to about twice a frame's wall time.
 """
 
 from __future__ import annotations
@@ -27,7 +30,11 @@ from dataclasses import replace
 
 import numpy as np
 
+from objdis import stage_clock
 from objdis.train.env_stack import INFO_KEYS, build_env, expert_labels
+
+STAGE_PREFIX = "ms_"  # the rows' stage columns: ms per frame of each stage (objdis.stage_clock), all processes'
+# time added up (env-only: the workers' stages and the main process's wait; training: inference and update)
 
 
 def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
@@ -39,12 +46,15 @@ def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: in
         for _ in range(5):  # warm-up: kitchens loaded, caches filled
             _, _, _, _, infos = envs.step(np.maximum(labels, 0))
             labels = expert_labels(infos)
+        envs.stage_times()  # (the warm-up's: discarded)
         t0 = time.perf_counter()
         for _ in range(steps):
             _, _, _, _, infos = envs.step(np.maximum(labels, 0))
             labels = expert_labels(infos)
         dt = time.perf_counter() - t0
-    return {"frames": steps * num_envs, "seconds": dt, "fps": steps * num_envs / dt}
+        clocks = stage_clock.combined(envs.stage_times())
+    n = steps * num_envs
+    return {"frames": n, "seconds": dt, "fps": n / dt, "stages_ms": stage_clock.ms_per_step(clocks, n)}
 
 
 def training_fps(s, spec, stack, extractor, updates: int) -> dict:
@@ -52,6 +62,7 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
 
     from objdis.train.policy_trainer import Trainer
 
+    stage_clock.take()
     with tempfile.TemporaryDirectory(prefix="objdis-bench-train-") as tmp:
         s = replace(s, out=tmp, progress=False, resume=False, init_from=None, checkpoint_minutes=1e6,
                     frames=10**12, max_minutes=None)
@@ -63,8 +74,10 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
     learn = sum(float(r["update_s"]) for r in rows)
     total = collect + learn
     n = per_update * len(rows)
+    main = stage_clock.ms_per_step(stage_clock.take(), per_update * (len(rows) + 1))  # (the first update's too)
     return {"frames": n, "seconds": total, "fps": n / total, "collect_s_per_update": collect / len(rows),
-            "learn_s_per_update": learn / len(rows)}
+            "learn_s_per_update": learn / len(rows),
+            "stages_ms": {"inference": main.get("inference", 0.0), "update": 1e3 * learn / n}}
 
 
 def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts: tuple[bool, ...],
@@ -82,7 +95,9 @@ def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts:
                         "frames": train["frames"], "seconds": train["seconds"],
                         "env_only_frames": env["frames"], "env_only_seconds": env["seconds"],
                         "collect_s_per_update": train["collect_s_per_update"],
-                        "learn_s_per_update": train["learn_s_per_update"]})
+                        "learn_s_per_update": train["learn_s_per_update"],
+                        **{f"{STAGE_PREFIX}{k}": v for k, v in env["stages_ms"].items()},
+                        **{f"{STAGE_PREFIX}{k}": v for k, v in train["stages_ms"].items()}})
     return out
 
 
@@ -100,5 +115,7 @@ def summarise_rounds(rows: list[dict]) -> list[dict]:
                     "training_fps": train_fps,
                     "collect_s_per_update": statistics.mean(r["collect_s_per_update"] for r in mine),
                     "learn_s_per_update": statistics.mean(r["learn_s_per_update"] for r in mine),
-                    "minutes_per_100k_frames": 1e5 / train_fps / 60})
+                    "minutes_per_100k_frames": 1e5 / train_fps / 60,
+                    **{k: statistics.mean(r.get(k, 0.0) for r in mine)
+                       for k in dict.fromkeys(k for r in mine for k in r if k.startswith(STAGE_PREFIX))}})
     return out

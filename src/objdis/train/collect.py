@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from torch.distributions import Categorical
 
+from objdis import stage_clock
 from objdis.train.env_stack import expert_labels
 from objdis.train.rollout import Rollout
 
@@ -64,6 +65,10 @@ class Collector:
 
     def _act(self, rollout: Rollout, t: int, envs: slice, state: torch.Tensor, beta: float) -> np.ndarray:
         """The actions of the envs given at step t (their recurrent state in ``state`` moved on in place)."""
+        with stage_clock.timed("inference"):
+            return self._actions(rollout, t, envs, state, beta)
+
+    def _actions(self, rollout: Rollout, t: int, envs: slice, state: torch.Tensor, beta: float) -> np.ndarray:
         s = self.s
         o = {k: v.to(self.device) for k, v in rollout.obs_at(t, envs).items()}
         logits, value, state[:, envs] = self.model(o, state[:, envs], rollout.starts[t : t + 1, envs].to(self.device))

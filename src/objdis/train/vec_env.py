@@ -49,6 +49,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from objdis import stage_clock
 from objdis.train.interrupts import deferred_interrupts
 from objdis.train.vec_worker import SEED_BOUND, EnvBlock, worker_main
 
@@ -267,7 +268,8 @@ class VecEnv:
         if self.in_process:
             parts = [self._run_here(self._block.step, self._actions.pop(0))]
         else:
-            parts = self._gather()
+            with stage_clock.timed("wait"):
+                parts = self._gather()
         rewards = np.concatenate([p[0] for p in parts])
         terminated = np.concatenate([p[1] for p in parts])
         truncated = np.concatenate([p[2] for p in parts])
@@ -326,6 +328,16 @@ class VecEnv:
             return self._run_here(self._block.call, name, args)
         self._send_all([("call", (name, args))] * len(self._conns))
         return [r for results in self._gather() for r in results]
+
+    def stage_times(self) -> list[dict[str, float]]:
+        """Each process's seconds by stage (objdis.stage_clock) since the last call, the workers' first and this
+        process's last (in process: one clock, this process's); every clock starts again from zero."""
+        self._check_usable()
+        self._check_idle()
+        if self.in_process:
+            return [stage_clock.take()]
+        self._send_all([("clock", None)] * len(self._conns))
+        return [*self._gather(), stage_clock.take()]
 
     def _check_idle(self) -> None:
         if self._in_flight:

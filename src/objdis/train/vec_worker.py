@@ -15,6 +15,7 @@ from multiprocessing import shared_memory
 import gymnasium as gym
 import numpy as np
 
+from objdis import stage_clock
 from objdis.parallel import ignore_interrupts
 from objdis.perception.stage import step_together
 
@@ -71,6 +72,10 @@ class EnvBlock:
         return info
 
     def _write(self, j: int, obs: Mapping) -> None:
+        with stage_clock.timed("transport"):
+            self._write_rows(j, obs)
+
+    def _write_rows(self, j: int, obs: Mapping) -> None:
         for key, rows in self.rows.items():
             if key not in obs:
                 raise KeyError(f"env {self.indices[j]}'s observation has no {key!r} (keys: {sorted(obs)})")
@@ -179,6 +184,8 @@ def worker_main(conn, make_env_bytes: bytes, indices: range, seed: int, info_key
                     result = block.step(payload)
                 elif cmd == "call":
                     result = block.call(*payload)
+                elif cmd == "clock":
+                    result = stage_clock.take()
                 elif cmd == "close":
                     conn.send(("closed", block.close()))
                     return
