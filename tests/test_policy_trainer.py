@@ -497,14 +497,20 @@ def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_ov
         mine = rounds[rounds["overlap_workers"] == overlap]
         assert abs(row["ratio_median"] - mine["training_over_env_only"].median()) < 1e-9
         assert abs(row["training_fps"] - mine["frames"].sum() / mine["seconds"].sum()) < 1e-9
-    assert said.count("goals (overlap_workers=") == 2 and "median of 2 rounds" in said
+    assert said.count("goals (overlap_workers=") == 2 and "medians of 2 rounds" in said
+    assert (rounds["raw_env_fps"] > 0).all() and rounds.groupby("round")["raw_env_fps"].nunique().eq(1).all()
+    assert (rounds["env_only_over_raw"] - rounds["env_only_fps"] / rounds["raw_env_fps"]).abs().max() < 1e-9
+    assert (rounds["raw_ms_render"] > 0).all() and "raw_ms_expert" not in rounds  # the raw env: no labels
+    for overlap, row in table.set_index("overlap_workers").iterrows():
+        mine = rounds[rounds["overlap_workers"] == overlap]
+        assert abs(row["env_only_over_raw_median"] - mine["env_only_over_raw"].median()) < 1e-9
     # where a frame's time goes (objdis.stage_clock): the workers' stages while env-only, the trainer's own
     for stage in ("physics", "render", "sensors", "expert", "estimator", "policy_input", "transport", "wait",
                   "inference", "update"):
         assert (rounds[f"ms_{stage}"] > 0).all(), stage
         assert (table[f"ms_{stage}"] > 0).all(), stage
     assert (rounds["ms_render"] < 1e3 / rounds["env_only_fps"] * 2).all()  # a share of the frames' wall time
-    assert said.count("ms per frame by stage (overlap_workers=") == 2
+    assert said.count("ms per frame by stage, raw env (overlap_workers=") == 2
 
 
 def test_bench_train_summary_takes_the_median_of_the_rounds_ratios_and_pools_the_frames():

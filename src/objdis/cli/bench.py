@@ -238,6 +238,8 @@ def run_bench_perception(overrides: list[str]) -> None:
 
 
 TRAIN_GOAL_RATIO = 0.7  # training frames/s over env-only frames/s, same worker layout
+ENV_GOAL_OVER_RAW = 0.8  # the stack's env-only frames/s over the raw env's, same layout
+TRAIN_GOAL_OVER_RAW = 0.7  # training frames/s over the raw env's, same layout
 TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
 
 
@@ -268,21 +270,29 @@ def run_bench_train(overrides: list[str]) -> None:
     df = pd.DataFrame(summary)
     atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
     pd.set_option("display.width", 250)
-    typer.echo(per_round[["round", "overlap_workers", "env_only_fps", "training_fps",
-                          "training_over_env_only"]].to_string(index=False, float_format=table_number))
+    typer.echo(per_round[["round", "overlap_workers", "raw_env_fps", "env_only_fps", "training_fps",
+                          "env_only_over_raw", "training_over_raw", "training_over_env_only"]].to_string(
+        index=False, float_format=table_number))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
     for row in summary:
-        stages = ", ".join(f"{k.removeprefix(STAGE_PREFIX)} {v:.1f}" for k, v in row.items()
-                           if k.startswith(STAGE_PREFIX))
-        typer.echo(f"ms per frame by stage (overlap_workers={str(row['overlap_workers']).lower()}; every process's "
-                   f"time added up, mean of the rounds; a frame's wall time env-only: "
-                   f"{1e3 / row['env_only_fps']:.1f} ms over {workers} worker(s)): {stages}")
+        for name, prefix, fps in (("raw env", f"raw_{STAGE_PREFIX}", row["raw_env_fps"]),
+                                  ("env only + training", STAGE_PREFIX, row["env_only_fps"])):
+            stages = ", ".join(f"{k.removeprefix(prefix)} {v:.1f}" for k, v in row.items() if k.startswith(prefix))
+            typer.echo(f"ms per frame by stage, {name} (overlap_workers={str(row['overlap_workers']).lower()}; every "
+                       f"process's time added up, mean of the rounds; a frame's wall time: {1e3 / fps:.1f} ms over "
+                       f"{workers} worker(s)): {stages}")
     for row in summary:
-        ok_ratio = row["ratio_median"] >= TRAIN_GOAL_RATIO
-        ok_fps = row["training_fps"] >= TRAIN_GOAL_FPS
-        typer.echo(f"goals (overlap_workers={str(row['overlap_workers']).lower()}): training >= {TRAIN_GOAL_RATIO}x "
-                   f"env-only (median of {row['rounds']} rounds): {'met' if ok_ratio else 'NOT met'}; "
-                   f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {'met' if ok_fps else 'NOT met'}")
-    typer.echo(f"(each round: env only for {s.ppo.rollout * bench.train_updates} steps after a warm-up, expert "
-               f"actions; then training, {bench.train_updates} update(s) after the first)")
+        verdict = {True: "met", False: "NOT met"}
+        typer.echo(f"goals (overlap_workers={str(row['overlap_workers']).lower()}, medians of {row['rounds']} rounds): "
+                   f"env-only >= {ENV_GOAL_OVER_RAW}x the raw env: "
+                   f"{verdict[row['env_only_over_raw_median'] >= ENV_GOAL_OVER_RAW]} "
+                   f"({row['env_only_over_raw_median']:.2f}); training >= {TRAIN_GOAL_OVER_RAW}x the raw env: "
+                   f"{verdict[row['training_over_raw_median'] >= TRAIN_GOAL_OVER_RAW]} "
+                   f"({row['training_over_raw_median']:.2f}); training >= {TRAIN_GOAL_RATIO}x env-only: "
+                   f"{verdict[row['ratio_median'] >= TRAIN_GOAL_RATIO]} ({row['ratio_median']:.2f}); "
+                   f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {verdict[row['training_fps'] >= TRAIN_GOAL_FPS]} "
+                   f"({row['training_fps']:.1f})")
+    typer.echo(f"(each round: the raw env, random actions, then env only, expert actions, each for "
+               f"{s.ppo.rollout * bench.train_updates} steps after a warm-up; then training, {bench.train_updates} "
+               "update(s) after the first)")
     typer.echo(f"wrote {run / 'bench_train.csv'} and {run / 'bench_train_rounds.csv'}")

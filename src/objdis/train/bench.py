@@ -1,13 +1,15 @@
 """`objdis bench train`: end-to-end training frames/s against env-only frames/s, with the same worker
 layout, measured in one run.
 
+0. the raw env: the stack's task env alone in the same layout (same envs and workers, same sensors and render
+   size), random actions, nothing but a flag carried back (``raw_env_fps``): what the stack costs beyond it;
 1. env only: the trainer's vector env (same envs, workers, env stack: expert labels, perception, the
    policy observation), stepped with the expert's labels as actions (the imitation trainers' behaviour
    at beta = 1), no policy, no learning, for as many frames as the training times;
 2. training: the trainer itself for a few updates (collection with policy inference + the update), the
    first update (start-up) excluded.
 
-The two alternate in rounds (``paired_rounds``): env only, then training, then env only again, ... Each
+The three alternate in rounds (``paired_rounds``): raw env, env only, training, then raw env again, ... Each
 round's ratio compares two measurements a minute apart, and the ratio reported is the median over rounds.
 On a shared 2-core machine the speed drifts by 50% over minutes (env only, the same seed, the same
 episodes: 78 then 51 frames/s, 4 minutes apart), so one env-only measurement against a
@@ -33,6 +35,7 @@ import numpy as np
 from objdis import stage_clock
 from objdis.train.env_stack import INFO_KEYS, build_env, expert_labels
 
+RAW_ACTIONS_STREAM = 17  # the raw env's random actions: default_rng([seed, 17])
 STAGE_PREFIX = "ms_"  # the rows' stage columns: ms per frame of each stage (objdis.stage_clock), all processes'
 # time added up (env-only: the workers' stages and the main process's wait; training: inference and update)
 
@@ -51,6 +54,29 @@ def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: in
         for _ in range(steps):
             _, _, _, _, infos = envs.step(np.maximum(labels, 0))
             labels = expert_labels(infos)
+        dt = time.perf_counter() - t0
+        clocks = stage_clock.combined(envs.stage_times())
+    n = steps * num_envs
+    return {"frames": n, "seconds": dt, "fps": n / dt, "stages_ms": stage_clock.ms_per_step(clocks, n)}
+
+
+def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
+    """The stack's task env alone in the same vector env layout (same envs, workers, sensors and render size),
+    uniform random actions (seeded), nothing carried back but a flag: what the stack's env-only rate is judged
+    against."""
+    from objdis.train.env_stack import build_raw_env
+    from objdis.train.vec_env import VecEnv
+
+    rng = np.random.default_rng([seed, RAW_ACTIONS_STREAM])
+    with VecEnv(functools.partial(build_raw_env, stack), num_envs, workers, info_keys=(), seed=seed) as envs:
+        envs.reset()
+        n_actions = int(envs.action_space.n)
+        for _ in range(5):  # warm-up, as env-only's
+            envs.step(rng.integers(n_actions, size=num_envs))
+        envs.stage_times()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            envs.step(rng.integers(n_actions, size=num_envs))
         dt = time.perf_counter() - t0
         clocks = stage_clock.combined(envs.stage_times())
     n = steps * num_envs
@@ -87,35 +113,44 @@ def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts:
     what differs between rounds is the machine."""
     out = []
     for r in range(rounds):
+        raw = raw_env_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
         env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
         for overlap in layouts:
             train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
-            out.append({"round": r, "overlap_workers": overlap, "env_only_fps": env["fps"],
+            out.append({"round": r, "overlap_workers": overlap, "raw_env_fps": raw["fps"], "env_only_fps": env["fps"],
+                        "env_only_over_raw": env["fps"] / raw["fps"], "training_over_raw": train["fps"] / raw["fps"],
                         "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
                         "frames": train["frames"], "seconds": train["seconds"],
                         "env_only_frames": env["frames"], "env_only_seconds": env["seconds"],
+                        "raw_env_frames": raw["frames"], "raw_env_seconds": raw["seconds"],
                         "collect_s_per_update": train["collect_s_per_update"],
                         "learn_s_per_update": train["learn_s_per_update"],
+                        **{f"raw_{STAGE_PREFIX}{k}": v for k, v in raw["stages_ms"].items()},
                         **{f"{STAGE_PREFIX}{k}": v for k, v in env["stages_ms"].items()},
                         **{f"{STAGE_PREFIX}{k}": v for k, v in train["stages_ms"].items()}})
     return out
 
 
 def summarise_rounds(rows: list[dict]) -> list[dict]:
-    """Per layout over its rounds: the median of the rounds' ratios (the figure the goal is judged on), their
-    range, and both frames/s pooled (all frames over all seconds)."""
+    """Per layout over its rounds: the median of the rounds' ratios (the figures the goals are judged on), their
+    range, the frames/s pooled (all frames over all seconds) and each stage's mean ms per frame."""
     out = []
     for overlap in dict.fromkeys(r["overlap_workers"] for r in rows):
         mine = [r for r in rows if r["overlap_workers"] == overlap]
         ratios = [r["training_over_env_only"] for r in mine]
         train_fps = sum(r["frames"] for r in mine) / sum(r["seconds"] for r in mine)
         env_fps = sum(r["env_only_frames"] for r in mine) / sum(r["env_only_seconds"] for r in mine)
+        over_raw = {f"{k}_median": statistics.median(r[k] for r in mine)
+                    for k in ("env_only_over_raw", "training_over_raw") if all(k in r for r in mine)}
+        if all("raw_env_frames" in r for r in mine):
+            over_raw["raw_env_fps"] = sum(r["raw_env_frames"] for r in mine) / sum(r["raw_env_seconds"] for r in mine)
         out.append({"overlap_workers": overlap, "rounds": len(mine), "ratio_median": statistics.median(ratios),
+                    **over_raw,
                     "ratio_min": min(ratios), "ratio_max": max(ratios), "env_only_fps": env_fps,
                     "training_fps": train_fps,
                     "collect_s_per_update": statistics.mean(r["collect_s_per_update"] for r in mine),
                     "learn_s_per_update": statistics.mean(r["learn_s_per_update"] for r in mine),
                     "minutes_per_100k_frames": 1e5 / train_fps / 60,
                     **{k: statistics.mean(r.get(k, 0.0) for r in mine)
-                       for k in dict.fromkeys(k for r in mine for k in r if k.startswith(STAGE_PREFIX))}})
+                       for k in dict.fromkeys(k for r in mine for k in r if STAGE_PREFIX in k)}})
     return out

@@ -84,3 +84,21 @@ def expert_labels(infos) -> np.ndarray:
 def build_env(stack: EnvStack, index: int) -> gym.Env:
     """Module-level (picklable) builder for the vector env's workers."""
     return stack.build(index)
+
+
+class RawStep(gym.ObservationWrapper):
+    """The raw env's step with nothing to carry back but ``pickup`` (what `objdis bench train` compares the
+    stack against: the same renders and physics, no labels, perception or policy input, no frames to move)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.observation_space = gym.spaces.Dict({"pickup": env.observation_space["pickup"]})
+
+    def observation(self, obs: dict) -> dict:
+        return {"pickup": obs["pickup"]}
+
+
+def build_raw_env(stack: EnvStack, index: int) -> gym.Env:
+    """The stack's task env alone (its sensors and render size; no expert labels), picklable like build_env."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    return RawStep(create_env(replace(stack.env, expert_labels=False)))
