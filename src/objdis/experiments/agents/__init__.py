@@ -15,7 +15,8 @@ steps; the other modules decide and tabulate:
 | eval      | <out>/<row>/done.json names the same policy file (sha256) and tasks or the | <out>/<row>/eval-*/latest/  |
 |           | shipped ship_dir/<row>.eval.json does (its summary row, kept in git: a     | or ship_dir                 |
 |           | fresh clone's table)                                                       |                             |
-| table     | always rebuilt: results.csv, learning_curves.png, README.md's table        | ship_dir                    |
+| table     | always rebuilt: results.csv, learning_curves.png, README.md's table,       | ship_dir                    |
+|           | weights.json                                                               |                             |
 
 The modules, lowest first (each imports only those above it):
 
@@ -26,6 +27,7 @@ The modules, lowest first (each imports only those above it):
   training records, and the commands the shipped records say ran
 - tables: the results table (rows -> DataFrame, the training's cost) and the rows' labels
 - rendering: the Markdown table between README.md's markers, the learning curves' records and panels
+- weights: ship_dir/weights.json, the weight files in git (size, sha256) and the results each is behind
 - pipeline: train -> ship -> evaluate -> table, given the CLI's train-policy and eval commands (not re-exported
   here: import objdis.experiments.agents.pipeline)
 """

@@ -33,6 +33,7 @@ from objdis.experiments.agents.records import (
 from objdis.experiments.agents.rendering import curve_groups, curve_records, markdown, write_readme_table
 from objdis.experiments.agents.settings import AgentsSettings, RowPicks
 from objdis.experiments.agents.tables import results_table
+from objdis.experiments.agents.weights import MANIFEST, manifest
 from objdis.runs import atomic_write_bytes, atomic_write_text
 
 TRAINERS = {"dagger": "staged imitation (DAgger)", "bc": "behaviour cloning", "ppo": "PPO"}
@@ -165,7 +166,8 @@ def ship_segmenter(trained: Path, target: Path, profile: str, say: Callable[[str
 
 def write_table(s: AgentsSettings, runs: dict, trainers: dict, extra: list[str], picks: Mapping[str, RowPicks],
                 segmenter: str | None = None, say: Callable[[str], object] = print) -> None:
-    """ship_dir's results.csv, README.md's table and learning_curves.png, rebuilt from the rows' records."""
+    """ship_dir's results.csv, README.md's table, weights.json and learning_curves.png, rebuilt from the rows'
+    records."""
     from objdis.experiments.charts import one_above_another
     from objdis.experiments.curves import learning_curves
     from objdis.media import write_png
@@ -180,9 +182,14 @@ def write_table(s: AgentsSettings, runs: dict, trainers: dict, extra: list[str],
     readme = ship_dir / "README.md"
     atomic_write_text(readme, write_readme_table(readme, markdown(s, table, picks)))
     trained = curve_records(s, list(table["row"]), runs)
-    files = [ship_dir / "results.csv", readme]
+    weights = manifest(s)
+    atomic_write_text(ship_dir / MANIFEST, json.dumps(weights, indent=1) + "\n")
+    files = [ship_dir / "results.csv", readme, ship_dir / MANIFEST]
     if trained:
         write_png(ship_dir / "learning_curves.png", one_above_another(
             [learning_curves(runs_of, stage) for stage, runs_of in curve_groups(s, trained, picks).items()]))
         files.append(ship_dir / "learning_curves.png")
     say(f"wrote {', '.join(str(f) for f in files)}")
+    say(f"weights in {ship_dir}: {len(weights['files'])} files, {weights['total_bytes'] / 1e6:.1f} MB "
+        f"(the cap on docs/results: {weights['limit_bytes'] / 1e6:.0f} MB)"
+        + (f"; behind no result: {', '.join(weights['unneeded'])}" if weights["unneeded"] else ""))
