@@ -36,6 +36,9 @@ BAD_INPUTS = [
     (["failure-modes", "out="], "out: expected a value"),
     (["failure-modes", "{missing}.csv"], "no such file"),
     (["failure-modes", "no-such-row"], "no test evaluation of row 'no-such-row'"),
+    (["presence"], "presence: name the segmenter: segmenter=<model.pt>"),
+    (["presence", "segmenter={missing}"], "presence: segmenter: no segmentation model at"),
+    (["presence", "segmenter={missing}", "split=train"], "split: use val or test"),
     (["seg-curves"], "seg-curves: name the runs: runs=<label>:<train_seg.out>"),
     (["seg-curves", "runs=scratch"], "runs: expected label:folder, got 'scratch'"),
     (["seg-curves", "runs=a:x,a:y"], "the label 'a' is given twice"),
@@ -66,7 +69,7 @@ def test_bare_diagnose_lists_the_measurements(capsys):
     assert main(["diagnose"]) == 2  # (as a bare `objdis bench`: the usage, no error line)
     captured = capsys.readouterr()
     assert captured.err.strip() == ""
-    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes", "seg-curves"):
+    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes", "presence", "seg-curves"):
         assert name in captured.out
 
 
@@ -114,3 +117,25 @@ def test_seg_curves_puts_two_runs_side_by_side(tmp_path, capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].startswith("pretrained: 3 epochs, best val IoU 0.400 at epoch 2; epoch 3: IoU 0.350")
     assert lines[1].startswith("scratch: 2 epochs, best val IoU 0.100 at epoch 2")
+
+
+def test_presence_tables_split_visible_from_absent_pairs_by_category():
+    """objdis diagnose presence: the AUC ranks visible pairs over absent ones (ties half), and each threshold's
+    pass / false-alarm shares are of visible (>= min_pixels) and absent pairs of the category."""
+    import numpy as np
+    import pandas as pd
+
+    from objdis.experiments.presence import by_category, roc_auc
+
+    assert roc_auc(np.array([0.9, 0.8, 0.1]), np.array([True, True, False])) == 1.0
+    assert roc_auc(np.array([0.5, 0.5]), np.array([True, False])) == 0.5
+    assert np.isnan(roc_auc(np.array([0.5]), np.array([True])))
+    pairs = pd.DataFrame({"category": ["Apple"] * 4 + ["Pot"] * 3,
+                          "pixels": [50, 30, 5, 0, 100, 0, 0],
+                          "presence": [0.8, 0.2, 0.9, 0.6, 0.95, 0.9, 0.1],
+                          "max_probability": [0.9] * 7})
+    t = by_category(pairs, min_pixels=20, thresholds=(0.5,)).set_index("category")
+    assert t.loc["Apple", "visible_pairs"] == 2 and t.loc["Apple", "absent_pairs"] == 1  # the 5 px pair: neither
+    assert t.loc["Apple", "pass@0.5"] == 50.0 and t.loc["Apple", "fa@0.5"] == 100.0
+    assert t.loc["Pot", "pass@0.5"] == 100.0 and t.loc["Pot", "fa@0.5"] == 50.0
+    assert t.loc["all", "visible_pairs"] == 3 and list(t.index) == ["Apple", "Pot", "all"]

@@ -1,5 +1,5 @@
 """`objdis diagnose <name> key=value ...`: the one-off measurements that docs/benchmarks.md and the Readings
-quote (objdis.experiments.locator_accuracy, mask_operating_point, feature_probe, failure_modes, seg_curves).
+quote (objdis.experiments.locator_accuracy, mask_operating_point, feature_probe, failure_modes, presence, seg_curves).
 
 This module is their command line: it reads the ``key=value`` arguments once, checks every one before any work
 (an argument without ``=``, an unknown key, a value of the wrong kind: one line ``objdis: error: ...``, exit 2)
@@ -32,6 +32,8 @@ USAGES = {
     "feature-probe": "objdis diagnose feature-probe [frames=800] [min_pixels=150] [size=96] [segmenter=<model.pt>] "
                      "[threads=2] [data=data/seg] [queries=data/queries]",
     "failure-modes": "objdis diagnose failure-modes <row or episodes.csv> [...] [out=<csv>]",
+    "presence": "objdis diagnose presence segmenter=<model.pt> [split=val|test] [frames=400] [min_pixels=20] "
+                "[seed=0] [threads=2] [data=data/seg] [queries=data/queries]",
     "seg-curves": "objdis diagnose seg-curves runs=<label>:<train_seg.out>[,...] [title=<text>] [out=<folder>]",
 }
 
@@ -289,3 +291,34 @@ def run_seg_curves(argv: list[str]) -> None:
     for line in seg_curves.summary_lines(table):
         typer.echo(line)
     typer.echo(f"wrote {out / 'curves.csv'} and {out / 'val_curves.png'}")
+
+
+PRESENCE_KEYS = {"segmenter": text, "split": choice("val", "test"), "frames": integer(1), "min_pixels": integer(1),
+                 "seed": integer(0), "threads": integer(1), "data": text, "queries": text}
+
+
+def run_presence(argv: list[str]) -> None:
+    import torch
+
+    from objdis.experiments import presence
+    from objdis.perception.seg_model import Segmenter
+
+    name = "presence"
+    a = parse(name, argv, PRESENCE_KEYS)
+    if "segmenter" not in a:
+        raise UserError(f"{name}: name the segmenter: segmenter=<model.pt>; usage: {USAGES[name]}")
+    check_segmenter(name, a["segmenter"])
+    torch.set_num_threads(a.get("threads", 2))
+    seg = Segmenter(a["segmenter"])
+    try:
+        pairs = presence.pair_scores(seg, a.get("data", "data/seg"), a.get("queries", "data/queries"),
+                                     a.get("split", "val"), a.get("frames", 400), a.get("seed", 0))
+    except ValueError as e:
+        raise UserError(f"{name}: segmenter: {e}") from None
+    table = presence.by_category(pairs, a.get("min_pixels", 20))
+    out = run_folder(name)
+    atomic_write_text(out / "pairs.csv", pairs.to_csv(index=False))
+    atomic_write_text(out / "by_category.csv", table.to_csv(index=False))
+    for line in presence.summary_lines(pairs, table):
+        typer.echo(line)
+    typer.echo(f"wrote {out / 'pairs.csv'} and {out / 'by_category.csv'} ({a['segmenter']})")

@@ -169,6 +169,18 @@ def diagnose_failure_modes(args: list[str] = ARGUMENTS):
     run_failure_modes(args or [])
 
 
+@diagnose_app.command("presence")
+def diagnose_presence(args: list[str] = ARGUMENTS):
+    """How a segmenter's presence output decides, overall and by category, on the seg split's pairs.
+
+    Arguments (defaults): segmenter=<model.pt> (required, with a presence output) split=val|test frames=400
+    min_pixels=20 seed=0 threads=2 data=data/seg queries=data/queries. Writes
+    outputs/presence/<time>/pairs.csv and by_category.csv, prints the table."""
+    from objdis.cli.diagnose import run_presence
+
+    run_presence(args or [])
+
+
 @diagnose_app.command("seg-curves")
 def diagnose_seg_curves(args: list[str] = ARGUMENTS):
     """Segmenter training runs side by side: val IoU, misses and false alarms after each epoch.
