@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
 .PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu seg-lite0 \
-	seg-lite0-scratch seg-curves \
+	seg-lite0-scratch seg-lite0-sim seg-curves \
 	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
@@ -101,7 +101,11 @@ LITE0_RECIPE = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_
 LITE0_SEG = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.out=outputs/train-seg/cpu-lite0
 LITE0_MODEL = outputs/train-seg/cpu-lite0/model.pt
+comma := ,
 LITE0_SCRATCH = $(LITE0_RECIPE) train_seg.out=outputs/train-seg/cpu-lite0-scratch
+LITE0_SIM = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
+	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.query_similarity=true \
+	train_seg.out=outputs/train-seg/cpu-lite0-sim
 
 seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
@@ -110,9 +114,13 @@ seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter
 seg-lite0-scratch: datasets ## hours, resumable: the same recipe from random trunks (pretrained against scratch)
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SCRATCH)
 
+seg-lite0-sim: datasets ## hours, resumable: the Lite0 recipe with the query-scene similarity maps (query_similarity)
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SIM)
+
 seg-curves: setup ## seconds: both Lite0 runs' validation by epoch, into docs/results/cpu/segmenter-lite0/
 	$(VENV)/bin/objdis diagnose seg-curves out=docs/results/cpu/segmenter-lite0 \
-		runs=pretrained:outputs/train-seg/cpu-lite0,scratch:outputs/train-seg/cpu-lite0-scratch
+		runs=pretrained:outputs/train-seg/cpu-lite0,scratch:outputs/train-seg/cpu-lite0-scratch$(if $(wildcard \
+		outputs/train-seg/cpu-lite0-sim/metrics.csv),$(comma)similarity:outputs/train-seg/cpu-lite0-sim)
 
 reproduce-tiny: setup ## minutes: every experiment and sweep on the tiny agents, and the report (outputs/tiny/report/report.md)
 	$(VENV)/bin/objdis gen-dataset profile=tiny dataset=tasks

@@ -69,7 +69,8 @@ def test_bare_diagnose_lists_the_measurements(capsys):
     assert main(["diagnose"]) == 2  # (as a bare `objdis bench`: the usage, no error line)
     captured = capsys.readouterr()
     assert captured.err.strip() == ""
-    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes", "presence", "seg-curves"):
+    for name in ("locator-accuracy", "mask-operating-point", "feature-probe", "failure-modes", "presence",
+                 "seg-curves"):
         assert name in captured.out
 
 

@@ -242,3 +242,36 @@ def test_folding_batchnorm_keeps_the_trunks_maps_and_removes_every_bn(trunk):
         assert torch.allclose(before[key], after[key], atol=1e-4, rtol=1e-4), key
     with pytest.raises(ValueError, match="eval mode"):
         fold_batchnorm(trunk().train())
+
+
+@pytest.mark.parametrize("backbone", ["lite0", "resnet18"])
+def test_query_similarity_matches_the_query_in_the_trunks_own_features_and_round_trips(backbone, tmp_path):
+    """similarity=True: the query map carries the pooled native vectors after its 512 channels; a scene that is
+    the query image itself (one network for both) is most similar somewhere (positive, within [-1, 1]); shapes
+    as without it; the model file keeps the switch; the category model refuses it."""
+    torch.manual_seed(0)
+    model = ConditionalSegmenter(query_fusion="gated", backbone=backbone, presence=True, similarity=True).eval()
+    img = torch.randn(1, 3, 64, 64)
+    with torch.no_grad():
+        q = model.query_map(img)
+        model.scene.load_state_dict(model.query.state_dict())  # one network: the same features for the same image
+        sims = model.similarities(model.scene.features(img), q)
+        logits, presence = model.decode_parts(model.scene.features(img), q)
+    assert q.shape[1] == 512 + sum(backbone_widths(backbone))
+    assert [s.shape[1] for s in sims] == [1, 1] and sims[1].shape[-2:] == (2, 2)
+    # the pooled vector of a 2x2 map against each of its locations: the best is positive, all within [-1, 1]
+    assert all(float(s.max()) > 0 and float(s.abs().max()) <= 1 + 1e-5 for s in sims)
+    assert logits.shape == (1, 2, 64, 64) and presence.shape == (1,)
+    seg_model.save(tmp_path / "m.pt", model, query_size=64, trained={})
+    loaded, header = seg_model.load(tmp_path / "m.pt")
+    assert header["similarity"] is True and loaded.similarity
+    with pytest.raises(ValueError, match="condition='query'"):
+        ConditionalSegmenter(condition="category", similarity=True)
+    with pytest.raises(FieldError, match="query_similarity"):
+        SegTrainSettings(out=str(tmp_path), data_dir="d", queries_dir="q", condition="category", query_similarity=True)
+
+
+def backbone_widths(backbone: str) -> tuple[int, int]:
+    from objdis.perception.backbone import NATIVE_WIDTHS
+
+    return NATIVE_WIDTHS[backbone]

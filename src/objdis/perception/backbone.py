@@ -35,13 +35,22 @@ class Lite0Trunk(nn.Module):
         self.adapt = nn.ModuleDict({k: nn.Conv2d(native[m], widths[k], 1) for k, m in LITE0_MAPS.items()})
 
     def features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        """The five maps of an ImageNet-normalised (B, 3, H, W) batch (Lite0 renormalises it itself)."""
+        """The five maps of an ImageNet-normalised (B, 3, H, W) batch (Lite0 renormalises it itself), and the
+        network's own maps at 1/16 and 1/32 before their adapters (``native16``, ``native32``: NATIVE)."""
         maps = self.net.maps(x)
-        return {k: self.adapt[k](maps[m]) for k, m in LITE0_MAPS.items()}
+        out = {k: self.adapt[k](maps[m]) for k, m in LITE0_MAPS.items()}
+        out["native16"], out["native32"] = maps["stride16"], maps["stride32"]
+        return out
 
     def embedding(self, x: torch.Tensor) -> torch.Tensor:
         """(B, 512): the adapted layer4 map, average-pooled (the policy's frozen query feature)."""
         return torch.flatten(torch.nn.functional.adaptive_avg_pool2d(self.features(x)["layer4"], 1), 1)
+
+
+# each trunk's own maps at 1/16 and 1/32 in its features (the pretrained feature spaces the segmenter's
+# query_similarity compares the query with the scene in): ResNet18's layer3 / layer4, Lite0's before the adapters
+NATIVE = {"resnet18": ("layer3", "layer4"), "lite0": ("native16", "native32")}
+NATIVE_WIDTHS = {"resnet18": (256, 512), "lite0": (TAPS["stride16"][1], HEAD)}
 
 
 def make_trunk(backbone: str) -> nn.Module:

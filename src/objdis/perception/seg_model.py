@@ -1,11 +1,11 @@
 """A trained conditional segmenter on disk (``model.pt``) and in use: the predicted-mask input.
 
 File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
-query_fusion, condition, backbone, presence; a file without the last two is a ResNet18 one without presence
-output), the presence threshold, the query size it was trained with, the mask threshold (None: 0.5, the argmax),
-``state_dict`` (float32, or float16 when written with ``half=True``) and ``trained`` (epochs, frames, data,
-settings, validation metrics). A shipped file
-(:func:`ship`: fp16, the trunks' unused ImageNet classifiers left out) lists what it left out in ``dropped``.
+query_fusion, condition, backbone, presence, similarity; a file without the last three is a ResNet18 one without
+presence output or similarity), the presence threshold, the query size it was trained with, the mask threshold
+(None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with ``half=True``) and ``trained``
+(epochs, frames, data, settings, validation metrics). A shipped file (:func:`ship`: fp16, the trunks' unused
+ImageNet classifiers left out) lists what it left out in ``dropped``.
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
 :meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
@@ -43,6 +43,7 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     buf = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
                 "condition": model.condition, "backbone": model.backbone, "presence": model.presence is not None,
+                "similarity": bool(model.similarity),
                 "presence_threshold": float(model.presence_threshold),
                 "query_size": int(query_size), "threshold": threshold, "state_dict": state, "trained": trained}, buf)
     atomic_write_bytes(path, buf.getvalue())
@@ -98,7 +99,7 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
         raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
     model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"],
                                  condition=d.get("condition", "query"), backbone=d.get("backbone", "resnet18"),
-                                 presence=bool(d.get("presence", False)))
+                                 presence=bool(d.get("presence", False)), similarity=bool(d.get("similarity", False)))
     model.presence_threshold = float(d.get("presence_threshold", 0.5))
     dropped = tuple(d.get("dropped", ()))  # a shipped file: these unused layers keep their fresh init
     try:

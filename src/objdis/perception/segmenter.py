@@ -32,6 +32,14 @@ EfficientNet-Lite0 behind 1x1 adapters (beyond the paper); the decoder's widths 
 :meth:`decode` then gives a pair it judges absent (probability below ``presence_threshold``) no object
 pixel, so a false alarm needs the pixels and the frame-level judgement to agree; :meth:`decode_parts`
 returns both outputs (training).
+
+``similarity=True`` (beyond the paper; with a query condition) compares the query with the scene where both
+trunks' pretrained features live: the cosine similarity of the query's pooled native map at 1/32 (and 1/16)
+with the scene's native map at each location (``backbone.NATIVE``: Lite0's maps before their adapters,
+ResNet18's layer4 / layer3). The two similarity maps (the 1/16 one max-pooled to 1/32) join the bottleneck's
+input, and their maxima and means the presence output's: where the object is, and whether it is there at all,
+read off a matching the ImageNet features make from the start. The query map then carries the pooled native
+vectors after its 512 channels (broadcast over its grid), so it is still computed once per episode.
 """
 
 from __future__ import annotations
@@ -40,11 +48,12 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from objdis.perception.backbone import WIDTHS, make_trunk
+from objdis.perception.backbone import NATIVE, NATIVE_WIDTHS, WIDTHS, make_trunk
 from objdis.perception.seg_options import BACKBONES, CONDITIONS, QUERY_FUSIONS
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
 QUERY_CHANNELS = 512
+SIMILARITY_MAPS = 2  # the query-scene similarity at 1/16 and 1/32 (similarity=True)
 
 
 class CategoryEmbedding(nn.Module):
@@ -72,8 +81,11 @@ class UpConv(nn.Module):
 
 class ConditionalSegmenter(nn.Module):
     def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial", condition: str = "query",
-                 backbone: str = "resnet18", presence: bool = False):
+                 backbone: str = "resnet18", presence: bool = False, similarity: bool = False):
         super().__init__()
+        if similarity and condition != "query":
+            raise ValueError("similarity compares a query image's features with the scene's: condition='query' only")
+        self.similarity = similarity
         if backbone not in BACKBONES:
             raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
         if query_fusion not in QUERY_FUSIONS:
@@ -91,7 +103,9 @@ class ConditionalSegmenter(nn.Module):
         else:
             self.query = make_trunk(backbone)
         gated = query_fusion == "gated"
-        self.fuse = nn.Sequential(nn.Conv2d(1536 if gated else 1024, 64, 1), nn.LeakyReLU(), nn.Dropout(dropout))
+        extra = SIMILARITY_MAPS if similarity else 0
+        self.fuse = nn.Sequential(nn.Conv2d((1536 if gated else 1024) + extra, 64, 1), nn.LeakyReLU(),
+                                  nn.Dropout(dropout))
         widths = WIDTHS[backbone]
         self.gates = nn.ModuleDict({k: nn.Linear(QUERY_CHANNELS, widths[k]) for k in SKIPS if k}) if gated else None
         for g in (self.gates or {}).values():
@@ -101,13 +115,20 @@ class ConditionalSegmenter(nn.Module):
         cins = (64,) + outs[:-1]
         self.up = nn.ModuleList(UpConv(ci, co, activate=i < len(outs) - 1)
                                 for i, (ci, co) in enumerate(zip(cins, outs, strict=True)))
-        self.presence = nn.Sequential(nn.Linear(2 * 64, 64), nn.LeakyReLU(), nn.Linear(64, 1)) if presence else None
+        cues = 2 * 64 + (2 * SIMILARITY_MAPS if similarity else 0)
+        self.presence = nn.Sequential(nn.Linear(cues, 64), nn.LeakyReLU(), nn.Linear(64, 1)) if presence else None
         self.presence_threshold = 0.5  # the probability below which decode() gives a pair no object pixel
 
     def query_map(self, query: torch.Tensor) -> torch.Tensor:
         """(B, 512, h, w): the query trunk's layer4 (compute once per episode, reuse every step); for the
-        category model ``query`` is (B,) category indices and the map is (B, 512, 1, 1)."""
-        return self.query.features(query)["layer4"]
+        category model ``query`` is (B,) category indices and the map is (B, 512, 1, 1). With ``similarity``
+        the pooled native maps at 1/16 and 1/32 follow the 512 channels, broadcast over the grid."""
+        f = self.query.features(query)
+        if not self.similarity:
+            return f["layer4"]
+        grid = f["layer4"].shape[-2:]
+        pooled = [f[k].mean(dim=(2, 3), keepdim=True).expand(-1, -1, *grid) for k in NATIVE[self.backbone]]
+        return torch.cat([f["layer4"], *pooled], dim=1)
 
     def forward(self, scene: torch.Tensor, query: torch.Tensor | None = None,
                 query_map: torch.Tensor | None = None) -> torch.Tensor:
@@ -137,22 +158,46 @@ class ConditionalSegmenter(nn.Module):
         """(the fused 1/32 map (B, 64, h, w), the skips' per-channel gates or None, presence logits (B,) or None):
         everything before the up-convolutions, so a caller can decode only the pairs judged present."""
         f, q = features, query_map
+        sims = self.similarities(f, q) if self.similarity else None
+        q = q[:, :QUERY_CHANNELS]
         gate = None
         if self.query_fusion == "gated":
             v = q.mean(dim=(2, 3))
             qb = v[:, :, None, None].expand(-1, -1, *f["layer4"].shape[-2:])
-            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], qb, f["layer4"] * qb], dim=1)))
+            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], qb, f["layer4"] * qb, *self._pooled(sims, f)], 1)))
             gate = {k: (2 * torch.sigmoid(g(v)))[:, :, None, None] for k, g in self.gates.items()}
         else:
             if self.query_fusion == "global":
                 q = q.mean(dim=(2, 3), keepdim=True).expand(-1, -1, *f["layer4"].shape[-2:])
             elif q.shape[-2:] != f["layer4"].shape[-2:]:
                 q = F.adaptive_avg_pool2d(q, f["layer4"].shape[-2:])
-            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], q], dim=1)))
+            y = self.fuse[1](self.fuse[0](torch.cat([f["layer4"], q, *self._pooled(sims, f)], dim=1)))
         presence = None  # read before the bottleneck's dropout
         if self.presence is not None:
-            presence = self.presence(torch.cat([y.mean(dim=(2, 3)), y.amax(dim=(2, 3))], 1))[:, 0]
+            cues = [y.mean(dim=(2, 3)), y.amax(dim=(2, 3))]
+            if sims is not None:
+                cues += [s.amax(dim=(2, 3)) for s in sims] + [s.mean(dim=(2, 3)) for s in sims]
+            presence = self.presence(torch.cat(cues, 1))[:, 0]
         return self.fuse[2](y), gate, presence
+
+    def similarities(self, features: dict[str, torch.Tensor], query_map: torch.Tensor) -> list[torch.Tensor]:
+        """[(B, 1, h16, w16), (B, 1, h32, w32)]: the cosine similarity of the query's pooled native vectors (the
+        query map's channels after the 512) with the scene's native maps at 1/16 and 1/32."""
+        widths = NATIVE_WIDTHS[self.backbone]
+        start = QUERY_CHANNELS
+        out = []
+        for key, width in zip(NATIVE[self.backbone], widths, strict=True):
+            v = query_map[:, start:start + width].mean(dim=(2, 3))
+            start += width
+            out.append(F.cosine_similarity(features[key], v[:, :, None, None], dim=1, eps=1e-6)[:, None])
+        return out
+
+    @staticmethod
+    def _pooled(sims: list[torch.Tensor] | None, features: dict[str, torch.Tensor]) -> list[torch.Tensor]:
+        """The similarity maps at layer4's grid (the finer one max-pooled to it); none without similarity."""
+        if sims is None:
+            return []
+        return [F.adaptive_max_pool2d(s, features["layer4"].shape[-2:]) for s in sims]
 
     def upsample(self, x: torch.Tensor, features: dict[str, torch.Tensor], gate: dict | None) -> torch.Tensor:
         """The five up-convolutions with the (gated) skips: the logits at the input size."""

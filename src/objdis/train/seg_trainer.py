@@ -135,11 +135,12 @@ def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
     except ValueError as e:
         raise UserError(f"train_seg.init_from: {e}") from None
     theirs = (header.get("condition", "query"), header["query_fusion"], float(header["dropout"]),
-              header.get("backbone", "resnet18"), bool(header.get("presence", False)))
-    ours = (s.condition, s.query_fusion, float(s.dropout), s.backbone, s.presence_weight > 0)
+              header.get("backbone", "resnet18"), bool(header.get("presence", False)),
+              bool(header.get("similarity", False)))
+    ours = (s.condition, s.query_fusion, float(s.dropout), s.backbone, s.presence_weight > 0, s.query_similarity)
     if theirs != ours:
         raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout, "
-                        f"backbone, presence = "
+                        f"backbone, presence, query_similarity = "
                         f"{theirs}, this run's are {ours}: set them to the file's, or start without init_from")
     model.load_state_dict(source.state_dict())
 
@@ -193,7 +194,7 @@ def build_model(s: SegTrainSettings, out: Path, device) -> ConditionalSegmenter:
     """The run's network on ``device`` in training mode: its ImageNet weights or init_from's (a new run), the
     frozen query network and BatchNorm as ``s`` says."""
     model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition,
-                                 backbone=s.backbone, presence=s.presence_weight > 0)
+                                 backbone=s.backbone, presence=s.presence_weight > 0, similarity=s.query_similarity)
     if s.imagenet_weights:
         load_weights(model, s)
     if s.init_from and not (out / CHECKPOINT).exists():
@@ -262,7 +263,7 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             if s.dice_weight:
                 loss = loss + s.dice_weight * dice_loss(logits, y)
             if head is not None:
-                loss = loss + s.query_class_weight * F.cross_entropy(head(qmap.mean(dim=(2, 3))), c)
+                loss = loss + s.query_class_weight * F.cross_entropy(head(qmap[:, :QUERY_CHANNELS].mean(dim=(2, 3))), c)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()

@@ -137,6 +137,9 @@ class SegTrainSettings:
     presence_weight: float = 0.0  # > 0: a presence output (the query's object is in the frame or not), trained
     # with this weight x its binary cross entropy; a pair it judges absent gets no mask (beyond the paper)
     hard_negative_share: float = 0.0  # share of negatives that are a category confusable with one in view
+    query_similarity: bool = False  # the query compared with the scene in the trunks' pretrained feature spaces
+    # (cosine similarity maps into the bottleneck and the presence output: objdis.perception.segmenter; beyond
+    # the paper): with frozen ImageNet trunks the matching is there from the first step
     # fine-tuning pretrained trunks (beyond the paper; train_seg.imagenet_weights): with the whole query trunk
     # trained, Lite0's pooled query feature lost its category information within two epochs (the feature probe:
     # 46% -> 10%, chance 8%) and the presence output told present from absent at an AUC of 0.57
@@ -173,6 +176,8 @@ class SegTrainSettings:
         if self.imagenet_weights == PACKAGE_WEIGHTS and self.backbone != "lite0":
             raise FieldError("imagenet_weights", f"{PACKAGE_WEIGHTS!r} is the EfficientNet-Lite0 wheel's weights: "
                                                  "set train_seg.backbone=lite0, or give a torchvision resnet18 file")
+        if self.condition == "category" and self.query_similarity:
+            raise FieldError("query_similarity", "compares a query image with the scene; the category model has none")
         if self.condition == "category" and self.query_class_weight:
             raise FieldError("query_class_weight", "is for the query trunk; the category model has none")
         one_of(self, "device", ("cpu", "cuda"))
@@ -201,6 +206,7 @@ class SegTrainSettings:
         if self.init_from:
             keys["init_from"] = self.init_from
         for key, default in (("backbone", "resnet18"), ("imagenet_weights", None), ("presence_weight", 0.0),
+                             ("query_similarity", False),
                              ("hard_negative_share", 0.0), ("freeze_query_trunk", False), ("frozen_bn", False),
                              ("trunk_lr_scale", 1.0)):
             if getattr(self, key) != default:
