@@ -75,8 +75,6 @@ TINY_OUT = outputs/tiny
 TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes: a smoke test of every step
 
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
-	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis train-seg profile=cpu resume=true
-	test -f docs/results/cpu/segmenter.pt || $(VENV)/bin/objdis eval-seg profile=cpu
 	test -f $(MASKS_FILE) || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
 	test -f $(MASKS_FILE) || $(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(MASKS_MODEL)
 	test -f $(MASKS_FILE) || $(VENV)/bin/objdis diagnose mask-operating-point \

@@ -3,6 +3,8 @@ tabulated beside the paper's numbers; a second run redoes nothing (the agents pi
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 import pytest
 
@@ -12,6 +14,8 @@ from objdis.config import load_config
 from objdis.errors import UserError
 from objdis.experiments import agents as ag
 from objdis.experiments import paper
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def tiny_agents(tiny_tasks, stand_in_queries, out, *extra):
@@ -199,10 +203,31 @@ def test_predicted_mask_rows_can_take_their_masks_from_another_segmenter(tmp_pat
     assert not (tmp_path / "none.pt").exists() and not (tmp_path / "ship").exists()
 
 
-def test_the_cpu_agents_read_the_shipped_segmenter():
-    from objdis.config import load_config
+def test_the_cpu_agents_read_the_shipped_query_table_and_no_segmenter_for_their_features():
+    """conf/agents/cpu.yaml: the rows' query features from the shipped table (the one 16 shipped policies hold);
+    their training names no segmenter for them, a predicted-mask row's only for its masks."""
+    import torch
 
-    assert load_config(["agents=cpu"]).agents.segmenter == "docs/results/cpu/segmenter.pt"
+    s = agents_settings(load_config(["agents=cpu"]))
+    assert s.query_table == "docs/results/cpu/query-features.pt" and s.segmenter is None
+    gt = ag.train_overrides(s, "mvole-gt")
+    assert "policy.query_extractor=table" in gt and f"policy.query_table={s.query_table}" in gt
+    assert not any(o.startswith(("segmenter.", "policy.query_segmenter")) for o in gt)
+    pred = ag.train_overrides(s, "mvole-pred")
+    assert f"segmenter.checkpoint={s.mask_segmenter}" in pred and "policy.query_extractor=table" in pred
+    table = torch.load(ROOT / s.query_table, weights_only=True)
+    policy = torch.load(ROOT / "docs/results/cpu/mvole-gt.pt", map_location="cpu", weights_only=False)
+    assert torch.equal(table["features"], policy["state_dict"]["query_table"])
+    assert table["tag"] == policy["query_extractor"]["tag"] and table["bank"] == policy["query_extractor"]["bank"]
+
+
+def test_a_query_table_replaces_the_segmenter_in_every_rows_training(tmp_path):
+    rows = {"g": ag.AgentRow(train=("model=mvole", "mask=gt")), "p": ag.AgentRow(train=("model=mvole", "mask=pred"))}
+    s = ag.AgentsSettings(ship_dir=str(tmp_path), rows=rows, query_table="t.pt", mask_segmenter="m.pt")
+    assert ag.train_overrides(s, "g")[-3:] == ["policy.query_extractor=table", "policy.query_table=t.pt",
+                                               "resume=true"]
+    assert "segmenter.checkpoint=m.pt" in ag.train_overrides(s, "p")
+    assert not any(o.startswith("policy.query_segmenter") for o in ag.train_overrides(s, "p"))
 
 
 def test_a_row_after_another_starts_from_its_shipped_policy_and_counts_its_training(tmp_path):
@@ -254,9 +279,6 @@ def test_learning_curves_put_each_stage_in_its_own_row_of_panels(tmp_path):
 
 
 def test_the_cpu_rows_go_on_from_their_behaviour_cloning_stage():
-    from objdis.cli.agents import agents_settings
-    from objdis.config import load_config
-
     s = agents_settings(load_config(["agents=cpu"]))
     for name in ("mvole-gt", "armpointnav-gt", "locmdm-gt", "mdm-gt", "nomask"):
         assert s.rows[name].after == f"{name}-bc" and "trainer=bc" in s.rows[f"{name}-bc"].train
@@ -297,9 +319,6 @@ def test_a_rows_picks_are_what_its_overrides_give_last():
 
 
 def test_the_cpu_second_stages_share_one_recipe():
-    from objdis.cli.agents import agents_settings
-    from objdis.config import load_config
-
     s = agents_settings(load_config(["agents=cpu"]))
     second = [n for n, r in s.rows.items() if r.recipe == "dagger-mix40k"]
     # the 8 main rows (4 GT second stages, 3 predicted-mask rows, No-Mask) and the improvement rows (mvole-gt-nogate,

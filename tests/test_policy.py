@@ -70,6 +70,33 @@ def test_query_table_is_cached_and_tied_to_its_bank(stand_in_queries):
         load_or_compute(stand_in_queries, "segmenter", str(stand_in_queries / "no-model.pt"))
 
 
+def test_a_table_file_gives_the_same_features_and_tag_and_refuses_another_bank(stand_in_queries, tmp_path):
+    """policy.query_extractor=table: a cached table read from its file (the tag it was made with, so a run that
+    resumes or starts from a policy of those features accepts it); a missing, foreign or other-bank file is one
+    line saying what to do."""
+    import io
+
+    from objdis.cli.main import main
+
+    made = load_or_compute(stand_in_queries, "random")
+    path = stand_in_queries / "features" / f"{made['tag']}.pt"
+    read = load_or_compute(stand_in_queries, "table", table=path)
+    assert read["tag"] == made["tag"] and torch.equal(read["features"], made["features"])
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_or_compute(stand_in_queries, "table", table=tmp_path / "none.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a table")
+    with pytest.raises(ValueError, match="not a readable table"):
+        load_or_compute(stand_in_queries, "table", table=tmp_path / "junk.pt")
+    other = torch.load(path, weights_only=True)
+    other["bank"] = "0" * 16
+    buf = io.BytesIO()
+    torch.save(other, buf)
+    (tmp_path / "other.pt").write_bytes(buf.getvalue())
+    with pytest.raises(ValueError, match="another query bank"):
+        load_or_compute(stand_in_queries, "table", table=tmp_path / "other.pt")
+    assert main(["config", "policy.query_extractor=table"]) == 2  # no policy.query_table: one line, exit 2
+
+
 @pytest.mark.parametrize("name", list(MODEL_VECTORS))
 def test_every_model_composes_and_runs_on_a_batch_from_the_env(name, batch, stand_in_queries):
     from objdis.cli.settings import model_spec

@@ -135,8 +135,9 @@ def test_a_job_reads_the_agents_shipped_segmenter_unless_it_names_another():
     cfg = load_config(["agents=cpu", "+sweep=mask_dropout"])
     shipped = build(AgentsSettings, cfg.agents, "agents")
     assert shipped.mask_segmenter and job_segmenter(cfg, shipped, ["eval.agent=mvole-pred"]) == shipped.mask_segmenter
-    a = replace(shipped, mask_segmenter=None)  # no masks file of their own: the predicted masks read agents.segmenter
-    assert a.segmenter and job_segmenter(cfg, a, ["eval.agent=mvole-pred"]) == a.segmenter
+    # no masks file of their own: the predicted masks read agents.segmenter
+    a = replace(shipped, mask_segmenter=None, segmenter="docs/results/cpu/a-segmenter.pt")
+    assert job_segmenter(cfg, a, ["eval.agent=mvole-pred"]) == a.segmenter
     assert job_segmenter(cfg, a, ["segmenter_model=conditional"]) == a.segmenter
     category = load_config(["agents=cpu", "+sweep=mask_dropout", "segmenter_model=category"])
     assert shipped.category_segmenter and job_segmenter(category, shipped, ["segmenter_model=category"]) == \

@@ -14,11 +14,11 @@
 # agents.only=[row,...]: those rows only (null: every row, in this order); agents.train=false: no training (rows
 # not trained yet are skipped).
 out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out of git
-segmenter: docs/results/cpu/segmenter.pt  # shipped once (fp16, < 50 MB) from the trained segmenter.checkpoint
-                              # (train-seg + eval-seg profile=cpu): the query features and predicted masks of every row
+query_table: docs/results/cpu/query-features.pt  # every row's query features (96 x 512, fp16): the query trunk
+                              # of the cpu recipe's 3-epoch segmenter (sha256 c4f8302322bc..., in git history up to
+                              # 2026-12-23) on the query bank, the table 16 of the shipped policies hold
 mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask rows' masks from this shipped file
-                              # instead (their query features stay segmenter's, as their GT-mask parents learnt them);
-                              # null: segmenter's
+                              # (their query features stay the table's, as their GT-mask parents learnt them)
 mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once:
                               # the segmenter trial of docs/benchmarks.md at 15 epochs, its threshold 0.99 chosen on val
                               # tasks by mask_operating_point record=true (Makefile agents-cpu)

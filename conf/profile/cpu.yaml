@@ -4,7 +4,7 @@
 profile_name: cpu
 train_seg:              # sized with gen-dataset dataset=seg (8,000 train frames) to about an hour in all
   epochs: 3             # ~9-14 min an epoch at 10-15 pairs/s on 2 cores; val IoU by epoch measured 0.05, 0.07,
-                        # 0.11, 0.08, 0.10: none better after the third (the shipped docs/results/cpu/segmenter.pt: 3)
+                        # 0.11, 0.08, 0.10: none better after the third (the agents' query features: 3)
   crop: 128             # crops of the 224 frame: objects keep their 224 size, a third of the compute
   query_size: 96
   query_fusion: global  # crops and whole frames then see the same query input

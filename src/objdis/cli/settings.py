@@ -165,12 +165,17 @@ class EvalSegSettings:
 class PolicySettings:
     query_extractor: str = "segmenter"  # the frozen query feature (objdis.policy.query_features): segmenter (the
     # trained segmenter's query trunk) | random (a fixed-seed untrained ResNet18: tests, a control)
+    # | table (a table file written before: query_table)
     query_segmenter: str | None = None  # the features' segmenter file (None: segmenter.checkpoint, the masks'); set
     # it when a policy's masks come from another segmenter than its query features (a predicted-mask row fine-tuned
     # from a GT-mask policy: train_policy.init_from must have the same features)
+    query_table: str | None = None  # query_extractor=table: the table file (a cached <queries>/features/<tag>.pt,
+    # e.g. docs/results/cpu/query-features.pt: the features of a segmenter no longer kept, with its tag)
 
     def __post_init__(self):
-        one_of(self, "query_extractor", ("segmenter", "random"))
+        one_of(self, "query_extractor", ("segmenter", "random", "table"))
+        if self.query_extractor == "table" and not self.query_table:
+            raise FieldError("query_table", "policy.query_extractor=table reads this file: set it")
 
 
 def run_settings(cfg: DictConfig) -> RunSettings:
@@ -287,11 +292,11 @@ def query_features(cfg: DictConfig) -> dict:
     p = build(PolicySettings, cfg.get("policy"), "policy")
     seg = (p.query_segmenter or cfg.segmenter.checkpoint) if p.query_extractor == "segmenter" else None
     try:
-        return load_or_compute(cfg.paths.queries, p.query_extractor, seg)
+        return load_or_compute(cfg.paths.queries, p.query_extractor, seg, p.query_table)
     except FileNotFoundError as e:
         raise UserError(f"policy.query_extractor={p.query_extractor}: {e}") from None
     except ValueError as e:
-        raise UserError(f"paths.queries: {e}") from None
+        raise UserError(str(e) if p.query_extractor == "table" else f"paths.queries: {e}") from None
 
 
 def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConfig | None = None):

@@ -61,7 +61,7 @@ def job_segmenter(cfg: DictConfig, a, task_overrides: list[str]) -> str:
     given = dict(o.partition("=")[::2] for o in [*task_overrides, *map(str, cfg.sweep.eval)])
     given = {k.lstrip("+~"): v for k, v in given.items()}
     model = given.get("segmenter_model", "conditional")
-    if a.segmenter and "segmenter.checkpoint" not in given and model == "conditional":
+    if (a.mask_segmenter or a.segmenter) and "segmenter.checkpoint" not in given and model == "conditional":
         return str(a.mask_segmenter or a.segmenter)
     if a.category_segmenter and "segmenter.checkpoint" not in given and model == "category":
         return str(a.category_segmenter)

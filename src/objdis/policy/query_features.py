@@ -9,6 +9,9 @@ Its extractor here is never a hub download:
 |            | default, the one trunk in this project that has learnt what the query images show      |
 | random     | a ResNet18 initialised from a fixed seed and never trained (tests, and the control     |
 |            | that asks how much the trained trunk adds)                                             |
+| table      | a table file written before (``policy.query_table``: a cached ``<tag>.pt``, e.g. the   |
+|            | shipped docs/results/cpu/query-features.pt): the same features without the segmenter   |
+|            | file they came from (the table keeps that file's tag; its bank must be this one)       |
 
 Row i is the bank's image i in its manifest's order (`QueryBank.entries`); the env tells which row an
 episode drew (`ObjDisEnv.query_rows`). The table is cached beside the query images as
@@ -33,7 +36,7 @@ from objdis.task.queries import QueryBank
 
 FORMAT = "objdis-query-features"
 VERSION = 1
-EXTRACTORS = ("segmenter", "random")
+EXTRACTORS = ("segmenter", "random", "table")
 RANDOM_SEED = 0
 FEATURE_SIZE = 224  # px the random trunk reads the query images at (the segmenter: its own query size)
 
@@ -92,12 +95,38 @@ def table_path(queries_dir: str | Path, tag: str) -> Path:
     return Path(queries_dir) / "features" / f"{tag}.pt"
 
 
-def load_or_compute(queries_dir: str | Path, extractor: str, segmenter_checkpoint: str | None = None) -> dict:
-    """The table for the bank at ``queries_dir``: read from its cache, or computed and cached (atomically).
-    Returns {"features": (rows, 512) tensor, "tag", "extractor", "bank": fingerprint, "rows"}."""
+def read_table(path: str | Path, bank: QueryBank) -> dict:
+    """A table file (``policy.query_table``) for ``bank``; FileNotFoundError / ValueError saying what to do when
+    it is missing, no table, or of another bank."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"policy.query_table: {path} does not exist (a query-feature table: "
+                                "<queries>/features/<tag>.pt, or docs/results/<profile>/query-features.pt)")
+    try:
+        d = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - a truncated or foreign file
+        raise ValueError(f"policy.query_table: {path} is not a readable table ({type(e).__name__})") from None
+    if not isinstance(d, dict) or d.get("format") != FORMAT or d.get("version") != VERSION:
+        raise ValueError(f"policy.query_table: {path} is not an {FORMAT!r} version {VERSION} table")
+    if d.get("bank") != bank_fingerprint(bank):
+        raise ValueError(f"policy.query_table: {path} is the table of another query bank (fingerprint "
+                         f"{d.get('bank')}, this bank's {bank_fingerprint(bank)}): use the bank it was made for, "
+                         "or compute a table from its segmenter (policy.query_extractor=segmenter)")
+    return {**d, "features": d["features"].float()}
+
+
+def load_or_compute(queries_dir: str | Path, extractor: str, segmenter_checkpoint: str | None = None,
+                    table: str | Path | None = None) -> dict:
+    """The table for the bank at ``queries_dir``: read from its cache, or computed and cached (atomically);
+    ``extractor="table"``: read from the file ``table``. Returns {"features": (rows, 512) tensor, "tag",
+    "extractor", "bank": fingerprint, "rows"}."""
     if extractor not in EXTRACTORS:
         raise ValueError(f"unknown query extractor {extractor!r}; use {' or '.join(EXTRACTORS)}")
     bank = QueryBank(queries_dir)
+    if extractor == "table":
+        if table is None:
+            raise FileNotFoundError("policy.query_extractor=table reads policy.query_table: set it to a table file")
+        return read_table(table, bank)
     tag = extractor_tag(extractor, segmenter_checkpoint)
     fp = bank_fingerprint(bank)
     path = table_path(queries_dir, tag)

@@ -14,11 +14,15 @@ def predicted(s: AgentsSettings, name: str) -> bool:
 
 
 def train_overrides(s: AgentsSettings, name: str) -> list[str]:
-    seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter else []
+    """The row's train-policy overrides: the profile, its own, its start, where its query features and masks come
+    from (agents.query_table, else agents.segmenter; mask_segmenter for a predicted-mask row's masks)."""
+    table = ["policy.query_extractor=table", f"policy.query_table={s.query_table}"] if s.query_table else []
+    seg = [f"segmenter.checkpoint={s.segmenter}"] if s.segmenter and not table else []
     if s.mask_segmenter and predicted(s, name):
-        seg = [f"segmenter.checkpoint={s.mask_segmenter}", f"policy.query_segmenter={s.segmenter}"]
+        seg = [f"segmenter.checkpoint={s.mask_segmenter}",
+               *([] if table else [f"policy.query_segmenter={s.segmenter}"])]
     start = [f"init_from={shipped(s, after)}"] if (after := s.rows[name].after) else []
-    return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, "resume=true"]
+    return [f"profile={s.profile}", *row_overrides(s, name), *start, *seg, *table, "resume=true"]
 
 
 def row_overrides(s: AgentsSettings, name: str) -> list[str]:

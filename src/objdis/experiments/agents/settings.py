@@ -64,6 +64,9 @@ class AgentsSettings:
     train: bool = True
     segmenter: str | None = None  # the shipped segmenter (written once from segmenter.checkpoint) every row
     #                               reads: the query features and the predicted masks (null: segmenter.checkpoint)
+    query_table: str | None = None  # the rows' query features from this table file instead (policy.query_extractor=
+    #   table: the features a segmenter's query trunk gave, kept without that segmenter; segmenter then only for
+    #   what else reads it)
     mask_segmenter: str | None = None  # beyond that, the predicted-mask rows' masks from this shipped segmenter
     #   (null: segmenter's); their query features stay segmenter's (policy.query_segmenter): the ones the GT-mask
     #   policies they go on from learnt with
@@ -88,8 +91,9 @@ class AgentsSettings:
         for name in self.only or ():
             if name not in self.rows:
                 raise FieldError("only", f"no row {name!r}; rows: {', '.join(self.rows)}")
-        if self.mask_segmenter and not self.segmenter:
-            raise FieldError("mask_segmenter", "needs agents.segmenter (the file of the rows' query features)")
+        if self.mask_segmenter and not (self.segmenter or self.query_table):
+            raise FieldError("mask_segmenter", "needs agents.query_table or agents.segmenter (where the rows' query "
+                                               "features come from)")
 
     def selected(self) -> list[str]:
         return [n for n in self.rows if self.only is None or n in self.only]

@@ -36,7 +36,8 @@ def behind(s: AgentsSettings) -> dict[Path, list[str]]:
             add(shipped(s, name), f"row {name}")
         if row.after:
             add(shipped(s, row.after), f"the start of row {name}")
-    add(s.segmenter, "every row's query features")
+    add(s.query_table, "every row's query features (the table)")
+    add(s.segmenter, "every row's query features" if not s.query_table else "the agents' segmenter")
     add(s.mask_segmenter, "the predicted-mask rows' masks")
     add(s.category_segmenter, "the segmentation table's category arm")
     return out
