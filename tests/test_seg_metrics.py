@@ -115,3 +115,26 @@ def test_false_alarms_by_context_counts_absent_pairs_by_what_is_in_view():
     # the positive not counted
     assert t.loc[("all", ANY), "pairs"] == 3 and t.loc[("all", "Egg"), "false_alarm_pct"] == 50.0
     assert ("Pan", "Pan") not in t.index
+
+
+def test_a_presence_output_makes_each_pair_of_thresholds_an_operating_point():
+    """mask-operating-point with a presence output: a frame below the presence threshold has no mask; the best
+    pair pools both roles (record=true writes both thresholds)."""
+    import pandas as pd
+
+    from objdis.experiments.mask_operating_point import best_point, operating_points
+
+    # visible frames (60 GT px, the mask overlapping) and absent ones (0 GT px, a 40 px false mask)
+    def frame(role, visible, presence):
+        return {"role": role, "gt_px": 60 if visible else 0, "presence": presence, "px@0.5": 40,
+                "iou@0.5": 0.5 if visible else 0.0}
+
+    frames = pd.DataFrame([frame("source", True, 0.8), frame("source", True, 0.4), frame("source", False, 0.6),
+                           frame("destination", True, 0.9), frame("destination", False, 0.2)])
+    t = operating_points(frames, (0.5,), presence_thresholds=(None, 0.5, 0.7)).set_index(["role", "presence_threshold"])
+    assert t.loc[("source", 0.5), "detections"] == 1 and t.loc[("source", 0.5), "false_alarms"] == 1
+    assert t.loc[("source", 0.7), "false_alarms"] == 0 and t.loc[("destination", 0.5), "false_alarms"] == 0
+    ungated = operating_points(frames, (0.5,)).set_index("role")
+    assert ungated.loc["source", "detections"] == 2 and ungated.loc["destination", "false_alarms"] == 1
+    # pooled: None 3 det / 2 FA, 0.5: 2 / 1, 0.7: 2 / 0 (counted as 2 per 1): a tie of 0.5 and 0.7 keeps 0.5
+    assert best_point(operating_points(frames, (0.5,), presence_thresholds=(None, 0.5, 0.7))) == (0.5, 0.5)

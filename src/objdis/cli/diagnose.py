@@ -27,8 +27,8 @@ USAGES = {
                         "[corruption=none|missing|partial|confusion p=<p>] [corrupt_gate=off|on] "
                         "[dataset=data/tasks]",
     "mask-operating-point": "objdis diagnose mask-operating-point segmenter=<model.pt> [episodes=12] [every=2] "
-                            "[thresholds=0.5,0.9,...] [min_pixels=20] [seed=0] [split=test|val] [record=false] "
-                            "[dataset=data/tasks]",
+                            "[thresholds=0.5,0.9,...] [presence_thresholds=0.1,0.3,...] [min_pixels=20] [seed=0] "
+                            "[split=test|val] [record=false] [dataset=data/tasks]",
     "feature-probe": "objdis diagnose feature-probe [frames=800] [min_pixels=150] [size=96] [segmenter=<model.pt>] "
                      "[threads=2] [data=data/seg] [queries=data/queries]",
     "failure-modes": "objdis diagnose failure-modes <row or episodes.csv> [...] [out=<csv>]",
@@ -187,7 +187,8 @@ def run_locator_accuracy(argv: list[str]) -> None:
 
 OPERATING_POINT_KEYS = {"segmenter": text, "episodes": integer(1), "every": integer(1),
                         "thresholds": numbers(0.0, 1.0), "min_pixels": integer(0), "seed": integer(0),
-                        "split": choice("test", "val"), "record": switch("false", "true"), "dataset": text}
+                        "split": choice("test", "val"), "record": switch("false", "true"), "dataset": text,
+                        "presence_thresholds": numbers(0.0, 1.0)}
 
 
 def run_mask_operating_point(argv: list[str]) -> None:
@@ -209,15 +210,16 @@ def run_mask_operating_point(argv: list[str]) -> None:
                      dataset=a.get("dataset", "data/tasks"), split=split)
     out = run_folder(name)
     atomic_write_text(out / "frames.csv", frames.to_csv(index=False))
-    points = mop.operating_points(frames, thresholds, a.get("min_pixels", 20))
+    presence = (a.get("presence_thresholds", mop.PRESENCE_THRESHOLDS) if "presence" in frames else (None,))
+    points = mop.operating_points(frames, thresholds, a.get("min_pixels", 20), presence)
     for line in mop.summary_lines(points):
         typer.echo(line)
     typer.echo(f"wrote {out / 'frames.csv'} ({segmenter}, {frames.task.nunique()} {split} episodes, "
                f"every {every} steps)")
     if record:
-        best = mop.record_threshold(segmenter, points)
-        typer.echo(f"mask threshold {best:g} (most detection frames per false-alarm frame, both roles), "
-                   f"recorded in {segmenter}")
+        pt, best = mop.record_threshold(segmenter, points)
+        typer.echo(f"mask threshold {best:g}" + ("" if pt is None else f", presence threshold {pt:g}")
+                   + f" (most detection frames per false-alarm frame, both roles), recorded in {segmenter}")
 
 
 FEATURE_PROBE_KEYS = {"frames": integer(1), "min_pixels": integer(1), "size": integer(8), "segmenter": text,

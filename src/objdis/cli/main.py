@@ -138,9 +138,10 @@ def diagnose_mask_operating_point(args: list[str] = ARGUMENTS):
     """A segmenter's detections against false alarms by threshold on task frames, the expert driving.
 
     Arguments (defaults): segmenter=<model.pt> (required) episodes=12 every=2
-    thresholds=0.5,0.9,0.95,0.98,0.99,0.995 min_pixels=20 seed=0 split=test|val record=false|true (split=val:
-    the best threshold written into the model file) dataset=data/tasks. Writes
-    outputs/mask-operating-point/<time>/frames.csv, prints a line a role and threshold."""
+    thresholds=0.5,0.9,0.95,0.98,0.99,0.995 presence_thresholds=0.1,0.3,0.5,0.7,0.9 (a segmenter with a
+    presence output) min_pixels=20 seed=0 split=test|val record=false|true (split=val: the best thresholds written
+    into the model file) dataset=data/tasks. Writes outputs/mask-operating-point/<time>/frames.csv, prints a line a
+    role and threshold."""
     from objdis.cli.diagnose import run_mask_operating_point
 
     run_mask_operating_point(args or [])

@@ -20,6 +20,11 @@ alarm); the destination's count throughout (its estimate aggregates from its fir
 outputs/mask-operating-point/<time>/frames.csv and prints one line a role and threshold (the command,
 objdis.cli.diagnose, reads its arguments and calls :func:`run`, :func:`operating_points`, :func:`summary_lines`
 and, with record=true, :func:`record_threshold`).
+
+A segmenter with a presence output is scored on its masks before the presence gate (``px@t`` of the ungated
+object probability) with each frame's presence probability beside them (``presence``), so every pair of a
+presence threshold (``presence_thresholds``) and a pixel threshold is an operating point: a frame judged absent
+has no mask. ``record=true`` then writes both thresholds of the best pair.
 """
 
 from __future__ import annotations
@@ -31,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 ROLES = ("source", "destination")
+PRESENCE_THRESHOLDS = (0.1, 0.3, 0.5, 0.7, 0.9)  # a presence output's grid (the CLI's presence_thresholds)
 
 
 def frame_rows(probabilities: np.ndarray, gt: np.ndarray, thresholds: tuple[float, ...]) -> dict:
@@ -44,37 +50,53 @@ def frame_rows(probabilities: np.ndarray, gt: np.ndarray, thresholds: tuple[floa
     return row
 
 
-def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pixels: int = 20) -> pd.DataFrame:
-    """role x threshold: frames with the target visible / absent, the detection and false-alarm rates, and
-    detection frames per false-alarm frame."""
+def operating_points(frames: pd.DataFrame, thresholds: tuple[float, ...], min_pixels: int = 20,
+                     presence_thresholds: tuple[float | None, ...] = (None,)) -> pd.DataFrame:
+    """role x presence threshold x threshold: frames with the target visible / absent, the detection and
+    false-alarm rates, and detection frames per false-alarm frame (presence threshold None: every frame's mask
+    as it is; a frames.csv without presence has only that)."""
     out = []
     if "picked_up" in frames:  # (a frames.csv without the column: every frame counts)
         frames = frames[~((frames["role"] == "source") & frames["picked_up"].astype(bool))]
     for role, f in frames.groupby("role", sort=False):
         visible = f["gt_px"] >= min_pixels
-        for t in thresholds:
-            px, iou = f[f"px@{t:g}"], f[f"iou@{t:g}"]
-            detected = int(((px >= min_pixels) & (iou > 0.1) & visible).sum())
-            alarms = int(((px >= min_pixels) & ~visible).sum())
-            out.append({"role": role, "threshold": t, "visible": int(visible.sum()), "absent": int((~visible).sum()),
-                        "detections": detected, "false_alarms": alarms,
-                        "detection_rate": detected / max(int(visible.sum()), 1),
-                        "false_alarm_rate": alarms / max(int((~visible).sum()), 1),
-                        "detections_per_false_alarm": detected / alarms if alarms else float("inf")})
+        for pt in presence_thresholds:
+            kept = np.ones(len(f), bool) if pt is None else (f["presence"] >= pt).to_numpy()
+            for t in thresholds:
+                px, iou = f[f"px@{t:g}"], f[f"iou@{t:g}"]
+                marked = (px >= min_pixels) & kept
+                detected = int((marked & (iou > 0.1) & visible).sum())
+                alarms = int((marked & ~visible).sum())
+                out.append({"role": role, "presence_threshold": pt, "threshold": t, "visible": int(visible.sum()),
+                            "absent": int((~visible).sum()), "detections": detected, "false_alarms": alarms,
+                            "detection_rate": detected / max(int(visible.sum()), 1),
+                            "false_alarm_rate": alarms / max(int((~visible).sum()), 1),
+                            "detections_per_false_alarm": detected / alarms if alarms else float("inf")})
     return pd.DataFrame(out)
 
 
-def best_threshold(points: pd.DataFrame) -> float:
-    """The threshold with the most detection frames per false-alarm frame, both roles' frames pooled (the
-    estimator aggregates each role's masks alike); ties: the lower threshold (more of the object kept)."""
-    pooled = points.groupby("threshold")[["detections", "false_alarms"]].sum()
+def best_point(points: pd.DataFrame) -> tuple[float | None, float]:
+    """(presence threshold, threshold) with the most detection frames per false-alarm frame, both roles' frames
+    pooled (the estimator aggregates each role's masks alike); ties: the lower thresholds (more of the object
+    kept)."""
+    p = points.assign(presence_threshold=points["presence_threshold"].fillna(-1.0))
+    pooled = p.groupby(["presence_threshold", "threshold"])[["detections", "false_alarms"]].sum()
     ratio = pooled["detections"] / pooled["false_alarms"].clip(lower=1)
-    return float(ratio[ratio == ratio.max()].index.min())
+    pt, t = min(ratio[ratio == ratio.max()].index)
+    return (None if pt < 0 else float(pt)), float(t)
+
+
+def best_threshold(points: pd.DataFrame) -> float:
+    """The pixel threshold of :func:`best_point`."""
+    return best_point(points if "presence_threshold" in points else points.assign(presence_threshold=None))[1]
 
 
 def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[float, ...] = (0.5, 0.9),
         seed: int = 0, dataset: str = "data/tasks", queries: str = "data/queries", split: str = "test") -> pd.DataFrame:
+    """frames.csv: every ``every``-th step of the expert's episodes, a row per role (with a presence output: the
+    ungated masks' counts and the frame's presence probability)."""
     from objdis.experiments.locator_accuracy import task_sample, with_predicted_sensors
+    from objdis.experiments.seg_eval import has_presence
     from objdis.perception.seg_model import open_segmenter
     from objdis.perception.stage import target_map
     from objdis.task.dataset import load_tasks
@@ -85,6 +107,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     idx = task_sample(len(tasks), episodes, seed)
     ec = with_predicted_sensors(EnvConfig(width=224, height=224), queries)
     env, seg, policy = ObjDisEnv(ec), open_segmenter(segmenter), make_policy("expert", seed)
+    presence = has_presence(seg)
     rows, t0 = [], time.perf_counter()
     try:
         for n, i in enumerate(idx):
@@ -95,9 +118,14 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
             while True:
                 if step % every == 0:
                     for role in ROLES:
-                        p = seg.probabilities(obs["rgb_gripper_free"][None], maps[role])[0]
+                        extra = {}
+                        if presence:
+                            p, pr = seg.parts(obs["rgb_gripper_free"][None], maps[role])
+                            p, extra = p[0], {"presence": float(pr[0])}
+                        else:
+                            p = seg.probabilities(obs["rgb_gripper_free"][None], maps[role])[0]
                         rows.append({"task": i, "step": step, "role": role, "category": info[role],
-                                     "picked_up": bool(info["picked_up"]),
+                                     "picked_up": bool(info["picked_up"]), **extra,
                                      **frame_rows(p, obs[f"{role}_mask"], thresholds)})
                 obs, _, term, trunc, info = env.step(policy.act(obs, info))
                 step += 1
@@ -111,16 +139,20 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
 
 def summary_lines(points: pd.DataFrame) -> list[str]:
     """One line a role and threshold of :func:`operating_points`."""
-    return [f"{r.role} @ {r.threshold:g}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
+    def at(r) -> str:
+        pt = getattr(r, "presence_threshold", None)
+        return f"{r.threshold:g}" if pt is None or pd.isna(pt) else f"presence {pt:g}, {r.threshold:g}"
+
+    return [f"{r.role} @ {at(r)}: detections {100 * r.detection_rate:.1f}% of {r.visible} visible frames, "
             f"false alarms {100 * r.false_alarm_rate:.1f}% of {r.absent} absent; "
             f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame" for r in points.itertuples()]
 
 
-def record_threshold(segmenter: str | Path, points: pd.DataFrame) -> float:
-    """Write :func:`best_threshold` of ``points`` into the trained model file ``segmenter`` (the mask threshold
-    the segmenter keeps, and ships with); returns it."""
+def record_threshold(segmenter: str | Path, points: pd.DataFrame) -> tuple[float | None, float]:
+    """Write :func:`best_point` of ``points`` into the trained model file ``segmenter`` (the thresholds the
+    segmenter keeps, and ships with); returns (presence threshold or None, threshold)."""
     from objdis.perception.seg_model import set_threshold
 
-    best = best_threshold(points)
-    set_threshold(segmenter, best)
-    return best
+    pt, t = best_point(points if "presence_threshold" in points else points.assign(presence_threshold=None))
+    set_threshold(segmenter, t, pt)
+    return pt, t
