@@ -2,8 +2,11 @@
 
 Why not `gymnasium.vector.AsyncVectorEnv` (objdis.task.factory.vector_env): the trainer wants a few
 things it does not give in one place -- several envs per process (fewer processes than envs on a small
-machine), images that never go through a pipe, infos cut down to the few keys the learner reads, and
-seeds that make a run reproducible whatever the split over processes.
+machine), images that never go through a pipe, infos cut down to the few keys the learner reads, seeds that
+make a run reproducible whatever the split over processes, and, with predicted masks, one segmenter forward
+pass a step for all of a worker's frames (objdis.perception.stage.step_together: AsyncVectorEnv's one env a
+process would run it at batch 1). Against the raw env in the same layout, `objdis bench train` measures what the
+stack costs by stage.
 
 How it works:
 
@@ -11,7 +14,8 @@ How it works:
   context deadlocks in MuJoCo's context creation) and ignore Ctrl-C (objdis.parallel.ignore_interrupts:
   the parent reacts). Worker w owns a contiguous block of envs (the split is as even as possible) and
   steps them one after the other. Each worker makes its own envs -- and so its own renderers -- after
-  the start, with ``MUJOCO_GL`` defaulting to egl and one torch thread.
+  the start, with ``MUJOCO_GL`` defaulting to egl and one torch thread. ``stage_times()`` gathers each
+  process's clock (objdis.stage_clock).
 * Observations: the env's ``Dict`` of ``Box`` spaces (read from env 0 in worker 0) gets one shared
   array ``[num_envs, *shape]`` per key (``multiprocessing.shared_memory``, made by the parent once the
   space is known). Workers write their rows; the parent copies them out after each reply. Only the
