@@ -57,6 +57,9 @@ def test_training_writes_the_model_metrics_and_checkpoint(straight, data):
     assert lines[0].startswith("epoch,frames,train_loss") and len(lines) == 3
     model, header = seg_model.load(out / "model.pt")
     assert header["query_size"] == 64 and header["query_fusion"] == "global" and header["trained"]["epochs"] == 2
+    ious = [float(line.split(",")[4]) for line in lines[1:]]  # best.pt: the epoch of the best val mean IoU
+    _, best = seg_model.load(out / "best.pt")
+    assert best["trained"]["epochs"] == 1 + max(range(len(ious)), key=lambda k: (ious[k], k))
     with pytest.raises(UserError, match="resume=true"):
         train_segmenter(settings(data, out), progress=False)
 

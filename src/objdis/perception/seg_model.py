@@ -30,7 +30,8 @@ from objdis.runs import atomic_write_bytes
 
 FORMAT = "objdis-segmenter"
 VERSION = 1
-MODEL_FILE = "model.pt"
+MODEL_FILE = "model.pt"  # a training run's last epoch
+BEST_FILE = "best.pt"  # its epoch of the best val mean IoU (what eval-seg and the ship read when chosen)
 COMMAND = "objdis train-seg"
 
 

@@ -281,9 +281,11 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
         history.append({"epoch": epoch, "frames": epoch * len(train), "train_loss": loss_sum / max(seen, 1),
                         "seconds": round(spent + time.perf_counter() - t_run, 1), **metrics})
         atomic_write_text(out / METRICS, pd.DataFrame(history).to_csv(index=False))
-        seg_model.save(out / seg_model.MODEL_FILE, model, s.query_size,
-                       {"epochs": epoch, "frames": epoch * len(train), "data": str(s.data_dir),
-                        "settings": asdict(s), "val": metrics})
+        trained = {"epochs": epoch, "frames": epoch * len(train), "data": str(s.data_dir), "settings": asdict(s),
+                   "val": metrics}
+        seg_model.save(out / seg_model.MODEL_FILE, model, s.query_size, trained)
+        if metrics["mean_iou"] >= max(h["mean_iou"] for h in history):  # the best epoch's model so far, kept
+            seg_model.save(out / seg_model.BEST_FILE, model, s.query_size, trained)
         _save_checkpoint(out, model, opt, epoch, step, history, s, spent + time.perf_counter() - t_run, head)
         last_ck = time.perf_counter()
         if progress:
