@@ -117,6 +117,7 @@ seg-lite0-sim: datasets ## hours, resumable: the Lite0 recipe with the query-sce
 
 seg-curves: setup ## seconds: both Lite0 runs' validation by epoch, into docs/results/cpu/segmenter-lite0/
 	$(VENV)/bin/objdis diagnose seg-curves out=docs/results/cpu/segmenter-lite0 \
+		'title=Lite0 segmenter, cpu recipe: ImageNet-pretrained (query network frozen) against random trunks' \
 		runs=pretrained:outputs/train-seg/cpu-lite0,scratch:outputs/train-seg/cpu-lite0-scratch$(if $(wildcard \
 		outputs/train-seg/cpu-lite0-sim/metrics.csv),$(comma)similarity:outputs/train-seg/cpu-lite0-sim)
 
