@@ -138,3 +138,38 @@ def test_a_presence_output_makes_each_pair_of_thresholds_an_operating_point():
     assert ungated.loc["source", "detections"] == 2 and ungated.loc["destination", "false_alarms"] == 1
     # pooled: None 3 det / 2 FA, 0.5: 2 / 1, 0.7: 2 / 0 (counted as 2 per 1): a tie of 0.5 and 0.7 keeps 0.5
     assert best_point(operating_points(frames, (0.5,), presence_thresholds=(None, 0.5, 0.7))) == (0.5, 0.5)
+
+
+def test_each_role_gets_the_pair_with_the_most_detections_above_the_target_ratio(tmp_path):
+    """record=true with a presence output: a role's pair is the most detections among those with >= 5 detection
+    frames per false-alarm frame (else the best ratio); the Segmenter then masks that role at its pair."""
+    import numpy as np
+    import pandas as pd
+    import torch
+
+    from objdis.experiments.mask_operating_point import best_role_point, record_threshold
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter
+
+    def row(role, pt, det, fa):
+        return {"role": role, "presence_threshold": pt, "threshold": 0.5, "detections": det, "false_alarms": fa}
+
+    points = pd.DataFrame([row("source", 0.3, 77, 10), row("source", 0.9, 17, 0), row("source", 0.5, 70, 20),
+                           row("destination", 0.7, 62, 20), row("destination", 0.9, 48, 6)])
+    assert best_role_point(points, "source") == (0.3, 0.5)  # 7.7 per alarm, the most detections above 5
+    assert best_role_point(points, "destination") == (0.9, 0.5)  # 8 per alarm; 0.7's 3.1 is below the bar
+    assert best_role_point(points.assign(false_alarms=100), "source") == (0.3, 0.5)  # none above: the best ratio
+    torch.manual_seed(0)
+    path = tmp_path / "m.pt"
+    seg_model.save(path, ConditionalSegmenter(query_fusion="gated", backbone="lite0", presence=True), 64, {})
+    pt, t, roles = record_threshold(path, points)
+    assert roles == {"source": (0.3, 0.5), "destination": (0.9, 0.5)}
+    seg = seg_model.Segmenter(path)
+    assert seg.thresholds_of("source") == (0.3, 0.5) and seg.thresholds_of(None) == (None, seg.threshold)
+    rng = np.random.default_rng(0)
+    q = seg.query_map(rng.integers(0, 255, (1, 64, 64, 3), dtype=np.uint8))
+    frame = rng.integers(0, 255, (1, 64, 64, 3), dtype=np.uint8)
+    seg.role_thresholds = {"source": [1.0, 0.5], "destination": [0.0, 0.0]}  # nothing passes / everything does
+    m = seg.predict(frame, q, q, roles=("source", "destination"))
+    assert not m[0, 0].any() and m[0, 1].all()
+    assert seg_model.Segmenter(path, threshold=0.6).role_thresholds == {}  # an explicit threshold: for every role

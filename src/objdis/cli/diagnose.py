@@ -217,9 +217,13 @@ def run_mask_operating_point(argv: list[str]) -> None:
     typer.echo(f"wrote {out / 'frames.csv'} ({segmenter}, {frames.task.nunique()} {split} episodes, "
                f"every {every} steps)")
     if record:
-        pt, best = mop.record_threshold(segmenter, points)
+        pt, best, roles = mop.record_threshold(segmenter, points)
         typer.echo(f"mask threshold {best:g}" + ("" if pt is None else f", presence threshold {pt:g}")
                    + f" (most detection frames per false-alarm frame, both roles), recorded in {segmenter}")
+        for role, (rpt, rt) in roles.items():
+            typer.echo(f"{role}'s masks: presence {'none' if rpt is None else f'{rpt:g}'}, mask threshold {rt:g} "
+                       f"(the most detections with >= "
+                       f"{mop.TARGET_RATIO:g} detection frames per false-alarm frame, else the best ratio)")
 
 
 FEATURE_PROBE_KEYS = {"frames": integer(1), "min_pixels": integer(1), "size": integer(8), "segmenter": text,

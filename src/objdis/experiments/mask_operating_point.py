@@ -37,6 +37,7 @@ import pandas as pd
 
 ROLES = ("source", "destination")
 PRESENCE_THRESHOLDS = (0.1, 0.3, 0.5, 0.7, 0.9)  # a presence output's grid (the CLI's presence_thresholds)
+TARGET_RATIO = 5.0  # detection frames per false-alarm frame a role's masks should give (the perception issue)
 
 
 def frame_rows(probabilities: np.ndarray, gt: np.ndarray, thresholds: tuple[float, ...]) -> dict:
@@ -83,6 +84,21 @@ def best_point(points: pd.DataFrame) -> tuple[float | None, float]:
     pooled = p.groupby(["presence_threshold", "threshold"])[["detections", "false_alarms"]].sum()
     ratio = pooled["detections"] / pooled["false_alarms"].clip(lower=1)
     pt, t = min(ratio[ratio == ratio.max()].index)
+    return (None if pt < 0 else float(pt)), float(t)
+
+
+def best_role_point(points: pd.DataFrame, role: str, min_ratio: float = TARGET_RATIO) -> tuple[float | None, float]:
+    """One role's (presence threshold, threshold): the most detections among the pairs with at least
+    ``min_ratio`` detection frames per false-alarm frame (the perception issue's bar), else the best ratio;
+    ties: the lower thresholds."""
+    p = points[points["role"] == role].assign(presence_threshold=lambda d: d["presence_threshold"].fillna(-1.0))
+    ratio = p["detections"] / p["false_alarms"].clip(lower=1)
+    ok = p[ratio >= min_ratio]
+    if len(ok):
+        pick = ok[ok["detections"] == ok["detections"].max()]
+    else:
+        pick = p[ratio == ratio.max()]
+    pt, t = min(zip(pick["presence_threshold"], pick["threshold"], strict=True))
     return (None if pt < 0 else float(pt)), float(t)
 
 
@@ -148,11 +164,17 @@ def summary_lines(points: pd.DataFrame) -> list[str]:
             f"{r.detections_per_false_alarm:.2f} detection frames per false-alarm frame" for r in points.itertuples()]
 
 
-def record_threshold(segmenter: str | Path, points: pd.DataFrame) -> tuple[float | None, float]:
+def record_threshold(segmenter: str | Path, points: pd.DataFrame) -> tuple[float | None, float, dict]:
     """Write :func:`best_point` of ``points`` into the trained model file ``segmenter`` (the thresholds the
-    segmenter keeps, and ships with); returns (presence threshold or None, threshold)."""
+    segmenter keeps, and ships with) and, for a segmenter with a presence output (points over presence
+    thresholds), each role's :func:`best_role_point` (the perception stage applies it to that role's masks);
+    returns (presence threshold or None, threshold, the roles' pairs)."""
     from objdis.perception.seg_model import set_threshold
 
-    pt, t = best_point(points if "presence_threshold" in points else points.assign(presence_threshold=None))
-    set_threshold(segmenter, t, pt)
-    return pt, t
+    if "presence_threshold" not in points:
+        points = points.assign(presence_threshold=None)
+    pt, t = best_point(points)
+    roles = ({r: best_role_point(points, r) for r in ROLES if r in set(points["role"])}
+             if points["presence_threshold"].notna().any() else None)
+    set_threshold(segmenter, t, pt, roles)
+    return pt, t, roles or {}

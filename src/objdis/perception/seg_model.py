@@ -50,13 +50,17 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     atomic_write_bytes(path, buf.getvalue())
 
 
-def set_threshold(path: str | Path, threshold: float, presence_threshold: float | None = None) -> None:
+def set_threshold(path: str | Path, threshold: float, presence_threshold: float | None = None,
+                  roles: dict[str, tuple[float | None, float]] | None = None) -> None:
     """Record the mask threshold (and the presence output's) in the model file (rewritten atomically): its
-    later users apply them."""
+    later users apply them. ``roles``: (presence threshold, mask threshold) for a role's masks (the source's, the
+    destination's in the perception stage), which then replace the file's pair for that role."""
     d = torch.load(path, map_location="cpu", weights_only=False)
     d["threshold"] = float(threshold)
     if presence_threshold is not None:
         d["presence_threshold"] = float(presence_threshold)
+    if roles is not None:
+        d["role_thresholds"] = {r: [None if pt is None else float(pt), float(t)] for r, (pt, t) in roles.items()}
     buf = io.BytesIO()
     torch.save(d, buf)
     atomic_write_bytes(path, buf.getvalue())
@@ -136,6 +140,9 @@ class Segmenter:
         self.query_size = int(self.header["query_size"])
         self.condition = self.model.condition  # query (an image of the object) | category (its name)
         self.threshold = float(threshold if threshold is not None else self.header.get("threshold") or 0.5)
+        # per role (presence threshold, mask threshold) chosen on the robot's frames (mask_operating_point); an
+        # explicit ``threshold`` overrides them all
+        self.role_thresholds = {} if threshold is not None else dict(self.header.get("role_thresholds") or {})
 
     @torch.no_grad()
     def query_map(self, queries: np.ndarray) -> torch.Tensor:
@@ -156,25 +163,40 @@ class Segmenter:
         return self.category_map(categories) if self.condition == "category" else self.query_map(queries)
 
     @torch.no_grad()
-    def predict(self, frames: np.ndarray, *query_maps: torch.Tensor) -> np.ndarray:
+    def predict(self, frames: np.ndarray, *query_maps: torch.Tensor, roles: tuple[str, ...] | None = None
+                ) -> np.ndarray:
         """(B, R, H, W) bool masks for (B, H, W, 3) uint8 gripper-free frames and R query maps (B, ...)
-        each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query."""
+        each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query.
+        ``roles``: the maps' roles, each map's masks at its role's thresholds where the file records them."""
         x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
         f = self.model.scene.features(x)
-        return np.stack([self._masks(f, q.to(self.device)) for q in query_maps], 1)
+        roles = roles or (None,) * len(query_maps)
+        return np.stack([self._masks(f, q.to(self.device), *self.thresholds_of(r))
+                         for q, r in zip(query_maps, roles, strict=True)], 1)
 
-    def _masks(self, f: dict, q: torch.Tensor) -> np.ndarray:
+    def thresholds_of(self, role: str | None) -> tuple[float | None, float]:
+        """(presence threshold, mask threshold) for ``role``'s masks: the role's recorded pair, else the file's."""
+        if role in self.role_thresholds:
+            pt, t = self.role_thresholds[role]
+            return pt, float(t)
+        return None, self.threshold
+
+    def _masks(self, f: dict, q: torch.Tensor, presence_threshold: float | None = None,
+               threshold: float | None = None) -> np.ndarray:
         """(B, H, W) bool masks of one role; with a presence output only the pairs judged present are
-        decoded (the up-convolutions are most of the decoder's cost), the others get an empty mask."""
+        decoded (the up-convolutions are most of the decoder's cost), the others get an empty mask.
+        ``presence_threshold`` / ``threshold``: None, the model's and the segmenter's."""
         x, gate, presence = self.model.bottleneck(f, q)
-        absent = self.model.judged_absent(presence)
+        absent = (self.model.judged_absent(presence) if presence_threshold is None or presence is None
+                  else torch.sigmoid(presence) < presence_threshold)
+        threshold = self.threshold if threshold is None else threshold
         b, (h, w) = x.shape[0], f["conv1"].shape[-2:]
         out = np.zeros((b, 2 * h, 2 * w), bool)
         keep = torch.arange(b, device=x.device) if absent is None else torch.nonzero(~absent)[:, 0]
         if len(keep):
             sub = {k: v[keep] for k, v in f.items()}
             logits = self.model.upsample(x[keep], sub, None if gate is None else {k: g[keep] for k, g in gate.items()})
-            out[keep.cpu().numpy()] = mask_of(logits, self.threshold).cpu().numpy()
+            out[keep.cpu().numpy()] = mask_of(logits, threshold).cpu().numpy()
         return out
 
     @torch.no_grad()

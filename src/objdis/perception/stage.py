@@ -32,6 +32,7 @@ from objdis.perception.geometry import backproject, belief_of
 from objdis.perception.locator import LocatorConfig, ObjectLocator
 from objdis.sim.robot import world_to_agent
 
+ROLES = ("source", "destination")  # the order of a request's maps and of the masks it gets
 REQUIRED_OBS = ("depth", "source_mask", "destination_mask", "relative_agent_pose", "hand_position", "pickup")
 OUTPUT_RANGE_M = 50.0
 
@@ -74,7 +75,8 @@ def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarra
     for ks in groups.values():
         seg = requests[ks[0]].segmenter
         maps = [_concatenated([requests[k].maps[role] for k in ks]) for role in (0, 1)]
-        m = seg.predict(np.stack([requests[k].frame for k in ks]), *maps)
+        frames = np.stack([requests[k].frame for k in ks])
+        m = seg.predict(frames, *maps, roles=ROLES) if hasattr(seg, "role_thresholds") else seg.predict(frames, *maps)
         for j, k in enumerate(ks):
             out[k] = (m[j, 0], m[j, 1])
     stage_clock.add("segmenter", time.perf_counter() - t0)
