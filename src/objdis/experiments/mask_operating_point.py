@@ -89,13 +89,14 @@ def best_point(points: pd.DataFrame) -> tuple[float | None, float]:
 
 def best_role_point(points: pd.DataFrame, role: str, min_ratio: float = TARGET_RATIO) -> tuple[float | None, float]:
     """One role's (presence threshold, threshold): the most detections among the pairs with at least
-    ``min_ratio`` detection frames per false-alarm frame (the perception issue's bar), else the best ratio;
-    ties: the lower thresholds."""
+    ``min_ratio`` detection frames per false-alarm frame (the perception issue's bar; of those, the fewest false
+    alarms), else the best ratio; ties: the lower thresholds."""
     p = points[points["role"] == role].assign(presence_threshold=lambda d: d["presence_threshold"].fillna(-1.0))
     ratio = p["detections"] / p["false_alarms"].clip(lower=1)
     ok = p[ratio >= min_ratio]
     if len(ok):
         pick = ok[ok["detections"] == ok["detections"].max()]
+        pick = pick[pick["false_alarms"] == pick["false_alarms"].min()]
     else:
         pick = p[ratio == ratio.max()]
     pt, t = min(zip(pick["presence_threshold"], pick["threshold"], strict=True))
