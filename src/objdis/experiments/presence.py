@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from objdis.experiments.seg_eval import _batches, has_presence, split_pairs
+from objdis.experiments.seg_eval import has_presence, pair_batches, split_pairs
 from objdis.perception.seg_data import load_split
 from objdis.sim import objects as ob
 from objdis.task.queries import QueryBank
@@ -38,7 +38,7 @@ def pair_scores(segmenter, root: str, queries_dir: str, split: str, frames: int 
         raise ValueError("the segmenter has no presence output (train_seg.presence_weight > 0 trains one)")
     data = load_split(root, split, limit=frames)
     rows = []
-    for chunk, (prob, presence), true in _batches(segmenter, data, QueryBank(queries_dir), split_pairs(data, seed),
+    for chunk, (prob, presence), true in pair_batches(segmenter, data, QueryBank(queries_dir), split_pairs(data, seed),
                                                   seed, f"seg {split} (presence)", progress, parts=True):
         rows.append(pd.DataFrame({"category": [ob.CATEGORIES[c] for _, c in chunk],
                                   "pixels": true.reshape(len(true), -1).sum(1), "presence": presence,

@@ -55,7 +55,7 @@ def split_pairs(data, seed: int) -> list[tuple[int, int]]:
     return pairs
 
 
-def _batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool, parts: bool = False):
+def pair_batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: bool, parts: bool = False):
     """(chunk, object probabilities (B, H, W), true masks (B, H, W)) per batch of pairs; with ``parts`` the
     second item is (ungated probabilities, presence probabilities or None): ``Segmenter.parts``."""
     for b in tqdm(range(0, len(pairs), BATCH), desc=desc, unit="batch", disable=not progress):
@@ -84,7 +84,7 @@ def choose_threshold(segmenter, root: str, queries_dir: str, frames: int | None,
     bank = QueryBank(queries_dir)
     presence_grid = PRESENCE_THRESHOLDS if has_presence(segmenter) else (None,)
     counts = {(pt, t): [] for pt in presence_grid for t in THRESHOLDS}
-    for _, (prob, presence), true in _batches(segmenter, data, bank, split_pairs(data, seed), seed,
+    for _, (prob, presence), true in pair_batches(segmenter, data, bank, split_pairs(data, seed), seed,
                                               "seg val (threshold)", progress, parts=True):
         for pt, t in counts:
             pred = prob > t if pt is None else (prob > t) & (presence >= pt)[:, None, None]
@@ -113,7 +113,7 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
     data = load_split(root, split, limit=frames)
     bank = QueryBank(queries_dir)
     rows = []
-    for chunk, prob, true in _batches(segmenter, data, bank, split_pairs(data, seed), seed, f"seg {split}", progress):
+    for chunk, prob, true in pair_batches(segmenter, data, bank, split_pairs(data, seed), seed, f"seg {split}", progress):
         df = pair_rows(*pair_counts(prob > segmenter.threshold, true))
         df["frame"] = [f for f, _ in chunk]
         df["kitchen"] = data.kitchens[[f for f, _ in chunk]]
