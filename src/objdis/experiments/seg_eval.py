@@ -113,7 +113,8 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
     data = load_split(root, split, limit=frames)
     bank = QueryBank(queries_dir)
     rows = []
-    for chunk, prob, true in pair_batches(segmenter, data, bank, split_pairs(data, seed), seed, f"seg {split}", progress):
+    pairs = split_pairs(data, seed)
+    for chunk, prob, true in pair_batches(segmenter, data, bank, pairs, seed, f"seg {split}", progress):
         df = pair_rows(*pair_counts(prob > segmenter.threshold, true))
         df["frame"] = [f for f, _ in chunk]
         df["kitchen"] = data.kitchens[[f for f, _ in chunk]]
