@@ -40,24 +40,33 @@ STAGE_PREFIX = "ms_"  # the rows' stage columns: ms per frame of each stage (obj
 # time added up (env-only: the workers' stages and the main process's wait; training: inference and update)
 
 
-def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
+WARM_UP_STEPS = 5  # steps before the timing: kitchens loaded, caches filled (their stage times discarded)
+
+
+def stepped_fps(make_env, num_envs: int, workers: int | None, steps: int, seed: int, info_keys, act) -> dict:
+    """frames/s and ms per frame by stage of ``steps`` steps of a vector env of ``make_env`` after the warm-up;
+    ``act(envs, infos)``: the next actions (``infos``: the last step's, at first the reset's)."""
     from objdis.train.vec_env import VecEnv
 
-    with VecEnv(functools.partial(build_env, stack), num_envs, workers, info_keys=INFO_KEYS, seed=seed) as envs:
+    with VecEnv(make_env, num_envs, workers, info_keys=info_keys, seed=seed) as envs:
         envs.reset()
-        labels = expert_labels(envs.reset_infos)
-        for _ in range(5):  # warm-up: kitchens loaded, caches filled
-            _, _, _, _, infos = envs.step(np.maximum(labels, 0))
-            labels = expert_labels(infos)
+        infos = envs.reset_infos
+        for _ in range(WARM_UP_STEPS):
+            infos = envs.step(act(envs, infos))[4]
         envs.stage_times()  # (the warm-up's: discarded)
         t0 = time.perf_counter()
         for _ in range(steps):
-            _, _, _, _, infos = envs.step(np.maximum(labels, 0))
-            labels = expert_labels(infos)
+            infos = envs.step(act(envs, infos))[4]
         dt = time.perf_counter() - t0
         clocks = stage_clock.combined(envs.stage_times())
     n = steps * num_envs
     return {"frames": n, "seconds": dt, "fps": n / dt, "stages_ms": stage_clock.ms_per_step(clocks, n)}
+
+
+def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
+    """The trainer's vector env stepped with the expert's labels as actions."""
+    return stepped_fps(functools.partial(build_env, stack), num_envs, workers, steps, seed, INFO_KEYS,
+                       lambda envs, infos: np.maximum(expert_labels(infos), 0))
 
 
 def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
@@ -65,22 +74,10 @@ def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int
     uniform random actions (seeded), nothing carried back but a flag: what the stack's env-only rate is judged
     against."""
     from objdis.train.env_stack import build_raw_env
-    from objdis.train.vec_env import VecEnv
 
     rng = np.random.default_rng([seed, RAW_ACTIONS_STREAM])
-    with VecEnv(functools.partial(build_raw_env, stack), num_envs, workers, info_keys=(), seed=seed) as envs:
-        envs.reset()
-        n_actions = int(envs.action_space.n)
-        for _ in range(5):  # warm-up, as env-only's
-            envs.step(rng.integers(n_actions, size=num_envs))
-        envs.stage_times()
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            envs.step(rng.integers(n_actions, size=num_envs))
-        dt = time.perf_counter() - t0
-        clocks = stage_clock.combined(envs.stage_times())
-    n = steps * num_envs
-    return {"frames": n, "seconds": dt, "fps": n / dt, "stages_ms": stage_clock.ms_per_step(clocks, n)}
+    return stepped_fps(functools.partial(build_raw_env, stack), num_envs, workers, steps, seed, (),
+                       lambda envs, infos: rng.integers(int(envs.action_space.n), size=num_envs))
 
 
 def training_fps(s, spec, stack, extractor, updates: int) -> dict:
