@@ -95,7 +95,7 @@ CATEGORY_MODEL = outputs/train-seg/cpu-category/model.pt
 # efficientnet-lite0 wheel's weights), a presence output and hard negatives (objdis.perception.backbone)
 LITE0_RECIPE = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 \
 	train_seg.backbone=lite0 train_seg.presence_weight=1.0 train_seg.hard_negative_share=0.5 \
-	train_seg.negative_share=0.3 train_seg.epochs=30
+	train_seg.negative_share=0.3 train_seg.epochs=30 train_seg.lr_drop_epoch=15
 LITE0_SEG = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.out=outputs/train-seg/cpu-lite0
 LITE0_MODEL = outputs/train-seg/cpu-lite0/model.pt

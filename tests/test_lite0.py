@@ -275,3 +275,21 @@ def backbone_widths(backbone: str) -> tuple[int, int]:
     from objdis.perception.backbone import NATIVE_WIDTHS
 
     return NATIVE_WIDTHS[backbone]
+
+
+def test_the_step_schedule_scales_every_group_from_the_drop_epoch_on(tmp_path):
+    from objdis.train.seg_trainer import param_groups, set_epoch_lr
+
+    base = dict(out=str(tmp_path), data_dir=".", queries_dir=".", backbone="lite0", lr=1e-3, trunk_lr_scale=0.1)
+    model = ConditionalSegmenter(backbone="lite0")
+    s = SegTrainSettings(**base, lr_drop_epoch=3, lr_drop_factor=0.5)
+    opt = torch.optim.Adam(param_groups(model, None, s), lr=s.lr)
+    set_epoch_lr(opt, s, 2)
+    assert [g["lr"] for g in opt.param_groups] == pytest.approx([1e-3, 1e-4])
+    set_epoch_lr(opt, s, 3)
+    assert [g["lr"] for g in opt.param_groups] == pytest.approx([5e-4, 5e-5])
+    constant = SegTrainSettings(**base)
+    set_epoch_lr(opt, constant, 50)
+    assert [g["lr"] for g in opt.param_groups] == pytest.approx([1e-3, 1e-4])
+    with pytest.raises(FieldError, match="lr_drop_factor"):
+        SegTrainSettings(**base, lr_drop_factor=0)

@@ -175,6 +175,15 @@ def param_groups(model: ConditionalSegmenter, head, s: SegTrainSettings) -> list
     return [{"params": other}, {"params": trunk, "lr": s.lr * s.trunk_lr_scale}]
 
 
+def set_epoch_lr(opt: torch.optim.Optimizer, s: SegTrainSettings, epoch: int) -> None:
+    """Each parameter group's learning rate for 0-based ``epoch``: its base (lr, or the trunks' share of it)
+    times lr_drop_factor once ``epoch`` reaches lr_drop_epoch."""
+    drop = s.lr_drop_factor if s.lr_drop_epoch and epoch >= s.lr_drop_epoch else 1.0
+    bases = [s.lr, s.lr * s.trunk_lr_scale][:len(opt.param_groups)]
+    for group, base in zip(opt.param_groups, bases, strict=True):
+        group["lr"] = base * drop
+
+
 def load_weights(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
     """``s.imagenet_weights`` into both trunks (the scene's only for the category model); UserError saying
     what to do when the file is missing, unreadable or another network's."""
@@ -244,6 +253,7 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     steps_per_epoch = (len(train) + s.batch_size - 1) // s.batch_size
     t_run, last_ck = time.perf_counter(), time.perf_counter()
     while epoch < s.epochs:
+        set_epoch_lr(opt, s, epoch)
         order = np.random.default_rng([s.seed, epoch]).permutation(len(train))
         bar = tqdm(total=steps_per_epoch, initial=step, desc=f"epoch {epoch + 1}/{s.epochs}", unit="batch",
                    disable=not progress)

@@ -147,6 +147,9 @@ class SegTrainSettings:
     frozen_bn: bool = False  # the trunks' BatchNorm layers keep their running statistics (eval mode) in training:
     # batches of 8 frames give noisy batch statistics
     trunk_lr_scale: float = 1.0  # the trained trunks' learning rate as a share of lr (the decoder's)
+    lr_drop_epoch: int = 0  # > 0: every learning rate x lr_drop_factor from this many epochs on (a step schedule;
+    # 0: constant, the paper's Adam)
+    lr_drop_factor: float = 0.1
     init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
     # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
     # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
@@ -170,7 +173,8 @@ class SegTrainSettings:
         one_of(self, "backbone", BACKBONES)
         at_least(self, 0, "presence_weight")
         between(self, 0, 1, "hard_negative_share")
-        positive(self, "trunk_lr_scale")
+        positive(self, "trunk_lr_scale", "lr_drop_factor")
+        at_least(self, 0, "lr_drop_epoch")
         if self.freeze_query_trunk and self.condition != "query":
             raise FieldError("freeze_query_trunk", "is for the query trunk; the category model has none")
         if self.imagenet_weights == PACKAGE_WEIGHTS and self.backbone != "lite0":
