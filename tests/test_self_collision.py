@@ -63,3 +63,15 @@ def test_check_state_refuses_a_self_collision(room_world):
     st = rb.RobotState(w.state.x, w.state.y, w.state.yaw, 0.7, (0.0, 0.0, 0.25))
     assert rb.arm_hits_head(st)
     assert w.check_state(st)[0] == ["self_collision"]
+
+
+def test_the_cached_answer_is_the_worked_out_one_wherever_the_base_stands():
+    """self_collision keeps one answer per (height, hand): the same as working it out, for any base pose."""
+    rng = np.random.default_rng(0)
+    answers = set()
+    for _ in range(300):
+        hand = tuple(float(v) for v in np.round(rng.uniform([-0.4, -0.5, -0.1], [0.4, 0.4, 0.6]), 2))
+        st = rb.RobotState(*rng.uniform(-3, 3, 2), float(rng.uniform(-3, 3)), float(rng.integers(11)) / 10, hand)
+        assert rb.self_collision(st) == (rb.hand_hits_own_body(st) or rb.arm_hits_head(st))
+        answers.add(rb.self_collision(st))
+    assert answers == {True, False}

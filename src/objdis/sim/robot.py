@@ -14,6 +14,7 @@ Action order and step sizes are the original's (see shared/reference/original-im
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -249,8 +250,16 @@ def arm_hits_head(state: RobotState) -> bool:
 
 
 def self_collision(state: RobotState) -> bool:
-    """The arm in the robot's own body: the hand in the base drum, or a link in the head / camera."""
-    return hand_hits_own_body(state) or arm_hits_head(state)
+    """The arm in the robot's own body: the hand in the base drum, or a link in the head / camera. It depends
+    on the arm's height and hand target only, so each pair is worked out once a process (the expert and the
+    world ask for the same lattice poses again and again)."""
+    return _arm_in_body(float(state.height), tuple(float(v) for v in state.hand))
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _arm_in_body(height: float, hand: tuple[float, float, float]) -> bool:
+    arm = RobotState(0.0, 0.0, 0.0, height, hand)
+    return hand_hits_own_body(arm) or arm_hits_head(arm)
 
 
 def propose(state: RobotState, action: int) -> tuple[RobotState | None, str]:
