@@ -196,3 +196,22 @@ def test_training_tasks_come_from_the_dataset_with_query_images(tiny_data):
         assert not np.array_equal(obs["query_source"], obs["query_destination"])
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("with_dataset", [False, True])
+def test_loading_the_split_kitchens_first_leaves_the_episodes_as_they_were(tiny_tasks, with_dataset):
+    """ObjDisEnv.load_split_kitchens (the bench's warm start): the split's kitchens loaded, renderers made, and
+    the same seeded episodes as an env that loads them on demand (no random number drawn)."""
+    cfg = EnvConfig(kitchen_size="tiny", width=32, height=32, sensors=("rgb",),
+                    dataset_dir=str(tiny_tasks) if with_dataset else None)
+    cold, warm = ObjDisEnv(cfg), ObjDisEnv(cfg)
+    try:
+        loaded = warm.load_split_kitchens()
+        assert loaded >= 1 and len(warm.kitchens) == loaded and len(cold.kitchens) == 0
+        for seed in (3, 4):
+            a, b = cold.reset(seed=seed)[1], warm.reset(seed=seed)[1]
+            assert cold.task == warm.task and a["task_id"] == b["task_id"]
+        assert len(warm.kitchens) == loaded  # nothing loaded at reset
+    finally:
+        cold.close()
+        warm.close()

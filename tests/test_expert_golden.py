@@ -6,8 +6,11 @@ action."""
 
 from __future__ import annotations
 
+import heapq
 import json
+import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +18,8 @@ import pytest
 
 from objdis.sim import robot as rb
 from objdis.task.env import EnvConfig
+from objdis.task.expert import ExpertConfig
+from objdis.task.expert_planner import BASE_ACTIONS, BasePlanner
 from objdis.task.factory import create_env
 
 GOLDEN = Path(__file__).parent / "golden" / "expert_labels.json"
@@ -78,6 +83,78 @@ def test_the_recorded_episodes_deviate_and_replan():
     deviations = sum(a != b for e in episodes for a, b in zip(e["actions"], e["labels"], strict=False))
     assert deviations >= 20 and sum(len(e["actions"]) for e in episodes) >= 400
     assert any(e["success"] for e in episodes)
+
+
+def reference_plan(p: BasePlanner, start: rb.RobotState, target, blocked: set, bad_goals: set):
+    """The planner's search written plainly on RobotState objects (rb.apply_action, pose_ok, in_reach): what
+    BasePlanner.plan's float arithmetic must reproduce plan for plan."""
+    c = p.cfg
+    tx, ty = float(target[0]), float(target[1])
+
+    def h(st):
+        return max(0.0, math.hypot(st.x - tx, st.y - ty) - c.reach_max) / rb.MOVE_AHEAD_M
+
+    start_key = p.key(start)
+    frontier = [(h(start) * c.heuristic_weight, 0, 0, start)]
+    parents, g_cost, tie, expansions = {start_key: (None, None)}, {start_key: 0}, 0, 0
+    while frontier and expansions < c.max_expansions:
+        _, _, g, st = heapq.heappop(frontier)
+        k = p.key(st)
+        if g > g_cost.get(k, 1 << 30):
+            continue
+        expansions += 1
+        if p.in_reach(st, target) and k not in bad_goals:
+            actions = []
+            while parents[k][0] is not None:
+                k, a = parents[k]
+                actions.append(a)
+            return actions[::-1]
+        for a in BASE_ACTIONS:
+            nxt = rb.apply_action(st, a)
+            nk = p.key(nxt)
+            if (k, a) in blocked:
+                continue
+            if a == rb.ACTION_INDEX["MoveAhead"]:
+                mid = replace(st, x=(st.x + nxt.x) / 2, y=(st.y + nxt.y) / 2)
+                if not (p.pose_ok(nxt) and p.pose_ok(mid)):
+                    continue
+            if g + 1 < g_cost.get(nk, 1 << 30):
+                g_cost[nk], parents[nk] = g + 1, (k, a)
+                tie += 1
+                heapq.heappush(frontier, (g + 1 + c.heuristic_weight * h(nxt), tie, g + 1, nxt))
+    return None
+
+
+def test_the_planner_finds_the_reference_searchs_plans():
+    """Starts across a full kitchen, every object as a target, with blocked moves and bad goals taken from the
+    first plan (so the search detours), and a budget small enough that some searches give up."""
+    env = make_env("full")
+    try:
+        env.reset(seed=5)
+        view = env.unwrapped.expert_view()
+        targets = [view.world.object_position(n) for n in view.world.object_names]
+        rng = np.random.default_rng(0)
+        found = 0
+        for budget in (12000, 300):
+            planner = BasePlanner(view.layout, ExpertConfig(max_expansions=budget))
+            free = np.argwhere(planner.base_free)
+            for trial in range(12):
+                i, j = free[rng.integers(len(free))]
+                x, y = (planner.origin + (np.array([j, i]) + rng.uniform(0, 1, 2)) * planner.cfg.grid).tolist()
+                start = rb.RobotState(x, y, float(rng.uniform(-math.pi, math.pi)), 0.4, (0.05, 0.0, 0.2))
+                target = targets[trial % len(targets)]
+                first = planner.plan(start, target, set(), set())
+                assert first == reference_plan(planner, start, target, set(), set())
+                if not first:
+                    continue
+                found += 1
+                blocked = {(planner.key(start), first[0])}
+                bad = {planner.key(rb.apply_action(start, first[0]))}
+                assert planner.plan(start, target, blocked, bad) == reference_plan(planner, start, target, blocked,
+                                                                                     bad)
+        assert found >= 10
+    finally:
+        env.close()
 
 
 if __name__ == "__main__":  # (re)record: only when the expert's behaviour is meant to change

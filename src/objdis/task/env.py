@@ -229,24 +229,42 @@ class ObjDisEnv(gym.Env):
         placements and (at reset) a random collision-free start pose."""
         rng = self.np_random
         if self.cfg.dataset_dir is not None:
-            if self._sampler is None:
-                from objdis.task.dataset import TaskSampler
-
-                self._sampler = TaskSampler(self.cfg.dataset_dir, self.cfg.split, self.cfg.categories)
-                if self._sampler.kitchen_size != self.cfg.kitchen_size:
-                    raise ValueError(f"the dataset at {self.cfg.dataset_dir} has {self._sampler.kitchen_size} kitchens "
-                                     f"but the env loads {self.cfg.kitchen_size} ones: set env.kitchen_size")
-            return self._sampler.sample(rng)
+            return self._task_sampler().sample(rng)
         ids = scenes.scenes_in("task", self.cfg.split)
         scene_id = int(ids[rng.integers(len(ids))])
         src, dst = rng.choice(len(self.cfg.categories), size=2, replace=False)
         return Task(scene_id, self.cfg.categories[src], self.cfg.categories[dst])
+
+    def _task_sampler(self):
+        """The dataset's task sampler of this split, opened on first use."""
+        if self._sampler is None:
+            from objdis.task.dataset import TaskSampler
+
+            self._sampler = TaskSampler(self.cfg.dataset_dir, self.cfg.split, self.cfg.categories)
+            if self._sampler.kitchen_size != self.cfg.kitchen_size:
+                raise ValueError(f"the dataset at {self.cfg.dataset_dir} has {self._sampler.kitchen_size} kitchens "
+                                 f"but the env loads {self.cfg.kitchen_size} ones: set env.kitchen_size")
+        return self._sampler
 
     @staticmethod
     def robot_start(pose) -> rb.RobotState:
         """The robot's configuration at a start pose: arm in its start pose, camera at the pose's horizon."""
         return rb.RobotState(pose.x, pose.y, math.radians(pose.yaw), rb.ARM_START_HEIGHT, rb.ARM_START_HAND,
                              pose.horizon)
+
+    def load_split_kitchens(self) -> int:
+        """Load the split's kitchens now (scene, world, renderer; with a dataset also its task data), as many as
+        ``kitchens_kept`` holds: what a long run's resets find already loaded. The kitchens loaded."""
+        if self.cfg.dataset_dir is not None:
+            ids = list(self._task_sampler().kitchens)
+            for scene_id in ids[:self.cfg.kitchens_kept]:
+                self._sampler.kitchen(scene_id)
+        else:
+            ids = [int(i) for i in scenes.scenes_in("task", self.cfg.split)]
+        ids = ids[:self.cfg.kitchens_kept]
+        for scene_id in ids:
+            _ = self.kitchens.get(scene_id).renderer
+        return len(ids)
 
     # ------------------------------------------------------------------ gym API
     def reset(self, *, seed: int | None = None, options: dict | None = None):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -67,26 +66,63 @@ class BasePlanner:
     # ------------------------------------------------------------------ search
     def plan(self, start: rb.RobotState, target: np.ndarray, blocked: set, bad_goals: set) -> list[int] | None:
         """Base actions to a pose with `target` in reach (not one of bad_goals, avoiding the blocked
-        (pose, action) pairs), or None when the search budget runs out."""
+        (pose, action) pairs), or None when the search budget runs out.
+
+        The search moves only the base, so a node is (x, y, yaw) and the hand's offset is fixed: the poses, the
+        grid look-ups and the reach test are the arithmetic of `rb.apply_action`, `pose_ok` and `in_reach` on
+        plain floats, in the same order (the same plans, several times faster than on RobotState objects)."""
         c = self.cfg
+        g_m = c.grid
         tx, ty = float(target[0]), float(target[1])
+        ox, oy = float(self.origin[0]), float(self.origin[1])
+        base_free, hand_free = self.base_free, self.hand_free
+        rows, cols = base_free.shape
+        hrows, hcols = hand_free.shape
+        right = 0.0 + float(start.hand[0])  # hand_in_agent: the arm root's offset + the hand target
+        fwd_hand = rb.ARM_ROOT_FORWARD_M + float(start.hand[2])
+        step, turn = rb.MOVE_AHEAD_M, math.radians(rb.ROTATE_DEG)
+        reach_min, reach_max, bearing_max = c.reach_min, c.reach_max, c.bearing_max_deg
+        w, move, left_turn = c.heuristic_weight, A["MoveAhead"], A["RotateLeft"]
 
-        def h(st):
-            return max(0.0, math.hypot(st.x - tx, st.y - ty) - c.reach_max) / rb.MOVE_AHEAD_M
+        def key(x, y, yaw):
+            return round(x / g_m), round(y / g_m), round(math.degrees(yaw) / 45.0) % 8
 
-        start_key = self.key(start)
-        frontier = [(h(start) * c.heuristic_weight, 0, 0, start)]
+        def pose_ok(x, y, yaw):
+            i, j = int((y - oy) // g_m), int((x - ox) // g_m)
+            if not (0 <= i < rows and 0 <= j < cols and base_free[i, j]):
+                return False
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            hx, hy = x + fwd_hand * cy + right * sy, y + fwd_hand * sy - right * cy
+            i, j = int((hy - oy) // g_m), int((hx - ox) // g_m)
+            return 0 <= i < hrows and 0 <= j < hcols and bool(hand_free[i, j])
+
+        def in_reach(x, y, yaw):
+            dx, dy = tx - x, ty - y
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            side = -(-dx * sy + dy * cy)
+            fwd = (dx * cy + dy * sy) - rb.ARM_ROOT_FORWARD_M
+            d = math.hypot(side, fwd)
+            bearing = math.degrees(math.atan2(abs(side), max(fwd, 1e-9)))
+            return reach_min <= d <= reach_max and bearing <= bearing_max
+
+        def h(x, y):
+            return max(0.0, math.hypot(x - tx, y - ty) - reach_max) / step
+
+        node = (start.x, start.y, start.yaw)
+        start_key = key(*node)
+        frontier = [(h(node[0], node[1]) * w, 0, 0, node)]
         parents: dict = {start_key: (None, None)}
         g_cost = {start_key: 0}
         tie = 0
         expansions = 0
         while frontier and expansions < c.max_expansions:
-            _, _, g, st = heapq.heappop(frontier)
-            k = self.key(st)
+            _, _, g, node = heapq.heappop(frontier)
+            x, y, yaw = node
+            k = key(x, y, yaw)
             if g > g_cost.get(k, 1 << 30):
                 continue
             expansions += 1
-            if self.in_reach(st, target) and k not in bad_goals:
+            if in_reach(x, y, yaw) and k not in bad_goals:
                 actions = []
                 while parents[k][0] is not None:
                     pk, a = parents[k]
@@ -94,18 +130,20 @@ class BasePlanner:
                     k = pk
                 return actions[::-1]
             for a in BASE_ACTIONS:
-                nxt = rb.apply_action(st, a)
-                nk = self.key(nxt)
+                if a == move:
+                    nxt = (x + step * math.cos(yaw), y + step * math.sin(yaw), yaw)
+                else:
+                    sign = 1.0 if a == left_turn else -1.0
+                    nxt = (x, y, rb.wrap_yaw(yaw + sign * turn))
+                nk = key(*nxt)
                 if (k, a) in blocked:
                     continue
-                if a == A["MoveAhead"]:
-                    mid = replace(st, x=(st.x + nxt.x) / 2, y=(st.y + nxt.y) / 2)
-                    if not (self.pose_ok(nxt) and self.pose_ok(mid)):
-                        continue
+                if a == move and not (pose_ok(*nxt) and pose_ok((x + nxt[0]) / 2, (y + nxt[1]) / 2, yaw)):
+                    continue
                 ng = g + 1
                 if ng < g_cost.get(nk, 1 << 30):
                     g_cost[nk] = ng
                     parents[nk] = (k, a)
                     tie += 1
-                    heapq.heappush(frontier, (ng + c.heuristic_weight * h(nxt), tie, ng, nxt))
+                    heapq.heappush(frontier, (ng + w * h(nxt[0], nxt[1]), tie, ng, nxt))
         return None

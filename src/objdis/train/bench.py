@@ -9,6 +9,9 @@ layout, measured in one run.
 2. training: the trainer itself for a few updates (collection with policy inference + the update), the
    first update (start-up) excluded.
 
+Every env starts with its split's kitchens loaded (``warmed``), as a long run's resets find them; the first
+minutes of a run load them one by one (~0.3 s a kitchen and env, once).
+
 The three alternate in rounds (``paired_rounds``): raw env, env only, training, then raw env again, ... Each
 round's ratio compares two measurements a minute apart, and the ratio reported is the median over rounds.
 On a shared 2-core machine the speed drifts by 50% over minutes (env only, the same seed, the same
@@ -40,7 +43,15 @@ STAGE_PREFIX = "ms_"  # the rows' stage columns: ms per frame of each stage (obj
 # time added up (env-only: the workers' stages and the main process's wait; training: inference and update)
 
 
-WARM_UP_STEPS = 5  # steps before the timing: kitchens loaded, caches filled (their stage times discarded)
+WARM_UP_STEPS = 5  # steps before the timing: caches filled (their stage times discarded)
+
+
+def warmed(make_env, index: int):
+    """``make_env(index)`` with its split's kitchens loaded (ObjDisEnv.load_split_kitchens): the resets of a long
+    run, which find them loaded, not the first minutes' (picklable as a partial, like make_env)."""
+    env = make_env(index)
+    env.unwrapped.load_split_kitchens()
+    return env
 
 
 def stepped_fps(make_env, num_envs: int, workers: int | None, steps: int, seed: int, info_keys, act) -> dict:
@@ -48,7 +59,7 @@ def stepped_fps(make_env, num_envs: int, workers: int | None, steps: int, seed: 
     ``act(envs, infos)``: the next actions (``infos``: the last step's, at first the reset's)."""
     from objdis.train.vec_env import VecEnv
 
-    with VecEnv(make_env, num_envs, workers, info_keys=info_keys, seed=seed) as envs:
+    with VecEnv(functools.partial(warmed, make_env), num_envs, workers, info_keys=info_keys, seed=seed) as envs:
         envs.reset()
         infos = envs.reset_infos
         for _ in range(WARM_UP_STEPS):
@@ -89,7 +100,8 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="objdis-bench-train-") as tmp:
         s = replace(s, out=tmp, progress=False, resume=False, init_from=None, checkpoint_minutes=1e6,
                     frames=10**12, max_minutes=None)
-        Trainer(s, spec, stack, extractor).run(max_updates=updates + 1)
+        factory = functools.partial(warmed, functools.partial(build_env, stack))
+        Trainer(s, spec, stack, extractor, env_factory=factory).run(max_updates=updates + 1)
         with open(f"{tmp}/metrics.csv", newline="") as f:
             rows = list(csv.DictReader(f))[1:]  # the first update includes the start-up
     per_update = s.ppo.rollout * s.num_envs
