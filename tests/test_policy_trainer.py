@@ -482,7 +482,8 @@ def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_ov
 
     rc = main(["bench", "train", *tiny(tiny_tasks, stand_in_queries, tmp_path / "run", "trainer=bc", "model=mdm",
                                        "train_policy.workers=2", "train_policy.ppo.rollout=4", "bench.train_updates=1",
-                                       "bench.train_rounds=2", "bench.train_overlap=true", f"out_dir={tmp_path}")])
+                                       "bench.train_rounds=2", "bench.train_overlap=true",
+                                       "bench.train_gym_vector=true", f"out_dir={tmp_path}")])
     assert rc == 0
     said = capsys.readouterr().out
     folder = next((tmp_path / "bench-train").glob("*/"))
@@ -511,6 +512,8 @@ def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_ov
         assert (table[f"ms_{stage}"] > 0).all(), stage
     assert (rounds["ms_render"] < 1e3 / rounds["env_only_fps"] * 2).all()  # a share of the frames' wall time
     assert said.count("ms per frame by stage, raw env (overlap_workers=") == 2
+    assert (rounds["gym_vector_fps"] > 0).all() and "over gymnasium's AsyncVectorEnv" in said
+    assert (rounds["vec_env_over_gym_vector"] - rounds["env_only_fps"] / rounds["gym_vector_fps"]).abs().max() < 1e-9
 
 
 def test_bench_train_summary_takes_the_median_of_the_rounds_ratios_and_pools_the_frames():

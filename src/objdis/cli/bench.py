@@ -260,7 +260,7 @@ def run_bench_train(overrides: list[str]) -> None:
     workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
     layouts = (False, True) if bench.train_overlap and min(workers, s.num_envs) > 1 else (s.overlap_workers,)
     rounds = paired_rounds(s, spec, stack, extractor, bench.train_updates, bench.train_rounds, layouts,
-                           int(cfg.seed))
+                           int(cfg.seed), gym_vector=bench.train_gym_vector)
     setup = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
              "image_size": spec.image_size, "num_envs": s.num_envs, "workers": workers, "rollout": s.ppo.rollout,
              "updates_per_round": bench.train_updates}
@@ -292,6 +292,10 @@ def run_bench_train(overrides: list[str]) -> None:
                    f"{verdict[row['ratio_median'] >= TRAIN_GOAL_RATIO]} ({row['ratio_median']:.2f}); "
                    f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {verdict[row['training_fps'] >= TRAIN_GOAL_FPS]} "
                    f"({row['training_fps']:.1f})")
+    for row in summary[:1]:
+        if "vec_env_over_gym_vector_median" in row:
+            typer.echo(f"the trainer's VecEnv ({workers} worker(s)) over gymnasium's AsyncVectorEnv ({s.num_envs} "
+                       f"processes), env only: {row['vec_env_over_gym_vector_median']:.2f}x (median of the rounds)")
     typer.echo(f"(each round: the raw env, random actions, then env only, expert actions, each for "
                f"{s.ppo.rollout * bench.train_updates} steps after a warm-up; then training, {bench.train_updates} "
                "update(s) after the first)")

@@ -18,6 +18,8 @@ class BenchSettings:
     train_rounds: int = 3  # bench train: alternating rounds of env only, then training (the ratio: their median;
     # this machine's speed drifts over minutes, so each ratio compares neighbours)
     train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
+    train_gym_vector: bool = False  # bench train: also step the stack's envs in gymnasium's AsyncVectorEnv (one
+    # process an env, spawn, shared memory) each round, against the trainer's VecEnv
 
     def __post_init__(self):
         at_least(self, 1, "steps", "processes", "physics_steps", "train_updates", "train_rounds")

@@ -91,6 +91,30 @@ def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int
                        lambda envs, infos: rng.integers(int(envs.action_space.n), size=num_envs))
 
 
+def gym_vector_fps(stack, num_envs: int, steps: int, seed: int) -> dict:
+    """The env-only measurement in gymnasium's ``AsyncVectorEnv`` (spawn, shared memory; one process an env, as
+    it has it): what the trainer's own VecEnv is judged against."""
+    import gymnasium as gym
+
+    fns = [functools.partial(warmed, functools.partial(build_env, stack), i) for i in range(num_envs)]
+    envs = gym.vector.AsyncVectorEnv(fns, context="spawn", shared_memory=True)
+    try:
+        _, infos = envs.reset(seed=seed)
+
+        def act(infos):
+            return np.maximum(np.asarray(infos.get("expert_action", np.zeros(num_envs)), np.int64), 0)
+
+        for _ in range(WARM_UP_STEPS):
+            infos = envs.step(act(infos))[4]
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            infos = envs.step(act(infos))[4]
+        dt = time.perf_counter() - t0
+    finally:
+        envs.close()
+    return {"frames": steps * num_envs, "seconds": dt, "fps": steps * num_envs / dt}
+
+
 def training_fps(s, spec, stack, extractor, updates: int) -> dict:
     import csv
 
@@ -116,14 +140,19 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
 
 
 def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts: tuple[bool, ...],
-                  seed: int) -> list[dict]:
-    """``rounds`` rounds of [env only, then training with each ``overlap_workers`` value in ``layouts``];
-    one dict per round and layout: both frames/s and their ratio. Every round runs the same seed's episodes, so
-    what differs between rounds is the machine."""
+                  seed: int, gym_vector: bool = False) -> list[dict]:
+    """``rounds`` rounds of [raw env, env only, (with ``gym_vector``: env only in gymnasium's AsyncVectorEnv),
+    then training with each ``overlap_workers`` value in ``layouts``]; one dict per round and layout: the
+    frames/s and their ratios. Every round runs the same seed's episodes, so what differs between rounds is the
+    machine."""
     out = []
     for r in range(rounds):
         raw = raw_env_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
         env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
+        theirs = {}
+        if gym_vector:
+            g = gym_vector_fps(stack, s.num_envs, s.ppo.rollout * updates, seed)
+            theirs = {"gym_vector_fps": g["fps"], "vec_env_over_gym_vector": env["fps"] / g["fps"]}
         for overlap in layouts:
             train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
             out.append({"round": r, "overlap_workers": overlap, "raw_env_fps": raw["fps"], "env_only_fps": env["fps"],
@@ -133,7 +162,7 @@ def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts:
                         "env_only_frames": env["frames"], "env_only_seconds": env["seconds"],
                         "raw_env_frames": raw["frames"], "raw_env_seconds": raw["seconds"],
                         "collect_s_per_update": train["collect_s_per_update"],
-                        "learn_s_per_update": train["learn_s_per_update"],
+                        "learn_s_per_update": train["learn_s_per_update"], **theirs,
                         **{f"raw_{STAGE_PREFIX}{k}": v for k, v in raw["stages_ms"].items()},
                         **{f"{STAGE_PREFIX}{k}": v for k, v in env["stages_ms"].items()},
                         **{f"{STAGE_PREFIX}{k}": v for k, v in train["stages_ms"].items()}})
@@ -150,7 +179,8 @@ def summarise_rounds(rows: list[dict]) -> list[dict]:
         train_fps = sum(r["frames"] for r in mine) / sum(r["seconds"] for r in mine)
         env_fps = sum(r["env_only_frames"] for r in mine) / sum(r["env_only_seconds"] for r in mine)
         over_raw = {f"{k}_median": statistics.median(r[k] for r in mine)
-                    for k in ("env_only_over_raw", "training_over_raw") if all(k in r for r in mine)}
+                    for k in ("env_only_over_raw", "training_over_raw", "vec_env_over_gym_vector")
+                    if all(k in r for r in mine)}
         if all("raw_env_frames" in r for r in mine):
             over_raw["raw_env_fps"] = sum(r["raw_env_frames"] for r in mine) / sum(r["raw_env_seconds"] for r in mine)
         out.append({"overlap_workers": overlap, "rounds": len(mine), "ratio_median": statistics.median(ratios),
