@@ -34,11 +34,13 @@ def row_picks(s: ag.AgentsSettings) -> dict[str, ag.RowPicks]:
     return picks
 
 
-def split_overrides(overrides: list[str]) -> tuple[list[str], list[str]]:
-    """(the agents command's own overrides, those passed on to each step)."""
+def split_overrides(overrides: list[str]) -> tuple[list[str], list[str], list[str]]:
+    """(the agents command's own overrides, those passed on to each step, those passed on to the evaluations:
+    the steps' without out_dir, since a row's evaluation goes to agents.out/<row>)."""
     own = [o for o in overrides if o.split("=", 1)[0].lstrip("+~") == "agents"
            or o.split("=", 1)[0].lstrip("+~").startswith("agents.")]
-    return own, [o for o in overrides if o not in own]
+    extra = [o for o in overrides if o not in own]
+    return own, extra, [o for o in extra if o.split("=", 1)[0] != "out_dir"]
 
 
 def train_settings(overrides: list[str], check: bool):
@@ -64,9 +66,9 @@ def run_agents(overrides: list[str], action: str, columns: Collection[str] | Non
     which every record holds); a row whose shipped record is partial, without them, is evaluated again (an
     experiment reading e.g. EpLen PU)."""
     overrides = list(overrides)
-    _, extra = split_overrides(overrides)
+    _, extra, eval_extra = split_overrides(overrides)
     cfg = load_config(overrides)
     s = agents_settings(cfg)
     if action not in ("run", "table"):
         raise UserError(f"objdis agents {action}: unknown action; use run or table")
-    pipeline.run_pipeline(s, action, extra, steps(), row_picks(s), columns)
+    pipeline.run_pipeline(s, action, extra, steps(), row_picks(s), columns, eval_extra=eval_extra)

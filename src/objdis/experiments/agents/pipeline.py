@@ -50,13 +50,15 @@ class Steps:
 
 
 def run_pipeline(s: AgentsSettings, action: str, extra: list[str], steps: Steps, picks: Mapping[str, RowPicks],
-                 columns: Collection[str] | None = ()) -> None:
+                 columns: Collection[str] | None = (), eval_extra: list[str] | None = None) -> None:
     """``action``: run (every step of the selected rows, then the table) or table (only the table); ``extra``: the
-    overrides passed on to each step; ``picks``: every row's RowPicks (objdis.cli.agents.row_picks); ``columns``:
+    overrides passed on to each step; ``eval_extra``: those passed on to the evaluations (default ``extra``; the
+    CLI leaves out_dir out: a row's evaluation goes to agents.out/<row>); ``picks``: every row's RowPicks
+    (objdis.cli.agents.row_picks); ``columns``:
     the eval summary columns the caller reads (None: every column; empty: the agents table's, which every record
     holds); a row whose shipped record is partial, without them, is evaluated again (an experiment reading e.g.
     EpLen PU)."""
-    eval_extra = [o for o in extra if o.split("=", 1)[0] != "out_dir"]  # the eval folder is agents.out/<row>
+    eval_extra = list(extra) if eval_extra is None else eval_extra
     if s.segmenter and action == "run":
         ship_segmenter(Path(agents_segmenter(s, extra, trained=True)), Path(s.segmenter), s.profile, steps.say)
     if s.mask_segmenter and action == "run" and not Path(s.mask_segmenter).is_file():
