@@ -29,3 +29,28 @@ def test_bench_refuses_meaningless_settings_before_any_work(tmp_path, bad):
     with pytest.raises(UserError, match="must be a positive integer"):
         run_bench_env(["profile=tiny", bad, f"out_dir={tmp_path}"])
     assert not (tmp_path / "bench-env").exists()
+
+
+def test_the_bench_times_imitation_updates_on_a_full_replay_draw():
+    """bench train's steady_replay: after the first update the replay holds replay_sample rollouts (at most its
+    length), so the timed updates train on as many as a long run's."""
+    from collections import deque
+    from types import SimpleNamespace
+
+    from objdis.train.bench import steady_replay
+
+    for sample, maxlen, want in ((8, 48, 8), (None, 5, 5), (8, 3, 3)):
+        trainer = SimpleNamespace(s=SimpleNamespace(imitation=SimpleNamespace(replay=maxlen, replay_sample=sample)),
+                                  replay=deque(maxlen=maxlen))
+        seen = []
+
+        def update(rollout, total, trainer=trainer, seen=seen):
+            seen.append(len(trainer.replay))
+            trainer.replay.append(rollout)
+            return {}
+
+        trainer.update = update
+        steady_replay(trainer)
+        trainer.update("r0", 10)
+        trainer.update("r1", 10)
+        assert seen == [0, want] and len(trainer.replay) == min(want + 1, maxlen)

@@ -7,7 +7,8 @@ layout, measured in one run.
    policy observation), stepped with the expert's labels as actions (the imitation trainers' behaviour
    at beta = 1), no policy, no learning, for as many frames as the training times;
 2. training: the trainer itself for a few updates (collection with policy inference + the update), the
-   first update (start-up) excluded.
+   first update (start-up) excluded; an imitation trainer's replay filled to its steady-state draw
+   (``steady_replay``) after the first, so each timed update costs what a long run's does.
 
 Every env starts with its split's kitchens loaded (``warmed``), as a long run's resets find them; the first
 minutes of a run load them one by one (~0.3 s a kitchen and env, once).
@@ -115,6 +116,23 @@ def gym_vector_fps(stack, num_envs: int, steps: int, seed: int) -> dict:
     return {"frames": steps * num_envs, "seconds": dt, "fps": steps * num_envs / dt}
 
 
+def steady_replay(trainer) -> None:
+    """After ``trainer``'s first update, its imitation replay holds ``replay_sample`` rollouts (copies of the
+    first): each timed update trains on as many rollouts as a long run's do, not on the one or two a short
+    measurement has collected (which made an update look 4x cheaper with the cpu recipe's 8)."""
+    s = trainer.s
+    want = s.imitation.replay if s.imitation.replay_sample is None else s.imitation.replay_sample
+    first = trainer.update
+
+    def update(rollout, total_updates):
+        stats = first(rollout, total_updates)
+        while len(trainer.replay) < min(want, trainer.replay.maxlen):
+            trainer.replay.append(trainer.replay[-1])
+        return stats
+
+    trainer.update = update
+
+
 def training_fps(s, spec, stack, extractor, updates: int) -> dict:
     import csv
 
@@ -125,7 +143,10 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
         s = replace(s, out=tmp, progress=False, resume=False, init_from=None, checkpoint_minutes=1e6,
                     frames=10**12, max_minutes=None)
         factory = functools.partial(warmed, functools.partial(build_env, stack))
-        Trainer(s, spec, stack, extractor, env_factory=factory).run(max_updates=updates + 1)
+        trainer = Trainer(s, spec, stack, extractor, env_factory=factory)
+        if s.trainer in ("bc", "dagger"):
+            steady_replay(trainer)
+        trainer.run(max_updates=updates + 1)
         with open(f"{tmp}/metrics.csv", newline="") as f:
             rows = list(csv.DictReader(f))[1:]  # the first update includes the start-up
     per_update = s.ppo.rollout * s.num_envs
