@@ -6,10 +6,10 @@ machine), images that never go through a pipe, infos cut down to the few keys th
 make a run reproducible whatever the split over processes, and, with predicted masks, one segmenter forward
 pass a step for all of a worker's frames (objdis.perception.stage.step_together: AsyncVectorEnv's one env a
 process would run it at batch 1). And it is faster here: the trainer's 8 envs (profile=cpu, GT masks, expert
-labels) over 2 workers stepped 1.08-1.19x (median 1.11x, 3 rounds) the frames/s of the same envs in
-AsyncVectorEnv's 8 spawned processes with shared memory on the 2-core machine (the env-only loop that
-`objdis bench train bench.train_gym_vector=true` runs, docs/benchmarks.md). Against the raw env in the same layout, `objdis bench train` measures what the
-stack costs by stage.
+labels) over 2 workers stepped 1.08-1.19x (median 1.11x, 3 rounds; 1.09x in a later 3) the frames/s of the same
+envs in AsyncVectorEnv's 8 spawned processes with shared memory on the 2-core machine (`objdis bench train
+bench.train_gym_vector=true`, docs/benchmarks.md). Against the raw env in the same layout, `objdis bench train`
+measures what the stack costs by stage.
 
 How it works:
 
