@@ -73,7 +73,7 @@ class _EverywhereSegmenter:
         self.query_calls += 1
         return np.zeros((len(queries), 1))
 
-    def predict(self, frames, *maps):
+    def predict(self, frames, *maps, roles=None):
         return np.ones((len(frames), len(maps), *frames.shape[1:3]), bool)
 
 
@@ -189,7 +189,7 @@ class _FrameSegmenter:
     def query_map(self, queries):
         return np.zeros((len(queries), 1))
 
-    def predict(self, frames, *maps):
+    def predict(self, frames, *maps, roles=None):
         self.batches.append(len(frames))
         red = frames[..., 0].astype(float)
         cut = red.mean(axis=(1, 2), keepdims=True)

@@ -292,10 +292,9 @@ def run_bench_train(overrides: list[str]) -> None:
                    f"{verdict[row['ratio_median'] >= TRAIN_GOAL_RATIO]} ({row['ratio_median']:.2f}); "
                    f">= {TRAIN_GOAL_FPS:.0f} frames/s end to end: {verdict[row['training_fps'] >= TRAIN_GOAL_FPS]} "
                    f"({row['training_fps']:.1f})")
-    for row in summary[:1]:
-        if "vec_env_over_gym_vector_median" in row:
-            typer.echo(f"the trainer's VecEnv ({workers} worker(s)) over gymnasium's AsyncVectorEnv ({s.num_envs} "
-                       f"processes), env only: {row['vec_env_over_gym_vector_median']:.2f}x (median of the rounds)")
+    if "vec_env_over_gym_vector_median" in summary[0]:  # (one env-only measurement a round: every layout's)
+        typer.echo(f"the trainer's VecEnv ({workers} worker(s)) over gymnasium's AsyncVectorEnv ({s.num_envs} "
+                   f"processes), env only: {summary[0]['vec_env_over_gym_vector_median']:.2f}x (median of the rounds)")
     typer.echo(f"(each round: the raw env, random actions, then env only, expert actions, each for "
                f"{s.ppo.rollout * bench.train_updates} steps after a warm-up; then training, {bench.train_updates} "
                "update(s) after the first)")

@@ -35,7 +35,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROLES = ("source", "destination")
+from objdis.perception.stage import ROLES
+
 PRESENCE_THRESHOLDS = (0.1, 0.3, 0.5, 0.7, 0.9)  # a presence output's grid (the CLI's presence_thresholds)
 TARGET_RATIO = 5.0  # detection frames per false-alarm frame a role's masks should give (the perception issue)
 

@@ -117,8 +117,9 @@ class MaskRCNNSegmenter:
              for f in frames]  # (torchvision's detectors normalise their input themselves)
         return self.model(x)
 
-    def predict(self, frames: np.ndarray, *maps: torch.Tensor) -> np.ndarray:
-        """(B, R, H, W) bool masks of (B, H, W, 3) uint8 frames for R label maps (B,) each."""
+    def predict(self, frames: np.ndarray, *maps: torch.Tensor, roles: tuple[str, ...] | None = None) -> np.ndarray:
+        """(B, R, H, W) bool masks of (B, H, W, 3) uint8 frames for R label maps (B,) each (``roles``: the maps'
+        roles, as `Segmenter.predict` takes them; the detector keeps one threshold for all)."""
         shape = frames.shape[1:3]
         out = self.detect(frames)
         return np.stack([np.stack([category_probability(o, int(m[b]), self.score_threshold, shape) >= self.threshold

@@ -43,7 +43,7 @@ def gt_masks(gate: MaskGate) -> Callable[[dict, dict], tuple[np.ndarray, np.ndar
     def masks(obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         agent = info["agent_pose"][:2]
         return tuple(gate.apply(obs[f"{role}_mask"].astype(bool), agent, info[f"{role}_position"][:2])
-                     for role in ("source", "destination"))
+                     for role in ROLES)
 
     return masks
 
@@ -76,7 +76,7 @@ def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarra
         seg = requests[ks[0]].segmenter
         maps = [_concatenated([requests[k].maps[role] for k in ks]) for role in (0, 1)]
         frames = np.stack([requests[k].frame for k in ks])
-        m = seg.predict(frames, *maps, roles=ROLES) if hasattr(seg, "role_thresholds") else seg.predict(frames, *maps)
+        m = seg.predict(frames, *maps, roles=ROLES)
         for j, k in enumerate(ks):
             out[k] = (m[j, 0], m[j, 1])
     stage_clock.add("segmenter", time.perf_counter() - t0)

@@ -255,14 +255,12 @@ class ObjDisEnv(gym.Env):
     def load_split_kitchens(self) -> int:
         """Load the split's kitchens now (scene, world, renderer; with a dataset also its task data), as many as
         ``kitchens_kept`` holds: what a long run's resets find already loaded. The kitchens loaded."""
-        if self.cfg.dataset_dir is not None:
-            ids = list(self._task_sampler().kitchens)
-            for scene_id in ids[:self.cfg.kitchens_kept]:
-                self._sampler.kitchen(scene_id)
-        else:
-            ids = [int(i) for i in scenes.scenes_in("task", self.cfg.split)]
-        ids = ids[:self.cfg.kitchens_kept]
+        sampler = self._task_sampler() if self.cfg.dataset_dir is not None else None
+        split = sampler.kitchens if sampler is not None else scenes.scenes_in("task", self.cfg.split)
+        ids = [int(i) for i in split][:self.cfg.kitchens_kept]
         for scene_id in ids:
+            if sampler is not None:
+                sampler.kitchen(scene_id)
             _ = self.kitchens.get(scene_id).renderer
         return len(ids)
 
