@@ -473,38 +473,81 @@ def test_overlapped_workers_collect_the_same_rollouts(tmp_path):
     assert [e["success"] for e in sync.recent] == [e["success"] for e in overlapped.recent]
 
 
-def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_overlap(tiny_tasks, stand_in_queries,
-                                                                                    tmp_path, capsys):
-    """objdis bench train: in each round one env-only measurement, then each collection (synchronous,
-    overlapped workers) against it; the summary per layout is the median of its rounds' ratios (the numbers:
-    the benchmark's, not a test's)."""
+def test_an_update_overlapped_with_the_next_rollout_trains_on_the_synchronous_loops_rollouts(tmp_path):
+    """train_policy.overlap_update: at beta 1 the expert's labels drive the envs, the next rollout is collected in a
+    thread while the update trains: the replay holds the synchronous loop's rows (its recurrent states to float
+    rounding: computed after each rollout, not step by step), the trainer's generator ends where the synchronous
+    loop's does (the same replay draws), and so the weights trained are the same; under DD-PPO it is refused."""
+    from objdis.errors import UserError
+    from objdis.policy.models import ModelSpec
+    from objdis.task.env import EnvConfig
+    from objdis.train.distributed import DistInfo
+    from objdis.train.env_stack import EnvStack
+    from objdis.train.imitation import ImitationConfig
+    from objdis.train.policy_trainer import Trainer, TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    spec = ModelSpec("mdm", image_size=36, hidden=32, embed=16, core="gru")
+    extractor = {"features": torch.randn(3, 16, generator=torch.Generator().manual_seed(1)), "tag": "toy",
+                 "extractor": "toy", "bank": "toy"}
+
+    def settings(overlap: bool) -> TrainPolicySettings:
+        return TrainPolicySettings(out=str(tmp_path / f"run-{overlap}"), trainer="bc", frames=16 * 8 * 4, num_envs=8,
+                                   seed=0, progress=False, ppo=PPOConfig(rollout=16), overlap_update=overlap,
+                                   imitation=ImitationConfig(replay=3, replay_sample=2))
+
+    def train(overlap: bool):
+        torch.manual_seed(0)
+        trainer = Trainer(settings(overlap), spec, EnvStack(EnvConfig(), "unused"), extractor, env_factory=CueEnv,
+                          in_process=True)
+        trainer.run()
+        return trainer
+
+    sync, overlapped = train(False), train(True)
+    assert len(sync.replay) == len(overlapped.replay) == 3
+    for a, b in zip(sync.replay, overlapped.replay, strict=True):
+        for k in ("actions", "labels", "starts"):
+            assert torch.equal(a[k], b[k]), k
+        for k in a["obs"]:
+            assert torch.equal(a["obs"][k], b["obs"][k]), k
+        torch.testing.assert_close(a["state0"], b["state0"])
+    assert bool(overlapped.replay[-1]["state0"].abs().sum() > 0)  # (states carried, not zeros)
+    assert sync.np_rng.bit_generator.state == overlapped.np_rng.bit_generator.state
+    for p, q in zip(sync.model.parameters(), overlapped.model.parameters(), strict=True):
+        torch.testing.assert_close(p, q)
+    assert sync.state["episodes"] == overlapped.state["episodes"] > 0
+    assert [int(r["update"]) for r in rows(tmp_path / "run-True")] == [1, 2, 3, 4]
+    with pytest.raises(UserError, match="overlap_update runs in one process"):
+        Trainer(settings(True), spec, EnvStack(EnvConfig(), "unused"), extractor, env_factory=CueEnv,
+                dist_info=DistInfo(rank=0, world_size=2, local_rank=0))
+
+
+def test_bench_train_measures_the_raw_env_env_only_and_training_with_and_without_overlap(tiny_tasks, stand_in_queries,
+                                                                                      tmp_path, capsys):
+    """objdis bench train, one round: the raw env, env only, gymnasium's AsyncVectorEnv, then each collection
+    (synchronous, overlapped workers) against them, the ratios and the stages (the numbers: the benchmark's, not a
+    test's). The rounds' alternation and medians: the tests below."""
     import pandas as pd
 
     rc = main(["bench", "train", *tiny(tiny_tasks, stand_in_queries, tmp_path / "run", "trainer=bc", "model=mdm",
                                        "train_policy.workers=2", "train_policy.ppo.rollout=4", "bench.train_updates=1",
-                                       "bench.train_rounds=2", "bench.train_overlap=true",
+                                       "bench.train_rounds=1", "bench.train_overlap=true",
                                        "bench.train_gym_vector=true", f"out_dir={tmp_path}")])
     assert rc == 0
     said = capsys.readouterr().out
     folder = next((tmp_path / "bench-train").glob("*/"))
     rounds = pd.read_csv(folder / "bench_train_rounds.csv")
-    assert list(rounds["round"]) == [0, 0, 1, 1] and list(rounds["overlap_workers"]) == [False, True, False, True]
+    assert list(rounds["round"]) == [0, 0] and list(rounds["overlap_workers"]) == [False, True]
     assert (rounds["env_only_fps"] > 0).all() and (rounds["training_fps"] > 0).all()
-    assert rounds.groupby("round")["env_only_fps"].nunique().eq(1).all()  # one env-only measurement a round
+    assert rounds["env_only_fps"].nunique() == 1  # one env-only measurement a round
     assert (rounds["training_over_env_only"] - rounds["training_fps"] / rounds["env_only_fps"]).abs().max() < 1e-9
     table = pd.read_csv(folder / "bench_train.csv")
-    assert list(table["overlap_workers"]) == [False, True] and (table["rounds"] == 2).all()
-    for overlap, row in table.set_index("overlap_workers").iterrows():
-        mine = rounds[rounds["overlap_workers"] == overlap]
-        assert abs(row["ratio_median"] - mine["training_over_env_only"].median()) < 1e-9
-        assert abs(row["training_fps"] - mine["frames"].sum() / mine["seconds"].sum()) < 1e-9
-    assert said.count("goals (overlap_workers=") == 2 and "medians of 2 rounds" in said
-    assert (rounds["raw_env_fps"] > 0).all() and rounds.groupby("round")["raw_env_fps"].nunique().eq(1).all()
+    assert list(table["overlap_workers"]) == [False, True] and (table["rounds"] == 1).all()
+    assert said.count("goals (overlap_workers=") == 2 and "median of 1 round)" in said
+    assert "goals (overlap_workers=true overlap_update=false" in said
+    assert (rounds["raw_env_fps"] > 0).all() and rounds["raw_env_fps"].nunique() == 1
     assert (rounds["env_only_over_raw"] - rounds["env_only_fps"] / rounds["raw_env_fps"]).abs().max() < 1e-9
     assert (rounds["raw_ms_render"] > 0).all() and "raw_ms_expert" not in rounds  # the raw env: no labels
-    for overlap, row in table.set_index("overlap_workers").iterrows():
-        mine = rounds[rounds["overlap_workers"] == overlap]
-        assert abs(row["env_only_over_raw_median"] - mine["env_only_over_raw"].median()) < 1e-9
     # where a frame's time goes (objdis.stage_clock): the workers' stages while env-only, the trainer's own
     for stage in ("physics", "render", "sensors", "expert", "estimator", "policy_input", "transport", "wait",
                   "inference", "update"):
@@ -514,6 +557,49 @@ def test_bench_train_alternates_env_only_and_training_rounds_with_and_without_ov
     assert said.count("ms per frame by stage, raw env (overlap_workers=") == 2
     assert (rounds["gym_vector_fps"] > 0).all() and "over gymnasium's AsyncVectorEnv" in said
     assert (rounds["vec_env_over_gym_vector"] - rounds["env_only_fps"] / rounds["gym_vector_fps"]).abs().max() < 1e-9
+
+
+def test_bench_train_rounds_alternate_the_measurements_and_take_the_median_of_each_rounds_ratio(monkeypatch):
+    """paired_rounds: each round measures the raw env, env only, AsyncVectorEnv, then training in each layout, in
+    that order, and its ratios are of that round's measurements; the summary takes the median over rounds."""
+    from objdis.train import bench
+    from objdis.train.policy_trainer import TrainPolicySettings
+    from objdis.train.ppo import PPOConfig
+
+    calls, speed = [], iter([100.0, 80.0, 70.0, 60.0, 50.0, 50.0, 40.0, 35.0, 30.0, 25.0] * 2)
+
+    def measure(name):
+        def f(*args, **kwargs):
+            calls.append(name)
+            fps = next(speed)
+            return {"frames": 100, "seconds": 100 / fps, "fps": fps, "stages_ms": {"render": 1.0},
+                    "collect_s_per_update": 1.0, "learn_s_per_update": 0.5}
+        return f
+
+    for name in ("raw_env_fps", "env_only_fps", "gym_vector_fps"):
+        monkeypatch.setattr(bench, name, measure(name))
+    monkeypatch.setattr(bench, "training_fps", measure("training_fps"))
+
+    s = TrainPolicySettings(out="unused", num_envs=4, workers=2, ppo=PPOConfig(rollout=8))
+    layouts = ({"overlap_workers": False}, {"overlap_workers": True, "overlap_update": True})
+    rounds = bench.paired_rounds(s, None, None, None, 1, 2, layouts, seed=0, gym_vector=True)
+    assert calls == ["raw_env_fps", "env_only_fps", "gym_vector_fps", "training_fps", "training_fps"] * 2
+    assert [(r["overlap_workers"], r["overlap_update"]) for r in rounds] == [(False, False), (True, True)] * 2
+    assert [r["env_only_over_raw"] for r in rounds] == [0.8, 0.8, 40 / 50, 40 / 50]
+    assert [r["training_over_raw"] for r in rounds] == [0.6, 0.5, 30 / 50, 25 / 50]
+    table = {r["overlap_workers"]: r for r in bench.summarise_rounds(rounds)}
+    assert table[True]["overlap_update"] and not table[False]["overlap_update"]
+    assert table[True]["training_over_raw_median"] == 0.5 and table[False]["env_only_over_raw_median"] == 0.8
+    assert table[False]["vec_env_over_gym_vector_median"] == (80 / 70 + 40 / 35) / 2
+    # the layouts `objdis bench train` times: the run's own, both overlap_workers, overlap_update too
+    from objdis.cli.bench import train_layouts
+    from objdis.cli.bench_settings import BenchSettings
+
+    assert train_layouts(s, 2, BenchSettings()) == ({"overlap_workers": False, "overlap_update": False},)
+    assert train_layouts(s, 2, BenchSettings(train_overlap=True, train_overlap_update=True)) == (
+        {"overlap_workers": False, "overlap_update": False}, {"overlap_workers": True, "overlap_update": False},
+        {"overlap_workers": False, "overlap_update": True})
+    assert len(train_layouts(s, 1, BenchSettings(train_overlap=True))) == 1  # (one worker: nothing to overlap)
 
 
 def test_bench_train_summary_takes_the_median_of_the_rounds_ratios_and_pools_the_frames():

@@ -18,13 +18,15 @@ perception:
                         # original's |.| per axis: SR 6% vs 37% signed on the tiny learning signal, docs/training.md)
 model:                  # the original's network, its image input cut to 64 px (the render stays 224: the
   image_size: 64        # gate, the estimator and the segmenter read 224; RGB/depth area-averaged, masks max-pooled)
-train_policy:           # sized with `objdis bench train profile=cpu` (2 cores): ~90 frames/s (trainer=bc) at a
-  trainer: dagger       # 224 render (two render passes dominate), ~18-19 min per 100k frames
+train_policy:           # sized with `objdis bench train profile=cpu` (2 cores): ~75 frames/s (trainer=bc) at a
+  trainer: dagger       # 224 render, ~22 min per 100k frames (the render passes and the update dominate)
   frames: 160000        # a cpu row's imitation budget
   num_envs: 8
   workers: 2            # one env process per core (4: no faster, the bench's rounds)
   overlap_workers: true  # each worker's envs act as soon as they are back: training 92.7 against 87.7 frames/s
                          # pooled over the bench's 5 rounds (docs/benchmarks.md)
+  overlap_update: true   # at beta 1 the next rollout is collected beside the update: training 75.2 against 62.2
+                         # frames/s (3 rounds, docs/benchmarks.md); the same rows
   checkpoint_minutes: 5.0
   snapshot_frames: 20000  # snapshots for the learning curves (objdis curves)
   imitation:

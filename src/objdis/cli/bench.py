@@ -243,6 +243,28 @@ TRAIN_GOAL_OVER_RAW = 0.7  # training frames/s over the raw env's, same layout
 TRAIN_GOAL_FPS = 100.0  # end to end on the 2-core machine (profile=cpu)
 
 
+def train_layouts(s, workers: int, bench) -> tuple[dict, ...]:
+    """The train_policy settings each round times training with: the run's own; with ``bench.train_overlap`` (and
+    more than one worker) overlap_workers false and true; with ``bench.train_overlap_update`` also
+    overlap_update=true."""
+    both = bench.train_overlap and min(workers, s.num_envs) > 1
+    layouts = [{"overlap_workers": w, "overlap_update": s.overlap_update}
+               for w in ((False, True) if both else (s.overlap_workers,))]
+    if bench.train_overlap_update and not s.overlap_update:
+        layouts.append({"overlap_workers": s.overlap_workers, "overlap_update": True})
+    return tuple(layouts)
+
+
+def layout_name(row: dict) -> str:
+    """ "overlap_workers=true overlap_update=false": the train_policy settings a bench row was timed with."""
+    return " ".join(f"{k}={str(bool(row[k])).lower()}" for k in ("overlap_workers", "overlap_update"))
+
+
+def plural(n: int, what: str, of: str) -> str:
+    """ "medians of 3 rounds", "median of 1 round"."""
+    return f"{what} of 1 {of}" if n == 1 else f"{what}s of {n} {of}s"
+
+
 def run_bench_train(overrides: list[str]) -> None:
     """Training vs env-only frames/s for the composed train-policy settings (objdis.train.bench), in
     ``bench.train_rounds`` alternating rounds; with ``bench.train_overlap`` and more than one worker, training
@@ -258,7 +280,7 @@ def run_bench_train(overrides: list[str]) -> None:
     extractor = query_features(cfg)
     run = make_run_dir(cfg, "bench-train")
     workers = s.num_envs if s.workers is None else s.workers  # 0: in this process
-    layouts = (False, True) if bench.train_overlap and min(workers, s.num_envs) > 1 else (s.overlap_workers,)
+    layouts = train_layouts(s, workers, bench)
     rounds = paired_rounds(s, spec, stack, extractor, bench.train_updates, bench.train_rounds, layouts,
                            int(cfg.seed), gym_vector=bench.train_gym_vector)
     setup = {"model": spec.name, "trainer": s.trainer, "render": f"{stack.env.width}x{stack.env.height}",
@@ -270,7 +292,7 @@ def run_bench_train(overrides: list[str]) -> None:
     df = pd.DataFrame(summary)
     atomic_write_text(run / "bench_train.csv", df.to_csv(index=False))
     pd.set_option("display.width", 250)
-    typer.echo(per_round[["round", "overlap_workers", "raw_env_fps", "env_only_fps", "training_fps",
+    typer.echo(per_round[["round", "overlap_workers", "overlap_update", "raw_env_fps", "env_only_fps", "training_fps",
                           "env_only_over_raw", "training_over_raw", "training_over_env_only"]].to_string(
         index=False, float_format=table_number))
     typer.echo(df.T.to_string(header=False, float_format=table_number))
@@ -278,12 +300,12 @@ def run_bench_train(overrides: list[str]) -> None:
         for name, prefix, fps in (("raw env", f"raw_{STAGE_PREFIX}", row["raw_env_fps"]),
                                   ("env only + training", STAGE_PREFIX, row["env_only_fps"])):
             stages = ", ".join(f"{k.removeprefix(prefix)} {v:.1f}" for k, v in row.items() if k.startswith(prefix))
-            typer.echo(f"ms per frame by stage, {name} (overlap_workers={str(row['overlap_workers']).lower()}; every "
+            typer.echo(f"ms per frame by stage, {name} ({layout_name(row)}; every "
                        f"process's time added up, mean of the rounds; a frame's wall time: {1e3 / fps:.1f} ms over "
                        f"{workers} worker(s)): {stages}")
     for row in summary:
         verdict = {True: "met", False: "NOT met"}
-        typer.echo(f"goals (overlap_workers={str(row['overlap_workers']).lower()}, medians of {row['rounds']} rounds): "
+        typer.echo(f"goals ({layout_name(row)}, {plural(row['rounds'], 'median', 'round')}): "
                    f"env-only >= {ENV_GOAL_OVER_RAW}x the raw env: "
                    f"{verdict[row['env_only_over_raw_median'] >= ENV_GOAL_OVER_RAW]} "
                    f"({row['env_only_over_raw_median']:.2f}); training >= {TRAIN_GOAL_OVER_RAW}x the raw env: "

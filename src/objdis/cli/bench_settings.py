@@ -17,7 +17,8 @@ class BenchSettings:
     train_updates: int = 1  # bench train: updates timed after the first, each round (env-only: as many rollouts)
     train_rounds: int = 3  # bench train: alternating rounds of env only, then training (the ratio: their median;
     # this machine's speed drifts over minutes, so each ratio compares neighbours)
-    train_overlap: bool = False  # bench train: also time overlap_workers=true in each round
+    train_overlap: bool = False  # bench train: time training with overlap_workers false and true in each round
+    train_overlap_update: bool = False  # bench train: also time train_policy.overlap_update=true in each round
     train_gym_vector: bool = False  # bench train: also step the stack's envs in gymnasium's AsyncVectorEnv (one
     # process an env, spawn, shared memory) each round, against the trainer's VecEnv
 

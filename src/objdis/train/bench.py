@@ -55,41 +55,59 @@ def warmed(make_env, index: int):
     return env
 
 
-def stepped_fps(make_env, num_envs: int, workers: int | None, steps: int, seed: int, info_keys, act) -> dict:
+def stepped_fps(make_env, num_envs: int, workers: int | None, steps: int, seed: int, info_keys, act,
+                blocks: bool = False) -> dict:
     """frames/s and ms per frame by stage of ``steps`` steps of a vector env of ``make_env`` after the warm-up;
-    ``act(envs, infos)``: the next actions (``infos``: the last step's, at first the reset's)."""
+    ``act(infos)``: the actions of the envs whose last infos (at first the reset's) are given. ``blocks``: each
+    worker's envs step on their own, as the trainer's with ``overlap_workers`` (VecEnv.step_block_async), else
+    all together."""
     from objdis.train.vec_env import VecEnv
 
     with VecEnv(functools.partial(warmed, make_env), num_envs, workers, info_keys=info_keys, seed=seed) as envs:
         envs.reset()
-        infos = envs.reset_infos
-        for _ in range(WARM_UP_STEPS):
-            infos = envs.step(act(envs, infos))[4]
+        groups = list(envs.blocks) if blocks and len(envs.blocks) > 1 else None
+        infos = list(envs.reset_infos)
+
+        def run(n: int) -> None:
+            nonlocal infos
+            if groups is None:
+                for _ in range(n):
+                    infos = envs.step(act(infos))[4]
+                return
+            for t in range(n):
+                for w, b in enumerate(groups):
+                    if t > 0:
+                        infos[b.start:b.stop] = envs.step_block_wait(w)[4]
+                    envs.step_block_async(w, act(infos[b.start:b.stop]))
+            for w, b in enumerate(groups):
+                infos[b.start:b.stop] = envs.step_block_wait(w)[4]
+
+        run(WARM_UP_STEPS)
         envs.stage_times()  # (the warm-up's: discarded)
         t0 = time.perf_counter()
-        for _ in range(steps):
-            infos = envs.step(act(envs, infos))[4]
+        run(steps)
         dt = time.perf_counter() - t0
         clocks = stage_clock.combined(envs.stage_times())
     n = steps * num_envs
     return {"frames": n, "seconds": dt, "fps": n / dt, "stages_ms": stage_clock.ms_per_step(clocks, n)}
 
 
-def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
+def env_only_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int, blocks: bool = False) -> dict:
     """The trainer's vector env stepped with the expert's labels as actions."""
     return stepped_fps(functools.partial(build_env, stack), num_envs, workers, steps, seed, INFO_KEYS,
-                       lambda envs, infos: np.maximum(expert_labels(infos), 0))
+                       lambda infos: np.maximum(expert_labels(infos), 0), blocks)
 
 
-def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int) -> dict:
+def raw_env_fps(stack, num_envs: int, workers: int | None, steps: int, seed: int, blocks: bool = False) -> dict:
     """The stack's task env alone in the same vector env layout (same envs, workers, sensors and render size),
     uniform random actions (seeded), nothing carried back but a flag: what the stack's env-only rate is judged
     against."""
+    from objdis.sim.robot import ACTIONS
     from objdis.train.env_stack import build_raw_env
 
     rng = np.random.default_rng([seed, RAW_ACTIONS_STREAM])
     return stepped_fps(functools.partial(build_raw_env, stack), num_envs, workers, steps, seed, (),
-                       lambda envs, infos: rng.integers(int(envs.action_space.n), size=num_envs))
+                       lambda infos: rng.integers(len(ACTIONS), size=len(infos)), blocks)
 
 
 def gym_vector_fps(stack, num_envs: int, steps: int, seed: int) -> dict:
@@ -160,23 +178,30 @@ def training_fps(s, spec, stack, extractor, updates: int) -> dict:
             "stages_ms": {"inference": main.get("inference", 0.0), "update": 1e3 * learn / n}}
 
 
-def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts: tuple[bool, ...],
+LAYOUT_KEYS = ("overlap_workers", "overlap_update")  # the train_policy settings a layout sets
+
+
+def paired_rounds(s, spec, stack, extractor, updates: int, rounds: int, layouts: tuple[dict, ...],
                   seed: int, gym_vector: bool = False) -> list[dict]:
     """``rounds`` rounds of [raw env, env only, (with ``gym_vector``: env only in gymnasium's AsyncVectorEnv),
-    then training with each ``overlap_workers`` value in ``layouts``]; one dict per round and layout: the
-    frames/s and their ratios. Every round runs the same seed's episodes, so what differs between rounds is the
-    machine."""
+    then training in each of ``layouts`` (train_policy settings of LAYOUT_KEYS)]; one dict per round and layout:
+    the frames/s and their ratios. The raw env and env only step each worker's envs on their own when ``s`` has
+    ``overlap_workers`` (the trainer's way then). Every round runs the same seed's episodes, so what differs
+    between rounds is the machine."""
     out = []
+    steps = s.ppo.rollout * updates
     for r in range(rounds):
-        raw = raw_env_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
-        env = env_only_fps(stack, s.num_envs, s.workers, s.ppo.rollout * updates, seed)
+        raw = raw_env_fps(stack, s.num_envs, s.workers, steps, seed, blocks=s.overlap_workers)
+        env = env_only_fps(stack, s.num_envs, s.workers, steps, seed, blocks=s.overlap_workers)
         theirs = {}
         if gym_vector:
-            g = gym_vector_fps(stack, s.num_envs, s.ppo.rollout * updates, seed)
+            g = gym_vector_fps(stack, s.num_envs, steps, seed)
             theirs = {"gym_vector_fps": g["fps"], "vec_env_over_gym_vector": env["fps"] / g["fps"]}
-        for overlap in layouts:
-            train = training_fps(replace(s, overlap_workers=overlap), spec, stack, extractor, updates)
-            out.append({"round": r, "overlap_workers": overlap, "raw_env_fps": raw["fps"], "env_only_fps": env["fps"],
+        for layout in layouts:
+            mine = replace(s, **layout)
+            train = training_fps(mine, spec, stack, extractor, updates)
+            out.append({"round": r, **{k: getattr(mine, k) for k in LAYOUT_KEYS},
+                        "raw_env_fps": raw["fps"], "env_only_fps": env["fps"],
                         "env_only_over_raw": env["fps"] / raw["fps"], "training_over_raw": train["fps"] / raw["fps"],
                         "training_fps": train["fps"], "training_over_env_only": train["fps"] / env["fps"],
                         "frames": train["frames"], "seconds": train["seconds"],
@@ -194,8 +219,8 @@ def summarise_rounds(rows: list[dict]) -> list[dict]:
     """Per layout over its rounds: the median of the rounds' ratios (the figures the goals are judged on), their
     range, the frames/s pooled (all frames over all seconds) and each stage's mean ms per frame."""
     out = []
-    for overlap in dict.fromkeys(r["overlap_workers"] for r in rows):
-        mine = [r for r in rows if r["overlap_workers"] == overlap]
+    for layout in dict.fromkeys(tuple(r.get(k, False) for k in LAYOUT_KEYS) for r in rows):
+        mine = [r for r in rows if tuple(r.get(k, False) for k in LAYOUT_KEYS) == layout]
         ratios = [r["training_over_env_only"] for r in mine]
         train_fps = sum(r["frames"] for r in mine) / sum(r["seconds"] for r in mine)
         env_fps = sum(r["env_only_frames"] for r in mine) / sum(r["env_only_seconds"] for r in mine)
@@ -204,8 +229,8 @@ def summarise_rounds(rows: list[dict]) -> list[dict]:
                     if all(k in r for r in mine)}
         if all("raw_env_frames" in r for r in mine):
             over_raw["raw_env_fps"] = sum(r["raw_env_frames"] for r in mine) / sum(r["raw_env_seconds"] for r in mine)
-        out.append({"overlap_workers": overlap, "rounds": len(mine), "ratio_median": statistics.median(ratios),
-                    **over_raw,
+        out.append({**dict(zip(LAYOUT_KEYS, layout, strict=True)), "rounds": len(mine),
+                    "ratio_median": statistics.median(ratios), **over_raw,
                     "ratio_min": min(ratios), "ratio_max": max(ratios), "env_only_fps": env_fps,
                     "training_fps": train_fps,
                     "collect_s_per_update": statistics.mean(r["collect_s_per_update"] for r in mine),

@@ -4,6 +4,11 @@ says so, and each ended episode goes into the recent statistics (the expert envs
 
 With ``train_policy.overlap_workers`` each worker's block of envs acts on its own (VecEnv.step_block_async):
 its next actions are computed and sent while the other workers still step theirs.
+
+At beta = 1 every action is the expert's label, so with ``train_policy.overlap_update`` a rollout is driven by
+the labels alone (:meth:`Collector.drive`: no policy inference, so it can run in a thread beside the update,
+objdis.train.overlap) and its recurrent states are computed after it in one pass of the policy
+(:meth:`Collector.states_after`): the states the per-step inference would have carried, to float rounding.
 """
 
 from __future__ import annotations
@@ -38,30 +43,97 @@ class Collector:
         draw their random numbers block by block, so they differ from the synchronous run's)."""
         s = self.s
         self.model.eval()
-        blocks = list(envs.blocks) if s.overlap_workers and len(envs.blocks) > 1 else [range(s.num_envs)]
+        blocks = self._blocks(envs)
         state = state.clone()
+        ended: list[tuple[int, dict]] = []
         t = 0
         for t in range(s.ppo.rollout):
             for w, b in enumerate(blocks):
                 if t > 0:
-                    self._receive(envs, w, blocks, rollout, t - 1)
-                action = self._act(rollout, t, slice(b.start, b.stop), state, beta)
-                if len(blocks) == 1:
-                    envs.step_async(action)
-                else:
-                    envs.step_block_async(w, action)
+                    self._receive(envs, w, blocks, rollout, t - 1, ended)
+                self._send(envs, w, blocks, self._act(rollout, t, slice(b.start, b.stop), state, beta))
             if self.preemption.should_stop(self.counters["update"], t + 1, s.ppo.rollout):
                 break
         for w in range(len(blocks)):  # the last step's results
-            self._receive(envs, w, blocks, rollout, t)
+            self._receive(envs, w, blocks, rollout, t, ended)
         rollout.steps = t + 1
         self.preemption.finished(self.counters["update"])
+        self.count(ended)
         if self.s.trainer == "ppo":  # the bootstrap value of the state after the rollout
             o = {k: v.to(self.device) for k, v in rollout.obs_at(rollout.steps).items()}
             _, last_value, _ = self.model(o, state, rollout.starts[rollout.steps : rollout.steps + 1].to(self.device))
             rollout.values[rollout.steps] = last_value[0].cpu()
         obs, starts, labels = rollout.carry_over()
         return obs, starts, labels, state, rollout.steps * s.num_envs
+
+    def drive(self, envs, rollout: Rollout, stop=None) -> tuple:
+        """One rollout with the expert's label as every action (beta = 1; one process), no policy: the rows of
+        :meth:`collect` at beta 1 (log-probabilities and values 0, unused by imitation). ``stop`` (a
+        threading.Event) ends it after the step under way. The ended episodes are returned, not yet counted
+        (:meth:`count`), so a rollout collected beside an update counts them after that update's row. The
+        caller draws the teacher-forcing numbers the per-step collection would have (``forcing_draws``)."""
+        s = self.s
+        blocks = self._blocks(envs)
+        ended: list[tuple[int, dict]] = []
+        zeros = torch.zeros(s.num_envs)
+        t = 0
+        for t in range(s.ppo.rollout):
+            for w, b in enumerate(blocks):
+                if t > 0:
+                    self._receive(envs, w, blocks, rollout, t - 1, ended)
+                envs_b = slice(b.start, b.stop)
+                label = rollout.labels[t, envs_b]
+                if bool((label < 0).any()):
+                    raise RuntimeError(f"step {t}: an env has no expert label (NO_LABEL), so the expert cannot drive "
+                                       "its rollout: train_policy.overlap_update needs labelled envs")
+                rollout.put_action(t, envs_b, label, zeros[envs_b], zeros[envs_b])
+                self._send(envs, w, blocks, label.numpy())
+            if stop is not None and stop.is_set():
+                break
+        for w in range(len(blocks)):
+            self._receive(envs, w, blocks, rollout, t, ended)
+        rollout.steps = t + 1
+        obs, starts, labels = rollout.carry_over()
+        return obs, starts, labels, rollout.steps * s.num_envs, ended
+
+    def forcing_draws(self) -> None:
+        """The random numbers a rollout's per-step teacher forcing draws (one per env and step), drawn and dropped:
+        a driven rollout leaves the trainer's generator where :meth:`collect` would have."""
+        self.np_rng.random(self.s.ppo.rollout * self.s.num_envs)
+
+    @torch.no_grad()
+    def states_after(self, rollout: Rollout, chunk: int = 32) -> torch.Tensor:
+        """The recurrent state after the rollout's last step: the policy run over its rows from ``state0`` (the
+        image features ``chunk`` steps at a time), as :meth:`collect` carries it step by step."""
+        self.model.eval()
+        T = rollout.steps
+        obs = {k: v[:T].to(self.device) for k, v in rollout.obs.items()}
+        feats = torch.cat([self.model.features({k: v[a : a + chunk] for k, v in obs.items()})
+                           for a in range(0, T, chunk)])
+        _, state = self.model.core(feats, rollout.state0.to(self.device), rollout.starts[:T].to(self.device))
+        return state
+
+    def count(self, ended: list[tuple[int, dict]]) -> None:
+        """Ended episodes into the episode count and the recent statistics (the expert envs' only the count)."""
+        for j, f in ended:
+            self.counters["episodes"] += 1
+            if j < self.expert_envs < self.s.num_envs:  # the student's episodes only
+                continue
+            self.recent.append({"success": float(bool(f.get("success"))),
+                                "picked_up": float(bool(f.get("picked_up"))),
+                                "srwd": float(bool(f.get("success")) and not f.get("moved_objects")),
+                                "return": float(f["episode"]["return"]),
+                                "length": float(f["episode"]["length"])})
+
+    def _blocks(self, envs) -> list[range]:
+        return list(envs.blocks) if self.s.overlap_workers and len(envs.blocks) > 1 else [range(self.s.num_envs)]
+
+    @staticmethod
+    def _send(envs, w: int, blocks: list[range], action: np.ndarray) -> None:
+        if len(blocks) == 1:
+            envs.step_async(action)
+        else:
+            envs.step_block_async(w, action)
 
     def _act(self, rollout: Rollout, t: int, envs: slice, state: torch.Tensor, beta: float) -> np.ndarray:
         """The actions of the envs given at step t (their recurrent state in ``state`` moved on in place)."""
@@ -84,20 +156,9 @@ class Collector:
         rollout.put_action(t, envs, action.cpu(), logp.cpu(), value[0].cpu())
         return action.cpu().numpy()
 
-    def _receive(self, envs, w: int, blocks: list[range], rollout: Rollout, t: int) -> None:
-        """Block w's results of step t into the rollout, its ended episodes into the recent statistics."""
+    def _receive(self, envs, w: int, blocks: list[range], rollout: Rollout, t: int, ended: list) -> None:
+        """Block w's results of step t into the rollout, its ended episodes (env index, final info) onto ``ended``."""
         obs, rewards, term, trunc, infos = envs.step_wait() if len(blocks) == 1 else envs.step_block_wait(w)
         b = blocks[w]
-        for j, i in enumerate(infos):
-            if "final" in i:
-                if b.start + j < self.expert_envs < self.s.num_envs:  # the student's episodes only
-                    self.counters["episodes"] += 1
-                    continue
-                f = i["final"]
-                self.recent.append({"success": float(bool(f.get("success"))),
-                                    "picked_up": float(bool(f.get("picked_up"))),
-                                    "srwd": float(bool(f.get("success")) and not f.get("moved_objects")),
-                                    "return": float(f["episode"]["return"]),
-                                    "length": float(f["episode"]["length"])})
-                self.counters["episodes"] += 1
+        ended.extend((b.start + j, i["final"]) for j, i in enumerate(infos) if "final" in i)
         rollout.put_result(t, slice(b.start, b.stop), rewards, term | trunc, obs, expert_labels(infos))

@@ -47,6 +47,7 @@ from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
 from objdis.train.imitation import imitation_terms, teacher_forcing_beta
 from objdis.train.interrupts import deferred_interrupts
 from objdis.train.metrics_log import MetricsLog
+from objdis.train.overlap import RolloutAhead
 from objdis.train.ppo import compute_gae, linear_lr, ppo_loss, recurrent_minibatches
 from objdis.train.rollout import Rollout
 from objdis.train.run_header import differs_from, rng_state, run_header
@@ -72,6 +73,9 @@ class Trainer:
         self.s, self.spec, self.stack, self.extractor = s, spec, stack, extractor
         self.env_factory = env_factory or functools.partial(build_env, stack)
         self.dist = dist_info or DistInfo()
+        if s.overlap_update and self.dist.distributed:
+            raise UserError("train_policy.overlap_update runs in one process (its rollout collected beside the update "
+                            "would race DD-PPO's straggler preemption): set it false under torchrun")
         self.in_process = in_process
         self.out = Path(s.out)
         self.device = torch.device(s.device)
@@ -169,12 +173,15 @@ class Trainer:
         envs = VecEnv(self.env_factory, s.num_envs, s.workers, info_keys=INFO_KEYS,
                       seed=seed, in_process=self.in_process)
         bar = None
+        ahead = None  # overlap_update: the next rollout, collected beside the update
         try:
             obs = envs.reset()
             labels = expert_labels(envs.reset_infos)
             starts = np.ones(s.num_envs, bool)
             state = self.model.initial_state(s.num_envs)
             rollout = Rollout(envs.observation_space, s.ppo.rollout, s.num_envs, tuple(state.shape))
+            spare = Rollout(envs.observation_space, s.ppo.rollout, s.num_envs, tuple(state.shape)) \
+                if s.overlap_update else None
             if s.progress and self.dist.is_main:
                 from tqdm import tqdm
 
@@ -187,11 +194,34 @@ class Trainer:
             try:
                 while self.state["update"] < total_updates and (max_updates is None or done_updates < max_updates):
                     t0 = time.monotonic()
-                    rollout.begin(obs, starts, labels, state)
-                    torch.set_num_threads(s.collect_threads or self.update_threads)
-                    obs, starts, labels, state, collected = self.collector.collect(envs, rollout, state, self.beta())
-                    t1 = time.monotonic()
+                    if ahead is not None:  # collected beside the last update
+                        rollout = ahead.rollout
+                        obs, starts, labels, collected, ended = ahead.wait()
+                        ahead = None
+                        self.collector.count(ended)
+                        self.collector.forcing_draws()  # (after the last update's draws, as the synchronous loop)
+                        driven = True
+                    else:
+                        rollout.begin(obs, starts, labels, state)
+                        driven = self.driven(self.state["frames"])
+                        if driven:
+                            self.collector.forcing_draws()
+                            obs, starts, labels, collected, ended = self.collector.drive(envs, rollout)
+                            self.collector.count(ended)
+                        else:
+                            torch.set_num_threads(s.collect_threads or self.update_threads)
+                            obs, starts, labels, state, collected = self.collector.collect(envs, rollout, state,
+                                                                                           self.beta())
                     torch.set_num_threads(self.update_threads)
+                    if driven:  # its states under the weights it was collected beside (the synchronous loop's)
+                        state = self.collector.states_after(rollout)
+                    t1 = time.monotonic()
+                    last = self.state["update"] + 1 >= total_updates or \
+                        (max_updates is not None and done_updates + 1 >= max_updates)
+                    if spare is not None and not last and self.driven(self.state["frames"] + collected):
+                        spare.begin(obs, starts, labels, state)
+                        ahead = RolloutAhead(self.collector, envs, spare)
+                        spare = rollout
                     with deferred_interrupts():  # weights and counters in step: an interrupt waits for the row
                         stats = self.update(rollout, total_updates)
                         t2 = time.monotonic()
@@ -229,6 +259,8 @@ class Trainer:
                 raise
             self.save()
         finally:
+            if ahead is not None:  # (stopped early: the rollout collected beside the last update is not trained on)
+                ahead.cancel()
             if bar is not None:
                 bar.close()
             envs.close()
@@ -238,6 +270,12 @@ class Trainer:
 
     def beta(self) -> float:
         return teacher_forcing_beta(self.s.trainer, self.state["frames"], self.s.imitation)
+
+    def driven(self, frames: int) -> bool:
+        """The rollout starting at ``frames`` is the expert's labels alone (beta 1) and overlap_update is on: it is
+        collected without the policy (Collector.drive), beside the update before it."""
+        return self.s.overlap_update and self.s.trainer in ("bc", "dagger") and \
+            teacher_forcing_beta(self.s.trainer, frames, self.s.imitation) == 1.0
 
     def update(self, rollout: Rollout, total_updates: int) -> dict:
         s = self.s

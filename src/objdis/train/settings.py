@@ -82,6 +82,9 @@ class TrainPolicySettings:
     collect_threads: int | None = 1  # torch threads while the env workers run (1: the cores are theirs)
     overlap_workers: bool = False  # each worker's envs act as soon as they are back, while the other workers
     # still step theirs (inference overlaps the envs; same rows, other random draws than without)
+    overlap_update: bool = False  # at beta = 1 (bc; dagger while beta_start is 1) the expert's labels drive the
+    # envs, so the next rollout is collected (no policy inference) while the update trains on the last: the same
+    # rows, its recurrent states computed after it (objdis.train.overlap); one process (not under torchrun)
     checkpoint_minutes: float = 10.0  # a checkpoint this often (and at the end)
     max_minutes: float | None = None  # stop (with a checkpoint) after this much wall time; resume=true goes on
     snapshot_frames: int | None = None  # also keep snapshots/policy_<frames>.pt every this many frames (curves)

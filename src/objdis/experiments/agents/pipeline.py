@@ -5,6 +5,7 @@ from the CLI as :class:`Steps` (objdis.cli.agents.steps): experiments does not i
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from collections.abc import Callable, Collection, Mapping
@@ -67,10 +68,9 @@ def run_pipeline(s: AgentsSettings, action: str, extra: list[str], steps: Steps,
                             "agents.mask_segmenter_from to the trained model.pt to ship it from")
         ship_segmenter(Path(s.mask_segmenter_from), Path(s.mask_segmenter), s.profile, steps.say)
     seg = agents_segmenter(s, extra)
-    runs, trainers = {}, {}
-    for name in s.rows:  # every trained row's run folder, for the table and the learning curves
-        if s.rows[name].train:
-            runs[name], _, trainers[name] = train_run(s, name, extra, steps.train_settings, check=False)
+    trained = [name for name in s.rows if s.rows[name].train]  # their run folders: the table's and the curves'
+    read = functools.cache(lambda name: train_run(s, name, extra, steps.train_settings, check=False))
+    runs, trainers = RowsRead(trained, lambda n: read(n)[0]), RowsRead(trained, lambda n: read(n)[2])
     for name in s.selected() if action == "run" else ():
         if s.rows[name].train and not trained_and_shipped(s, name, extra, steps):
             continue
@@ -86,6 +86,28 @@ def run_pipeline(s: AgentsSettings, action: str, extra: list[str], steps: Steps,
             # the record in git (of that folder's summary): a fresh clone's table keeps the row
             atomic_write_text(shipped_eval(s, name), eval_record(s, name, eval_summary(s, name), said))
     write_table(s, runs, trainers, eval_extra, picks, seg, steps.say)
+
+
+class RowsRead(Mapping):
+    """A mapping of row names to ``get(name)``, each read when first asked for (and then kept by ``get``): a row's
+    train settings are a composition (~0.25 s) and a table reads only its evaluated rows' of ~20."""
+
+    def __init__(self, names: list[str], get: Callable[[str], object]):
+        self._names, self._get = names, get
+
+    def __getitem__(self, name: str):
+        if name not in self._names:
+            raise KeyError(name)
+        return self._get(name)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._names
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
 
 
 def train_run(s: AgentsSettings, name: str, extra: list[str], train_settings: Callable[[list[str], bool], object],

@@ -63,7 +63,7 @@ def write_readme_table(readme: Path, block: str) -> str:
 
 
 # ---------------------------------------------------------------------------------- the learning curves
-def curve_records(s: AgentsSettings, evaluated: list[str], train_runs: dict[str, Path]) -> dict[str, Path]:
+def curve_records(s: AgentsSettings, evaluated: list[str], train_runs: Mapping[str, Path]) -> dict[str, Path]:
     """Row name -> the metrics.csv of its training, for the learning curves: only rows in the table (evaluated,
     so their training finished and was shipped), never a run folder that is still training or was given up."""
     return {n: r for n in evaluated if n in train_runs and (r := training_record(s, n, train_runs[n])) is not None}

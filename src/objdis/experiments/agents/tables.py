@@ -14,7 +14,7 @@ from objdis.experiments.agents.records import eval_command, eval_row, train_comm
 from objdis.experiments.agents.settings import AgentsSettings, RowPicks
 
 
-def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict[str, str],
+def results_table(s: AgentsSettings, train_runs: Mapping[str, Path], trainers: Mapping[str, str],
                   extra: list[str] = (), segmenter: str | None = None) -> pd.DataFrame:
     """One row per selected agent with an evaluation: ours (PU/SR/SRwD with 95% intervals, EpLen), the
     training's frames and time, the trainer, the paper's numbers and the exact commands."""
@@ -40,7 +40,7 @@ def results_table(s: AgentsSettings, train_runs: dict[str, Path], trainers: dict
     return pd.DataFrame(rows)
 
 
-def training_cost(s: AgentsSettings, name: str, train_runs: dict[str, Path]) -> tuple[int, float]:
+def training_cost(s: AgentsSettings, name: str, train_runs: Mapping[str, Path]) -> tuple[int, float]:
     """(frames, minutes of collection + updates) of the row's training, with those of the rows it goes on from
     (``after``); (0, nan) when the row has no training record."""
     record = training_record(s, name, train_runs.get(name))
