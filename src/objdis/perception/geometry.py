@@ -19,9 +19,8 @@ def backproject(depth: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, cam
     """(N, 3) world points of the masked pixels of a planar depth image (metres along the optical
     axis), at pixel centres (u + 0.5, v + 0.5): without the half pixel the points are off by ~0.4%
     at 224 px and ~1.3% at 64 px."""
-    d = np.asarray(depth, dtype=np.float64).reshape(mask.shape)
     v, u = np.nonzero(mask)
-    z = d[v, u]
+    z = np.asarray(depth).reshape(mask.shape)[v, u].astype(np.float64)  # (only the masked pixels converted)
     fx, fy, cx, cy = intrinsics[0, 0], intrinsics[1, 1], intrinsics[0, 2], intrinsics[1, 2]
     pc = np.stack([(u + 0.5 - cx) / fx * z, -(v + 0.5 - cy) / fy * z, -z], axis=1)  # OpenGL camera frame
     return pc @ camera_pose[:3, :3].T + camera_pose[:3, 3]

@@ -234,19 +234,20 @@ def arm_hits_head(state: RobotState) -> bool:
     if all(abs(c1 - c2) < h1 + h2 + m
            for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
         return True
-    links = [
-        (shoulder[None], SHOULDER_RADIUS_M),
-        (_segment(shoulder, elbow), UPPER_ARM_RADIUS_M),
-        (elbow[None], ELBOW_RADIUS_M),
-        (_segment(elbow, hand), FOREARM_RADIUS_M),
-        (hand[None], GRIPPER_RADIUS_M),
-    ]
-    for pts_, r in links:
-        if (_box_distance(pts_, head_c, head_h) < r + m).any():
-            return True
-        if (np.linalg.norm(pts_ - camera, axis=-1) < r + CAMERA_CLEARANCE_M).any():
-            return True
-    return False
+    pts_, r = _link_points(shoulder, elbow, hand)  # every link's points at once: one test for all of them
+    return bool((_box_distance(pts_, head_c, head_h) < r + m).any()
+                or (np.linalg.norm(pts_ - camera, axis=-1) < r + CAMERA_CLEARANCE_M).any())
+
+
+_LINK_RADII = np.concatenate([[SHOULDER_RADIUS_M], np.full(25, UPPER_ARM_RADIUS_M), [ELBOW_RADIUS_M],
+                              np.full(25, FOREARM_RADIUS_M), [GRIPPER_RADIUS_M]])
+
+
+def _link_points(shoulder: np.ndarray, elbow: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(53, 3) points of the arm's links (shoulder, the upper arm's 25, elbow, the forearm's 25, gripper) and
+    each point's link radius."""
+    return np.concatenate([shoulder[None], _segment(shoulder, elbow), elbow[None], _segment(elbow, hand),
+                           hand[None]]), _LINK_RADII
 
 
 def self_collision(state: RobotState) -> bool:
