@@ -57,6 +57,12 @@ class FakeEnv(gym.Env):
             info["episode"] = {"custom": 7}
         return self._obs(int(action)), float(action), terminated, False, info
 
+    def imported(self, module: str) -> bool:
+        return module in sys.modules
+
+    def environ(self, name: str) -> str | None:
+        return os.environ.get(name)
+
     def set_beta(self, beta: float):
         self.beta = beta
         return self.index, beta
@@ -271,6 +277,17 @@ def test_envs_split_over_fewer_workers_and_call_reaches_every_env():
         assert obs["image"].shape == (5, 8, 8, 3)
         o, r, *_ = vec.step(np.arange(5))
         assert r.tolist() == [0, 1, 2, 3, 4] and o["vector"][:, 2].tolist() == [0, 1, 2, 3, 4]
+
+
+def test_a_worker_whose_envs_need_no_torch_starts_without_it():
+    """A worker imports torch only if its envs do (predicted masks), so a GT-mask worker starts in under a second
+    instead of ~2.5 (torch's import) and holds less memory; torch, when a worker's envs import it, starts on one
+    thread (OMP_NUM_THREADS)."""
+    import torch  # noqa: F401 - here in the parent, so the worker's not importing it is its own
+
+    with VecEnv(make_fake, 2, workers=1) as vec:
+        assert vec.call("imported", "torch") == [False, False]
+        assert vec.call("environ", "OMP_NUM_THREADS") == ["1", "1"]
 
 
 @pytest.mark.parametrize("in_process", [True, False], ids=["in_process", "workers"])

@@ -21,7 +21,7 @@ from objdis.policy.observation import PolicyObservation
 from objdis.task.env import EnvConfig
 from objdis.task.factory import create_env
 from objdis.task.sensors.query import QUERY_SENSORS
-from objdis.train.imitation import NO_LABEL
+from objdis.train.settings import NO_LABEL
 
 INFO_KEYS = ("expert_action", "success", "picked_up", "moved_objects", "source_visible", "destination_visible")
 

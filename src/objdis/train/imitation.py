@@ -23,9 +23,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from objdis.train.settings import ImitationConfig  # noqa: F401 - the settings live torch-free; read here
-
-NO_LABEL = -1  # a state the expert has no answer for (masked out of the loss)
+from objdis.train.settings import NO_LABEL, ImitationConfig  # noqa: F401 - the settings live torch-free; read here
 
 
 def teacher_forcing_beta(trainer: str, frames: int, cfg: ImitationConfig) -> float:

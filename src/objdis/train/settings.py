@@ -15,6 +15,8 @@ TRAINERS = ("ppo", "bc", "dagger")
 PACKAGE_WEIGHTS = "package"  # train_seg.imagenet_weights: the ImageNet Lite0 weights inside the installed wheel
 
 
+NO_LABEL = -1  # a state the expert has no answer for (an info without expert_action; masked out of the loss)
+
 @dataclass(frozen=True)
 class PPOConfig:
     lr: float = 3e-4  # Adam, linearly decayed to 0 over the run when linear_lr_decay

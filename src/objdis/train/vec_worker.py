@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import sys
 import traceback
 from collections.abc import Callable, Mapping, Sequence
 from multiprocessing import shared_memory
@@ -139,11 +140,11 @@ class EnvBlock:
 
 
 def torch_one_thread() -> None:
-    try:
-        import torch
-    except ImportError:
-        return
-    torch.set_num_threads(1)
+    """Torch on one thread in a worker: set now if a module imported it, else by OMP_NUM_THREADS before anything
+    does, so a worker whose envs need no torch (GT masks) never pays its import (~1.5 s a spawn)."""
+    os.environ["OMP_NUM_THREADS"] = "1"
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(1)
 
 
 def attach_rows(specs: dict, indices: range, segments: list) -> dict[str, np.ndarray]:
