@@ -433,6 +433,20 @@ def test_greedy_dagger_executes_the_students_most_likely_action(greedy, tmp_path
     assert bool((logp >= floor).all()) == greedy
 
 
+def assert_same_training(ours, theirs, n: int, close: str) -> None:
+    """Two trainers' replays of ``n`` rollouts hold the same actions, labels, episode starts and observations, and
+    the same ``close`` (to float rounding), and their weights are the same (to float rounding)."""
+    assert len(ours.replay) == len(theirs.replay) == n
+    for a, b in zip(ours.replay, theirs.replay, strict=True):
+        for k in ("actions", "labels", "starts"):
+            assert torch.equal(a[k], b[k]), k
+        for k in a["obs"]:
+            assert torch.equal(a["obs"][k], b["obs"][k]), k
+        torch.testing.assert_close(a[close], b[close])
+    for p, q in zip(ours.model.parameters(), theirs.model.parameters(), strict=True):
+        torch.testing.assert_close(p, q)
+
+
 def test_overlapped_workers_collect_the_same_rollouts(tmp_path):
     """train_policy.overlap_workers: each worker's envs act while the other worker steps; with the same seed
     and deterministic actions (greedy DAgger, the first 3 envs the expert's) the rollouts are the ones the
@@ -459,16 +473,8 @@ def test_overlapped_workers_collect_the_same_rollouts(tmp_path):
         return trainer
 
     sync, overlapped = train(False), train(True)
-    assert len(sync.replay) == len(overlapped.replay) == 2
-    for a, b in zip(sync.replay, overlapped.replay, strict=True):
-        for k in ("actions", "labels", "starts"):
-            assert torch.equal(a[k], b[k]), k
-        for k in a["obs"]:
-            assert torch.equal(a["obs"][k], b["obs"][k]), k
-        torch.testing.assert_close(a["logp"], b["logp"])
+    assert_same_training(sync, overlapped, 2, close="logp")
     assert torch.equal(sync.replay[-1]["actions"][:, :3], sync.replay[-1]["labels"][:, :3])
-    for p, q in zip(sync.model.parameters(), overlapped.model.parameters(), strict=True):
-        torch.testing.assert_close(p, q)
     assert sync.state["episodes"] == overlapped.state["episodes"] > 0
     assert [e["success"] for e in sync.recent] == [e["success"] for e in overlapped.recent]
 
@@ -504,17 +510,9 @@ def test_an_update_overlapped_with_the_next_rollout_trains_on_the_synchronous_lo
         return trainer
 
     sync, overlapped = train(False), train(True)
-    assert len(sync.replay) == len(overlapped.replay) == 3
-    for a, b in zip(sync.replay, overlapped.replay, strict=True):
-        for k in ("actions", "labels", "starts"):
-            assert torch.equal(a[k], b[k]), k
-        for k in a["obs"]:
-            assert torch.equal(a["obs"][k], b["obs"][k]), k
-        torch.testing.assert_close(a["state0"], b["state0"])
+    assert_same_training(sync, overlapped, 3, close="state0")
     assert bool(overlapped.replay[-1]["state0"].abs().sum() > 0)  # (states carried, not zeros)
     assert sync.np_rng.bit_generator.state == overlapped.np_rng.bit_generator.state
-    for p, q in zip(sync.model.parameters(), overlapped.model.parameters(), strict=True):
-        torch.testing.assert_close(p, q)
     assert sync.state["episodes"] == overlapped.state["episodes"] > 0
     assert [int(r["update"]) for r in rows(tmp_path / "run-True")] == [1, 2, 3, 4]
     with pytest.raises(UserError, match="overlap_update runs in one process"):
