@@ -43,20 +43,9 @@ class Collector:
         draw their random numbers block by block, so they differ from the synchronous run's)."""
         s = self.s
         self.model.eval()
-        blocks = self._blocks(envs)
         state = state.clone()
-        ended: list[tuple[int, dict]] = []
-        t = 0
-        for t in range(s.ppo.rollout):
-            for w, b in enumerate(blocks):
-                if t > 0:
-                    self._receive(envs, w, blocks, rollout, t - 1, ended)
-                self._send(envs, w, blocks, self._act(rollout, t, slice(b.start, b.stop), state, beta))
-            if self.preemption.should_stop(self.counters["update"], t + 1, s.ppo.rollout):
-                break
-        for w in range(len(blocks)):  # the last step's results
-            self._receive(envs, w, blocks, rollout, t, ended)
-        rollout.steps = t + 1
+        ended = self._steps(envs, rollout, lambda t, e: self._act(rollout, t, e, state, beta),
+                            lambda t: self.preemption.should_stop(self.counters["update"], t + 1, s.ppo.rollout))
         self.preemption.finished(self.counters["update"])
         self.count(ended)
         if self.s.trainer == "ppo":  # the bootstrap value of the state after the rollout
@@ -73,26 +62,17 @@ class Collector:
         (:meth:`count`), so a rollout collected beside an update counts them after that update's row. The
         caller draws the teacher-forcing numbers the per-step collection would have (``forcing_draws``)."""
         s = self.s
-        blocks = self._blocks(envs)
-        ended: list[tuple[int, dict]] = []
         zeros = torch.zeros(s.num_envs)
-        t = 0
-        for t in range(s.ppo.rollout):
-            for w, b in enumerate(blocks):
-                if t > 0:
-                    self._receive(envs, w, blocks, rollout, t - 1, ended)
-                envs_b = slice(b.start, b.stop)
-                label = rollout.labels[t, envs_b]
-                if bool((label < 0).any()):
-                    raise RuntimeError(f"step {t}: an env has no expert label (NO_LABEL), so the expert cannot drive "
-                                       "its rollout: train_policy.overlap_update needs labelled envs")
-                rollout.put_action(t, envs_b, label, zeros[envs_b], zeros[envs_b])
-                self._send(envs, w, blocks, label.numpy())
-            if stop is not None and stop.is_set():
-                break
-        for w in range(len(blocks)):
-            self._receive(envs, w, blocks, rollout, t, ended)
-        rollout.steps = t + 1
+
+        def label(t: int, envs_b: slice) -> np.ndarray:
+            action = rollout.labels[t, envs_b]
+            if bool((action < 0).any()):
+                raise RuntimeError(f"step {t}: an env has no expert label (NO_LABEL), so the expert cannot drive "
+                                   "its rollout: train_policy.overlap_update needs labelled envs")
+            rollout.put_action(t, envs_b, action, zeros[envs_b], zeros[envs_b])
+            return action.numpy()
+
+        ended = self._steps(envs, rollout, label, lambda t: stop is not None and stop.is_set())
         obs, starts, labels = rollout.carry_over()
         return obs, starts, labels, rollout.steps * s.num_envs, ended
 
@@ -125,15 +105,28 @@ class Collector:
                                 "return": float(f["episode"]["return"]),
                                 "length": float(f["episode"]["length"])})
 
-    def _blocks(self, envs) -> list[range]:
-        return list(envs.blocks) if self.s.overlap_workers and len(envs.blocks) > 1 else [range(self.s.num_envs)]
-
-    @staticmethod
-    def _send(envs, w: int, blocks: list[range], action: np.ndarray) -> None:
-        if len(blocks) == 1:
-            envs.step_async(action)
-        else:
-            envs.step_block_async(w, action)
+    def _steps(self, envs, rollout: Rollout, act, stop) -> list[tuple[int, dict]]:
+        """The rollout's steps, block by block (each worker's envs on their own with ``overlap_workers``):
+        ``act(t, envs)`` the actions of the envs given at step t, ``stop(t)`` after step t ends the rollout early.
+        Sets ``rollout.steps``; the ended episodes (env index, final info)."""
+        blocks = list(envs.blocks) if self.s.overlap_workers and len(envs.blocks) > 1 else [range(self.s.num_envs)]
+        ended: list[tuple[int, dict]] = []
+        t = 0
+        for t in range(self.s.ppo.rollout):
+            for w, b in enumerate(blocks):
+                if t > 0:
+                    self._receive(envs, w, blocks, rollout, t - 1, ended)
+                action = act(t, slice(b.start, b.stop))
+                if len(blocks) == 1:
+                    envs.step_async(action)
+                else:
+                    envs.step_block_async(w, action)
+            if stop(t):
+                break
+        for w in range(len(blocks)):  # the last step's results
+            self._receive(envs, w, blocks, rollout, t, ended)
+        rollout.steps = t + 1
+        return ended
 
     def _act(self, rollout: Rollout, t: int, envs: slice, state: torch.Tensor, beta: float) -> np.ndarray:
         """The actions of the envs given at step t (their recurrent state in ``state`` moved on in place)."""

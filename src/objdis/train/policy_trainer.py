@@ -198,22 +198,20 @@ class Trainer:
                         rollout = ahead.rollout
                         obs, starts, labels, collected, ended = ahead.wait()
                         ahead = None
-                        self.collector.count(ended)
-                        self.collector.forcing_draws()  # (after the last update's draws, as the synchronous loop)
                         driven = True
                     else:
                         rollout.begin(obs, starts, labels, state)
                         driven = self.driven(self.state["frames"])
                         if driven:
-                            self.collector.forcing_draws()
                             obs, starts, labels, collected, ended = self.collector.drive(envs, rollout)
-                            self.collector.count(ended)
                         else:
                             torch.set_num_threads(s.collect_threads or self.update_threads)
                             obs, starts, labels, state, collected = self.collector.collect(envs, rollout, state,
                                                                                            self.beta())
                     torch.set_num_threads(self.update_threads)
-                    if driven:  # its states under the weights it was collected beside (the synchronous loop's)
+                    if driven:  # as the synchronous loop: its episodes counted and its teacher-forcing numbers
+                        self.collector.count(ended)  # drawn now (after the last update's draws), its states
+                        self.collector.forcing_draws()  # under the weights it was collected beside
                         state = self.collector.states_after(rollout)
                     t1 = time.monotonic()
                     last = self.state["update"] + 1 >= total_updates or \
