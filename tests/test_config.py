@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from objdis import config
 from objdis.config import conf_dir, load_config
 from objdis.errors import UserError
 from objdis.task.make import env_config
@@ -44,6 +45,25 @@ def test_a_composed_config_is_a_fresh_copy_and_a_changed_conf_file_is_read_again
     top = tmp_path / "conf" / "config.yaml"
     top.write_text(top.read_text() + "\nseed: 7\n")
     assert load_config([]).seed == 7  # the file changed: composed anew
+
+
+@pytest.mark.parametrize("overrides", [
+    ["profile=tiny", "out_dir=/tmp/a", "env.query_size=64"],
+    ["model=mvole", "mask=pred", "trainer=bc", "train_policy.frames=32", "segmenter.checkpoint=${out_dir}/x.pt"],
+    ["seed=3", "profile=cpu", "seed=4"], ["+foo=1", "profile=cpu", "out_dir=/tmp/b"], ["~eval=null", "profile=tiny"],
+    ["++seed=9", "seed=10"], ["env.motion.arm_speed=0.2", "env.width=96"],
+    ["env.categories=[Apple,Bread]", "agents=tiny", "agents.eval.episodes=3"]])
+def test_value_overrides_set_on_a_cached_composition_give_hydras_one_step_composition(overrides):
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3", job_name="objdis"):
+        hydra_own = compose(config_name="config", overrides=overrides)
+    ours = load_config(overrides)
+    assert OmegaConf.to_yaml(ours) == OmegaConf.to_yaml(hydra_own) and OmegaConf.is_struct(ours)
+    composed = tuple(o for o in overrides if o[0] in "+~" or o.split("=")[0] in ("profile", "agents", "model",
+                                                                                  "mask", "trainer"))
+    assert config.split_overrides(conf_dir(), tuple(overrides))[0] == composed  # the rest: set on a copy
 
 
 @pytest.mark.parametrize("bad", [["no_such_key=1"], ["profile=nope"], ["env.sensors=[rgb,lidar]"], ["scene"],

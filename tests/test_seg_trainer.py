@@ -29,7 +29,7 @@ def data(tmp_path_factory, stand_in_queries):
 def settings(data, out, **kw) -> SegTrainSettings:
     seg, queries = data
     base = dict(out=str(out), data_dir=str(seg), queries_dir=str(queries), epochs=2, batch_size=4, crop=64,
-                query_size=64, query_fusion="global", val_frames=2, threads=1, checkpoint_minutes=1e-9)
+                query_size=64, query_fusion="global", val_frames=2, threads=1)  # a checkpoint after each epoch
     return SegTrainSettings(**{**base, **kw})
 
 
@@ -98,12 +98,12 @@ def test_resume_part_way_through_an_epoch_loses_nothing(straight, data, tmp_path
         return real(*args, **kw)
 
     monkeypatch.setattr(seg_trainer, "_batch", killed_after_four)
-    with pytest.raises(KeyboardInterrupt):
-        train_segmenter(settings(data, out), progress=False)
+    with pytest.raises(KeyboardInterrupt):  # a checkpoint after every step (a 300 MB write: the other tests
+        train_segmenter(settings(data, out, checkpoint_minutes=1e-9), progress=False)  # take one an epoch)
     ck = torch.load(out / "checkpoint.pt", weights_only=False)
     assert (ck["epoch"], ck["step"]) == (1, 1)
     monkeypatch.setattr(seg_trainer, "_batch", real)
-    train_segmenter(settings(data, out, resume=True), progress=False)
+    train_segmenter(settings(data, out, resume=True, checkpoint_minutes=1e-9), progress=False)
     assert same(weights(out), weights(straight[0]))
 
 

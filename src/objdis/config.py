@@ -26,11 +26,11 @@ Range checks live with the dataclasses (``__post_init__`` raising ValueError, id
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import functools
 import math
 import os
+import pickle
 import re
 import types
 import typing
@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from omegaconf import DictConfig, ListConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 from objdis.errors import UserError
 
@@ -70,21 +70,70 @@ def conf_stamp(folder: Path) -> tuple:
 def load_config(overrides: list[str] | tuple[str, ...] = (), config_name: str = "config") -> DictConfig:
     """Compose conf/<config_name>.yaml with Hydra overrides (`key=value`, `group=option`, `+new=...`).
 
-    Unknown keys, groups or options raise UserError with Hydra's one-line reason. A process composes each
-    (name, overrides) once per state of the conf files (a composition costs 0.25-0.45 s on 2 cores and the
-    agents table composes each of its rows) and gets a fresh copy after that, its interpolations unresolved
-    as composed.
+    Unknown keys, groups or options raise UserError with Hydra's one-line reason. Hydra composes the defaults
+    list (the group choices) and then sets the value overrides on the result, in their order; so does this,
+    in two steps: a process composes each (name, group choices) once per state of the conf files (a
+    composition costs 0.3-0.5 s on 2 cores, and a run's out_dir or checkpoint is a value override) and sets
+    each call's plain key=value overrides on a fresh copy of it, its interpolations unresolved as composed
+    (tests/test_config.py checks the result against Hydra's own one-step composition).
     """
     for o in overrides:
         if "=" not in o:
             raise UserError(f"argument {o!r} is not an override: write key=value (e.g. scene=12 profile=tiny)")
     folder = conf_dir()
-    return copy.deepcopy(_compose(str(folder), conf_stamp(folder), config_name, tuple(overrides)))
+    stamp = conf_stamp(folder)
+    choices, values = split_overrides(folder, tuple(overrides), stamp)
+    cfg = pickle.loads(_compose(str(folder), stamp, config_name, choices))
+    for line, key, value in values:  # what Hydra does with a plain key=value: merged in at the key, in struct
+        try:                           # mode (a key the config lacks is an error: + adds one)
+            OmegaConf.update(cfg, key, value, merge=True)
+        except (ConfigAttributeError, ConfigKeyError):
+            raise UserError(f"bad config override: Could not override '{key}'.") from None
+        except OmegaConfBaseException:
+            raise UserError(f"bad config override: Error merging override {line}") from None
+    return cfg
+
+
+def split_overrides(folder: Path, overrides: tuple[str, ...], stamp: tuple = ()) -> tuple[tuple[str, ...], list]:
+    """(what Hydra must compose, the plain value overrides as (line, key, value)): a ``key=value`` is a value
+    override, as in Hydra's defaults list, when its key is no config group's name (agents.eval.episodes is a
+    value under the group agents). Anything else (a group of conf/ or of the ConfigStore, a hydra/ or package
+    override, a sweep, an added, force-added or deleted key) stays with the composition."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import HydraException
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides=list(overrides))
+    except HydraException as e:
+        raise UserError(override_error(str(e))) from None
+    groups = _group_names(str(folder), stamp)
+    choices, values = [], []
+    for line, o in zip(overrides, parsed, strict=True):
+        key = o.key_or_group
+        plain_value = not (o.package is not None or o.is_hydra_override() or o.is_sweep_override() or o.is_add()
+                           or o.is_force_add() or o.is_delete() or "/" in key or key in groups)
+        if plain_value:
+            values.append((line, key, o.value()))
+        else:
+            choices.append(line)
+    return tuple(choices), values
+
+
+@functools.lru_cache(maxsize=8)
+def _group_names(folder: str, stamp: tuple) -> frozenset[str]:
+    """The names a top-level config group may have: conf/'s folders, the ConfigStore's entries, hydra."""
+    from hydra.core.config_store import ConfigStore
+
+    import hydra_plugins.objdis_schema  # noqa: F401  (registers the schema's entries)
+
+    stored = {k.removesuffix(".yaml") for k in ConfigStore.instance().repo}
+    return frozenset({p.name for p in Path(folder).iterdir() if p.is_dir()} | stored | {"hydra"})
 
 
 @functools.lru_cache(maxsize=256)
-def _compose(folder: str, stamp: tuple, config_name: str, overrides: tuple[str, ...]) -> DictConfig:
-    """The composed config (cached by ``load_config``: ``stamp`` is part of the key, so a changed file misses)."""
+def _compose(folder: str, stamp: tuple, config_name: str, overrides: tuple[str, ...]) -> bytes:
+    """The composed config, pickled (cached by ``load_config``: ``stamp`` is part of the key, so a changed file
+    misses; unpickling a copy is ~7x faster than deep-copying the DictConfig)."""
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.errors import HydraException
@@ -102,7 +151,7 @@ def _compose(folder: str, stamp: tuple, config_name: str, overrides: tuple[str, 
         if running is not None:
             restore_gh_from_backup(running)
     OmegaConf.set_readonly(cfg, False)
-    return cfg
+    return pickle.dumps(cfg)
 
 
 MISSING_OPTION = re.compile(r"Could not find '([\w/]+)/([^/']+)'")
