@@ -157,6 +157,33 @@ def test_the_planner_finds_the_reference_searchs_plans():
         env.close()
 
 
+def test_a_target_no_pose_can_reach_is_refused_without_a_search_and_the_plans_stay_the_same():
+    """Targets anywhere in a full kitchen (many of them deep in counters or walls, where no free floor is within
+    the arm's band): BasePlanner.plan, which refuses those at once (goal_possible), gives the reference search's
+    plan or None for every one, and the refusals save the search's whole budget."""
+    env = make_env("full")
+    try:
+        env.reset(seed=3)
+        view = env.unwrapped.expert_view()
+        planner = BasePlanner(view.layout, ExpertConfig(max_expansions=3000))
+        (x0, y0), (x1, y1) = np.asarray(view.layout.room_bounds[0])[:2], np.asarray(view.layout.room_bounds[1])[:2]
+        free = np.argwhere(planner.base_free)
+        rng = np.random.default_rng(1)
+        refused = planned = 0
+        for _ in range(48):
+            i, j = free[rng.integers(len(free))]
+            x, y = (planner.origin + (np.array([j, i]) + rng.uniform(0, 1, 2)) * planner.cfg.grid).tolist()
+            start = rb.RobotState(x, y, float(rng.uniform(-math.pi, math.pi)), 0.4, (0.05, 0.0, 0.2))
+            target = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1), 0.9])
+            ours = planner.plan(start, target, set(), set())
+            assert ours == reference_plan(planner, start, target, set(), set())
+            refused += not planner.goal_possible(start, target)
+            planned += ours is not None
+        assert refused >= 3 and planned >= 3
+    finally:
+        env.close()
+
+
 if __name__ == "__main__":  # (re)record: only when the expert's behaviour is meant to change
     out = {"p_expert": P_EXPERT, "episodes": [record(**e) for e in EPISODES]}
     GOLDEN.write_text(json.dumps(out) + "\n")

@@ -63,14 +63,50 @@ class BasePlanner:
         bearing = math.degrees(math.atan2(abs(p[0]), max(fwd, 1e-9)))
         return self.cfg.reach_min <= d <= self.cfg.reach_max and bearing <= self.cfg.bearing_max_deg
 
+    def goal_possible(self, start: rb.RobotState, target: np.ndarray) -> bool:
+        """False only when no pose the search from ``start`` can pop has ``target`` within the arm's distance
+        band, so that it would spend its whole budget to return None (a target no free floor is near, e.g. at the
+        back of a deep counter: a stuck expert searched ~12,000 poses for it every few steps).
+
+        The search's poses stand at the start's position or at a position a move reached, which `pose_ok` found in
+        a base-free cell; their headings are the start's plus whole turns. The arm root is the position plus
+        ARM_ROOT_FORWARD_M along the heading, so each free cell within range, shifted that way for each heading,
+        bounds the arm root's distance to the target from below and above; a goal needs that span to meet
+        [reach_min, reach_max] (the bearing and the hand are left out: a superset, so the plans stay the same)."""
+        c, g = self.cfg, self.cfg.grid
+        tx, ty = float(target[0]), float(target[1])
+        reach = c.reach_max + rb.ARM_ROOT_FORWARD_M + 2 * g
+        rows, cols = self.base_free.shape
+        i0, i1 = max(int((ty - reach - self.origin[1]) // g), 0), min(int((ty + reach - self.origin[1]) // g) + 1, rows)
+        j0, j1 = max(int((tx - reach - self.origin[0]) // g), 0), min(int((tx + reach - self.origin[0]) // g) + 1, cols)
+        ii, jj = np.nonzero(self.base_free[i0:i1, j0:j1]) if i0 < i1 and j0 < j1 else (np.zeros(0, int),) * 2
+        # squares of positions (lower corner, side): the free cells near the target, and the start as a point
+        x_lo = np.append(self.origin[0] + (jj + j0) * g, start.x) - tx
+        y_lo = np.append(self.origin[1] + (ii + i0) * g, start.y) - ty
+        side = np.append(np.full(len(ii), g), 0.0)
+        eps = 1e-6  # float slack: the search's poses are sums of steps and wrapped headings
+        turn = math.radians(rb.ROTATE_DEG)
+        for k in range(round(2 * math.pi / turn)):
+            cy, sy = math.cos(start.yaw + k * turn), math.sin(start.yaw + k * turn)
+            ax, ay = x_lo + rb.ARM_ROOT_FORWARD_M * cy, y_lo + rb.ARM_ROOT_FORWARD_M * sy
+            bx, by = ax + side, ay + side
+            near = np.hypot(np.maximum(np.maximum(ax, -bx), 0.0), np.maximum(np.maximum(ay, -by), 0.0))
+            far = np.hypot(np.maximum(np.abs(ax), np.abs(bx)), np.maximum(np.abs(ay), np.abs(by)))
+            if np.any((near <= c.reach_max + eps) & (far >= c.reach_min - eps)):
+                return True
+        return False
+
     # ------------------------------------------------------------------ search
     def plan(self, start: rb.RobotState, target: np.ndarray, blocked: set, bad_goals: set) -> list[int] | None:
         """Base actions to a pose with `target` in reach (not one of bad_goals, avoiding the blocked
-        (pose, action) pairs), or None when the search budget runs out.
+        (pose, action) pairs), or None when the search budget runs out or no pose can have it in reach
+        (`goal_possible`).
 
         The search moves only the base, so a node is (x, y, yaw) and the hand's offset is fixed: the poses, the
         grid look-ups and the reach test are the arithmetic of `rb.apply_action`, `pose_ok` and `in_reach` on
         plain floats, in the same order (the same plans, several times faster than on RobotState objects)."""
+        if not self.goal_possible(start, target):
+            return None
         c = self.cfg
         g_m = c.grid
         tx, ty = float(target[0]), float(target[1])
