@@ -98,7 +98,8 @@ LITE0_RECIPE = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_
 	train_seg.negative_share=0.3 train_seg.epochs=30 train_seg.lr_drop_epoch=15
 LITE0_SEG = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.out=outputs/train-seg/cpu-lite0
-LITE0_MODEL = outputs/train-seg/cpu-lite0/best.pt  # the epoch of the best val mean IoU (model.pt: the last)
+# the epoch of the best val mean IoU (model.pt: the last epoch's)
+LITE0_MODEL = outputs/train-seg/cpu-lite0/best.pt
 comma := ,
 LITE0_SCRATCH = $(LITE0_RECIPE) train_seg.out=outputs/train-seg/cpu-lite0-scratch
 LITE0_SIM = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
