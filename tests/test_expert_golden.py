@@ -166,7 +166,7 @@ def test_a_target_no_pose_can_reach_is_refused_without_a_search_and_the_plans_st
         env.reset(seed=3)
         view = env.unwrapped.expert_view()
         planner = BasePlanner(view.layout, ExpertConfig(max_expansions=3000))
-        (x0, y0), (x1, y1) = np.asarray(view.layout.room_bounds[0])[:2], np.asarray(view.layout.room_bounds[1])[:2]
+        (x0, y0), (x1, y1) = view.layout.room_bounds
         free = np.argwhere(planner.base_free)
         rng = np.random.default_rng(1)
         refused = planned = 0
