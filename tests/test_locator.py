@@ -56,6 +56,9 @@ def test_backprojection_at_pixel_centres_recovers_the_surface(size):
     footprint = np.linalg.norm(point - T[:3, 3]) / K[0, 0]
     assert np.linalg.norm(pts.mean(axis=0) - point) < footprint
 
+    # an empty mask: no points, the shape the scan would give (the estimator adds nothing)
+    empty = backproject(depth, np.zeros_like(mask), K, T)
+    assert empty.shape == (0, 3) and empty.dtype == pts.dtype
 
 def test_frames_round_trip_and_follow_the_agent():
     rng = np.random.default_rng(0)

@@ -18,7 +18,10 @@ from objdis.task.odometry import heading_axes
 def backproject(depth: np.ndarray, mask: np.ndarray, intrinsics: np.ndarray, camera_pose: np.ndarray) -> np.ndarray:
     """(N, 3) world points of the masked pixels of a planar depth image (metres along the optical
     axis), at pixel centres (u + 0.5, v + 0.5): without the half pixel the points are off by ~0.4%
-    at 224 px and ~1.3% at 64 px."""
+    at 224 px and ~1.3% at 64 px. An empty mask returns (0, 3) without scanning for its pixels (``any`` stops
+    early; ``nonzero`` reads the whole image, and most frames' masks are empty for one of the two roles)."""
+    if not mask.any():
+        return np.zeros((0, 3))
     v, u = np.nonzero(mask)
     z = np.asarray(depth).reshape(mask.shape)[v, u].astype(np.float64)  # (only the masked pixels converted)
     fx, fy, cx, cy = intrinsics[0, 0], intrinsics[1, 1], intrinsics[0, 2], intrinsics[1, 2]
