@@ -95,6 +95,44 @@ def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stan
     assert f"not from the segmenter {out / 'policy.pt'} was trained with ({seg})" in capsys.readouterr().err
 
 
+
+def test_false_masks_reach_the_training_envs_only(tiny_tasks, stand_in_queries, tmp_path):
+    """train_policy.false_masks (learn to doubt): the training's envs see another object's mask, never the
+    target's, at p = 1; the run's header keeps the clean perception (its evaluation runs without them)."""
+    from objdis.cli.settings import train_policy_settings
+    from objdis.cli.shorthands import policy_shorthands
+    from objdis.config import load_config
+    from objdis.perception.stage import LocationEstimates
+    from objdis.train.env_stack import with_false_masks
+
+    out = tmp_path / "run"
+    args = tiny(tiny_tasks, stand_in_queries, out, "trainer=bc", "train_policy.frames=32", "train_policy.false_masks=1.0")
+    run_train_policy(args, progress=False, in_process=True)
+    header = checkpoint.load(out / "policy.pt")[1]
+    assert header["settings"]["false_masks"] == 1.0 and header["perception"]["corruption"]["kind"] == "none"
+    _, s, _, stack = train_policy_settings(load_config(policy_shorthands(args)))
+    assert with_false_masks(stack, 0.0) is stack and stack.perception.corruption.kind == "none"
+    env = with_false_masks(stack, s.false_masks).build(0)
+    try:
+        stage = env
+        while not isinstance(stage, LocationEstimates):
+            stage = stage.env
+        assert stage.corruption.kind == "confusion" and stage.corruption.p == 1.0
+        obs, info = env.reset(seed=0)
+        ids = env.unwrapped.world.object_index
+        marked = 0
+        for _ in range(24):  # the expert's way: the source comes into view
+            obs, _, term, trunc, info = env.step(max(int(info["expert_action"]), 0))
+            seg = env.last_raw["segmentation"]
+            source = stage.last_masks[0]
+            assert not (source & (seg == ids[info["source"]] + 1)).any()  # never the target's own pixels
+            marked += int(source.any())
+            if term or trunc:
+                break
+        assert marked > 0  # other objects' masks were given as the source's
+    finally:
+        env.close()
+
 def test_ppo_from_init_from_moves_only_the_critic_during_its_warmup(tiny_tasks, stand_in_queries, tmp_path):
     """PIRLNav's critic warm-up (train_policy.critic_warmup_frames): PPO from an imitation policy first trains
     only the critic (as the cpu reward-ablation rows do), then everything."""
@@ -265,6 +303,10 @@ def test_bad_input_is_one_line_and_exit_2(tiny_tasks, stand_in_queries, tmp_path
         ([f"train_policy.out={broken}", "resume=true"], "not a readable policy"),
         ([f"train_policy.out={run}"], "resume=true continues it"),
         ([f"train_policy.out={run}", "resume=true", "model=mdm"], "other model settings"),
+        ([f"train_policy.out={run}", "resume=true", "model=mvole", "train_policy.false_masks=0.2"],
+         "other false_masks settings"),
+        (["train_policy.false_masks=1.5"], "train_policy.false_masks"),
+        (["train_policy.false_masks=0.2", "mask_corruption=missing"], "injects its own mask corruption"),
         ([f"train_policy.out={tmp_path / 'b'}", f"init_from={tmp_path / 'corrupt.pt'}"], "not a readable policy"),
         ([f"train_policy.out={tmp_path / 'c'}", f"init_from={run / 'policy.pt'}"], "is model mvole"),
         ([f"train_policy.out={tmp_path / 'f'}", f"init_from={run / 'policy.pt'}", "policy.query_extractor=segmenter",

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 import gymnasium as gym
 import numpy as np
 
+from objdis.perception.corruption import MaskCorruption
 from objdis.perception.settings import PerceptionSettings, wrap
 from objdis.policy.observation import PolicyObservation
 from objdis.task.env import EnvConfig
@@ -74,6 +75,19 @@ class EnvStack:
             seg = shared_segmenter(self.segmenter)
         env = create_env(replace(self.env, expert_labels=self.expert_labels))
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
+
+
+def with_false_masks(stack: EnvStack, p: float) -> EnvStack:
+    """The stack a training's envs run (``train_policy.false_masks``): with probability ``p`` a frame's masks are
+    another object's in view (the confusion injector: the policy's mask channel and the estimator read it), so
+    the student meets false alarms its expert's labels do not follow. ``stack`` itself stays the run's record (its
+    header): the trained policy is evaluated on clean masks. p = 0: ``stack``."""
+    if p <= 0.0:
+        return stack
+    if stack.perception.corruption.kind != "none":
+        raise ValueError(f"train_policy.false_masks={p} injects its own mask corruption; the run already corrupts "
+                         f"its masks (perception.corruption.kind={stack.perception.corruption.kind}): set one of them")
+    return replace(stack, perception=replace(stack.perception, corruption=MaskCorruption("confusion", p)))
 
 
 def expert_labels(infos) -> np.ndarray:

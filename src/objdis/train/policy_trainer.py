@@ -43,7 +43,7 @@ from objdis.train.distributed import (
     all_reduce_mean,
     broadcast_module,
 )
-from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels
+from objdis.train.env_stack import INFO_KEYS, EnvStack, build_env, expert_labels, with_false_masks
 from objdis.train.imitation import imitation_terms, teacher_forcing_beta
 from objdis.train.interrupts import deferred_interrupts
 from objdis.train.metrics_log import MetricsLog
@@ -71,7 +71,10 @@ class Trainer:
         """``env_factory(index) -> env`` (picklable) replaces the stack's envs (tests: toy tasks with the
         policy observation's keys); the stack still describes the run in its checkpoint."""
         self.s, self.spec, self.stack, self.extractor = s, spec, stack, extractor
-        self.env_factory = env_factory or functools.partial(build_env, stack)
+        try:  # (the envs' stack: with the training's false masks; self.stack stays the run's record)
+            self.env_factory = env_factory or functools.partial(build_env, with_false_masks(stack, s.false_masks))
+        except ValueError as e:
+            raise UserError(str(e)) from None
         self.dist = dist_info or DistInfo()
         if s.overlap_update and self.dist.distributed:
             raise UserError("train_policy.overlap_update runs in one process (its rollout collected beside the update "

@@ -38,7 +38,8 @@ def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extract
             "masks_segmenter": masks_segmenter(stack),
             "trainer": s.trainer, "frames": state["frames"], "seconds": state["seconds"],
             "settings": {"trainer": s.trainer, "num_envs": s.num_envs, "ppo": asdict(s.ppo),
-                         "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed}}
+                         "imitation": asdict(s.imitation), "init_from": s.init_from, "seed": s.seed,
+                         "false_masks": s.false_masks}}
 
 
 def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvStack) -> str | None:
@@ -47,6 +48,7 @@ def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: En
               "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
               "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
               "num_envs": (saved["settings"]["num_envs"], s.num_envs),
+              "false_masks": (saved["settings"].get("false_masks", 0.0), s.false_masks),
               "perception": (with_defaults(saved["perception"], asdict(type(stack.perception)())),
                              asdict(stack.perception))}
     for name, (a, b) in checks.items():

@@ -95,6 +95,10 @@ class TrainPolicySettings:
     # and a checkpoint in out, the run's own checkpoint is continued (it started from these weights)
     critic_warmup_frames: int = 0  # with init_from: frames during which only the critic learns (PIRLNav)
     progress: bool = True  # a progress bar
+    false_masks: float = 0.0  # beyond the paper ("learn to doubt"): in training only, with this probability a
+    # frame's masks are replaced by another object's in view (the confusion injector, objdis.perception.corruption;
+    # empty when none is): false alarms, also on frames where the target is absent, which the privileged expert's
+    # labels do not follow. The run header keeps the clean perception: a trained policy is evaluated without them
     ppo: PPOConfig = field(default_factory=PPOConfig)  # the original's PPO (objdis.train.ppo)
     imitation: ImitationConfig = field(default_factory=ImitationConfig)  # trainer=bc | dagger (objdis.train.imitation)
 
@@ -104,6 +108,7 @@ class TrainPolicySettings:
         at_least(self, 1, "frames", "num_envs", "threads", "collect_threads")
         at_least(self, 0, "seed", "critic_warmup_frames", "workers")
         at_least(self, 1, "snapshot_frames")
+        between(self, 0.0, 1.0, "false_masks")
         positive(self, "checkpoint_minutes", "max_minutes")
 
 
