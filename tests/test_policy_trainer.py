@@ -106,7 +106,8 @@ def test_false_masks_reach_the_training_envs_only(tiny_tasks, stand_in_queries, 
     from objdis.train.env_stack import with_false_masks
 
     out = tmp_path / "run"
-    args = tiny(tiny_tasks, stand_in_queries, out, "trainer=bc", "train_policy.frames=32", "train_policy.false_masks=1.0")
+    args = tiny(tiny_tasks, stand_in_queries, out, "trainer=bc", "train_policy.frames=32",
+                "train_policy.false_masks=1.0")
     run_train_policy(args, progress=False, in_process=True)
     header = checkpoint.load(out / "policy.pt")[1]
     assert header["settings"]["false_masks"] == 1.0 and header["perception"]["corruption"]["kind"] == "none"
