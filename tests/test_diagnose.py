@@ -21,6 +21,7 @@ BAD_INPUTS = [
     (["locator-accuracy", "threshold=1.5"], "threshold: must be 0..1, got 1.5"),
     (["locator-accuracy", "width=100000"], "width: must be 1..640, got 100000"),
     (["locator-accuracy", "noise=11"], "noise: must be 0..10, got 11"),
+    (["locator-accuracy", "split=train"], "split: use test or val"),
     (["locator-accuracy", "segmenter={missing}"], "segmenter: no segmentation model at"),
     (["mask-operating-point", "episodes=3"], "name the segmenter: segmenter=<model.pt>"),
     (["mask-operating-point", "segmenter={missing}"], "segmenter: no segmentation model at"),

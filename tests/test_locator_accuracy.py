@@ -46,3 +46,13 @@ def test_corrupt_gate_leaves_the_estimator_fewer_confused_frames(tiny_tasks):
     plain = la.run(episodes=1, width=64, dataset=str(tiny_tasks), corruption=confused)
     gated = la.run(episodes=1, width=64, dataset=str(tiny_tasks), corruption=confused, corrupt_gate=True)
     assert len(plain) > 0 and len(gated) < len(plain)
+
+
+def test_split_val_drives_the_val_tasks(tiny_tasks, tmp_path, capsys, monkeypatch):
+    """split=val: an estimator option is chosen on the val tasks, not the test tasks it is reported on."""
+    monkeypatch.chdir(tmp_path)
+    asked = []
+    real = la.load_tasks
+    monkeypatch.setattr(la, "load_tasks", lambda d, split: asked.append(split) or real(d, split))
+    assert main(["diagnose", "locator-accuracy", "episodes=1", "width=64", "split=val", f"dataset={tiny_tasks}"]) == 0
+    assert asked == ["val"] and "masks GT, val tasks)" in capsys.readouterr().out

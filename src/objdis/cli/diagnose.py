@@ -25,7 +25,7 @@ USAGES = {
                         "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] "
                         "[restart_roles=source|both] [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] "
                         "[corruption=none|missing|partial|confusion p=<p>] [corrupt_gate=off|on] "
-                        "[dataset=data/tasks]",
+                        "[split=test|val] [dataset=data/tasks]",
     "mask-operating-point": "objdis diagnose mask-operating-point segmenter=<model.pt> [episodes=12] [every=2] "
                             "[thresholds=0.5,0.9,...] [presence_thresholds=0.1,0.3,...] [min_pixels=20] [seed=0] "
                             "[split=test|val] [record=false] [dataset=data/tasks]",
@@ -153,7 +153,7 @@ LOCATOR_KEYS = {"episodes": integer(1), "gate": switch("off", "on"), "width": in
                 "restart_roles": choice("source", "both"),
                 "segmenter": text, "threshold": number(0.0, 1.0), "pred_gate": switch("off", "on"),
                 "corruption": choice("none", "missing", "partial", "confusion"), "p": number(0.0, 1.0),
-                "corrupt_gate": switch("off", "on"), "dataset": text}
+                "corrupt_gate": switch("off", "on"), "split": choice("test", "val"), "dataset": text}
 
 
 def run_locator_accuracy(argv: list[str]) -> None:
@@ -167,7 +167,8 @@ def run_locator_accuracy(argv: list[str]) -> None:
               weighting=a.get("weighting", "count"), motion_noise=a.get("noise", 0.0), restart_m=a.get("restart"),
               segmenter=a.get("segmenter"), restart_roles=a.get("restart_roles", "source"),
               pred_gate=a.get("pred_gate", False), threshold=a.get("threshold"),
-              mode_radius_m=a.get("mode_radius", 0.3), corrupt_gate=a.get("corrupt_gate", False))
+              mode_radius_m=a.get("mode_radius", 0.3), corrupt_gate=a.get("corrupt_gate", False),
+              split=a.get("split", "test"))
     try:  # every setting checked by the classes that take it, before any episode
         LocatorConfig(weighting=kw["weighting"], restart_m=kw["restart_m"], restart_roles=kw["restart_roles"],
                       mode_radius_m=kw["mode_radius_m"])

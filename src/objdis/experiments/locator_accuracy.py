@@ -3,9 +3,10 @@
     objdis diagnose locator-accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
         [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]
-        [corrupt_gate=off|on] [dataset=data/tasks]
+        [corrupt_gate=off|on] [split=test|val] [dataset=data/tasks]
 
-runs the privileged expert on a seeded sample of the test set (`data/tasks`), with the estimator on
+runs the privileged expert on a seeded sample of the test set (`data/tasks`; ``split=val``: the val set, where
+an estimator option is chosen without looking at the test tasks), with the estimator on
 GT masks, no depth noise and LoCoBot motion noise of the given multiplier on the odometry (default 0,
 exact; `objdis.task.motion_noise`, the paper's Fig. 5 x axis), and reports the distance from the
 aggregated estimate to the true object (body origin) in the agent frame over every step after the
@@ -57,7 +58,7 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
 
 
 def task_sample(n_tasks: int, episodes: int, seed: int) -> list[int]:
-    """The seeded sample of test-task indices the expert drives (sorted; all of them when fewer)."""
+    """The seeded sample of task indices the expert drives (sorted; all of them when fewer)."""
     return sorted(np.random.default_rng(seed).choice(n_tasks, min(episodes, n_tasks), replace=False).tolist())
 
 
@@ -72,10 +73,10 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
-        corruption: MaskCorruption | None = None, corrupt_gate: bool = False):
+        corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test"):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
-    tasks = load_tasks(dataset, "test")
+    tasks = load_tasks(dataset, split)
     idx = task_sample(len(tasks), episodes, seed)
     ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
     masks = None
@@ -119,7 +120,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 def description(gate: bool = True, width: int = 224, weighting: str = "count", mode_radius_m: float = 0.3,
                 threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
                 restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
-                corruption: MaskCorruption | None = None, corrupt_gate: bool = False) -> str:
+                corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test") -> str:
     """What a run measured, in words (the summary lines' parenthesis)."""
     corruption = corruption or MaskCorruption()
     masks = f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}" if segmenter else "GT"
@@ -128,7 +129,7 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
             f"motion noise {motion_noise:g}, restart {restart_m} ({restart_roles}), masks {masks}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"
-            f"{' (gated by their own depth)' if corrupt_gate else ''}")
+            f"{' (gated by their own depth)' if corrupt_gate else ''}{f', {split} tasks' if split != 'test' else ''}")
 
 
 def summary_lines(steps: pd.DataFrame, what: str) -> list[str]:
