@@ -210,14 +210,32 @@ def arm_points(state: RobotState) -> tuple[np.ndarray, np.ndarray, np.ndarray] |
     return root, root + UPPER_ARM_M * d, root + np.asarray(state.hand, dtype=float)
 
 
-def _box_distance(points: np.ndarray, center, half) -> np.ndarray:
-    """Distances of points (N, 3) to an axis-aligned box (0 inside)."""
-    q = np.abs(points - np.asarray(center)) - np.asarray(half)
-    return np.linalg.norm(np.maximum(q, 0.0), axis=-1)
+_LINK_T = np.concatenate([[0.0], np.linspace(0.0, 1.0, 25), [0.0], np.linspace(0.0, 1.0, 25), [0.0]])[:, None]
+_LINK_RADII = np.concatenate([[SHOULDER_RADIUS_M], np.full(25, UPPER_ARM_RADIUS_M), [ELBOW_RADIUS_M],
+                              np.full(25, FOREARM_RADIUS_M), [GRIPPER_RADIUS_M]])
+_LINK_FROM = np.repeat([0, 0, 1, 1, 2], [1, 25, 1, 25, 1])  # each point: its link's start (shoulder, elbow, hand)
+_LINK_TO = np.repeat([0, 1, 1, 2, 2], [1, 25, 1, 25, 1])  # and end; a joint's point is its own start
+_HEAD_C, _HEAD_H = np.array(HEAD_CENTER_AGENT), np.array(HEAD_HALF_SIZE)
+_CAMERA_AGENT = np.array([0.0, CAMERA_HEIGHT_M, CAMERA_FORWARD_M])
+# A sphere around the head that holds every point a link point must come within to hit the head or the camera:
+# an arm whose two segments stay outside it cannot hit either (the cheap test that settles most poses).
+_HEAD_REACH_M = max(math.sqrt(sum(h * h for h in HEAD_HALF_SIZE)) + SELF_MARGIN_M,
+                    float(np.linalg.norm(_CAMERA_AGENT - _HEAD_C)) + CAMERA_CLEARANCE_M) + float(_LINK_RADII.max())
 
 
-def _segment(a: np.ndarray, b: np.ndarray, n: int = 25) -> np.ndarray:
-    return a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+def _segment_distance(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> float:
+    """Distance from point p to the segment a-b (3-vectors)."""
+    ab, ap = b - a, p - a
+    t = min(max(float(ab @ ap) / max(float(ab @ ab), 1e-12), 0.0), 1.0)
+    return float(np.linalg.norm(ap - t * ab))
+
+
+def _link_points(shoulder: np.ndarray, elbow: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(53, 3) points of the arm's links (shoulder, the upper arm's 25, elbow, the forearm's 25, gripper) and
+    each point's link radius: start + t * (end - start) for every point in one broadcast."""
+    joints = np.stack([shoulder, elbow, hand])
+    a = joints[_LINK_FROM]
+    return a + _LINK_T * (joints[_LINK_TO] - a), _LINK_RADII
 
 
 def arm_hits_head(state: RobotState) -> bool:
@@ -228,26 +246,19 @@ def arm_hits_head(state: RobotState) -> bool:
         return False
     shoulder, elbow, hand = pts
     head_c, head_h, m = HEAD_CENTER_AGENT, HEAD_HALF_SIZE, SELF_MARGIN_M
-    camera = np.array([0.0, CAMERA_HEIGHT_M, CAMERA_FORWARD_M])
     carriage_c = (0.0, state.lift_m, CARRIAGE_FORWARD_M)
     # the carriage box against the head box: overlap of two axis-aligned boxes
     if all(abs(c1 - c2) < h1 + h2 + m
            for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
         return True
+    if min(_segment_distance(shoulder, elbow, _HEAD_C), _segment_distance(elbow, hand, _HEAD_C)) > _HEAD_REACH_M + 1e-6:
+        return False  # the whole arm is far from the head (most poses): the points' test below would say so too
     pts_, r = _link_points(shoulder, elbow, hand)  # every link's points at once: one test for all of them
-    return bool((_box_distance(pts_, head_c, head_h) < r + m).any()
-                or (np.linalg.norm(pts_ - camera, axis=-1) < r + CAMERA_CLEARANCE_M).any())
-
-
-_LINK_RADII = np.concatenate([[SHOULDER_RADIUS_M], np.full(25, UPPER_ARM_RADIUS_M), [ELBOW_RADIUS_M],
-                              np.full(25, FOREARM_RADIUS_M), [GRIPPER_RADIUS_M]])
-
-
-def _link_points(shoulder: np.ndarray, elbow: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(53, 3) points of the arm's links (shoulder, the upper arm's 25, elbow, the forearm's 25, gripper) and
-    each point's link radius."""
-    return np.concatenate([shoulder[None], _segment(shoulder, elbow), elbow[None], _segment(elbow, hand),
-                           hand[None]]), _LINK_RADII
+    outside = np.maximum(np.abs(pts_ - _HEAD_C) - _HEAD_H, 0.0)  # each point to the head box, per axis
+    if (np.einsum("ij,ij->i", outside, outside) < (r + m) ** 2).any():  # squared: the norm test
+        return True
+    to_camera = pts_ - _CAMERA_AGENT
+    return bool((np.einsum("ij,ij->i", to_camera, to_camera) < (r + CAMERA_CLEARANCE_M) ** 2).any())
 
 
 def self_collision(state: RobotState) -> bool:

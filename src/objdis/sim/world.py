@@ -71,6 +71,7 @@ class World:
         self.geom_role = body_obj[m.geom_bodyid]
         self.geom_role[(m.geom_contype == 0) & (m.geom_conaffinity == 0)] = -3
         self._obj_geoms = [np.flatnonzero(self.geom_role == i) for i in range(len(self.object_names))]
+        self._geom_roles = self.geom_role.tolist()  # _probe reads a few contacts' roles: a list is cheaper there
         self._obj_tree = np.array([m.body_treeid[b] for b in self.object_body], dtype=int)
         self._default_sleep_policy = m.tree_sleep_policy.copy()
         self._default_contype = m.geom_contype.copy()
@@ -196,19 +197,24 @@ class World:
         n = d.ncon
         if n == 0:
             return [], set(), 0.0
-        g = d.contact.geom[:n]
-        dist = d.contact.dist[:n]
-        r1, r2 = self.geom_role[g[:, 0]], self.geom_role[g[:, 1]]
-        held = -4 if self.held is None else self.held
-        mover1 = (r1 == -2) | (r1 == held)
-        mover2 = (r2 == -2) | (r2 == held)
-        touching = (mover1 & (r2 == -1)) | (mover2 & (r1 == -1))
-        depth = float(-dist[touching].min()) if touching.any() else 0.0
-        hit = touching & (dist < -(allowed_depth + PENETRATION_TOL_M))
-        near_idx = (set(r2[mover1 & (r2 >= 0) & (r2 != held)].tolist())
-                    | set(r1[mover2 & (r1 >= 0) & (r1 != held)].tolist()))
-        names = sorted({m.geom(int(gg)).name for pair in g[hit] for gg in pair if self.geom_role[gg] == -1})
-        return names, {self.object_names[i] for i in near_idx}, max(depth, 0.0)
+        # a handful of contacts: a plain loop over them is several times cheaper than numpy's masks here
+        contact = d.contact
+        role, held = self._geom_roles, (-4 if self.held is None else self.held)
+        hit_below = -(allowed_depth + PENETRATION_TOL_M)
+        depth, hit, near_idx = 0.0, set(), set()
+        for (g1, g2), dist in zip(contact.geom[:n].tolist(), contact.dist[:n].tolist(), strict=True):
+            r1, r2 = role[g1], role[g2]
+            mover1, mover2 = r1 == -2 or r1 == held, r2 == -2 or r2 == held
+            if (mover1 and r2 == -1) or (mover2 and r1 == -1):  # the robot or what it holds against structure
+                depth = max(depth, -dist)
+                if dist < hit_below:
+                    hit.update(gg for gg in (g1, g2) if role[gg] == -1)
+            if mover1 and r2 >= 0 and r2 != held:
+                near_idx.add(r2)
+            if mover2 and r1 >= 0 and r1 != held:
+                near_idx.add(r1)
+        names = sorted({m.geom(gg).name for gg in hit})
+        return names, {self.object_names[i] for i in near_idx}, depth
 
     def check_state(self, state: rb.RobotState) -> tuple[list[str], set[str]]:
         """(structure hit, loose objects near) for a configuration; the current state is restored.
