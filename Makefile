@@ -75,23 +75,20 @@ TINY_OUT = outputs/tiny
 TINY_AGENTS = agents=tiny out_dir=$(TINY_OUT) env.max_steps=50  # short episodes: a smoke test of every step
 
 agents-cpu: datasets ## hours, resumable: the main table's agents on profile=cpu trained, shipped to docs/results/cpu, evaluated
-	test -f $(MASKS_FILE) || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(MASKS_SEG)
-	test -f $(MASKS_FILE) || $(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(MASKS_MODEL)
-	test -f $(MASKS_FILE) || $(VENV)/bin/objdis diagnose mask-operating-point \
-		segmenter=$(MASKS_MODEL) episodes=24 split=val record=true
+	test -f $(LITE0_FILE) || $(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
+	test -f $(LITE0_FILE) || $(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(LITE0_MODEL)
+	test -f $(LITE0_FILE) || $(VENV)/bin/objdis diagnose mask-operating-point \
+		segmenter=$(LITE0_MODEL) episodes=24 split=val record=true
 	$(VENV)/bin/objdis agents run agents=cpu
 
-# the predicted-mask rows' segmenter (agents.mask_segmenter_from in conf/agents/cpu.yaml; docs/benchmarks.md), and
-# the segmentation table's category segmenter (the detector stand-in) trained the same way, less the query loss
-# (15 epochs, 134 min on 2 cores for the first). Each one's mask threshold: eval-seg's choice by val IoU, then
-# the one with the most detections per false alarm on 24 val tasks, where the estimator's aggregate needs them
-# (mask_operating_point record=true; 0.99 for the first)
+# the segmentation table's category segmenter (the detector stand-in) is trained with this recipe (15 epochs, 134
+# min on 2 cores), as the predicted-mask rows' segmenter was until 2026-12-24 (segmenter-masks-15ep.pt, in git
+# history: this recipe and train_seg.query_class_weight=1.0; docs/benchmarks.md). Each one's mask threshold:
+# eval-seg's choice by val IoU, then the one with the most detections per false alarm on 24 val tasks, where the
+# estimator's aggregate needs them (mask_operating_point record=true; 0.99 for the first)
 SEG_TRIAL = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 train_seg.epochs=15
-MASKS_SEG = $(SEG_TRIAL) train_seg.query_class_weight=1.0 train_seg.out=outputs/train-seg/cpu-k2-gated-dice-w20
-MASKS_MODEL = outputs/train-seg/cpu-k2-gated-dice-w20/model.pt
-MASKS_FILE = docs/results/cpu/segmenter-masks-15ep.pt
 CATEGORY_MODEL = outputs/train-seg/cpu-category/model.pt
-# the ImageNet-pretrained segmenter (beyond the paper): the 15-epoch recipe on EfficientNet-Lite0 trunks (the
+# the ImageNet-pretrained segmenter (beyond the paper): that recipe on EfficientNet-Lite0 trunks for 30 epochs (the
 # efficientnet-lite0 wheel's weights), a presence output and hard negatives (objdis.perception.backbone)
 LITE0_RECIPE = train_seg.queries_per_scene=2 train_seg.query_fusion=gated train_seg.dice_weight=1.0 \
 	train_seg.backbone=lite0 train_seg.presence_weight=1.0 train_seg.hard_negative_share=0.5 \
@@ -100,6 +97,8 @@ LITE0_SEG = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.out=outputs/train-seg/cpu-lite0
 # the epoch of the best val mean IoU (model.pt: the last epoch's)
 LITE0_MODEL = outputs/train-seg/cpu-lite0/best.pt
+# the predicted-mask rows' segmenter (agents.mask_segmenter in conf/agents/cpu.yaml), shipped from LITE0_MODEL
+LITE0_FILE = docs/results/cpu/segmenter-lite0.pt
 comma := ,
 LITE0_SCRATCH = $(LITE0_RECIPE) train_seg.out=outputs/train-seg/cpu-lite0-scratch
 LITE0_SIM = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \

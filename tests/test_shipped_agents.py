@@ -60,7 +60,7 @@ SEGMENTERS = sorted((ROOT / "docs" / "results" / "cpu").glob("segmenter*.pt"))
 def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter):
     """Not slow: no dataset needed. The files the cpu agents read (agents.segmenter: query features and masks;
     agents.mask_segmenter: the predicted-mask rows' masks; agents.category_segmenter: the segmentation table's
-    detector, conditioned on the category's name), each at most 50 MB."""
+    detector, conditioned on the category's name), each at most 50 MB, the predicted-mask rows' at most 25."""
     import numpy as np
 
     from objdis.config import load_config
@@ -70,6 +70,8 @@ def test_the_shipped_segmenters_load_with_their_threshold_and_predict(segmenter)
     a = load_config(["agents=cpu"]).agents
     rel = str(segmenter.relative_to(ROOT))
     assert rel in (a.segmenter, a.mask_segmenter, a.category_segmenter)
+    if rel == a.mask_segmenter:  # the Lite0 trunks in fp16 (17.5 MiB): room under docs/results' 200 MB cap
+        assert segmenter.stat().st_size <= 25 * 2**20
     seg = Segmenter(segmenter)
     assert seg.header["dropped"] and seg.header["threshold"] == seg.threshold and seg.header["trained"]["epochs"] >= 1
     rng = np.random.default_rng(0)

@@ -17,11 +17,14 @@ out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out 
 query_table: docs/results/cpu/query-features.pt  # every row's query features (96 x 512, fp16): the query trunk
                               # of the cpu recipe's 3-epoch segmenter (sha256 c4f8302322bc..., in git history up to
                               # 2026-12-23) on the query bank, the table 16 of the shipped policies hold
-mask_segmenter: docs/results/cpu/segmenter-masks-15ep.pt  # the predicted-mask rows' masks from this shipped file
+mask_segmenter: docs/results/cpu/segmenter-lite0.pt  # the predicted-mask rows' masks from this shipped file
                               # (their query features stay the table's, as their GT-mask parents learnt them)
-mask_segmenter_from: outputs/train-seg/cpu-k2-gated-dice-w20/model.pt  # the trained model.pt it is shipped from once:
-                              # the segmenter trial of docs/benchmarks.md at 15 epochs, its threshold 0.99 chosen on val
-                              # tasks by mask_operating_point record=true (Makefile agents-cpu)
+mask_segmenter_from: outputs/train-seg/cpu-lite0/best.pt  # the trained file it is shipped from once: the
+                              # ImageNet-pretrained Lite0 segmenter (make seg-lite0) at its best val epoch (21 of 30),
+                              # its thresholds chosen on val: eval-seg's, then per role by mask_operating_point
+                              # record=true (source presence 0.1 / pixel 0.9, destination 0.9 / 0.9; Makefile agents-cpu).
+                              # Until 2026-12-24 the rows read segmenter-masks-15ep.pt (the from-scratch ResNet18 at
+                              # 15 epochs, sha256 in the rows' old records; in git history)
 category_segmenter: docs/results/cpu/segmenter-category.pt  # the segmentation table's category arm reads this
                               # shipped file (written once by objdis experiment table_segmentation)
 category_segmenter_from: outputs/train-seg/cpu-category/model.pt  # from this trained one (Makefile reproduce-cpu:
@@ -83,27 +86,50 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     paper_row: 4
     after: mvole-gt
     recipe: dagger-mix40k
-    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k"]
-    note: "fine-tuned from mvole-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k"]
+    note: "fine-tuned from mvole-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
     after: locmdm-gt
     recipe: dagger-mix40k
-    train: [model=locmdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-mix40k"]
-    note: "fine-tuned from locmdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=locmdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-lite0-mix40k"]
+    note: "fine-tuned from locmdm-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
     after: mdm-gt
     recipe: dagger-mix40k
-    train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-mix40k"]
-    note: "fine-tuned from mdm-gt with predicted masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-lite0-mix40k"]
+    note: "fine-tuned from mdm-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-pred-gated:           # beyond the paper: mvole-pred with its predicted masks through the gate (their own depth)
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, perception.gate.predicted=true,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-mix40k-gated"]
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-gated"]
     label: "m-VOLE (predicted mask, gated)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, with the predicted masks through the GT gate's thresholds judged by their own pixels and depth (perception.gate.predicted), in training and in its evaluation"
+  mvole-pred-doubt:           # beyond the paper: mvole-pred taught to doubt its masks (issue "m-VOLE with its own eyes")
+    after: mvole-gt
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, train_policy.false_masks=0.15,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-doubt"]
+    label: "m-VOLE (predicted mask, false masks in training)"
+    note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, 15% of its training frames' masks another object's in view (train_policy.false_masks); evaluated on clean predicted masks"
+  mvole-pred-mode:            # beyond the paper: mvole-pred with the estimator's mode aggregate, in training and evaluation
+    after: mvole-gt
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, perception.locator.weighting=mode,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-mode"]
+    label: "m-VOLE (predicted mask, mode aggregate)"
+    note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the estimate the densest 0.3 m cluster of the masked points (perception.locator.weighting=mode) instead of their count-weighted mean, in training and in its evaluation"
+  mvole-pred-bc:              # the original's route: predicted masks from the start of imitation (160k frames of BC)
+    train: [model=mvole, mask=pred, trainer=bc, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-bc"]
+    note: "the original's route: behaviour cloning on the Lite0 segmenter's masks from the start, 160k frames"
+  mvole-pred-own:
+    after: mvole-pred-bc
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-bc-mix40k"]
+    label: "m-VOLE (predicted mask, trained on them from the start)"
+    note: "the original's route: BC 160k then DAgger at beta 0.5, 40k, on predicted masks throughout (mvole-pred: on GT masks first)"
   mvole-gt-nogate:            # beyond the paper (an improvement behind config, not a paper row): the GT-mask gate off
     after: mvole-gt-bc
     recipe: dagger-mix40k
