@@ -16,6 +16,7 @@ BAD_INPUTS = [
     (["locator-accuracy", "episodes"], "'episodes' is not key=value; usage: objdis diagnose locator-accuracy"),
     (["locator-accuracy", "gate=maybe"], "gate: use off or on, got 'maybe'"),
     (["locator-accuracy", "weighting=newest"], "weighting: use one of count, recency, mode"),
+    (["locator-accuracy", "frame_point=trimmed"], "frame_point: use mean or median, got 'trimmed'"),
     (["locator-accuracy", "restart=0"], "restart: must be > 0"),
     (["locator-accuracy", "noise=nan"], "noise: expected a finite number"),
     (["locator-accuracy", "threshold=1.5"], "threshold: must be 0..1, got 1.5"),

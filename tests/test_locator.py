@@ -221,6 +221,27 @@ def test_mode_keeps_the_place_seen_most_and_ignores_scattered_false_alarms():
         LocatorConfig(weighting="mode", mode_radius_m=0.0)
 
 
+def test_the_frame_median_stays_on_the_object_when_the_mask_spills_behind_it():
+    """A frame of 60 points on an object 1.5 m ahead and 40 on the wall 1 m behind it (a predicted mask past its
+    outline): the mean lands 40 cm back, the per-axis median on the object; with no spill both are the same."""
+    belief = (0.0, 0.0, 0.0)
+    rng = np.random.default_rng(0)
+    obj = np.array([0.1, 0.9, 1.5]) + rng.uniform(-0.03, 0.03, (60, 3))
+    wall = np.array([0.1, 0.9, 2.5]) + rng.uniform(-0.05, 0.05, (40, 3))
+    mean, median = ObjectLocator(), ObjectLocator(LocatorConfig(frame_point="median"))
+    for loc in (mean, median):
+        loc.observe(np.concatenate([obj, wall]), belief)
+    truth = agent_to_start(belief, obj).mean(axis=0)
+    assert np.linalg.norm(mean.estimate_start() - truth) > 0.35
+    assert np.linalg.norm(median.estimate_start() - truth) < 0.05
+    clean_mean, clean_median = ObjectLocator(), ObjectLocator(LocatorConfig(frame_point="median"))
+    for loc in (clean_mean, clean_median):
+        loc.observe(obj, belief)
+    assert np.linalg.norm(clean_mean.estimate_start() - clean_median.estimate_start()) < 0.02
+    with pytest.raises(ValueError, match="frame_point"):
+        LocatorConfig(frame_point="trimmed")
+
+
 def test_restart_forgets_a_place_the_object_left():
     """An object seen 30 frames at A, then pushed 0.3 m to B: averaged in (the original) the estimate
     stays near A; with restart_m the first frame at B restarts it there."""

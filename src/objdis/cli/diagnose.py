@@ -22,7 +22,8 @@ from objdis.task.make import MAX_IMAGE_SIDE, MOTION_NOISE_LIMIT
 
 USAGES = {
     "locator-accuracy": "objdis diagnose locator-accuracy [episodes=200] [gate=on|off] [width=224] "
-                        "[weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] "
+                        "[weighting=count|recency|mode] [mode_radius=0.3] [frame_point=mean|median] [noise=0] "
+                        "[restart=none|<m>] "
                         "[restart_roles=source|both] [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] "
                         "[corruption=none|missing|partial|confusion p=<p>] [corrupt_gate=off|on] "
                         "[split=test|val] [dataset=data/tasks]",
@@ -149,6 +150,7 @@ def run_folder(name: str) -> Path:
 # ---------------------------------------------------------------------------------- the measurements
 LOCATOR_KEYS = {"episodes": integer(1), "gate": switch("off", "on"), "width": integer(1, MAX_IMAGE_SIDE),
                 "weighting": choice("count", "recency", "mode"), "mode_radius": positive,
+                "frame_point": choice("mean", "median"),
                 "noise": number(0.0, MOTION_NOISE_LIMIT), "restart": optional_positive,
                 "restart_roles": choice("source", "both"),
                 "segmenter": text, "threshold": number(0.0, 1.0), "pred_gate": switch("off", "on"),
@@ -168,10 +170,10 @@ def run_locator_accuracy(argv: list[str]) -> None:
               segmenter=a.get("segmenter"), restart_roles=a.get("restart_roles", "source"),
               pred_gate=a.get("pred_gate", False), threshold=a.get("threshold"),
               mode_radius_m=a.get("mode_radius", 0.3), corrupt_gate=a.get("corrupt_gate", False),
-              split=a.get("split", "test"))
+              split=a.get("split", "test"), frame_point=a.get("frame_point", "mean"))
     try:  # every setting checked by the classes that take it, before any episode
         LocatorConfig(weighting=kw["weighting"], restart_m=kw["restart_m"], restart_roles=kw["restart_roles"],
-                      mode_radius_m=kw["mode_radius_m"])
+                      mode_radius_m=kw["mode_radius_m"], frame_point=kw["frame_point"])
         corruption = MaskCorruption(a.get("corruption", "none"), a.get("p", 1.0))
     except ValueError as e:
         raise UserError(f"{name}: {e}") from None

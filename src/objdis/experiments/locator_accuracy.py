@@ -73,7 +73,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         weighting: str = "count", motion_noise: float = 0.0, restart_m: float | None = None,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
-        corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test"):
+        corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
+        frame_point: str = "mean"):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
     tasks = load_tasks(dataset, split)
@@ -87,7 +88,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         ec = with_predicted_sensors(ec, queries)
         masks = predicted_masks(open_segmenter(segmenter, threshold=threshold))
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
-                                                          restart_roles=restart_roles, mode_radius_m=mode_radius_m),
+                                                          restart_roles=restart_roles, mode_radius_m=mode_radius_m,
+                                                          frame_point=frame_point),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
                             corruption=corruption, seed=seed,
@@ -120,12 +122,14 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
 def description(gate: bool = True, width: int = 224, weighting: str = "count", mode_radius_m: float = 0.3,
                 threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
                 restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
-                corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test") -> str:
+                corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
+                frame_point: str = "mean") -> str:
     """What a run measured, in words (the summary lines' parenthesis)."""
     corruption = corruption or MaskCorruption()
     masks = f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}" if segmenter else "GT"
     return (f"gate {'on' if gate else 'off'}, {width} px, "
             f"{weighting}{f' ({mode_radius_m:g} m)' if weighting == 'mode' else ''}"
+            f"{', frame median' if frame_point == 'median' else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
             f"motion noise {motion_noise:g}, restart {restart_m} ({restart_roles}), masks {masks}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"

@@ -13,6 +13,11 @@ mask marking another object some frames): every frame's mean is kept with its po
 is the count-weighted mean of the frames within `mode_radius_m` of the frame whose neighbourhood holds the
 most points: the place seen most, not the average of every place marked.
 
+`frame_point="median"` (not the original's; off by default) takes a frame's observation as the per-axis median of
+its points instead of their mean: a predicted mask that spills past its object's outline onto the counter or
+wall behind it pulls the mean back by the spill's share of the pixels; the median stays on the object while
+the spill is under half of them.
+
 `restart_m` (not the original's; off by default): when a frame's mean lies farther than this from the
 aggregate, the object has moved (the arm pushed it, it fell): the aggregate restarts from that frame
 instead of averaging the old place in. By default only the source's estimate restarts
@@ -33,6 +38,7 @@ from objdis.task.odometry import start_to_agent
 
 UNSEEN = 4.0  # the original's output before the object is first seen (m, per axis)
 WEIGHTINGS = ("count", "recency", "mode")
+FRAME_POINTS = ("mean", "median")
 
 
 @dataclass(frozen=True)
@@ -44,6 +50,8 @@ class LocatorConfig:
     restart_m: float | None = None  # a frame this far from the aggregate restarts it (None: never, the original)
     restart_roles: str = "source"  # whose estimate restarts: source (what the arm pushes) | both (read by the stage)
     mode_radius_m: float = 0.3  # weighting="mode": the frames whose means lie this close count as one place
+    frame_point: str = "mean"  # a frame's observation: the mean of its points (the original) | median: per axis
+    # (beyond the paper: a predicted mask spilling onto what lies behind its object moves the mean, not the median)
 
     def __post_init__(self):
         if self.restart_roles not in ("source", "both"):
@@ -54,6 +62,8 @@ class LocatorConfig:
             raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {self.weighting!r}")
         if not self.mode_radius_m > 0:
             raise ValueError(f"mode_radius_m must be > 0, got {self.mode_radius_m}")
+        if self.frame_point not in FRAME_POINTS:
+            raise ValueError(f"frame_point must be one of {FRAME_POINTS}, got {self.frame_point!r}")
         if self.min_points < 1:
             raise ValueError(f"min_points must be >= 1, got {self.min_points}")
 
@@ -89,7 +99,8 @@ class ObjectLocator:
         n = len(points_agent)
         if n < self.cfg.min_points:
             return
-        mean = agent_to_start(belief, points_agent).mean(axis=0)
+        points = agent_to_start(belief, points_agent)
+        mean = points.mean(axis=0) if self.cfg.frame_point == "mean" else np.median(points, axis=0)
         if (self.cfg.restart_m is not None and self.seen
                 and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m):
             self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
