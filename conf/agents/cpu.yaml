@@ -115,6 +115,7 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     label: "m-VOLE (predicted mask, false masks in training)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, 15% of its training frames' masks another object's in view (train_policy.false_masks); evaluated on clean predicted masks"
   mvole-pred-mode:            # beyond the paper: mvole-pred with the estimator's mode aggregate, in training and evaluation
+                              # (trained 2026-12-24: on 150 val tasks no better than mvole-pred, so not shipped; docs/benchmarks.md)
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, perception.locator.weighting=mode,
