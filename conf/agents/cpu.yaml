@@ -108,6 +108,7 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     label: "m-VOLE (predicted mask, gated)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, with the predicted masks through the GT gate's thresholds judged by their own pixels and depth (perception.gate.predicted), in training and in its evaluation"
   mvole-pred-doubt:           # beyond the paper: mvole-pred taught to doubt its masks (issue "m-VOLE with its own eyes")
+                              # (trained 2026-12-24: on 150 val tasks PU 11.3, SR 0.0, worse than mvole-pred; not shipped)
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, train_policy.false_masks=0.15,
