@@ -100,15 +100,16 @@ class ObjectLocator:
         if n < self.cfg.min_points:
             return
         points = agent_to_start(belief, points_agent)
-        mean = points.mean(axis=0) if self.cfg.frame_point == "mean" else np.median(points, axis=0)
+        # the frame's observation: its points' mean (the original) or per-axis median (cfg.frame_point)
+        point = points.mean(axis=0) if self.cfg.frame_point == "mean" else np.median(points, axis=0)
         if (self.cfg.restart_m is not None and self.seen
-                and np.linalg.norm(mean - self.estimate_start()) > self.cfg.restart_m):
+                and np.linalg.norm(point - self.estimate_start()) > self.cfg.restart_m):
             self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
             self.means, self.counts, self.support = [], [], []
         if self.cfg.weighting == "mode":
-            self._add_mode(mean, float(n))
+            self._add_mode(point, float(n))
         w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)  # (mode: only `seen` reads it)
-        self.weighted_sum += w * mean
+        self.weighted_sum += w * point
         self.weight += w
 
     def _add_mode(self, mean: np.ndarray, n: float) -> None:

@@ -245,11 +245,11 @@ def arm_hits_head(state: RobotState) -> bool:
     if pts is None:
         return False
     shoulder, elbow, hand = pts
-    head_c, head_h, m = HEAD_CENTER_AGENT, HEAD_HALF_SIZE, SELF_MARGIN_M
+    m = SELF_MARGIN_M
     carriage_c = (0.0, state.lift_m, CARRIAGE_FORWARD_M)
     # the carriage box against the head box: overlap of two axis-aligned boxes
     if all(abs(c1 - c2) < h1 + h2 + m
-           for c1, c2, h1, h2 in zip(carriage_c, head_c, CARRIAGE_HALF, head_h, strict=True)):
+           for c1, c2, h1, h2 in zip(carriage_c, HEAD_CENTER_AGENT, CARRIAGE_HALF, HEAD_HALF_SIZE, strict=True)):
         return True
     if min(_segment_distance(shoulder, elbow, _HEAD_C), _segment_distance(elbow, hand, _HEAD_C)) > _HEAD_REACH_M + 1e-6:
         return False  # the whole arm is far from the head (most poses): the points' test below would say so too
