@@ -3,6 +3,8 @@ batch from the real (tiny) env, and the recurrent core's episode resets."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
+
 import numpy as np
 import pytest
 import torch
@@ -154,7 +156,8 @@ def test_model_spec_rejects_bad_values():
     from objdis.errors import FieldError
 
     for kwargs, field in (({"name": "bogus"}, "name"), ({"image_size": 20}, "image_size"),
-                          ({"core": "transformer"}, "core"), ({"vector": "gpsx"}, "vector")):
+                          ({"core": "transformer"}, "core"), ({"vector": "gpsx"}, "vector"),
+                          ({"mask_scale": 0}, "mask_scale"), ({"mask_scale": 1.5}, "mask_scale")):
         with pytest.raises(FieldError) as e:
             ModelSpec(**kwargs)
         assert e.value.field == field
@@ -196,3 +199,58 @@ def test_the_query_features_come_from_policy_query_segmenter_when_set(stand_in_q
     assert got["tag"] == extractor_tag("segmenter", str(seg))
     same = query_features(load_config([*base, f"segmenter.checkpoint={seg}"]))  # unset: segmenter.checkpoint's
     assert same["tag"] == got["tag"] and torch.equal(same["features"], got["features"])
+
+
+def test_a_larger_mask_folds_into_channels_whose_union_is_the_image_size_mask(tiny_tasks, stand_in_queries):
+    """model.mask_scale=2 at a 48 px image: the mask comes at 96 (the render's), and the network sees it as 4
+    channels at 48 whose union is the plain 48 px mask: detail within a block, lost at scale 1, reaches the CNN."""
+    from objdis.cli.settings import trained_policy_stack
+    from objdis.errors import UserError
+    from objdis.perception.settings import PerceptionSettings
+
+    spec = ModelSpec(name="mdm", image_size=48, mask_scale=2, core="none", hidden=32, embed=32)
+    assert (spec.mask_size, spec.channels) == (96, 8) and "mask at 96px" in spec.describe()
+    ec = EnvConfig(kitchen_size="tiny", width=96, height=96, dataset_dir=str(tiny_tasks), query_size=64)
+    env = EnvStack(ec, str(stand_in_queries), image_size=48, mask_size=spec.mask_size).build(0)
+    try:
+        obs, info = env.reset(seed=3)
+        seen = []
+        for _ in range(150):  # the expert walks up to the source: its gated mask appears
+            raw = env.last_raw["source_mask"]
+            assert obs["mask"].shape == (1, 96, 96) and obs["rgb"].shape == (3, 48, 48)
+            folded = torch.nn.functional.pixel_unshuffle(torch.from_numpy(obs["mask"][None]).float(), 2)[0]
+            np.testing.assert_array_equal(folded.amax(0).numpy().astype(np.uint8), max_pool_mask(raw, 48))
+            seen.append(int(raw.sum()))
+            if sum(n > 0 for n in seen) >= 5:
+                break
+            obs, _, term, trunc, info = env.step(info["expert_action"])
+            assert not (term or trunc)
+    finally:
+        env.close()
+    assert max(seen) > 0  # the source was in view: the comparison saw a mask
+
+    torch.manual_seed(0)
+    model = ActorCritic(spec, torch.randn(4, 16))
+    blank = {"rgb": torch.zeros(1, 1, 3, 48, 48, dtype=torch.uint8), "depth": torch.ones(1, 1, 1, 48, 48),
+             "query": torch.zeros(1, 1, 1, dtype=torch.long), "pickup": torch.zeros(1, 1, 1)}
+    left, right = torch.zeros(1, 1, 1, 96, 96, dtype=torch.uint8), torch.zeros(1, 1, 1, 96, 96, dtype=torch.uint8)
+    left[..., 40:50, 40], right[..., 40:50, 41] = 1, 1  # the same column of 48 px blocks, the other half of it
+    starts = torch.ones(1, 1, dtype=torch.bool)
+    a = model(dict(blank, mask=left), model.initial_state(1), starts)[0]
+    b = model(dict(blank, mask=right), model.initial_state(1), starts)[0]
+    assert not torch.allclose(a, b)
+
+    header = {"perception": asdict(PerceptionSettings()), "render": [96, 96], "image_size": 48,
+              "spec": {"name": "mdm", "vector_size": 3, "mask_scale": 2}}
+    overrides = ["profile=tiny", f"paths.queries={stand_in_queries}"]
+    stack = trained_policy_stack(load_config(overrides), overrides, header, ec)
+    assert (stack.image_size, stack.mask_size) == (48, 96)  # evaluated with the mask it trained on
+    with pytest.raises(UserError, match="larger than the render"):
+        trained_policy_stack(load_config(overrides), overrides, dict(header, render=[64, 64]), ec)
+
+
+def test_a_run_saved_before_mask_scale_resumes():
+    from objdis.train.run_header import with_defaults
+
+    old = {k: v for k, v in asdict(ModelSpec(name="mdm")).items() if k != "mask_scale"}
+    assert with_defaults(old, asdict(ModelSpec())) == asdict(ModelSpec(name="mdm"))

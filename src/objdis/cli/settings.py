@@ -299,8 +299,10 @@ def query_features(cfg: DictConfig) -> dict:
         raise UserError(str(e) if p.query_extractor == "table" else f"paths.queries: {e}") from None
 
 
-def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConfig | None = None):
-    """The policy's env recipe (objdis.train.env_stack.EnvStack) from env, perception, segmenter, paths."""
+def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConfig | None = None,
+              mask_size: int | None = None):
+    """The policy's env recipe (objdis.train.env_stack.EnvStack) from env, perception, segmenter, paths
+    (``mask_size``: the policy's mask, ModelSpec.mask_size; None: image_size)."""
     from objdis.perception.seg_model import check_file
     from objdis.train.env_stack import EnvStack, SegmenterRef
 
@@ -314,7 +316,15 @@ def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConf
         except ValueError as e:
             raise UserError(f"perception.masks=predicted needs a segmenter: {e}") from None
         seg = SegmenterRef(s.checkpoint, s.device)
-    return EnvStack(ec, str(cfg.paths.queries), per, image_size, expert_labels, seg)
+    if mask_size is not None:
+        from objdis.policy.observation import check_mask_size
+
+        try:
+            check_mask_size(mask_size, ec.width)
+        except ValueError as e:
+            raise UserError(str(e)) from None
+    return EnvStack(ec, str(cfg.paths.queries), per, image_size, expert_labels, seg,
+                    None if mask_size == image_size else mask_size)
 
 
 PERCEPTION_GROUPS = {"depth_noise": "depth_noise", "mask_corruption": "corruption", "mask": "masks",
@@ -350,7 +360,8 @@ def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec
             header["spec"]["name"] in ("mvole", "armpointnav"):
         raise UserError("perception.locator.signed differs from the policy's training (its location or GT "
                         "target vector)")
-    return env_stack(cfg, int(header["image_size"]), False, ec)
+    size = int(header["image_size"])
+    return env_stack(cfg, size, False, ec, size * int(header["spec"].get("mask_scale", 1)))
 
 
 def train_policy_settings(cfg: DictConfig):
@@ -373,7 +384,7 @@ def train_policy_settings(cfg: DictConfig):
         if not torch.cuda.is_available():
             raise UserError("train_policy.device=cuda but torch sees no CUDA device: use train_policy.device=cpu")
     needs_labels = s.trainer in ("bc", "dagger")
-    return run, s, spec, env_stack(cfg, spec.image_size, needs_labels, ec)
+    return run, s, spec, env_stack(cfg, spec.image_size, needs_labels, ec, spec.mask_size)
 
 
 def check_config(cfg: DictConfig) -> DictConfig:

@@ -12,6 +12,10 @@ Every model also reads the frozen 512-d query feature of the current target's qu
 the GT one through the original's gate or the segmenter's (``perception.masks``; ``mask=gt|pred`` on the
 command line). ArmPointNav sits in the paper's GT-mask rows, so it gets the mask channel too (its
 ManipulaTHOR original had no mask: ``model.mask=false`` gives that).
+
+Beyond the paper, behind ``model.mask_scale`` (default 1, the original's): the mask at ``mask_scale`` times the
+image's resolution, folded into ``mask_scale`` squared channels at the image's (space-to-depth), so the CNN keeps
+its shape and an object within reach (~8 px of mask at 64) keeps the detail of its 224 mask (at 3: 192 px).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ class ModelSpec:
     core: str = "gru"  # gru (the original's code) | lstm (the paper's text) | none (memoryless; for tests)
     embed: int = 512  # the CNN's and the vector MLP's output size (the original's 512)
     vector_size: int = 3  # the location vector's length (4 when perception.locator.signed)
+    mask_scale: int = 1  # the mask channel at image_size x mask_scale px, as mask_scale^2 channels (1: the original's)
 
     def __post_init__(self):
         one_of(self, "name", tuple(MODEL_VECTORS))
@@ -49,6 +54,9 @@ class ModelSpec:
             raise FieldError("image_size", f"must be an integer >= {MIN_IMAGE} (the CNN's convolutions), "
                              f"got {self.image_size!r}")
         at_least(self, 1, "hidden", "embed", "vector_size")
+        if not isinstance(self.mask_scale, int) or isinstance(self.mask_scale, bool) or self.mask_scale < 1:
+            raise FieldError("mask_scale", f"must be an integer >= 1 (1: the mask at the image's size), "
+                             f"got {self.mask_scale!r}")
 
     @property
     def uses_mask(self) -> bool:
@@ -59,15 +67,21 @@ class ModelSpec:
         return MODEL_VECTORS[self.name] if self.vector == "default" else self.vector
 
     @property
+    def mask_size(self) -> int:
+        """px of the mask channel's input (the image's size times mask_scale)."""
+        return self.image_size * self.mask_scale
+
+    @property
     def channels(self) -> int:
-        return 5 if self.uses_mask else 4
+        return 4 + (self.mask_scale ** 2 if self.uses_mask else 0)
 
     def vector_length(self) -> int:
         v = self.uses_vector
         return {"location": self.vector_size, "pose": 6, "gps": 3, None: 0}[v]
 
     def describe(self) -> str:
-        parts = ["depth", "RGB"] + (["mask"] if self.uses_mask else []) + ["query"]
+        mask = "mask" if self.mask_scale == 1 else f"mask at {self.mask_size}px"
+        parts = ["depth", "RGB"] + ([mask] if self.uses_mask else []) + ["query"]
         if self.uses_vector:
             parts.append(self.uses_vector)
         return f"{self.name}: {' + '.join(parts)} at {self.image_size}px, {self.core.upper()} {self.hidden}"

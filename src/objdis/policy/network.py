@@ -1,7 +1,8 @@
 """The policy network shared by every model (the original's): encoder -> recurrent core -> actor and critic.
 
 - Image: [depth, RGB, mask] (no mask for No-Mask) at the model's image size; RGB /255 then ImageNet
-  mean/std, depth (d - 0.5) / 0.25, the mask 0/1. CNN: conv 32 8x8/4, ReLU; conv 64 4x4/2, ReLU;
+  mean/std, depth (d - 0.5) / 0.25, the mask 0/1 (at model.mask_scale > 1 its k x k blocks of the
+  k-times-larger mask as k^2 channels: pixel unshuffle, beyond the paper). CNN: conv 32 8x8/4, ReLU; conv 64 4x4/2, ReLU;
   conv 32 3x3/1; flatten -> Linear 512, ReLU.
 - Query: the frozen 512-d feature of the current target's query image: a row of the query-feature table
   (`objdis.policy.query_features`), held in the model as a buffer (not trained, saved with the weights).
@@ -29,8 +30,9 @@ DEPTH_MEAN, DEPTH_STD = 0.5, 0.25  # the original's depth normalisation (m)
 
 
 class ImageEncoder(nn.Module):
-    def __init__(self, channels: int, size: int, embed: int):
+    def __init__(self, channels: int, size: int, embed: int, mask_scale: int = 1):
         super().__init__()
+        self.mask_scale = mask_scale
         self.cnn = nn.Sequential(nn.Conv2d(channels, 32, 8, 4), nn.ReLU(), nn.Conv2d(32, 64, 4, 2), nn.ReLU(),
                                  nn.Conv2d(64, 32, 3, 1), nn.Flatten())
         with torch.no_grad():
@@ -42,7 +44,8 @@ class ImageEncoder(nn.Module):
     def forward(self, rgb: torch.Tensor, depth: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
         x = [(depth.float() - DEPTH_MEAN) / DEPTH_STD, (rgb.float() / 255.0 - self.rgb_mean) / self.rgb_std]
         if mask is not None:
-            x.append(mask.float())
+            x.append(mask.float() if self.mask_scale == 1 else nn.functional.pixel_unshuffle(mask.float(),
+                                                                                            self.mask_scale))
         return self.fc(self.cnn(torch.cat(x, dim=1)))
 
 
@@ -100,7 +103,7 @@ class ActorCritic(nn.Module):
         super().__init__()
         self.spec = spec
         e = spec.embed
-        self.image = ImageEncoder(spec.channels, spec.image_size, e)
+        self.image = ImageEncoder(spec.channels, spec.image_size, e, spec.mask_scale)
         self.register_buffer("query_table", query_table.float().clone())  # frozen features, saved with the model
         q = query_table.shape[1]
         self.vector = vector_mlp(spec.vector_length(), e) if spec.uses_vector else None

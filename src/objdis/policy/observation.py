@@ -10,8 +10,9 @@ destination after (the original's switch on the pickup flag), for the mask, the 
 |------------|----------------------------|-------------------------------------------------------------------------|
 | rgb        | uint8 (3, S, S)            | the head camera, area-downsampled from the render size to S = image_size |
 | depth      | float32 (1, S, S), metres  | planar depth, area-downsampled (noisy when perception.depth_noise is on) |
-| mask       | uint8 (1, S, S)            | the current target's mask (what the estimator used: gated GT, predicted, |
-|            |                            | corrupted), max-pooled: a pixel is 1 if any pixel of its area is         |
+| mask       | uint8 (1, M, M)            | the current target's mask (what the estimator used: gated GT, predicted, |
+|            |                            | corrupted), max-pooled: a pixel is 1 if any pixel of its area is; M =    |
+|            |                            | mask_size (default S; model.mask_scale x S)                             |
 | query      | int64 (1,)                 | the current target's query crop, as its row in the query bank           |
 | location   | float32 (3,) or (4,)       | m-VOLE's estimate of the current target (`object_location`)             |
 | pose       | float32 (6,)               | the believed pose in the start frame (Loc-MDM's input)                  |
@@ -52,10 +53,17 @@ def max_pool_mask(mask: np.ndarray, size: int) -> np.ndarray:
     return (cv2.resize(mask.astype(np.float32), (size, size), interpolation=cv2.INTER_AREA) > 0).astype(np.uint8)
 
 
+def check_mask_size(mask_size: int, width: int) -> None:
+    """ValueError unless the policy's mask (max-pooled from the render) is at most the render's size."""
+    if mask_size > width:
+        raise ValueError(f"the policy's mask at {mask_size} px (model.image_size x model.mask_scale) is larger than "
+                         f"the render ({width} px): lower model.mask_scale or raise env.width / env.height")
+
+
 class PolicyObservation(gym.ObservationWrapper):
     """The policy's observation (see the module's docstring) from an env inside the perception stage."""
 
-    def __init__(self, env: gym.Env, image_size: int):
+    def __init__(self, env: gym.Env, image_size: int, mask_size: int | None = None):
         super().__init__(env)
         missing = [k for k in NEEDS if k not in env.observation_space.spaces]
         if missing:
@@ -65,8 +73,10 @@ class PolicyObservation(gym.ObservationWrapper):
             raise ValueError("PolicyObservation needs the query sensors (env.queries_dir and query_source, "
                              "query_destination in env.sensors): the policy's query feature is a row of the bank")
         self.size = int(image_size)
+        self.mask_size = self.size if mask_size is None else int(mask_size)
+        check_mask_size(self.mask_size, env.unwrapped.cfg.width)
         self.last_raw: dict | None = None
-        s = self.size
+        s, m = self.size, self.mask_size
         loc = env.observation_space["object_location"]
         signed = "arm_pointnav_signed" in env.observation_space.spaces
         self.gps_key = "arm_pointnav_signed" if signed else "arm_pointnav"
@@ -74,7 +84,7 @@ class PolicyObservation(gym.ObservationWrapper):
         self.observation_space = spaces.Dict({
             "rgb": spaces.Box(0, 255, (3, s, s), np.uint8),
             "depth": spaces.Box(0.0, np.inf, (1, s, s), np.float32),
-            "mask": spaces.Box(0, 1, (1, s, s), np.uint8),
+            "mask": spaces.Box(0, 1, (1, m, m), np.uint8),
             "query": spaces.Box(0, np.iinfo(np.int64).max, (1,), np.int64),
             "location": spaces.Box(loc.low, loc.high, loc.shape, np.float32),
             "pose": spaces.Box(-POSE_RANGE, POSE_RANGE, (6,), np.float32),
@@ -101,7 +111,7 @@ class PolicyObservation(gym.ObservationWrapper):
         return {
             "rgb": np.ascontiguousarray(area_resize(obs["rgb"], s).transpose(2, 0, 1)),
             "depth": area_resize(obs["depth"][..., 0], s)[None].astype(np.float32),
-            "mask": max_pool_mask(obs[f"{role}_mask"], s)[None],
+            "mask": max_pool_mask(obs[f"{role}_mask"], self.mask_size)[None],
             "query": np.array([rows[role]], np.int64),
             "location": obs["object_location"].astype(np.float32),
             "pose": obs["relative_agent_pose"].astype(np.float32),

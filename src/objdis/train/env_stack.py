@@ -57,6 +57,7 @@ class EnvStack:
     image_size: int = 64
     expert_labels: bool = True
     segmenter: SegmenterRef | None = None  # needed for perception.masks=predicted
+    mask_size: int | None = None  # px of the policy's mask (None: image_size; ModelSpec.mask_size)
 
     def __post_init__(self):
         extra = tuple(dict.fromkeys(s for s in QUERY_SENSORS + self.perception.sensors() if s not in self.env.sensors))
@@ -74,7 +75,7 @@ class EnvStack:
             torch.set_num_threads(1)
             seg = shared_segmenter(self.segmenter)
         env = create_env(replace(self.env, expert_labels=self.expert_labels))
-        return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size)
+        return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size, self.mask_size)
 
 
 def with_false_masks(stack: EnvStack, p: float) -> EnvStack:
