@@ -1,9 +1,9 @@
 """The policy network shared by every model (the original's): encoder -> recurrent core -> actor and critic.
 
 - Image: [depth, RGB, mask] (no mask for No-Mask) at the model's image size; RGB /255 then ImageNet
-  mean/std, depth (d - 0.5) / 0.25, the mask 0/1 (at model.mask_scale > 1 its k x k blocks of the
-  k-times-larger mask as k^2 channels: pixel unshuffle, beyond the paper). CNN: conv 32 8x8/4, ReLU; conv 64 4x4/2, ReLU;
-  conv 32 3x3/1; flatten -> Linear 512, ReLU.
+  mean/std, depth (d - 0.5) / 0.25, the mask 0/1 (at model.mask_scale = k > 1 the k x k blocks of the
+  k-times-larger mask as k^2 channels: pixel unshuffle, beyond the paper). CNN: conv 32 8x8/4, ReLU;
+  conv 64 4x4/2, ReLU; conv 32 3x3/1; flatten -> Linear 512, ReLU.
 - Query: the frozen 512-d feature of the current target's query image: a row of the query-feature table
   (`objdis.policy.query_features`), held in the model as a buffer (not trained, saved with the weights).
 - Vector (m-VOLE, Loc-MDM, ArmPointNav): MLP n -> 32 -> 128 -> 512 with LeakyReLU (the same MLP serves
