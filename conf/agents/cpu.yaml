@@ -123,6 +123,25 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-mode"]
     label: "m-VOLE (predicted mask, mode aggregate)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the estimate the densest 0.3 m cluster of the masked points (perception.locator.weighting=mode) instead of their count-weighted mean, in training and in its evaluation"
+  mdm-gt-ppo160k:             # issue 39, suspect 1 (the imitation gap): PPO after imitation, 4x the reward ablation's
+    after: mdm-gt             # 40k, so the student may leave the expert's strategy for its own (the original's reward)
+    recipe: ppo-finetune40k
+    train: [model=mdm, mask=gt, train_policy.frames=163840,
+            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-ppo160k"]
+    label: "MDM (GT mask, + PPO 160k)"
+    note: "issue 39's imitation-gap suspect: PPO 160k frames from mdm-gt (10k critic only), the full reward"
+  mdm-gt-mask3-bc:            # issue 39, suspect 2 (the input): the mask channel at 192 px (model.mask_scale=3)
+    train: [model=mdm, mask=gt, trainer=bc, model.mask_scale=3,
+            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-mask3-bc"]
+    label: "MDM (GT mask at 192 px, BC)"
+    note: "issue 39's input suspect: behaviour cloning 160k frames, the mask at 3x the image's 64 px as 9 channels"
+  mdm-gt-mask3:
+    after: mdm-gt-mask3-bc
+    recipe: dagger-mix40k
+    train: [model=mdm, mask=gt, model.mask_scale=3,
+            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-mask3-bc-mix40k"]
+    label: "MDM (GT mask at 192 px)"
+    note: "issue 39's input suspect: mdm-gt's protocol (BC 160k, DAgger at beta 0.5, 40k) with the mask at 192 px"
   mvole-pred-bc:              # the original's route: predicted masks from the start of imitation (160k frames of BC)
     train: [model=mvole, mask=pred, trainer=bc, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-bc"]
     note: "the original's route: behaviour cloning on the Lite0 segmenter's masks from the start, 160k frames"
