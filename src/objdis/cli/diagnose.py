@@ -17,6 +17,8 @@ from typing import Any
 import typer
 
 from objdis.errors import UserError
+from objdis.perception.corruption import KINDS as CORRUPTIONS
+from objdis.perception.locator import FRAME_POINTS, RESTART_ROLES, WEIGHTINGS
 from objdis.runs import atomic_write_text
 from objdis.task.make import MAX_IMAGE_SIDE, MOTION_NOISE_LIMIT
 
@@ -149,12 +151,11 @@ def run_folder(name: str) -> Path:
 
 # ---------------------------------------------------------------------------------- the measurements
 LOCATOR_KEYS = {"episodes": integer(1), "gate": switch("off", "on"), "width": integer(1, MAX_IMAGE_SIDE),
-                "weighting": choice("count", "recency", "mode"), "mode_radius": positive,
-                "frame_point": choice("mean", "median"),
+                "weighting": choice(*WEIGHTINGS), "mode_radius": positive, "frame_point": choice(*FRAME_POINTS),
                 "noise": number(0.0, MOTION_NOISE_LIMIT), "restart": optional_positive,
-                "restart_roles": choice("source", "both"),
+                "restart_roles": choice(*RESTART_ROLES),
                 "segmenter": text, "threshold": number(0.0, 1.0), "pred_gate": switch("off", "on"),
-                "corruption": choice("none", "missing", "partial", "confusion"), "p": number(0.0, 1.0),
+                "corruption": choice(*CORRUPTIONS), "p": number(0.0, 1.0),
                 "corrupt_gate": switch("off", "on"), "split": choice("test", "val"), "dataset": text}
 
 

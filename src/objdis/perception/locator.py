@@ -39,6 +39,7 @@ from objdis.task.odometry import start_to_agent
 UNSEEN = 4.0  # the original's output before the object is first seen (m, per axis)
 WEIGHTINGS = ("count", "recency", "mode")
 FRAME_POINTS = ("mean", "median")
+RESTART_ROLES = ("source", "both")
 
 
 @dataclass(frozen=True)
@@ -54,8 +55,8 @@ class LocatorConfig:
     # (beyond the paper: a predicted mask spilling onto what lies behind its object moves the mean, not the median)
 
     def __post_init__(self):
-        if self.restart_roles not in ("source", "both"):
-            raise ValueError(f"restart_roles must be 'source' or 'both', got {self.restart_roles!r}")
+        if self.restart_roles not in RESTART_ROLES:
+            raise ValueError(f"restart_roles must be one of {RESTART_ROLES}, got {self.restart_roles!r}")
         if self.restart_m is not None and not self.restart_m > 0:
             raise ValueError(f"restart_m must be > 0 (or None), got {self.restart_m}")
         if self.weighting not in WEIGHTINGS:
