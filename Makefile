@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
 .PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu seg-lite0 \
-	seg-lite0-scratch seg-lite0-sim seg-curves \
+	seg-lite0-scratch seg-lite0-sim seg-lite0-depth seg-curves \
 	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
@@ -104,6 +104,15 @@ LITE0_SCRATCH = $(LITE0_RECIPE) train_seg.out=outputs/train-seg/cpu-lite0-scratc
 LITE0_SIM = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.query_similarity=true \
 	train_seg.out=outputs/train-seg/cpu-lite0-sim
+# the segmentation frames again with their depth (the same frames: rendering depth draws nothing random)
+SEG_DEPTH_DATA = data/seg-depth
+# beyond the paper, issue "Perception the estimator can trust": the shipped Lite0 segmenter's epoch (LITE0_MODEL)
+# fine-tuned with the frame's depth as a fourth scene channel, at the learning rate its best epoch came at (3e-5,
+# after the drop); its control is LITE0_SEG's own epochs 22-30 at that rate without depth (val IoU 0.465-0.487)
+LITE0_DEPTH = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
+	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.depth_input=true \
+	train_seg.data_dir=$(SEG_DEPTH_DATA) train_seg.init_from=$(LITE0_MODEL) train_seg.lr=3.0e-5 \
+	train_seg.lr_drop_epoch=0 train_seg.epochs=8 train_seg.out=outputs/train-seg/cpu-lite0-depth
 
 seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
@@ -114,6 +123,10 @@ seg-lite0-scratch: datasets ## hours, resumable: the same recipe from random tru
 
 seg-lite0-sim: datasets ## hours, resumable: the Lite0 recipe with the query-scene similarity maps (query_similarity)
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SIM)
+
+seg-lite0-depth: datasets ## hours, resumable: the Lite0 segmenter fine-tuned with depth as a 4th scene channel
+	$(VENV)/bin/objdis gen-dataset dataset=seg profile=cpu dataset.depth=true dataset.out=$(SEG_DEPTH_DATA)
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_DEPTH)
 
 seg-curves: setup ## seconds: both Lite0 runs' validation by epoch, into docs/results/cpu/segmenter-lite0/
 	$(VENV)/bin/objdis diagnose seg-curves out=docs/results/cpu/segmenter-lite0 \

@@ -40,6 +40,8 @@ def test_the_env_builds_exactly_the_listed_sensors_in_order():
 @pytest.mark.parametrize("sensors,passes,frames", [
     (DEFAULT_SENSORS, 2, {"rgb", "depth", "segmentation"}),  # rgb + depth in one pass, segmentation
     (DEFAULT_SENSORS + ("rgb_gripper_free",), 3, {"rgb", "depth", "segmentation", "rgb_gripper_free"}),
+    (DEFAULT_SENSORS + ("rgb_gripper_free", "depth_gripper_free"), 3,  # the gripper-free pass gives both
+     {"rgb", "depth", "segmentation", "rgb_gripper_free", "depth_gripper_free"}),
     (("depth", "pickup"), 2, {"depth", "segmentation"}),
     (("pickup", "arm_pointnav"), 1, {"segmentation"}),  # the masks feed reward and info: always rendered
 ])

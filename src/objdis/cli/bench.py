@@ -77,7 +77,7 @@ def _measure(overrides: list[str], width: int, steps: int, physics_steps: int, s
             a = policy.act()
             t0 = time.perf_counter()
             env.renderer.render_ego(w.data, w.camera_id, rgb="rgb" in s, depth="depth" in s, segmentation=True,
-                                    gripper_free="rgb_gripper_free" in s)
+                                    gripper_free="rgb_gripper_free" in s, gripper_free_depth="depth_gripper_free" in s)
             t1 = time.perf_counter()
             _, _, term, trunc, info = env.step(a)
             step_t += time.perf_counter() - t1

@@ -19,12 +19,15 @@ One kitchen is one job (one shard). Its frames come in ``layouts`` rounds; each 
    swapped for another of the kitchen's. Objects keep their own colours (a query must match them).
 
 The frame is rendered without the robot (the segmenter's gripper-free view): RGB and one label per
-pixel: 0 nothing, 1 + CATEGORIES.index(c) for task category c (one instance of each per kitchen).
+pixel: 0 nothing, 1 + CATEGORIES.index(c) for task category c (one instance of each per kitchen); with
+``depth`` (beyond the paper: a segmenter's fourth scene channel) also its planar depth in millimetres, from
+the same pass (the frames are the same with it or without: rendering depth draws no random number).
 
 Folder (format "objdis-seg", version 1): ``shards/<scene>.npz`` (``rgb`` (N, S, S, 3) uint8, ``labels``
-(N, S, S) uint8, compressed), ``shards/<scene>.json`` (settings, fingerprint, per frame: pose, round,
-the pixel count of each category in view) and ``manifest.json`` (format, version, settings, the
-kitchens of each split, counts). A shard whose settings or kitchen changed is remade; others are kept.
+(N, S, S) uint8, with ``depth`` also ``depth`` (N, S, S) uint16 mm; compressed), ``shards/<scene>.json``
+(settings, fingerprint, per frame: pose, round, the pixel count of each category in view) and ``manifest.json``
+(format, version, settings, the kitchens of each split, counts). A shard whose settings or kitchen changed is
+remade; others are kept.
 """
 
 from __future__ import annotations
@@ -80,6 +83,7 @@ class SegSettings:
     aim_jitter_deg: float = 25.0  # deg, heading error of an aimed frame
     settle_seconds: float = 1.0  # s of physics after each round's placements (what falls over stays fallen)
     seed: int = 0
+    depth: bool = False  # also each frame's depth (mm): the data of a segmenter with segmenter.depth_input
 
     def __post_init__(self):
         one_of(self, "kitchen_size", KITCHEN_SIZES)
@@ -101,6 +105,8 @@ class SegSettings:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["frames_per_kitchen"], d["distance"] = list(self.frames_per_kitchen), list(self.distance)
+        if not self.depth:  # the settings of shards made before the option: they stay current
+            del d["depth"]
         return d
 
 
@@ -220,6 +226,7 @@ class SegKitchen:
         s = self.s
         rgb = np.zeros((n, s.size, s.size, 3), np.uint8)
         labels = np.zeros((n, s.size, s.size), np.uint8)
+        depth = np.zeros((n, s.size, s.size) if s.depth else (0, s.size, s.size), np.uint16)
         index: list[dict] = []
         rounds = np.minimum(np.arange(n) * s.layouts // max(n, 1), s.layouts - 1)
         k = 0
@@ -238,16 +245,23 @@ class SegKitchen:
                 self.world.set_robot(state)
                 self.randomise_look()
                 out = self.renderer.render_ego(self.world.data, self.world.camera_id, rgb=False, depth=False,
-                                               segmentation=True, gripper_free=True)
+                                               segmentation=True, gripper_free=True, gripper_free_depth=s.depth)
                 seg = np.clip(out["segmentation"], 0, len(self.label_of) - 1)
                 lab = self.label_of[seg]
                 rgb[k], labels[k] = out["rgb_gripper_free"], lab
+                if s.depth:
+                    depth[k] = depth_mm(out["depth_gripper_free"])
                 counts = np.bincount(lab.ravel(), minlength=len(ob.CATEGORIES) + 1)
                 index.append({"round": r, "pose": [r5(state.x), r5(state.y), r5(math.degrees(state.yaw)), s.horizon],
                               "pixels": {c: int(counts[j + 1]) for j, c in enumerate(ob.CATEGORIES) if counts[j + 1]}})
                 k += 1
                 made += 1
-        return rgb[:k], labels[:k], index
+        return rgb[:k], labels[:k], depth[:k], index
+
+
+def depth_mm(depth_m: np.ndarray) -> np.ndarray:
+    """(H, W) float metres -> uint16 millimetres (65.5 m at most; the kitchens' far plane is 20 m)."""
+    return np.clip(np.rint(depth_m * 1000.0), 0, np.iinfo(np.uint16).max).astype(np.uint16)
 
 
 def shard_is_current(root: Path, scene_id: int, settings: SegSettings) -> bool:
@@ -269,11 +283,11 @@ def _shard_job(args: tuple[int, dict, str]) -> int:
     s = SegSettings(**{k: tuple(v) if isinstance(v, list) else v for k, v in settings.items()})
     kitchen = SegKitchen(scene_id, s)
     try:
-        rgb, labels, index = kitchen.frames(s.frames_for(scene_id))
+        rgb, labels, depth, index = kitchen.frames(s.frames_for(scene_id))
     finally:
         kitchen.close()
     buf = io.BytesIO()
-    np.savez_compressed(buf, rgb=rgb, labels=labels)
+    np.savez_compressed(buf, rgb=rgb, labels=labels, **({"depth": depth} if s.depth else {}))
     data = buf.getvalue()
     npz, meta = shard_paths(out, scene_id)
     atomic_write_bytes(npz, data)

@@ -62,11 +62,12 @@ def task_sample(n_tasks: int, episodes: int, seed: int) -> list[int]:
     return sorted(np.random.default_rng(seed).choice(n_tasks, min(episodes, n_tasks), replace=False).tolist())
 
 
-def with_predicted_sensors(ec: EnvConfig, queries: str) -> EnvConfig:
-    """``ec`` with what a segmenter reads: the gripper-free frame and the query images from ``queries``."""
-    from objdis.perception.settings import PREDICTED_SENSORS
+def with_predicted_sensors(ec: EnvConfig, queries: str, segmenter) -> EnvConfig:
+    """``ec`` with what ``segmenter`` reads: the gripper-free frame (and its depth for a segmenter with a depth
+    input) and the query images from ``queries``."""
+    from objdis.perception.settings import segmenter_sensors
 
-    return replace(ec, queries_dir=queries, sensors=(*ec.sensors, *PREDICTED_SENSORS))
+    return replace(ec, queries_dir=queries, sensors=tuple(dict.fromkeys((*ec.sensors, *segmenter_sensors(segmenter)))))
 
 
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
@@ -85,8 +86,9 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         from objdis.perception.seg_model import open_segmenter
         from objdis.perception.stage import predicted_masks
 
-        ec = with_predicted_sensors(ec, queries)
-        masks = predicted_masks(open_segmenter(segmenter, threshold=threshold))
+        seg = open_segmenter(segmenter, threshold=threshold)
+        ec = with_predicted_sensors(ec, queries, seg)
+        masks = predicted_masks(seg)
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
                                                           restart_roles=restart_roles, mode_radius_m=mode_radius_m,
                                                           frame_point=frame_point),

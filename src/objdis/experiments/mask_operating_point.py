@@ -116,15 +116,16 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     from objdis.experiments.locator_accuracy import task_sample, with_predicted_sensors
     from objdis.experiments.seg_eval import has_presence
     from objdis.perception.seg_model import open_segmenter
-    from objdis.perception.stage import target_map
+    from objdis.perception.stage import scene_frame, target_map
     from objdis.task.dataset import load_tasks
     from objdis.task.env import EnvConfig, ObjDisEnv
     from objdis.task.policies import make_policy
 
     tasks = load_tasks(dataset, split)
     idx = task_sample(len(tasks), episodes, seed)
-    ec = with_predicted_sensors(EnvConfig(width=224, height=224), queries)
-    env, seg, policy = ObjDisEnv(ec), open_segmenter(segmenter), make_policy("expert", seed)
+    seg = open_segmenter(segmenter)
+    ec = with_predicted_sensors(EnvConfig(width=224, height=224), queries, seg)
+    env, policy = ObjDisEnv(ec), make_policy("expert", seed)
     presence = has_presence(seg)
     rows, t0 = [], time.perf_counter()
     try:
@@ -137,11 +138,12 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
                 if step % every == 0:
                     for role in ROLES:
                         extra = {}
+                        frame = scene_frame(seg, obs)[None]
                         if presence:
-                            p, pr = seg.parts(obs["rgb_gripper_free"][None], maps[role])
+                            p, pr = seg.parts(frame, maps[role])
                             p, extra = p[0], {"presence": float(pr[0])}
                         else:
-                            p = seg.probabilities(obs["rgb_gripper_free"][None], maps[role])[0]
+                            p = seg.probabilities(frame, maps[role])[0]
                         rows.append({"task": i, "step": step, "role": role, "category": info[role],
                                      "picked_up": bool(info["picked_up"]), **extra,
                                      **frame_rows(p, obs[f"{role}_mask"], thresholds)})

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from objdis.experiments.seg_eval import has_presence, pair_batches, split_pairs
+from objdis.experiments.seg_eval import has_presence, pair_batches, reads_depth, split_pairs
 from objdis.perception.seg_data import load_split
 from objdis.sim import objects as ob
 from objdis.task.queries import QueryBank
@@ -36,7 +36,7 @@ def pair_scores(segmenter, root: str, queries_dir: str, split: str, frames: int 
     """One row per pair: category, object pixels, presence probability, the largest object probability."""
     if not has_presence(segmenter):
         raise ValueError("the segmenter has no presence output (train_seg.presence_weight > 0 trains one)")
-    data = load_split(root, split, limit=frames)
+    data = load_split(root, split, limit=frames, depth=reads_depth(segmenter))
     rows = []
     for chunk, (prob, presence), true in pair_batches(segmenter, data, QueryBank(queries_dir), split_pairs(data, seed),
                                                   seed, f"seg {split} (presence)", progress, parts=True):

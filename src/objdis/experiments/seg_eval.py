@@ -68,6 +68,11 @@ def pair_batches(segmenter, data, bank, pairs, seed: int, desc: str, progress: b
         yield chunk, prob, np.stack([data.labels[f] == c + 1 for f, c in chunk])
 
 
+def reads_depth(segmenter) -> bool:
+    """Whether the segmenter reads each frame's depth (a depth input: its frames RGB-D)."""
+    return bool(getattr(segmenter, "depth_input", False))
+
+
 def has_presence(segmenter) -> bool:
     """Whether the segmenter's network has a presence output (a Mask R-CNN or an older file has none)."""
     return getattr(getattr(segmenter, "model", None), "presence", None) is not None
@@ -80,7 +85,7 @@ def choose_threshold(segmenter, root: str, queries_dir: str, frames: int | None,
     first gets its presence threshold (``segmenter.model.presence_threshold``, set here): the lowest of
     PRESENCE_THRESHOLDS whose val pairs give false alarms on at most MAX_FALSE_ALARM_PCT of the absent ones
     (else the one with the fewest), at the pixel threshold best for it; the table has one row per pair."""
-    data = load_split(root, "val", limit=frames)
+    data = load_split(root, "val", limit=frames, depth=reads_depth(segmenter))
     bank = QueryBank(queries_dir)
     presence_grid = PRESENCE_THRESHOLDS if has_presence(segmenter) else (None,)
     counts = {(pt, t): [] for pt in presence_grid for t in THRESHOLDS}
@@ -110,7 +115,7 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
                 progress: bool = True) -> pd.DataFrame:
     """One row per (frame, category) pair of the split: positives for every category in view and one
     absent category per frame."""
-    data = load_split(root, split, limit=frames)
+    data = load_split(root, split, limit=frames, depth=reads_depth(segmenter))
     bank = QueryBank(queries_dir)
     rows = []
     pairs = split_pairs(data, seed)
@@ -131,7 +136,9 @@ def score_split(segmenter, root: str, queries_dir: str, split: str, frames: int 
 def score_episodes(segmenter, env_cfg: EnvConfig, queries_dir: str, tasks, seed: int, min_pixels: int,
                    progress: bool = True) -> pd.DataFrame:
     """One row per step of the expert's episodes on ``tasks`` where the current target is visible."""
-    sensors = tuple(dict.fromkeys((*env_cfg.sensors, "rgb_gripper_free", "query_source", "query_destination",
+    from objdis.perception.stage import scene_frame, scene_sensors
+
+    sensors = tuple(dict.fromkeys((*env_cfg.sensors, *scene_sensors(segmenter), "query_source", "query_destination",
                                    "source_mask", "destination_mask", "pickup")))
     env = ObjDisEnv(replace(env_cfg, width=224, height=224, sensors=sensors, queries_dir=queries_dir))
     policy = make_policy("expert", seed)
@@ -145,7 +152,7 @@ def score_episodes(segmenter, env_cfg: EnvConfig, queries_dir: str, tasks, seed:
                 role = 1 if int(obs["pickup"][0]) else 0
                 true = obs[("source_mask", "destination_mask")[role]].astype(bool)
                 if true.any():
-                    pred = segmenter.predict(obs["rgb_gripper_free"][None], maps[role])[0, 0]
+                    pred = segmenter.predict(scene_frame(segmenter, obs)[None], maps[role])[0, 0]
                     df = pair_rows(*pair_counts(pred[None], true[None]))
                     df["episode"], df["step"] = k, int(info["step"])
                     df["category"] = info[("source", "destination")[role]]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from objdis.perception.lite0 import HEAD, TAPS, EfficientNetLite0
+from objdis.perception.lite0 import HEAD, STEM, TAPS, EfficientNetLite0, SameConv
 from objdis.perception.resnet import ResNet18
 from objdis.perception.seg_options import BACKBONES
 
@@ -34,10 +34,11 @@ class Lite0Trunk(nn.Module):
         widths = WIDTHS["lite0"]
         self.adapt = nn.ModuleDict({k: nn.Conv2d(native[m], widths[k], 1) for k, m in LITE0_MAPS.items()})
 
-    def features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
+    def features(self, x: torch.Tensor, stem_extra: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
         """The five maps of an ImageNet-normalised (B, 3, H, W) batch (Lite0 renormalises it itself), and the
-        network's own maps at 1/16 and 1/32 before their adapters (``native16``, ``native32``: NATIVE)."""
-        maps = self.net.maps(x)
+        network's own maps at 1/16 and 1/32 before their adapters (``native16``, ``native32``: NATIVE).
+        ``stem_extra``: added to the stem's map (:func:`depth_stem`)."""
+        maps = self.net.maps(x, stem_extra)
         out = {k: self.adapt[k](maps[m]) for k, m in LITE0_MAPS.items()}
         out["native16"], out["native32"] = maps["stride16"], maps["stride32"]
         return out
@@ -59,6 +60,21 @@ def make_trunk(backbone: str) -> nn.Module:
     if backbone == "lite0":
         return Lite0Trunk()
     raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
+
+
+def depth_stem(backbone: str) -> nn.Module:
+    """The depth input of a scene trunk (beyond the paper; ``train_seg.depth_input``): a convolution of the
+    normalised depth (B, 1, H, W) shaped as the trunk's stem (ResNet18: 7x7/2 to 64, Lite0: 3x3/2 "same" to 32),
+    its output added to the stem's map after its BatchNorm. It starts at zero, so a pretrained trunk starts as
+    it was; the stem's BatchNorm and its folding stay the RGB trunk's."""
+    if backbone == "resnet18":
+        conv: nn.Conv2d = nn.Conv2d(1, 64, 7, 2, 3, bias=False)
+    elif backbone == "lite0":
+        conv = SameConv(1, STEM, 3, 2)
+    else:
+        raise ValueError(f"backbone must be one of {BACKBONES}, got {backbone!r}")
+    nn.init.zeros_(conv.weight)
+    return conv
 
 
 def unused_prefix(name: str, trunk: nn.Module) -> str | None:

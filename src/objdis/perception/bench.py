@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from objdis.perception.stage import LocationEstimates
+from objdis.perception.stage import LocationEstimates, scene_frame, scene_sensors
 from objdis.task.env import EnvConfig, ObjDisEnv
 from objdis.task.policies import make_policy
 
@@ -22,7 +22,7 @@ def measure_estimator(config: EnvConfig, steps: int, seed: int = 0, segmenter=No
     """Median ms of the env step and of the estimator's update (both targets) over `steps` steps; with a
     `segmenter` (objdis.perception.seg_model.Segmenter) its times on the same steps' gripper-free frames."""
     if segmenter is not None:
-        config = replace(config, sensors=tuple(dict.fromkeys((*config.sensors, "rgb_gripper_free"))))
+        config = replace(config, sensors=tuple(dict.fromkeys((*config.sensors, *scene_sensors(segmenter)))))
     base = ObjDisEnv(config)
     stage = LocationEstimates(base)
     policy = make_policy("expert", seed)
@@ -41,7 +41,7 @@ def measure_estimator(config: EnvConfig, steps: int, seed: int = 0, segmenter=No
             est_ms.append(1e3 * (t2 - t1))
             seen += bool(info["source_visible"] or info["destination_visible"])
             if segmenter is not None:
-                frames.append(raw["rgb_gripper_free"])
+                frames.append(scene_frame(segmenter, raw))
             if term or trunc:
                 obs, info = stage.reset()
                 policy.reset(stage, obs, info)

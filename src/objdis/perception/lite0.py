@@ -105,9 +105,11 @@ class EfficientNetLite0(nn.Module):
         self.register_buffer("input_scale", torch.tensor(scale).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("input_shift", torch.tensor(shift).view(1, 3, 1, 1), persistent=False)
 
-    def maps(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        """The maps at strides 2, 4, 8, 16 (each stage's last block) and the head's at 32 (1280 channels)."""
-        y = F.relu6(self._bn0(self._conv_stem(x * self.input_scale + self.input_shift)))
+    def maps(self, x: torch.Tensor, stem_extra: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """The maps at strides 2, 4, 8, 16 (each stage's last block) and the head's at 32 (1280 channels).
+        ``stem_extra``: (B, 32, H/2, W/2) added to the stem after its BatchNorm (a segmenter's depth input)."""
+        y = self._bn0(self._conv_stem(x * self.input_scale + self.input_shift))
+        y = F.relu6(y if stem_extra is None else y + stem_extra)
         taps = {i: name for name, (i, _) in TAPS.items()}
         out = {}
         for i, block in enumerate(self._blocks):

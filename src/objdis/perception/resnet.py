@@ -53,9 +53,11 @@ class ResNet18(nn.Module):
             if isinstance(m, nn.Conv2d):
                 nn.init.kaiming_normal_(m.weight, mode="fan_out", nonlinearity="relu")
 
-    def features(self, x: torch.Tensor) -> dict[str, torch.Tensor]:
-        """The trunk's maps of an ImageNet-normalised (B, 3, H, W) batch."""
-        c1 = self.relu(self.bn1(self.conv1(x)))  # (B, 64, H/2, W/2)
+    def features(self, x: torch.Tensor, stem_extra: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+        """The trunk's maps of an ImageNet-normalised (B, 3, H, W) batch; ``stem_extra``: (B, 64, H/2, W/2) added
+        to conv1's map after its BatchNorm (a segmenter's depth input)."""
+        c1 = self.bn1(self.conv1(x))
+        c1 = self.relu(c1 if stem_extra is None else c1 + stem_extra)  # (B, 64, H/2, W/2)
         l1 = self.layer1(self.maxpool(c1))  # (B, 64, H/4, W/4)
         l2 = self.layer2(l1)  # (B, 128, H/8, W/8)
         l3 = self.layer3(l2)  # (B, 256, H/16, W/16)

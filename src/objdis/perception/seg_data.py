@@ -20,6 +20,7 @@ import numpy as np
 from objdis import manifests
 from objdis.data.seg_frames import FORMAT, VERSION
 from objdis.errors import DataError
+from objdis.perception.scene_input import rgbd
 from objdis.sim import objects as ob
 
 COMMAND = "objdis gen-dataset dataset=seg"
@@ -27,8 +28,9 @@ COMMAND = "objdis gen-dataset dataset=seg"
 
 @dataclass
 class SegSplit:
-    """One split's frames in memory: rgb (N, S, S, 3) uint8, labels (N, S, S) uint8 (0 none, 1 + the
-    category's index), and per frame its kitchen and the pixel count of each category in view."""
+    """One split's frames in memory: rgb (N, S, S, 3) uint8 (N, S, S, 4) RGB-D when loaded with its depth
+    (objdis.perception.scene_input), labels (N, S, S) uint8 (0 none, 1 + the category's index), and per frame its
+    kitchen and the pixel count of each category in view."""
 
     name: str
     rgb: np.ndarray
@@ -52,9 +54,11 @@ def read_manifest(root: str | Path) -> dict:
     return manifests.read_manifest(root, FORMAT, VERSION, "segmentation frames", COMMAND)
 
 
-def load_split(root: str | Path, split: str, limit: int | None = None, verify: bool = True) -> SegSplit:
+def load_split(root: str | Path, split: str, limit: int | None = None, verify: bool = True,
+               depth: bool = False) -> SegSplit:
     """The frames of ``split`` (train | val | test), the first ``limit`` if given; DataError naming the
-    file when a shard is missing or does not match the manifest."""
+    file when a shard is missing or does not match the manifest. ``depth``: RGB-D frames, each frame's depth
+    as a fourth channel (a dataset made with ``dataset.depth=true``; DataError for one without)."""
     root = Path(root)
     m = read_manifest(root)
     kitchens = m.get("splits", {}).get(split)
@@ -74,6 +78,11 @@ def load_split(root: str | Path, split: str, limit: int | None = None, verify: b
         d = json.loads(meta.read_text())
         with np.load(npz) as z:
             r, lab = z["rgb"], z["labels"]
+            if depth:
+                if "depth" not in z.files:
+                    raise DataError(f"{root} has no depth (a segmenter with train_seg.depth_input reads it): "
+                                    f"regenerate it with {COMMAND} dataset.depth=true")
+                r = rgbd(r, z["depth"].astype(np.float32) / 1000.0)
         if len(r) != len(d["frames"]):
             raise DataError(f"{npz} holds {len(r)} frames, its index {len(d['frames'])}: rerun {COMMAND}")
         rgb.append(r)

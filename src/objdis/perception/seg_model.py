@@ -1,16 +1,17 @@
 """A trained conditional segmenter on disk (``model.pt``) and in use: the predicted-mask input.
 
-File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout,
-query_fusion, condition, backbone, presence, similarity; a file without the last three is a ResNet18 one without
-presence output or similarity), the presence threshold, the query size it was trained with, the mask threshold
-(None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with ``half=True``) and ``trained``
+File (format "objdis-segmenter", version 1): a torch dict with the architecture keys (dropout, query_fusion,
+condition, backbone, presence, similarity, depth_input; a file without the last four is a ResNet18 one without
+presence output, similarity or depth input), the presence threshold, the query size it was trained with, the mask
+threshold (None: 0.5, the argmax), ``state_dict`` (float32, or float16 when written with ``half=True``) and ``trained``
 (epochs, frames, data, settings, validation metrics). A shipped file (:func:`ship`: fp16, the trunks' unused
 ImageNet classifiers left out) lists what it left out in ``dropped``.
 
 :class:`Segmenter` runs it: :meth:`query_map` once per episode and role (the query trunk), then
 :meth:`predict` per step on a batch of gripper-free frames (the scene trunk and decoder), on the CPU or a
 GPU, with the trunks' BatchNorm folded into their convolutions (objdis.perception.folding). Frames are
-whatever size they come at (a multiple of 32; the env's 224).
+whatever size they come at (a multiple of 32; the env's 224); a segmenter with a depth input (``depth_input``)
+takes each frame's depth too (``depth=``, metres; or RGB-D frames, objdis.perception.scene_input).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import torch
 from objdis.perception.backbone import unused_prefix
 from objdis.perception.folding import fold_batchnorm
 from objdis.perception.resnet import normalise
+from objdis.perception.scene_input import rgbd, scene_tensor
 from objdis.perception.seg_data import resize_query
 from objdis.perception.segmenter import ConditionalSegmenter, mask_of, object_probability
 from objdis.runs import atomic_write_bytes
@@ -44,7 +46,7 @@ def save(path: str | Path, model: ConditionalSegmenter, query_size: int, trained
     buf = io.BytesIO()
     torch.save({"format": FORMAT, "version": VERSION, "dropout": float(fc.p), "query_fusion": model.query_fusion,
                 "condition": model.condition, "backbone": model.backbone, "presence": model.presence is not None,
-                "similarity": bool(model.similarity),
+                "similarity": bool(model.similarity), "depth_input": model.depth_input,
                 "presence_threshold": float(model.presence_threshold),
                 "query_size": int(query_size), "threshold": threshold, "state_dict": state, "trained": trained}, buf)
     atomic_write_bytes(path, buf.getvalue())
@@ -104,7 +106,8 @@ def load(path: str | Path, device: str = "cpu") -> tuple[ConditionalSegmenter, d
         raise ValueError(f"{path} is segmentation model version {d.get('version')}, this objdis reads {VERSION}")
     model = ConditionalSegmenter(dropout=d["dropout"], query_fusion=d["query_fusion"],
                                  condition=d.get("condition", "query"), backbone=d.get("backbone", "resnet18"),
-                                 presence=bool(d.get("presence", False)), similarity=bool(d.get("similarity", False)))
+                                 presence=bool(d.get("presence", False)), similarity=bool(d.get("similarity", False)),
+                                 depth_input=bool(d.get("depth_input", False)))
     model.presence_threshold = float(d.get("presence_threshold", 0.5))
     dropped = tuple(d.get("dropped", ()))  # a shipped file: these unused layers keep their fresh init
     try:
@@ -125,13 +128,14 @@ class Segmenter:
 
     def __init__(self, path: str | Path | None, device: str = "cpu", query_size: int = 224,
                  query_fusion: str = "spatial", threshold: float | None = None, backbone: str = "resnet18",
-                 presence: bool = False):
+                 presence: bool = False, depth_input: bool = False):
         """The model at ``path``; ``path=None``: a freshly initialised one (for timing: its speed does not
         depend on its weights). ``threshold``: the object probability a pixel needs (None: the file's
         ``threshold``, written by eval-seg's choice on the val split, else 0.5, the original's argmax)."""
         self.device = torch.device(device)
         if path is None:
-            model = ConditionalSegmenter(query_fusion=query_fusion, backbone=backbone, presence=presence)
+            model = ConditionalSegmenter(query_fusion=query_fusion, backbone=backbone, presence=presence,
+                                         depth_input=depth_input)
             model = model.to(self.device).eval()
             self.model, self.header = model, {"query_size": query_size, "query_fusion": query_fusion, "trained": None}
         else:
@@ -139,6 +143,7 @@ class Segmenter:
         fold_batchnorm(self.model)  # inference only: the trunks' BatchNorm inside their convolutions
         self.query_size = int(self.header["query_size"])
         self.condition = self.model.condition  # query (an image of the object) | category (its name)
+        self.depth_input = self.model.depth_input  # its frames need their depth (the env's depth_gripper_free)
         self.threshold = float(threshold if threshold is not None else self.header.get("threshold") or 0.5)
         # per role (presence threshold, mask threshold) chosen on the robot's frames (mask_operating_point); an
         # explicit ``threshold`` overrides them all
@@ -162,14 +167,28 @@ class Segmenter:
         """The map of what to segment: the query images' (query model) or the categories' (category model)."""
         return self.category_map(categories) if self.condition == "category" else self.query_map(queries)
 
+    def scenes(self, frames: np.ndarray, depth: np.ndarray | None = None) -> torch.Tensor:
+        """The model's scene input of (B, H, W, 3) uint8 gripper-free frames and, for a model with a depth input,
+        their depth (B, H, W[, 1]) in metres (or (B, H, W, 4) RGB-D frames, depth None); ValueError when the
+        model needs depth and none came."""
+        frames = np.asarray(frames)
+        if self.depth_input and frames.shape[-1] == 3:
+            if depth is None:
+                raise ValueError("this segmenter reads each frame's depth (it was trained with "
+                                 "train_seg.depth_input=true): give the frames' depth (the env's depth_gripper_free)")
+            frames = rgbd(frames, depth)
+        elif not self.depth_input:
+            frames = frames[..., :3]
+        return scene_tensor(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
+
     @torch.no_grad()
-    def predict(self, frames: np.ndarray, *query_maps: torch.Tensor, roles: tuple[str, ...] | None = None
-                ) -> np.ndarray:
+    def predict(self, frames: np.ndarray, *query_maps: torch.Tensor, roles: tuple[str, ...] | None = None,
+                depth: np.ndarray | None = None) -> np.ndarray:
         """(B, R, H, W) bool masks for (B, H, W, 3) uint8 gripper-free frames and R query maps (B, ...)
         each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query.
-        ``roles``: the maps' roles, each map's masks at its role's thresholds where the file records them."""
-        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
-        f = self.model.scene.features(x)
+        ``roles``: the maps' roles, each map's masks at its role's thresholds where the file records them.
+        ``depth``: the frames' depth (m), for a segmenter with a depth input (:meth:`scenes`)."""
+        f = self.model.scene_features(self.scenes(frames, depth))
         roles = roles or (None,) * len(query_maps)
         return np.stack([self._masks(f, q.to(self.device), *self.thresholds_of(r))
                          for q, r in zip(query_maps, roles, strict=True)], 1)
@@ -200,18 +219,20 @@ class Segmenter:
         return out
 
     @torch.no_grad()
-    def parts(self, frames: np.ndarray, query_maps: torch.Tensor) -> tuple[np.ndarray, np.ndarray | None]:
+    def parts(self, frames: np.ndarray, query_maps: torch.Tensor, depth: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray | None]:
         """((B, H, W) object probabilities not gated by presence, (B,) presence probabilities or None without a
         presence output): what choosing both thresholds needs."""
-        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
-        logits, presence = self.model.decode_parts(self.model.scene.features(x), query_maps.to(self.device))
+        f = self.model.scene_features(self.scenes(frames, depth))
+        logits, presence = self.model.decode_parts(f, query_maps.to(self.device))
         return (object_probability(logits).cpu().numpy(),
                 None if presence is None else torch.sigmoid(presence).cpu().numpy())
 
     @torch.no_grad()
-    def probabilities(self, frames: np.ndarray, query_maps: torch.Tensor) -> np.ndarray:
+    def probabilities(self, frames: np.ndarray, query_maps: torch.Tensor, depth: np.ndarray | None = None
+                      ) -> np.ndarray:
         """(B, H, W) float32 object probabilities, 0 where the presence output judges the pair absent."""
-        x = normalise(torch.from_numpy(np.ascontiguousarray(frames))).to(self.device)
+        x = self.scenes(frames, depth)
         return object_probability(self.model(x, query_map=query_maps.to(self.device))).cpu().numpy()
 
 

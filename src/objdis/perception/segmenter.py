@@ -40,6 +40,10 @@ ResNet18's layer4 / layer3). The two similarity maps (the 1/16 one max-pooled to
 input, and their maxima and means the presence output's: where the object is, and whether it is there at all,
 read off a matching the ImageNet features make from the start. The query map then carries the pooled native
 vectors after its 512 channels (broadcast over its grid), so it is still computed once per episode.
+
+``depth_input=True`` (beyond the paper) gives the scene trunk the frame's depth as well: a fourth scene channel
+(:mod:`objdis.perception.scene_input`) through a zero-initialised convolution shaped as the trunk's stem, added to
+the stem's map (``backbone.depth_stem``): Pot and Pan, an apple and a tomato differ most in height and shape.
 """
 
 from __future__ import annotations
@@ -48,7 +52,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from objdis.perception.backbone import NATIVE, NATIVE_WIDTHS, WIDTHS, make_trunk
+from objdis.perception.backbone import NATIVE, NATIVE_WIDTHS, WIDTHS, depth_stem, make_trunk
 from objdis.perception.seg_options import BACKBONES, CONDITIONS, QUERY_FUSIONS
 
 SKIPS = ("layer3", "layer2", "layer1", "conv1", None)
@@ -81,7 +85,8 @@ class UpConv(nn.Module):
 
 class ConditionalSegmenter(nn.Module):
     def __init__(self, dropout: float = 0.5, query_fusion: str = "spatial", condition: str = "query",
-                 backbone: str = "resnet18", presence: bool = False, similarity: bool = False):
+                 backbone: str = "resnet18", presence: bool = False, similarity: bool = False,
+                 depth_input: bool = False):
         super().__init__()
         if similarity and condition != "query":
             raise ValueError("similarity compares a query image's features with the scene's: condition='query' only")
@@ -96,6 +101,7 @@ class ConditionalSegmenter(nn.Module):
         self.condition = condition
         self.backbone = backbone
         self.scene = make_trunk(backbone)
+        self.depth = depth_stem(backbone) if depth_input else None
         if condition == "category":
             from objdis.sim.objects import CATEGORIES
 
@@ -130,12 +136,27 @@ class ConditionalSegmenter(nn.Module):
         pooled = [f[k].mean(dim=(2, 3), keepdim=True).expand(-1, -1, *grid) for k in NATIVE[self.backbone]]
         return torch.cat([f["layer4"], *pooled], dim=1)
 
+    @property
+    def depth_input(self) -> bool:
+        return self.depth is not None
+
+    def scene_features(self, scene: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The scene trunk's maps of (B, 3, H, W) scenes (objdis.perception.scene_input.scene_tensor), (B, 4, H, W)
+        with the depth input; ValueError when the channels do not fit the model."""
+        want = 4 if self.depth is not None else 3
+        if scene.shape[1] != want:
+            raise ValueError(f"this segmenter reads {want}-channel scenes ({'RGB + depth' if want == 4 else 'RGB'}), "
+                             f"got {scene.shape[1]} channels")
+        if self.depth is None:
+            return self.scene.features(scene)
+        return self.scene.features(scene[:, :3], self.depth(scene[:, 3:]))
+
     def forward(self, scene: torch.Tensor, query: torch.Tensor | None = None,
                 query_map: torch.Tensor | None = None) -> torch.Tensor:
-        """(B, 2, H, W) logits for ImageNet-normalised scenes (B, 3, H, W), H and W multiples of 32,
-        and queries (B, 3, h, w), or their precomputed `query_map`."""
+        """(B, 2, H, W) logits for normalised scenes (B, 3, H, W) (or (B, 4, H, W) with the depth input), H and W
+        multiples of 32, and queries (B, 3, h, w), or their precomputed `query_map`."""
         q = self.query_map(query) if query_map is None else query_map
-        return self.decode(self.scene.features(scene), q)
+        return self.decode(self.scene_features(scene), q)
 
     def decode(self, features: dict[str, torch.Tensor], query_map: torch.Tensor) -> torch.Tensor:
         """The logits from the scene trunk's maps (`self.scene.features`) and a query map: one scene's

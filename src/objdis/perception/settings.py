@@ -27,10 +27,16 @@ from objdis.perception.corruption import MaskCorruption
 from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
 from objdis.perception.locator import LocatorConfig
-from objdis.perception.stage import LocationEstimates, predicted_masks
+from objdis.perception.stage import LocationEstimates, predicted_masks, scene_sensors
 
 MASKS = ("gt", "predicted")
 PREDICTED_SENSORS = ("rgb_gripper_free", "query_source", "query_destination")
+
+
+def segmenter_sensors(segmenter) -> tuple[str, ...]:
+    """The env sensors a segmenter's masks need: PREDICTED_SENSORS, and the frame's depth for one with a depth
+    input (objdis.perception.stage.scene_sensors)."""
+    return tuple(dict.fromkeys((*scene_sensors(segmenter), *PREDICTED_SENSORS)))
 
 
 @dataclass(frozen=True)

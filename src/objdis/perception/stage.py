@@ -30,6 +30,7 @@ from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import backproject, belief_of
 from objdis.perception.locator import LocatorConfig, ObjectLocator
+from objdis.perception.scene_input import rgbd
 from objdis.sim.robot import world_to_agent
 
 ROLES = ("source", "destination")  # the order of a request's maps and of the masks it gets
@@ -56,11 +57,27 @@ def target_map(segmenter, obs: dict, info: dict, role: str):
     return segmenter.query_map(obs[f"query_{role}"][None])
 
 
+def scene_sensors(segmenter) -> tuple[str, ...]:
+    """The env sensors of a segmenter's scene: the gripper-free frame, and its depth for one with a depth input."""
+    return ("rgb_gripper_free",) + (("depth_gripper_free",) if getattr(segmenter, "depth_input", False) else ())
+
+
+def scene_frame(segmenter, obs: dict) -> np.ndarray:
+    """What ``segmenter`` reads of a step: obs `rgb_gripper_free` (H, W, 3), with a depth input as RGB-D (H, W, 4)
+    with obs `depth_gripper_free` (objdis.perception.scene_input.rgbd)."""
+    frame = obs["rgb_gripper_free"]
+    if not getattr(segmenter, "depth_input", False):
+        return frame
+    if "depth_gripper_free" not in obs:
+        raise ValueError("the segmenter reads depth: the env needs the sensor depth_gripper_free (scene_sensors)")
+    return rgbd(frame, obs["depth_gripper_free"])
+
+
 class MaskRequest(NamedTuple):
     """What one env's step asks the segmenter for: its gripper-free frame and the episode's two target maps."""
 
     segmenter: object
-    frame: np.ndarray  # (H, W, 3) uint8
+    frame: np.ndarray  # (H, W, 3) uint8, (H, W, 4) RGB-D for a segmenter with a depth input (scene_input.rgbd)
     maps: tuple  # (source map, destination map), each with a batch dimension of 1
 
 
@@ -97,7 +114,8 @@ class PredictedMasks:
     frame (obs `rgb_gripper_free`) with the episode's query images (obs `query_source`, `query_destination`).
     The query trunk runs once per episode (at its step 0), the scene trunk once per step, the decoder once per
     role. `request` gives what a step asks for (the stage yields it: `step_together` answers the requests of
-    several envs in one pass); calling it answers one at once."""
+    several envs in one pass); calling it answers one at once. A segmenter with a depth input also reads the
+    frame's depth (obs `depth_gripper_free`: `segmenter_sensors`)."""
 
     def __init__(self, segmenter):
         self.segmenter = segmenter
@@ -106,7 +124,7 @@ class PredictedMasks:
     def request(self, obs: dict, info: dict) -> MaskRequest:
         if int(info["step"]) == 0 or not self.maps:
             self.maps = tuple(target_map(self.segmenter, obs, info, role) for role in ("source", "destination"))
-        return MaskRequest(self.segmenter, obs["rgb_gripper_free"], self.maps)
+        return MaskRequest(self.segmenter, scene_frame(self.segmenter, obs), self.maps)
 
     def __call__(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
         return resolve([self.request(obs, info)])[0]

@@ -169,10 +169,12 @@ class Renderer:
         depth: bool = True,
         segmentation: bool = True,
         gripper_free: bool = False,
+        gripper_free_depth: bool = False,
     ) -> dict[str, np.ndarray]:
         """What a camera sees with the robot's body hidden (the head camera's id, or a free MjvCamera):
         rgb (H,W,3) uint8, depth (H,W) float32 m, segmentation (H,W) int32, rgb_gripper_free (H,W,3)
-        uint8. Each returned array is a fresh copy."""
+        uint8, depth_gripper_free (H,W) float32 m (the arm hidden too: read from the same pass as
+        rgb_gripper_free). Each returned array is a fresh copy."""
         out: dict[str, np.ndarray] = {}
         rect = self._rect(self.width, self.height)
         self._activate()
@@ -192,12 +194,15 @@ class Renderer:
             mujoco.mjr_render(rect, self._scene, self._ctx)
             mujoco.mjr_readPixels(self._rgb, None, rect, self._ctx)
             out["segmentation"] = self._decode_segmentation(np.flipud(self._rgb))
-        if gripper_free:
+        if gripper_free or gripper_free_depth:
             self._update(data, camera, self._opt_free)
             self._set_flags(segment=False)
             mujoco.mjr_render(rect, self._scene, self._ctx)
-            mujoco.mjr_readPixels(self._rgb, None, rect, self._ctx)
-            out["rgb_gripper_free"] = np.flipud(self._rgb).copy()
+            mujoco.mjr_readPixels(self._rgb, self._depth if gripper_free_depth else None, rect, self._ctx)
+            if gripper_free:
+                out["rgb_gripper_free"] = np.flipud(self._rgb).copy()
+            if gripper_free_depth:
+                out["depth_gripper_free"] = self._linear_depth(np.flipud(self._depth))
         return out
 
     def _decode_segmentation(self, img: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ width/height; images are fresh arrays every step):
 | depth               | float32 (H, W, 1), metres      | planar depth along the optical axis, 0..zfar               |
 | segmentation        | int32 (H, W)                   | 0 structure/background, i+1 object i, -1 the robot's arm   |
 | rgb_gripper_free    | uint8 (H, W, 3)                | the same view rendered without the arm (for the segmenter) |
+| depth_gripper_free  | float32 (H, W, 1), metres      | its depth (for a segmenter with a depth input)             |
 | source_mask         | uint8 (H, W)                   | raw instance mask of the source object                     |
 | destination_mask    | uint8 (H, W)                   | raw instance mask of the destination object                |
 | relative_agent_pose | float32 (6,)                   | belief pose in the start frame: x, y, z, Euler xyz (deg)   |
@@ -24,7 +25,7 @@ width/height; images are fresh arrays every step):
 | query_source        | uint8 (Q, Q, 3), Q=query_size  | query crop of the source's category (needs queries_dir)    |
 | query_destination   | uint8 (Q, Q, 3)                | query crop of the destination's category                   |
 
-Default sensors: all but rgb_gripper_free and the query images. `info` carries the privileged state
+Default sensors: all but the gripper-free views and the query images. `info` carries the privileged state
 (world poses, visibility, action outcome, disturbance, reward terms) used for metrics. Expert labels
 (`info["expert_action"]`) come from the `ExpertLabels` wrapper (`objdis.task.wrappers`), which
 `gymnasium.make("ObjDis-v0", expert_labels=True)` and `objdis.task.factory.create_env` apply.
@@ -166,7 +167,8 @@ class ObjDisEnv(gym.Env):
         # the render passes the sensors read; segmentation always (the targets' masks feed reward and info)
         needs = set().union(*(s.renders for s in self.sensors)) | {"segmentation"}
         self._passes = dict(rgb="rgb" in needs, depth="depth" in needs, segmentation=True,
-                            gripper_free="rgb_gripper_free" in needs)
+                            gripper_free="rgb_gripper_free" in needs,
+                            gripper_free_depth="depth_gripper_free" in needs)
         self.kitchens = LoadedKitchens(self.cfg.kitchen_size, self.cfg.motion, self.cfg.width, self.cfg.height,
                                        keep=self.cfg.kitchens_kept)
         self._kitchen: LoadedKitchen | None = None

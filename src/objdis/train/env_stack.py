@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from objdis.perception.corruption import MaskCorruption
-from objdis.perception.settings import PerceptionSettings, wrap
+from objdis.perception.settings import PerceptionSettings, segmenter_sensors, wrap
 from objdis.policy.observation import PolicyObservation
 from objdis.task.env import EnvConfig
 from objdis.task.factory import create_env
@@ -74,7 +74,10 @@ class EnvStack:
 
             torch.set_num_threads(1)
             seg = shared_segmenter(self.segmenter)
-        env = create_env(replace(self.env, expert_labels=self.expert_labels))
+        ec = replace(self.env, expert_labels=self.expert_labels)
+        if seg is not None:  # a segmenter with a depth input reads the gripper-free depth too
+            ec = replace(ec, sensors=tuple(dict.fromkeys((*ec.sensors, *segmenter_sensors(seg)))))
+        env = create_env(ec)
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size, self.mask_size)
 
 

@@ -28,6 +28,7 @@ from tqdm import tqdm
 from objdis.errors import UserError
 from objdis.perception import lite0, seg_model
 from objdis.perception.resnet import load_imagenet_weights, normalise
+from objdis.perception.scene_input import scene_tensor
 from objdis.perception.seg_data import PairSampling, draw_pair, draw_pairs, load_split
 from objdis.perception.seg_metrics import pair_counts, pair_rows, summarise
 from objdis.perception.segmenter import (
@@ -55,7 +56,8 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, smooth: float = 1.0) -
 
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
-    """Scenes (B, 3, c, c) and, for B x K pairs (K = queries_per_scene, scene-major), queries (B K, 3, q, q)
+    """Scenes (B, 3, c, c) (B, 4, c, c with the depth input) and, for B x K pairs (K = queries_per_scene,
+    scene-major), queries (B K, 3, q, q)
     (category indices for the category model), targets (B K, c, c) and category indices (B K,)."""
     scenes, qs, ts, cs = [], [], [], []
     sampling = s.sampling()
@@ -70,7 +72,7 @@ def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tupl
         qs.append(query)
         ts.append(target)
         cs.append(c)
-    x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
+    x = scene_tensor(torch.from_numpy(np.stack(scenes))).to(device)
     c = torch.from_numpy(np.concatenate(cs)).to(device)
     q = c if s.condition == "category" else normalise(torch.from_numpy(np.concatenate(qs))).to(device)
     return x, q, torch.from_numpy(np.concatenate(ts)).long().to(device), c
@@ -93,7 +95,7 @@ def validate(model: ConditionalSegmenter, split, queries, s: SegTrainSettings, d
                 qs.append(query)
                 ts.append(target)
                 cs.append(c)
-            x = normalise(torch.from_numpy(np.stack(scenes))).to(device)
+            x = scene_tensor(torch.from_numpy(np.stack(scenes))).to(device)
             q = torch.tensor(cs, device=device) if s.condition == "category" else \
                 normalise(torch.from_numpy(np.stack(qs))).to(device)
             pred = mask_of(model(x, q)).cpu().numpy()
@@ -142,7 +144,13 @@ def start_from(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
         raise UserError(f"train_seg.init_from: {s.init_from} is a segmenter of condition, query_fusion, dropout, "
                         f"backbone, presence, query_similarity = "
                         f"{theirs}, this run's are {ours}: set them to the file's, or start without init_from")
-    model.load_state_dict(source.state_dict())
+    if source.depth_input and not s.depth_input:
+        raise UserError(f"train_seg.init_from: {s.init_from} reads depth (depth_input) and this run does not: set "
+                        "train_seg.depth_input=true")
+    missing, unexpected = model.load_state_dict(source.state_dict(), strict=False)
+    if unexpected or any(not k.startswith("depth.") for k in missing):
+        raise UserError(f"train_seg.init_from: {s.init_from}'s weights do not fit this run's segmenter "
+                        f"(missing {missing[:3]}, unexpected {unexpected[:3]})")
 
 
 def trunk_network(trunk: torch.nn.Module) -> torch.nn.Module:
@@ -203,7 +211,8 @@ def build_model(s: SegTrainSettings, out: Path, device) -> ConditionalSegmenter:
     """The run's network on ``device`` in training mode: its ImageNet weights or init_from's (a new run), the
     frozen query network and BatchNorm as ``s`` says."""
     model = ConditionalSegmenter(dropout=s.dropout, query_fusion=s.query_fusion, condition=s.condition,
-                                 backbone=s.backbone, presence=s.presence_weight > 0, similarity=s.query_similarity)
+                                 backbone=s.backbone, presence=s.presence_weight > 0, similarity=s.query_similarity,
+                                 depth_input=s.depth_input)
     if s.imagenet_weights:
         load_weights(model, s)
     if s.init_from and not (out / CHECKPOINT).exists():
@@ -227,8 +236,8 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
     if s.threads:
         torch.set_num_threads(s.threads)
     device = torch.device(s.device)
-    train = load_split(s.data_dir, "train")
-    val = load_split(s.data_dir, "val", limit=s.val_frames)
+    train = load_split(s.data_dir, "train", depth=s.depth_input)
+    val = load_split(s.data_dir, "val", limit=s.val_frames, depth=s.depth_input)
     try:
         queries = QueryBank(s.queries_dir)
     except ValueError as e:
@@ -262,7 +271,7 @@ def train_segmenter(s: SegTrainSettings, progress: bool = True) -> dict:
             idx = order[step * s.batch_size:(step + 1) * s.batch_size]
             x, q, y, c = _batch(train, queries, idx, s, epoch, device)
             qmap = model.query_map(q)
-            features = model.scene.features(x)
+            features = model.scene_features(x)
             if s.queries_per_scene > 1:  # one scene pass, K decodes (the gradients of the K pairs add up)
                 features = {k: v.repeat_interleave(s.queries_per_scene, dim=0) for k, v in features.items()}
             logits, presence = model.decode_parts(features, qmap)

@@ -162,7 +162,10 @@ class SegTrainSettings:
     lr_drop_factor: float = 0.1
     init_from: str | None = None  # a segmenter file (model.pt, or a shipped one) whose weights start a new run:
     # fine-tuning, e.g. with a larger negative_share (not the original's: it trains from ImageNet weights). Its
-    # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh
+    # architecture (condition, query_fusion, dropout) must be this run's; the optimiser and epochs start afresh.
+    # A file without a depth input may start a run with one (its depth convolution then starts at zero)
+    depth_input: bool = False  # the scene trunk also reads the frame's depth (beyond the paper; a seg dataset made
+    # with dataset.depth=true): a zero-initialised stem convolution of the depth (objdis.perception.backbone)
     device: str = "cpu"  # cpu | cuda
     threads: int | None = None  # torch threads (None: torch's default)
     seed: int = 0

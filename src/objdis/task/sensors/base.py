@@ -1,7 +1,7 @@
 """The sensor contract and registry: one class per observation, keyed by the name the config uses.
 
 A sensor declares its name, the render outputs it reads (`renders`: any of "rgb", "depth",
-"segmentation", "rgb_gripper_free"; the env renders each pass once per step, and only the passes
+"segmentation", "rgb_gripper_free", "depth_gripper_free"; the env renders each pass once per step, and only the passes
 some sensor or the reward needs), its space, what it draws at the start of an episode (`reset`) and
 how it reads a step (`read`). Adding an observation = one class with `@register` in a module of
 this package + its name in the env config's `sensors` list.
@@ -23,7 +23,8 @@ from objdis.task.spec import Task
 if TYPE_CHECKING:
     from objdis.task.env import EnvConfig
 
-RENDER_OUTPUTS = ("rgb", "depth", "segmentation", "rgb_gripper_free")  # what Renderer.render_ego gives
+# what Renderer.render_ego gives
+RENDER_OUTPUTS = ("rgb", "depth", "segmentation", "rgb_gripper_free", "depth_gripper_free")
 
 
 @dataclass(frozen=True)

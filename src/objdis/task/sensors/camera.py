@@ -68,3 +68,18 @@ class RgbGripperFree(Sensor):
 
     def read(self, view: StepView) -> np.ndarray:
         return view.frames["rgb_gripper_free"]
+
+
+@register
+class DepthGripperFree(Sensor):
+    """float32 (H, W, 1): planar depth (m) of the same view without the arm (a segmenter's depth input,
+    beside rgb_gripper_free: segmenter.depth_input)."""
+
+    name = "depth_gripper_free"
+    renders = frozenset({"depth_gripper_free"})
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(0.0, DEPTH_MAX_M, (self.cfg.height, self.cfg.width, 1), np.float32)
+
+    def read(self, view: StepView) -> np.ndarray:
+        return np.clip(view.frames["depth_gripper_free"], 0.0, min(view.zfar, DEPTH_MAX_M))[..., None]
