@@ -16,8 +16,8 @@ if TYPE_CHECKING:
     import torch
 
 DEPTH_STEP_M = 0.02  # m per step of the depth channel (255 steps: 5.1 m)
-DEPTH_MEAN_M, DEPTH_STD_M = 2.0, 1.0  # the depth channel's normalisation, (d - 2) / 1 m: the seg frames' depth
-# within the channel's range
+DEPTH_MEAN_M, DEPTH_STD_M = 1.5, 0.8  # the depth channel's normalisation: the cpu seg frames' depth (within the
+# channel's range) has mean 1.53 m and std 0.81 m (600 train frames; median 1.32, 5-95% 0.53-3.14 m)
 
 
 def depth_channel(depth_m: np.ndarray) -> np.ndarray:
