@@ -28,7 +28,7 @@ COMMAND = "objdis gen-dataset dataset=seg"
 
 @dataclass
 class SegSplit:
-    """One split's frames in memory: rgb (N, S, S, 3) uint8 (N, S, S, 4) RGB-D when loaded with its depth
+    """One split's frames in memory: rgb (N, S, S, 3) uint8, or (N, S, S, 4) RGB-D when loaded with its depth
     (objdis.perception.scene_input), labels (N, S, S) uint8 (0 none, 1 + the category's index), and per frame its
     kitchen and the pixel count of each category in view."""
 

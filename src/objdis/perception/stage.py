@@ -57,9 +57,12 @@ def target_map(segmenter, obs: dict, info: dict, role: str):
     return segmenter.query_map(obs[f"query_{role}"][None])
 
 
+SCENE_DEPTH = "depth_gripper_free"  # the env sensor a segmenter with a depth input reads beside rgb_gripper_free
+
+
 def scene_sensors(segmenter) -> tuple[str, ...]:
     """The env sensors of a segmenter's scene: the gripper-free frame, and its depth for one with a depth input."""
-    return ("rgb_gripper_free",) + (("depth_gripper_free",) if getattr(segmenter, "depth_input", False) else ())
+    return ("rgb_gripper_free",) + ((SCENE_DEPTH,) if getattr(segmenter, "depth_input", False) else ())
 
 
 def scene_frame(segmenter, obs: dict) -> np.ndarray:
@@ -68,9 +71,9 @@ def scene_frame(segmenter, obs: dict) -> np.ndarray:
     frame = obs["rgb_gripper_free"]
     if not getattr(segmenter, "depth_input", False):
         return frame
-    if "depth_gripper_free" not in obs:
-        raise ValueError("the segmenter reads depth: the env needs the sensor depth_gripper_free (scene_sensors)")
-    return rgbd(frame, obs["depth_gripper_free"])
+    if SCENE_DEPTH not in obs:
+        raise ValueError(f"the segmenter reads depth: the env needs the sensor {SCENE_DEPTH} (scene_sensors)")
+    return rgbd(frame, obs[SCENE_DEPTH])
 
 
 class MaskRequest(NamedTuple):
@@ -115,7 +118,7 @@ class PredictedMasks:
     The query trunk runs once per episode (at its step 0), the scene trunk once per step, the decoder once per
     role. `request` gives what a step asks for (the stage yields it: `step_together` answers the requests of
     several envs in one pass); calling it answers one at once. A segmenter with a depth input also reads the
-    frame's depth (obs `depth_gripper_free`: `segmenter_sensors`)."""
+    frame's depth (obs `depth_gripper_free`: `scene_sensors`)."""
 
     def __init__(self, segmenter):
         self.segmenter = segmenter

@@ -56,9 +56,9 @@ def dice_loss(logits: torch.Tensor, target: torch.Tensor, smooth: float = 1.0) -
 
 
 def _batch(split, queries, idx, s: SegTrainSettings, epoch: int, device) -> tuple[torch.Tensor, ...]:
-    """Scenes (B, 3, c, c) (B, 4, c, c with the depth input) and, for B x K pairs (K = queries_per_scene,
-    scene-major), queries (B K, 3, q, q)
-    (category indices for the category model), targets (B K, c, c) and category indices (B K,)."""
+    """Scenes (B, 3, c, c) ((B, 4, c, c) with the depth input) and, for B x K pairs (K = queries_per_scene,
+    scene-major), queries (B K, 3, q, q) (category indices for the category model), targets (B K, c, c) and
+    category indices (B K,)."""
     scenes, qs, ts, cs = [], [], [], []
     sampling = s.sampling()
     for i in idx:
