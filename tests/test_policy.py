@@ -249,8 +249,10 @@ def test_a_larger_mask_folds_into_channels_whose_union_is_the_image_size_mask(ti
         trained_policy_stack(load_config(overrides), overrides, dict(header, render=[64, 64]), ec)
 
 
-def test_a_run_saved_before_mask_scale_resumes():
-    from objdis.train.run_header import with_defaults
+def test_a_policy_saved_before_mask_scale_resumes_and_starts_a_run():
+    """The shipped policies' specs lack mask_scale: init_from and resume compare them with today's defaults."""
+    from objdis.policy import checkpoint
 
-    old = {k: v for k, v in asdict(ModelSpec(name="mdm")).items() if k != "mask_scale"}
-    assert with_defaults(old, asdict(ModelSpec())) == asdict(ModelSpec(name="mdm"))
+    old = checkpoint.read("docs/results/cpu/mdm-gt.pt")["spec"]
+    assert "mask_scale" not in old  # a file from before the field (if this fails, pick another old file)
+    assert ModelSpec.saved(old) == asdict(ModelSpec(**{**old, "mask_scale": 1}))

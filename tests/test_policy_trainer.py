@@ -71,6 +71,9 @@ def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stan
     gt = tmp_path / "gt"
     run_train_policy(tiny(tiny_tasks, stand_in_queries, gt, "trainer=bc", "train_policy.frames=32"),
                      progress=False, in_process=True)
+    old = torch.load(gt / "policy.pt", weights_only=False)  # as the files shipped before model.mask_scale:
+    del old["spec"]["mask_scale"]  # their spec lacks it, and they still start a run
+    torch.save(old, gt / "policy.pt")
     out = tmp_path / "pred"
     args = tiny(tiny_tasks, stand_in_queries, out, "mask=pred", f"segmenter.checkpoint={seg}", "trainer=dagger",
                 f"init_from={gt / 'policy.pt'}", "resume=true")

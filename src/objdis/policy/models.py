@@ -20,7 +20,7 @@ its shape and an object within reach (~8 px of mask at 64) keeps the detail of i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 from objdis.errors import FieldError, at_least, one_of
 
@@ -78,6 +78,12 @@ class ModelSpec:
     def vector_length(self) -> int:
         v = self.uses_vector
         return {"location": self.vector_size, "pose": 6, "gps": 3, None: 0}[v]
+
+    @classmethod
+    def saved(cls, spec: dict) -> dict:
+        """A policy file's spec with today's defaults for the fields it was saved without (``mask_scale`` in files
+        before 2026-12-24): what to compare with ``asdict`` of this run's spec."""
+        return asdict(cls(**spec))
 
     def describe(self) -> str:
         mask = "mask" if self.mask_scale == 1 else f"mask at {self.mask_size}px"

@@ -155,7 +155,7 @@ class Trainer:
                 raise UserError(f"train_policy.init_from: {s.init_from} was trained with query features "
                                 f"{d['query_extractor']['tag']}, this run's are {self.extractor['tag']}: set "
                                 "policy.query_segmenter (or policy.query_extractor) to what it was trained with")
-            if d["spec"] != asdict(self.spec):
+            if ModelSpec.saved(d["spec"]) != asdict(self.spec):
                 raise UserError(f"train_policy.init_from: {s.init_from} is model {d['spec']['name']} "
                                 f"({d['spec']}), this run trains {asdict(self.spec)}")
             self.model.load_state_dict(src.state_dict())

@@ -44,7 +44,7 @@ def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extract
 
 def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: EnvStack) -> str | None:
     """What differs between a checkpoint's run and these settings (None: the same run)."""
-    checks = {"model": (with_defaults(saved["spec"], asdict(ModelSpec())), asdict(spec)),
+    checks = {"model": (ModelSpec.saved(saved["spec"]), asdict(spec)),
               "trainer": (saved["settings"]["trainer"], s.trainer),
               "ppo": (saved["settings"]["ppo"], asdict(s.ppo)),
               "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
