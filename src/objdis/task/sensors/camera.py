@@ -39,7 +39,7 @@ class Depth(Sensor):
         return spaces.Box(0.0, DEPTH_MAX_M, (self.cfg.height, self.cfg.width, 1), np.float32)
 
     def read(self, view: StepView) -> np.ndarray:
-        return np.clip(view.frames["depth"], 0.0, min(view.zfar, DEPTH_MAX_M))[..., None]
+        return np.clip(view.frames[self.name], 0.0, min(view.zfar, DEPTH_MAX_M))[..., None]  # its render's
 
 
 @register
@@ -71,15 +71,9 @@ class RgbGripperFree(Sensor):
 
 
 @register
-class DepthGripperFree(Sensor):
+class DepthGripperFree(Depth):
     """float32 (H, W, 1): planar depth (m) of the same view without the arm (a segmenter's depth input,
     beside rgb_gripper_free: segmenter.depth_input)."""
 
     name = "depth_gripper_free"
     renders = frozenset({"depth_gripper_free"})
-
-    def space(self) -> spaces.Box:
-        return spaces.Box(0.0, DEPTH_MAX_M, (self.cfg.height, self.cfg.width, 1), np.float32)
-
-    def read(self, view: StepView) -> np.ndarray:
-        return np.clip(view.frames["depth_gripper_free"], 0.0, min(view.zfar, DEPTH_MAX_M))[..., None]
