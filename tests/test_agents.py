@@ -110,6 +110,17 @@ def test_agents_run_trains_ships_evaluates_and_tabulates_then_skips(tiny_tasks, 
     assert not ag.eval_done(s, "mdm-gt") and ag.eval_done(s, "mvole-gt")
 
 
+def test_agents_evaluate_false_trains_and_ships_without_the_tables_evaluation(tiny_tasks, stand_in_queries, tmp_path,
+                                                                              capsys):
+    args = tiny_agents(tiny_tasks, stand_in_queries, tmp_path, "agents.only=[mdm-gt]", "agents.evaluate=false")
+    assert main(["agents", "run", *args]) == 0
+    ship = tmp_path / "agents" / "tiny" / "ship"
+    assert (ship / "mdm-gt.pt").is_file() and not (ship / "mdm-gt.eval.json").exists()
+    assert not (tmp_path / "agents" / "tiny" / "mdm-gt").exists()  # no eval folder
+    said = capsys.readouterr().out
+    assert "mdm-gt: not evaluated (agents.evaluate=false); its evaluation: objdis eval" in said
+
+
 def test_agents_table_keeps_the_readme_text_around_its_block(tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text(f"# Results\n\nintro\n\n{ag.TABLE_START}\nold\n{ag.TABLE_END}\n\nreading\n")

@@ -12,7 +12,7 @@
 # docs/results/cpu, the weights behind the reported numbers (in git), results.csv, README.md's table; every row
 # trained; the same tasks for every row: 300 of the 1,110 test tasks, drawn by seed 0, 2 workers (agents.eval).
 # agents.only=[row,...]: those rows only (null: every row, in this order); agents.train=false: no training (rows
-# not trained yet are skipped).
+# not trained yet are skipped); agents.evaluate=false: trained and shipped, not evaluated (a stage measured on val).
 out: ${out_dir}/agents/cpu    # the eval run folders (<out>/<row>/eval-*/), out of git
 query_table: docs/results/cpu/query-features.pt  # every row's query features (96 x 512, fp16): the query trunk
                               # of the cpu recipe's 3-epoch segmenter (sha256 c4f8302322bc..., in git history up to
@@ -143,6 +143,8 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     label: "MDM (GT mask at 192 px)"
     note: "issue 39's input suspect: mdm-gt's protocol (BC 160k, DAgger at beta 0.5, 40k) with the mask at 192 px"
   mvole-pred-bc:              # the original's route: predicted masks from the start of imitation (160k frames of BC)
+                              # (trained 2026-12-24 with mvole-pred-own: on 150 val tasks PU 28.0, SR 3.3, against
+                              # mvole-pred's 27.3 / 4.0: no gain, so not shipped; docs/benchmarks.md)
     train: [model=mvole, mask=pred, trainer=bc, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-bc"]
     note: "the original's route: behaviour cloning on the Lite0 segmenter's masks from the start, 160k frames"
   mvole-pred-own:

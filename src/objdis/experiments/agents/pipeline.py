@@ -75,6 +75,9 @@ def run_pipeline(s: AgentsSettings, action: str, extra: list[str], steps: Steps,
         if s.rows[name].train and not trained_and_shipped(s, name, extra, steps):
             continue
         said = command("eval", eval_overrides(s, name, seg), eval_extra)
+        if not s.evaluate:
+            steps.say(f"{name}: not evaluated (agents.evaluate=false); its evaluation: {said}")
+            continue
         if not eval_done(s, name, columns):
             steps.say(f"{name}: {said}")
             steps.evaluate(eval_extra + eval_overrides(s, name, seg))

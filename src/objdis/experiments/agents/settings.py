@@ -62,6 +62,8 @@ class AgentsSettings:
     out: str = "outputs/agents/cpu"
     only: tuple[str, ...] | None = None
     train: bool = True
+    evaluate: bool = True  # false: the selected rows are trained and shipped, not evaluated on the table's tasks
+    #                        (a stage measured on val first: `objdis eval ... split=val` on its shipped file)
     segmenter: str | None = None  # the shipped segmenter (written once from segmenter.checkpoint) every row
     #                               reads: the query features and the predicted masks (null: segmenter.checkpoint)
     query_table: str | None = None  # the rows' query features from this table file instead (policy.query_extractor=
