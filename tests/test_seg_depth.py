@@ -140,3 +140,27 @@ def test_the_predicted_mask_stage_reads_the_gripper_free_depth(tiny_tasks, stand
         assert obs["mask"].shape == (1, 64, 64)
     finally:
         env.close()
+
+
+def test_the_depth_convolution_may_learn_at_its_own_rate_through_the_schedule(tmp_path):
+    from objdis.errors import FieldError
+    from objdis.train.seg_trainer import param_groups, set_epoch_lr
+
+    base = dict(out=str(tmp_path), data_dir=".", queries_dir=".", backbone="lite0", lr=1e-3, trunk_lr_scale=0.1,
+                depth_input=True)
+    model = ConditionalSegmenter(backbone="lite0", depth_input=True)
+    s = SegTrainSettings(**base, depth_lr_scale=10.0, lr_drop_epoch=3)
+    groups = param_groups(model, None, s)
+    assert [g["lr"] for g in groups] == pytest.approx([1e-3, 1e-4, 1e-2])
+    depth = {id(p) for p in model.depth.parameters()}
+    assert {id(p) for p in groups[2]["params"]} == depth and depth.isdisjoint(id(p) for p in groups[0]["params"])
+    assert sum(len(g["params"]) for g in groups) == sum(p.requires_grad for p in model.parameters())
+    opt = torch.optim.Adam(groups, lr=s.lr)
+    set_epoch_lr(opt, s, 3)
+    assert [g["lr"] for g in opt.param_groups] == pytest.approx([1e-4, 1e-5, 1e-3])
+    plain = param_groups(model, None, SegTrainSettings(**base))  # at 1: in the rest's group, as before
+    assert len(plain) == 2 and depth <= {id(p) for p in plain[0]["params"]}
+    assert "depth_lr_scale" in SegTrainSettings(**base, depth_lr_scale=10.0).model_keys()
+    assert "depth_lr_scale" not in SegTrainSettings(**base).model_keys()  # earlier runs resume
+    with pytest.raises(FieldError, match="depth_lr_scale"):
+        SegTrainSettings(**{**base, "depth_input": False}, depth_lr_scale=10.0)

@@ -172,24 +172,36 @@ def set_train_mode(model: ConditionalSegmenter, s: SegTrainSettings) -> None:
 
 
 def param_groups(model: ConditionalSegmenter, head, s: SegTrainSettings) -> list[dict]:
-    """Adam's parameter groups: the trunks' pretrained networks at ``trunk_lr_scale`` x lr, the rest (decoder,
-    adapters, query head) at lr; frozen parameters left out."""
+    """Adam's parameter groups, in the order of :func:`group_scales`: the rest (decoder, adapters, query head) at
+    lr, the trunks' pretrained networks at ``trunk_lr_scale`` x lr, the depth convolution at ``depth_lr_scale`` x
+    lr (in the rest's group when 1); frozen parameters left out."""
     nets = {id(p) for t in (model.scene, model.query) for p in trunk_network(t).parameters()}
+    depth = {id(p) for p in model.depth.parameters()} if model.depth is not None else set()
     rest = [*model.parameters(), *(head.parameters() if head is not None else ())]
-    if s.trunk_lr_scale == 1.0:  # one group, as runs without the option have (their checkpoints resume)
+    scales = group_scales(s)
+    if len(scales) == 1:  # one group, as runs without the options have (their checkpoints resume)
         return [{"params": [p for p in rest if p.requires_grad]}]
-    trunk = [p for p in rest if id(p) in nets and p.requires_grad]
-    other = [p for p in rest if id(p) not in nets and p.requires_grad]
-    return [{"params": other}, {"params": trunk, "lr": s.lr * s.trunk_lr_scale}]
+    apart = depth if len(scales) == 3 else set()
+    groups = [[p for p in rest if id(p) not in nets and id(p) not in apart and p.requires_grad],
+              [p for p in rest if id(p) in nets and p.requires_grad],
+              [p for p in rest if id(p) in apart and p.requires_grad]]
+    return [{"params": params, "lr": s.lr * scale} for params, scale in zip(groups[:len(scales)], scales, strict=True)]
+
+
+def group_scales(s: SegTrainSettings) -> list[float]:
+    """Each of Adam's parameter groups' learning rate as a multiple of lr: [1] (one group), or the rest's, the
+    trunks' and, with ``depth_lr_scale``, the depth convolution's."""
+    if s.depth_lr_scale != 1.0:
+        return [1.0, s.trunk_lr_scale, s.depth_lr_scale]
+    return [1.0] if s.trunk_lr_scale == 1.0 else [1.0, s.trunk_lr_scale]
 
 
 def set_epoch_lr(opt: torch.optim.Optimizer, s: SegTrainSettings, epoch: int) -> None:
     """Each parameter group's learning rate for 0-based ``epoch``: its base (lr, or the trunks' share of it)
     times lr_drop_factor once ``epoch`` reaches lr_drop_epoch."""
     drop = s.lr_drop_factor if s.lr_drop_epoch and epoch >= s.lr_drop_epoch else 1.0
-    bases = [s.lr, s.lr * s.trunk_lr_scale][:len(opt.param_groups)]
-    for group, base in zip(opt.param_groups, bases, strict=True):
-        group["lr"] = base * drop
+    for group, scale in zip(opt.param_groups, group_scales(s), strict=True):
+        group["lr"] = s.lr * scale * drop
 
 
 def load_weights(model: ConditionalSegmenter, s: SegTrainSettings) -> None:

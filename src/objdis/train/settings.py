@@ -166,6 +166,8 @@ class SegTrainSettings:
     # A file without a depth input may start a run with one (its depth convolution then starts at zero)
     depth_input: bool = False  # the scene trunk also reads the frame's depth (beyond the paper; a seg dataset made
     # with dataset.depth=true): a zero-initialised stem convolution of the depth (objdis.perception.backbone)
+    depth_lr_scale: float = 1.0  # the depth convolution's learning rate as a multiple of lr: a new layer in a
+    # fine-tune (init_from) at a dropped rate may learn at the recipe's rate before its drop (e.g. 10 for 3e-5)
     device: str = "cpu"  # cpu | cuda
     threads: int | None = None  # torch threads (None: torch's default)
     seed: int = 0
@@ -186,7 +188,9 @@ class SegTrainSettings:
         one_of(self, "backbone", BACKBONES)
         at_least(self, 0, "presence_weight")
         between(self, 0, 1, "hard_negative_share")
-        positive(self, "trunk_lr_scale", "lr_drop_factor")
+        positive(self, "trunk_lr_scale", "depth_lr_scale", "lr_drop_factor")
+        if self.depth_lr_scale != 1.0 and not self.depth_input:
+            raise FieldError("depth_lr_scale", "is the depth convolution's: set train_seg.depth_input=true")
         at_least(self, 0, "lr_drop_epoch")
         if self.freeze_query_trunk and self.condition != "query":
             raise FieldError("freeze_query_trunk", "is for the query trunk; the category model has none")
@@ -225,7 +229,7 @@ class SegTrainSettings:
         for key, default in (("backbone", "resnet18"), ("imagenet_weights", None), ("presence_weight", 0.0),
                              ("query_similarity", False),
                              ("hard_negative_share", 0.0), ("freeze_query_trunk", False), ("frozen_bn", False),
-                             ("trunk_lr_scale", 1.0)):
+                             ("trunk_lr_scale", 1.0), ("depth_lr_scale", 1.0)):
             if getattr(self, key) != default:
                 keys[key] = getattr(self, key)
         return keys
