@@ -109,9 +109,12 @@ SEG_DEPTH_DATA = data/seg-depth
 # beyond the paper, issue "Perception the estimator can trust": the shipped Lite0 segmenter's epoch (LITE0_MODEL)
 # fine-tuned with the frame's depth as a fourth scene channel, at the learning rate its best epoch came at (3e-5,
 # after the drop); its control is LITE0_SEG's own epochs 22-30 at that rate without depth (val IoU 0.465-0.487)
+# Measured 2026-12-24: val IoU 0.490, 0.479, 0.475 at epochs 1-3 (train_seg.depth_lr_scale=10: 0.486, 0.483): no gain
+# it starts from LITE0_MODEL where that run is on this machine, else from the shipped fp16 file of the same epoch
+LITE0_START = $(if $(wildcard $(LITE0_MODEL)),$(LITE0_MODEL),$(LITE0_FILE))
 LITE0_DEPTH = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
 	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.depth_input=true \
-	train_seg.data_dir=$(SEG_DEPTH_DATA) train_seg.init_from=$(LITE0_MODEL) train_seg.lr=3.0e-5 \
+	train_seg.data_dir=$(SEG_DEPTH_DATA) train_seg.init_from=$(LITE0_START) train_seg.lr=3.0e-5 \
 	train_seg.lr_drop_epoch=0 train_seg.epochs=8 train_seg.out=outputs/train-seg/cpu-lite0-depth
 
 seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
