@@ -130,6 +130,13 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
             "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-ppo160k"]
     label: "MDM (GT mask, + PPO 160k)"
     note: "issue 39's imitation-gap suspect: PPO 160k frames from mdm-gt (10k critic only), the full reward"
+  locmdm-gt-ppo160k:          # issue 39, suspect 1 on Loc-MDM: the protocol of mdm-gt-ppo160k (one rule for both)
+    after: locmdm-gt
+    recipe: ppo-finetune40k
+    train: [model=locmdm, mask=gt, train_policy.frames=163840,
+            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-ppo160k"]
+    label: "Loc-MDM (GT mask, + PPO 160k)"
+    note: "issue 39's imitation-gap suspect on Loc-MDM: PPO 160k frames from locmdm-gt (10k critic only), the full reward"
   mdm-gt-mask3-bc:            # issue 39, suspect 2 (the input): the mask channel at 192 px (model.mask_scale=3)
     train: [model=mdm, mask=gt, trainer=bc, model.mask_scale=3,
             "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-mask3-bc"]
