@@ -197,8 +197,8 @@ def group_scales(s: SegTrainSettings) -> list[float]:
 
 
 def set_epoch_lr(opt: torch.optim.Optimizer, s: SegTrainSettings, epoch: int) -> None:
-    """Each parameter group's learning rate for 0-based ``epoch``: its base (lr, or the trunks' share of it)
-    times lr_drop_factor once ``epoch`` reaches lr_drop_epoch."""
+    """Each parameter group's learning rate for 0-based ``epoch``: its base (lr times its group's scale,
+    :func:`group_scales`) times lr_drop_factor once ``epoch`` reaches lr_drop_epoch."""
     drop = s.lr_drop_factor if s.lr_drop_epoch and epoch >= s.lr_drop_epoch else 1.0
     for group, scale in zip(opt.param_groups, group_scales(s), strict=True):
         group["lr"] = s.lr * scale * drop
