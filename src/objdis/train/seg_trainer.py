@@ -176,12 +176,11 @@ def param_groups(model: ConditionalSegmenter, head, s: SegTrainSettings) -> list
     lr, the trunks' pretrained networks at ``trunk_lr_scale`` x lr, the depth convolution at ``depth_lr_scale`` x
     lr (in the rest's group when 1); frozen parameters left out."""
     nets = {id(p) for t in (model.scene, model.query) for p in trunk_network(t).parameters()}
-    depth = {id(p) for p in model.depth.parameters()} if model.depth is not None else set()
     rest = [*model.parameters(), *(head.parameters() if head is not None else ())]
     scales = group_scales(s)
     if len(scales) == 1:  # one group, as runs without the options have (their checkpoints resume)
         return [{"params": [p for p in rest if p.requires_grad]}]
-    apart = depth if len(scales) == 3 else set()
+    apart = {id(p) for p in model.depth.parameters()} if len(scales) == 3 and model.depth is not None else set()
     groups = [[p for p in rest if id(p) not in nets and id(p) not in apart and p.requires_grad],
               [p for p in rest if id(p) in nets and p.requires_grad],
               [p for p in rest if id(p) in apart and p.requires_grad]]
