@@ -42,6 +42,18 @@ def test_a_pickup_without_a_visible_frame_is_not_a_search_failure():
     assert f["never_seen"] == 20.0 and f["picked_not_delivered"] == 20.0
 
 
+def test_undelivered_episodes_split_by_how_near_they_came():
+    t = pd.concat([table()] * 2, ignore_index=True)  # episodes 2 and 7 are the undelivered ones
+    t["delivery_gap_min"] = math.nan
+    t.loc[[2, 7], "delivery_gap_min"] = [0.3, 0.9]
+    t["delivery_dz_at_min"] = [math.nan, math.nan, 0.3, 0.0, 0.0, math.nan, math.nan, -0.2, 0.0, 0.0]
+    t["held_at_end"] = [math.nan, math.nan, 1.0, 1.0, 1.0, math.nan, math.nan, 0.0, 1.0, 1.0]
+    f = failure_modes(t)
+    assert f["undelivered_gap_median_m"] == pytest.approx(0.6)
+    assert (f["undelivered_near"], f["undelivered_height_bound"], f["undelivered_dropped"]) == (50.0, 50.0, 50.0)
+    assert "undelivered_near" not in failure_modes(table())  # an older table: no delivery columns, no split
+
+
 def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
     with pytest.raises(ValueError, match="no episodes"):
         failure_modes(table().iloc[:0])

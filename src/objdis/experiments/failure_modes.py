@@ -5,7 +5,10 @@
 reads each evaluation's per-episode table (`episodes.csv`, columns of `objdis.task.metrics`) and prints
 one line an agent: the share of episodes whose source was never in view (the search failed), in view but
 never picked up (the arm failed), picked up but not delivered, and delivered; the arm actions an
-episode; the median step of the pickup; SR split by whether the source was in view at the start. A row
+episode; the median step of the pickup; SR split by whether the source was in view at the start. Where the
+table has the delivery columns (evaluations from 2026-12-24 on), the undelivered episodes are split further: the
+median closest approach (the success criterion's max-axis gap), the share that came within 0.5 m, the share whose
+closest step missed on the height (|dz| the largest axis), and the share that no longer held the source. A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
 Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
 arguments and calls :func:`failure_table`.
@@ -44,11 +47,33 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
         "arm_actions": float(episodes[arm_cols].sum(axis=1).mean()) if arm_cols else math.nan,
         "median_pickup_step": float(episodes["eplen_pickup"].median()) if picked.any() else math.nan,
     }
+    if "delivery_gap_min" in episodes:
+        out.update(undelivered(episodes[picked & ~success]))
     if "source_initially_visible" in episodes:
         initially = episodes["source_initially_visible"] > 0
         for name, rows in (("SR_source_in_view_at_start", initially), ("SR_source_not_in_view_at_start", ~initially)):
             out[name] = 100.0 * float(success[rows].mean()) if rows.any() else math.nan
     return out
+
+
+NEAR_M = 0.5  # "came near": the closest max-axis gap under this
+
+
+def undelivered(rows: pd.DataFrame) -> dict[str, float]:
+    """Of the picked-up, undelivered episodes ``rows``: the median closest gap (m) and the shares (percent of them)
+    that came within NEAR_M, whose closest step missed on the height, and that ended without the source in hand."""
+    gap = rows["delivery_gap_min"]
+    known = gap.notna()
+    if not known.any():
+        return {"undelivered_gap_median_m": math.nan, "undelivered_near": math.nan,
+                "undelivered_height_bound": math.nan, "undelivered_dropped": math.nan}
+    height = rows["delivery_dz_at_min"].abs() >= gap - 1e-9
+    return {
+        "undelivered_gap_median_m": float(gap[known].median()),
+        "undelivered_near": 100.0 * float((gap[known] < NEAR_M).mean()),
+        "undelivered_height_bound": 100.0 * float(height[known].mean()),
+        "undelivered_dropped": 100.0 * float((rows["held_at_end"][known] == 0).mean()),
+    }
 
 
 def episodes_path(arg: str, agents_out: Path = AGENTS_OUT) -> Path:

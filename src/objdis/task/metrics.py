@@ -38,6 +38,14 @@ Per-episode columns (`EpisodeRecorder.result()`):
 | frac_destination_missed    |               | the same for the destination                                            |
 | percent_room_visited       |               | 100 * visited_cells (end) / free_cells of the room, in percent;         |
 |                            |               | NaN when the caller gives no `free_cells`                               |
+| delivery_gap_min           |               | after the pickup, the smallest over steps of max(abs dx, dy, dz) from   |
+|                            |               | the source to the destination (m; success is < 0.20); NaN if never      |
+|                            |               | picked up or the infos lack the positions                               |
+| delivery_xy_at_min         |               | at that closest step, the horizontal source-destination distance (m)    |
+| delivery_dz_at_min         |               | at that closest step, source z - destination z (m; > 0: above it)       |
+| delivery_gap_final         |               | max(abs dx, dy, dz) at the last step (NaN as delivery_gap_min)          |
+| held_at_end                |               | 1.0 if the source is in the hand at the last step, 0.0 if not; NaN if   |
+|                            |               | never picked up or the infos lack `held`                                |
 | return                     |               | sum of the step rewards                                                 |
 | return_<term>              |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
 | count_<action>             |               | number of steps taking <action> (all 11 actions, 0 when unused)         |
@@ -56,7 +64,8 @@ Summary columns (`summarize`), one row per group (group keys as columns) or one 
 
 Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
-source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, return. A metric missing from
+source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, delivery_gap_min,
+delivery_gap_final, held_at_end, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -87,6 +96,9 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "belief_error_final",
     "belief_error_mean",
     "percent_room_visited",
+    "delivery_gap_min",
+    "delivery_gap_final",
+    "held_at_end",
     "return",
 )
 UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the pictures' axis labels)
@@ -94,7 +106,8 @@ UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the 
     "failed_actions": "steps", "frac_source_visible": "share of steps", "frac_destination_visible": "share of steps",
     "frac_source_missed": "share of visible steps", "frac_destination_missed": "share of visible steps",
     "source_initially_visible": "share", "belief_error_final": "m", "belief_error_mean": "m",
-    "percent_room_visited": "%", "return": "reward",
+    "percent_room_visited": "%", "delivery_gap_min": "m", "delivery_gap_final": "m", "held_at_end": "share",
+    "return": "reward",
 }
 
 _REWARD_PREFIX = "reward_"
@@ -127,6 +140,7 @@ class EpisodeRecorder:
         seen = reset_info.get("source_visible")
         self._initially_visible = math.nan if seen is None else float(bool(seen))
         self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
+        self._delivery = _Delivery()
 
     def add(self, reward: float, info: Mapping) -> None:
         """Record one env step: its reward and the info `step()` returned."""
@@ -157,6 +171,8 @@ class EpisodeRecorder:
                 self._missed[role] += int(info[f"{role}_mask_pixels"] == 0)
         if info.get("picked_up") and math.isnan(self._eplen_pickup):
             self._eplen_pickup = step
+        if info.get("picked_up"):
+            self._delivery.add(info)
         if info.get("success") and math.isnan(self._eplen_success):
             self._eplen_success = step
         self._last = dict(info)
@@ -197,6 +213,7 @@ class EpisodeRecorder:
             "belief_error_final": self._belief_errors[-1] if self._belief_errors else math.nan,
             "belief_error_mean": float(np.mean(self._belief_errors)) if self._belief_errors else math.nan,
             "percent_room_visited": room,
+            **self._delivery.result(),
             "return": self._return,
         }
         for term, total in self._terms.items():
@@ -206,6 +223,28 @@ class EpisodeRecorder:
         for action, count in self._counts.items():
             out[f"success_rate_{action}"] = self._succeeded[action] / count if count else math.nan
         return out
+
+
+class _Delivery:
+    """The carried source's distance from the destination on the steps after the pickup (the delivery_* columns)."""
+
+    def __init__(self):
+        self.gap_min = self.xy_at_min = self.dz_at_min = self.gap_final = self.held = math.nan
+
+    def add(self, info: Mapping) -> None:
+        if "held" in info:
+            self.held = float(bool(info["held"]))
+        if "source_position" not in info or "destination_position" not in info:
+            return
+        d = np.asarray(info["source_position"], float) - np.asarray(info["destination_position"], float)
+        self.gap_final = float(np.max(np.abs(d)))
+        if not self.gap_final >= self.gap_min:  # (also the first step: gap_min is NaN)
+            self.gap_min, self.xy_at_min, self.dz_at_min = self.gap_final, float(np.hypot(d[0], d[1])), float(d[2])
+
+    def result(self) -> dict[str, float]:
+        return {"delivery_gap_min": self.gap_min, "delivery_xy_at_min": self.xy_at_min,
+                "delivery_dz_at_min": self.dz_at_min, "delivery_gap_final": self.gap_final,
+                "held_at_end": self.held}
 
 
 def wilson_interval(successes: float, n: int, z: float = Z95) -> tuple[float, float]:
