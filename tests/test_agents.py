@@ -302,8 +302,8 @@ def test_a_recipe_is_put_before_the_rows_own_overrides_and_must_exist():
     recipes = {"stage2": ("trainer=dagger", "train_policy.frames=40960")}
     rows = {"m": ag.AgentRow(recipe="stage2", train=("model=mvole", "train_policy.frames=100"))}
     over = ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows=rows), "m")
-    assert over[:5] == ["profile=cpu", "trainer=dagger", "train_policy.frames=40960", "model=mvole",
-                        "train_policy.frames=100"]  # the row's own override comes last: it wins
+    assert over[:4] == ["profile=cpu", "trainer=dagger", "train_policy.frames=100", "model=mvole"]
+    # the row's own value stands in the recipe's place: each key once, the row's winning
     assert ag.train_overrides(ag.AgentsSettings(recipes=recipes, rows={"r": ag.AgentRow(recipe="stage2")}), "r")
     labelled = ag.AgentsSettings(recipes={"gt-mvole": ("model=mvole", "mask=gt")},
                                  rows={"x": ag.AgentRow(recipe="gt-mvole", train=("trainer=bc",))})
@@ -325,8 +325,8 @@ def test_a_rows_picks_are_what_its_overrides_give_last():
     assert picks["x"] == ag.RowPicks(model="mvole", mask="pred", trainer="dagger", reward="no_visibility")
     assert picks["e"] == ag.RowPicks()
     assert ag.label(s, "x", picks) == "m-VOLE (predicted mask)" and ag.label(s, "e", picks) == "expert"
-    assert ag.train_overrides(s, "x")[1:6] == ["trainer=dagger", "model=mdm", "model=mvole", "mask=pred",
-                                               "reward=no_visibility"]  # passed on as given
+    assert ag.train_overrides(s, "x")[1:6] == ["trainer=dagger", "model=mvole", "mask=pred", "reward=no_visibility",
+                                               "train_policy.frames=3"]  # each key once: the row's value in place
 
 
 def test_the_cpu_second_stages_share_one_recipe():

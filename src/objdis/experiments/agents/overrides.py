@@ -26,9 +26,13 @@ def train_overrides(s: AgentsSettings, name: str) -> list[str]:
 
 
 def row_overrides(s: AgentsSettings, name: str) -> list[str]:
-    """The row's own train-policy overrides: its recipe's, then its train (which win where both set a key)."""
+    """The row's own train-policy overrides: its recipe's, then its train; where both set a key, the row's value
+    stands in the recipe's place (one key=value each, as the last given would win anyway)."""
     row = s.rows[name]
-    return [*(s.recipes[row.recipe] if row.recipe else ()), *row.train]
+    merged: dict[str, str] = {}
+    for override in (*(s.recipes[row.recipe] if row.recipe else ()), *row.train):
+        merged[override.partition("=")[0]] = override
+    return list(merged.values())
 
 
 def eval_overrides(s: AgentsSettings, name: str, segmenter: str | None = None) -> list[str]:
