@@ -35,6 +35,9 @@ recipes:                      # name -> train-policy overrides several rows shar
      train_policy.imitation.forcing_frames=100000000, train_policy.imitation.expert_envs=0]
   ppo-finetune40k:            # the reward ablation: PPO fine-tuning, 40k frames, the first 10k critic only
     [trainer=ppo, train_policy.frames=40000, train_policy.critic_warmup_frames=10000]
+  ppo-finetune160k:           # issue 39's imitation-gap protocol, one rule for every row it is applied to:
+                              # PPO 160k frames after imitation (4x the ablation's), the first 10k critic only
+    [trainer=ppo, train_policy.frames=163840, train_policy.critic_warmup_frames=10000]
 rows:                         # name -> paper_row (1-8, the paper's main table), train (train-policy overrides)
   mvole-gt-bc:                # or policy (random | expert: eval only); after: the row it goes on from;
                               # recipe: a recipe's overrides, put before the row's train
@@ -125,18 +128,22 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the estimate the densest 0.3 m cluster of the masked points (perception.locator.weighting=mode) instead of their count-weighted mean, in training and in its evaluation"
   mdm-gt-ppo160k:             # issue 39, suspect 1 (the imitation gap): PPO after imitation, 4x the reward ablation's
     after: mdm-gt             # 40k, so the student may leave the expert's strategy for its own (the original's reward)
-    recipe: ppo-finetune40k
-    train: [model=mdm, mask=gt, train_policy.frames=163840,
-            "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-ppo160k"]
+    recipe: ppo-finetune160k
+    train: [model=mdm, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-ppo160k"]
     label: "MDM (GT mask, + PPO 160k)"
     note: "issue 39's imitation-gap suspect: PPO 160k frames from mdm-gt (10k critic only), the full reward"
   locmdm-gt-ppo160k:          # issue 39, suspect 1 on Loc-MDM: the protocol of mdm-gt-ppo160k (one rule for both)
     after: locmdm-gt
-    recipe: ppo-finetune40k
-    train: [model=locmdm, mask=gt, train_policy.frames=163840,
-            "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-ppo160k"]
+    recipe: ppo-finetune160k
+    train: [model=locmdm, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-gt-ppo160k"]
     label: "Loc-MDM (GT mask, + PPO 160k)"
     note: "issue 39's imitation-gap suspect on Loc-MDM: PPO 160k frames from locmdm-gt (10k critic only), the full reward"
+  mvole-gt-ppo160k:           # issue 39's one rule for all rows: m-VOLE (GT) under the baselines' PPO 160k protocol
+    after: mvole-gt
+    recipe: ppo-finetune160k
+    train: [model=mvole, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/mvole-gt-ppo160k"]
+    label: "m-VOLE (GT mask, + PPO 160k)"
+    note: "issue 39's one rule: PPO 160k frames from mvole-gt (10k critic only), the full reward, as the baselines' rows"
   mdm-gt-mask3-bc:            # issue 39, suspect 2 (the input): the mask channel at 192 px (model.mask_scale=3)
     train: [model=mdm, mask=gt, trainer=bc, model.mask_scale=3,
             "train_policy.out=${out_dir}/train-policy/cpu/mdm-gt-mask3-bc"]
