@@ -48,7 +48,9 @@ def test_undelivered_episodes_split_by_how_near_they_came():
     t.loc[[2, 7], "delivery_gap_min"] = [0.3, 0.9]
     t["delivery_dz_at_min"] = [math.nan, math.nan, 0.3, 0.0, 0.0, math.nan, math.nan, -0.2, 0.0, 0.0]
     t["held_at_end"] = [math.nan, math.nan, 1.0, 1.0, 1.0, math.nan, math.nan, 0.0, 1.0, 1.0]
+    t["frames_destination_visible_after_pickup"] = [math.nan, math.nan, 4, 1, 2, math.nan, math.nan, 0, 3, 3]
     f = failure_modes(t)
+    assert f["undelivered_destination_seen"] == 50.0
     assert f["undelivered_gap_median_m"] == pytest.approx(0.6)
     assert (f["undelivered_near"], f["undelivered_height_bound"], f["undelivered_dropped"]) == (50.0, 50.0, 50.0)
     assert "undelivered_near" not in failure_modes(table())  # an older table: no delivery columns, no split

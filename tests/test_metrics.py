@@ -136,13 +136,14 @@ def test_delivery_gap_tracks_the_closest_step_after_the_pickup():
                               ([0.5, 1.0, 1.2], True, True),     # gap 0.5 (x)
                               ([1.1, 1.05, 1.3], True, True),    # gap 0.4 (z): the closest, 0.4 m above it
                               ([1.0, 2.0, 0.9], True, False)):   # dropped far away: gap 1.0
-        info = step_info(info, picked=picked)
+        info = step_info(info, picked=picked, dst_vis=True)
         info.update(held=held, source_position=np.array(src), destination_position=dst)
         rec.add(0.0, info)
     r = rec.result()
     assert r["delivery_gap_min"] == pytest.approx(0.4) and r["delivery_dz_at_min"] == pytest.approx(0.4)
     assert r["delivery_xy_at_min"] == pytest.approx(math.hypot(0.1, 0.05))
     assert r["delivery_gap_final"] == pytest.approx(1.0) and r["held_at_end"] == 0.0
+    assert r["frames_destination_visible_after_pickup"] == 3 and r["frames_destination_visible"] == 4
 
 
 def test_delivery_columns_are_nan_without_a_pickup_or_positions():
@@ -150,6 +151,7 @@ def test_delivery_columns_are_nan_without_a_pickup_or_positions():
         assert all(math.isnan(r[c]) for c in ("delivery_gap_min", "delivery_xy_at_min", "delivery_dz_at_min",
                                               "delivery_gap_final"))
     assert math.isnan(run([{"action": "MoveAhead"}])["held_at_end"])
+    assert math.isnan(run([{"action": "MoveAhead"}])["frames_destination_visible_after_pickup"])
     assert run([{"action": "MoveArmZP", "picked": True}])["held_at_end"] == 1.0
 
 

@@ -8,7 +8,8 @@ never picked up (the arm failed), picked up but not delivered, and delivered; th
 episode; the median step of the pickup; SR split by whether the source was in view at the start. Where the
 table has the delivery columns (evaluations from 2026-12-24 on), the undelivered episodes are split further: the
 median closest approach (the success criterion's max-axis gap), the share that came within 0.5 m, the share whose
-closest step missed on the height (|dz| the largest axis), and the share that no longer held the source. A row
+closest step missed on the height (|dz| the largest axis), the share that no longer held the source, and the
+share that had the destination in view from the pickup on. A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
 Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
 arguments and calls :func:`failure_table`.
@@ -57,22 +58,27 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
 
 
 NEAR_M = 0.5  # "came near": the closest max-axis gap under this
+AFTER = "frames_destination_visible_after_pickup"
 
 
 def undelivered(rows: pd.DataFrame) -> dict[str, float]:
     """Of the picked-up, undelivered episodes ``rows``: the median closest gap (m) and the shares (percent of them)
-    that came within NEAR_M, whose closest step missed on the height, and that ended without the source in hand."""
+    that came within NEAR_M, whose closest step missed on the height, that ended without the source in hand, and
+    that saw the destination from the pickup on (NaN in tables without that column)."""
     gap = rows["delivery_gap_min"]
     known = gap.notna()
     if not known.any():
         return {"undelivered_gap_median_m": math.nan, "undelivered_near": math.nan,
-                "undelivered_height_bound": math.nan, "undelivered_dropped": math.nan}
+                "undelivered_height_bound": math.nan, "undelivered_dropped": math.nan,
+                "undelivered_destination_seen": math.nan}
     height = rows["delivery_dz_at_min"].abs() >= gap - 1e-9
     return {
         "undelivered_gap_median_m": float(gap[known].median()),
         "undelivered_near": 100.0 * float((gap[known] < NEAR_M).mean()),
         "undelivered_height_bound": 100.0 * float(height[known].mean()),
         "undelivered_dropped": 100.0 * float((rows["held_at_end"][known] == 0).mean()),
+        "undelivered_destination_seen": (100.0 * float((rows[AFTER][known] > 0).mean()) if AFTER in rows
+                                         else math.nan),
     }
 
 

@@ -44,6 +44,8 @@ Per-episode columns (`EpisodeRecorder.result()`):
 | delivery_xy_at_min         |               | at that closest step, the horizontal source-destination distance (m)    |
 | delivery_dz_at_min         |               | at that closest step, source z - destination z (m; > 0: above it)       |
 | delivery_gap_final         |               | max(abs dx, dy, dz) at the last step (NaN as delivery_gap_min)          |
+| frames_destination_visible_after_pickup |  | frames with the destination visible from the pickup's step on (NaN if   |
+|                            |               | never picked up)                                                        |
 | held_at_end                |               | 1.0 if the source is in the hand at the last step, 0.0 if not; NaN if   |
 |                            |               | never picked up or the infos lack `held`                                |
 | return                     |               | sum of the step rewards                                                 |
@@ -230,8 +232,12 @@ class _Delivery:
 
     def __init__(self):
         self.gap_min = self.xy_at_min = self.dz_at_min = self.gap_final = self.held = math.nan
+        self.destination_frames = 0
+        self.steps = 0
 
     def add(self, info: Mapping) -> None:
+        self.steps += 1
+        self.destination_frames += int(bool(info.get("destination_visible", False)))
         if "held" in info:
             self.held = float(bool(info["held"]))
         if "source_position" not in info or "destination_position" not in info:
@@ -244,7 +250,8 @@ class _Delivery:
     def result(self) -> dict[str, float]:
         return {"delivery_gap_min": self.gap_min, "delivery_xy_at_min": self.xy_at_min,
                 "delivery_dz_at_min": self.dz_at_min, "delivery_gap_final": self.gap_final,
-                "held_at_end": self.held}
+                "held_at_end": self.held,
+                "frames_destination_visible_after_pickup": float(self.destination_frames) if self.steps else math.nan}
 
 
 def wilson_interval(successes: float, n: int, z: float = Z95) -> tuple[float, float]:
