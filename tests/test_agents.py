@@ -337,6 +337,11 @@ def test_the_cpu_second_stages_share_one_recipe():
     # baselines' input ablation's (mdm-gt-mask3)
     assert len(second) == 14 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
     assert all(not any(o.startswith("trainer=") for o in s.rows[n].train) for n in second)
+    ppo = [n for n, r in s.rows.items() if r.recipe == "ppo-finetune160k"]
+    assert sorted(ppo) == ["locmdm-gt-ppo160k", "mdm-gt-ppo160k", "mvole-gt-ppo160k"]  # issue 39's one rule
+    for n in ppo:
+        frames = [o for o in ag.train_overrides(s, n) if o.startswith("train_policy.frames=")]
+        assert frames == ["train_policy.frames=163840"] and ag.shipped(s, s.rows[n].after).name == f"{n[:-8]}.pt"
 
 
 def test_a_row_whose_first_stage_is_not_shipped_is_one_line_exit_2(tmp_path, capsys):
