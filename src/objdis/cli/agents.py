@@ -24,12 +24,12 @@ PICKED = ("model", "mask", "trainer", "reward")  # the keys of agents.RowPicks
 
 
 def row_picks(s: ag.AgentsSettings) -> dict[str, ag.RowPicks]:
-    """Each row's model=, mask=, trainer= and reward=, the last its overrides give (agents.row_overrides: its
-    recipe's, then its own): what the table and the charts name it by. The one place the rows' overrides are
-    read; below the CLI they are only passed on."""
+    """Each row's model=, mask=, trainer= and reward=, as its overrides give them (agents.row_overrides: its
+    recipe's, with its own winning, each key once): what the table and the charts name it by. The one place the
+    rows' overrides are read; below the CLI they are only passed on."""
     picks = {}
     for name in s.rows:
-        given = dict(o.partition("=")[::2] for o in ag.row_overrides(s, name))  # (a key given twice: the last)
+        given = dict(o.partition("=")[::2] for o in ag.row_overrides(s, name))
         picks[name] = ag.RowPicks(**{k: given.get(k) for k in PICKED})
     return picks
 

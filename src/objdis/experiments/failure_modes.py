@@ -66,11 +66,7 @@ def undelivered(rows: pd.DataFrame) -> dict[str, float]:
     that came within NEAR_M, whose closest step missed on the height, that ended without the source in hand, and
     that saw the destination from the pickup on (NaN in tables without that column)."""
     gap = rows["delivery_gap_min"]
-    known = gap.notna()
-    if not known.any():
-        return {"undelivered_gap_median_m": math.nan, "undelivered_near": math.nan,
-                "undelivered_height_bound": math.nan, "undelivered_dropped": math.nan,
-                "undelivered_destination_seen": math.nan}
+    known = gap.notna()  # (none known: pandas' median and mean of nothing are NaN)
     height = rows["delivery_dz_at_min"].abs() >= gap - 1e-9
     return {
         "undelivered_gap_median_m": float(gap[known].median()),
