@@ -10,6 +10,7 @@ import pytest
 from objdis.cli.settings import perception_settings
 from objdis.config import load_config
 from objdis.perception.settings import PerceptionSettings, wrap
+from objdis.perception.stage import behind_arm
 from objdis.task.env import EnvConfig, ObjDisEnv
 
 
@@ -88,7 +89,9 @@ def test_predicted_masks_replace_the_gt_masks_and_corruption_applies_to_them(sta
                 _EverywhereSegmenter())
     try:
         obs, info = env.reset(seed=0)
-        assert obs["source_mask"].all() and obs["destination_mask"].all()  # the segmenter's, not the GT's
+        seen = ~behind_arm(obs)  # the segmenter's whole frame, less where the arm is in front (not the GT's)
+        assert np.array_equal(obs["source_mask"].astype(bool), seen) and seen.mean() > 0.9
+        assert np.array_equal(obs["destination_mask"].astype(bool), seen)
         for _ in range(3):
             obs, *_ = env.step(0)
         assert seg.query_calls == 2  # once per role, at the episode's start
@@ -99,6 +102,38 @@ def test_predicted_masks_replace_the_gt_masks_and_corruption_applies_to_them(sta
         gone.close()
     with pytest.raises(ValueError, match="segmenter"):
         wrap(_env(), PerceptionSettings(masks="predicted"))
+
+
+def test_predicted_masks_lose_what_the_arm_hides_as_the_camera_sees_it(stand_in_queries):
+    """The segmenter reads the frame without the arm, so its mask covers an object behind the arm; the camera's
+    depth there is the arm's. perception.arm_occlusion (the default) cuts those pixels, which are exactly where
+    the arm is drawn, so the estimator never back-projects the arm; false keeps the masks whole (the old rows)."""
+    from objdis.sim.robot import ACTIONS
+
+    cut = PerceptionSettings(masks="predicted")
+    whole = perception_settings(load_config(["perception.masks=predicted", "perception.arm_occlusion=false"]))
+    assert cut.arm_occlusion and not whole.arm_occlusion and whole == PerceptionSettings(masks="predicted",
+                                                                                       arm_occlusion=False)
+    assert "depth_gripper_free" in cut.sensors() and "depth_gripper_free" not in whole.sensors()
+    assert "depth_gripper_free" not in PerceptionSettings().sensors()  # GT masks come from the camera's view
+    envs = [wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)), s,
+                 _EverywhereSegmenter()) for s in (cut, whole)]
+    try:
+        for env in envs:
+            env.reset(seed=0)
+        for action in ("MoveArmHeightM", "MoveArmZP", "MoveArmYM"):  # the arm lowered and out, in view
+            a, b = (env.step(ACTIONS.index(action))[0] for env in envs)
+            arm = (a["rgb"] != a["rgb_gripper_free"]).any(-1)  # where the arm is drawn
+            assert arm.sum() > 20
+            assert np.array_equal(a["source_mask"].astype(bool), ~arm)
+            assert b["source_mask"].all()  # the whole frame, the arm's pixels too
+            # the estimate: whole, it takes in the arm's points, nearer than the scene behind it
+            assert not np.array_equal(a["source_location"], b["source_location"])
+    finally:
+        for env in envs:
+            env.close()
+    with pytest.raises(ValueError, match="depth_gripper_free"):
+        behind_arm({"depth": np.zeros((4, 4, 1), np.float32)})
 
 
 def test_gate_predicted_gates_predicted_masks_by_their_own_depth(stand_in_queries):

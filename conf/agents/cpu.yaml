@@ -85,24 +85,26 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     recipe: dagger-mix40k
     train: [model=nomask, mask=gt, "train_policy.out=${out_dir}/train-policy/cpu/nomask-bc-mix40k"]
     note: "imitation (BC 160k, then DAgger at beta 0.5, 40k), not PPO"
-  mvole-pred:
+  mvole-pred:                 # the three predicted rows: their masks cut behind the arm (perception.arm_occlusion, on
+                              # by default from 2026-12-25; the rows before read the arm's depth there, their
+                              # records in git history)
     paper_row: 4
     after: mvole-gt
     recipe: dagger-mix40k
-    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k"]
-    note: "fine-tuned from mvole-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=mvole, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-armcut-mix40k"]
+    note: "fine-tuned from mvole-gt with the Lite0 segmenter's masks, cut where the arm hides the object: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   locmdm-pred:
     paper_row: 3
     after: locmdm-gt
     recipe: dagger-mix40k
-    train: [model=locmdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-lite0-mix40k"]
-    note: "fine-tuned from locmdm-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=locmdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/locmdm-pred-lite0-armcut-mix40k"]
+    note: "fine-tuned from locmdm-gt with the Lite0 segmenter's masks, cut where the arm hides the object: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mdm-pred:
     paper_row: 2
     after: mdm-gt
     recipe: dagger-mix40k
-    train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-lite0-mix40k"]
-    note: "fine-tuned from mdm-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
+    train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-lite0-armcut-mix40k"]
+    note: "fine-tuned from mdm-gt with the Lite0 segmenter's masks, cut where the arm hides the object: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-pred-gated:           # beyond the paper: mvole-pred with its predicted masks through the gate (their own depth)
     after: mvole-gt
     recipe: dagger-mix40k

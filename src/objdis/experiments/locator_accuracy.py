@@ -2,7 +2,8 @@
 
     objdis diagnose locator-accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
-        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [corruption=missing|partial|confusion p=<p>]
+        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [arm_occlusion=on|off]
+        [corruption=missing|partial|confusion p=<p>]
         [corrupt_gate=off|on] [split=test|val] [dataset=data/tasks]
 
 runs the privileged expert on a seeded sample of the test set (`data/tasks`; ``split=val``: the val set, where
@@ -62,12 +63,13 @@ def task_sample(n_tasks: int, episodes: int, seed: int) -> list[int]:
     return sorted(np.random.default_rng(seed).choice(n_tasks, min(episodes, n_tasks), replace=False).tolist())
 
 
-def with_predicted_sensors(ec: EnvConfig, queries: str, segmenter) -> EnvConfig:
+def with_predicted_sensors(ec: EnvConfig, queries: str, segmenter, arm_occlusion: bool = True) -> EnvConfig:
     """``ec`` with what ``segmenter`` reads: the gripper-free frame (and its depth for a segmenter with a depth
-    input) and the query images from ``queries``."""
+    input, or to cut its masks behind the arm) and the query images from ``queries``."""
     from objdis.perception.settings import segmenter_sensors
 
-    return replace(ec, queries_dir=queries, sensors=tuple(dict.fromkeys((*ec.sensors, *segmenter_sensors(segmenter)))))
+    sensors = segmenter_sensors(segmenter, arm_occlusion)
+    return replace(ec, queries_dir=queries, sensors=tuple(dict.fromkeys((*ec.sensors, *sensors))))
 
 
 def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0, dataset: str = "data/tasks",
@@ -75,9 +77,10 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
         corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-        frame_point: str = "mean"):
+        frame_point: str = "mean", arm_occlusion: bool = True):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
-    original's; ``pred_gate``: through the gate judged by their own pixels and depth)."""
+    original's; ``pred_gate``: through the gate judged by their own pixels and depth; ``arm_occlusion``: cut
+    where the arm hides the object, perception.arm_occlusion)."""
     tasks = load_tasks(dataset, split)
     idx = task_sample(len(tasks), episodes, seed)
     ec = EnvConfig(width=width, height=width, motion_noise=motion_noise)
@@ -87,8 +90,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         from objdis.perception.stage import predicted_masks
 
         seg = open_segmenter(segmenter, threshold=threshold)
-        ec = with_predicted_sensors(ec, queries, seg)
-        masks = predicted_masks(seg)
+        ec = with_predicted_sensors(ec, queries, seg, arm_occlusion)
+        masks = predicted_masks(seg, arm_occlusion)
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
                                                           restart_roles=restart_roles, mode_radius_m=mode_radius_m,
                                                           frame_point=frame_point),
@@ -125,10 +128,11 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
                 threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
                 restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
                 corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-                frame_point: str = "mean") -> str:
+                frame_point: str = "mean", arm_occlusion: bool = True) -> str:
     """What a run measured, in words (the summary lines' parenthesis)."""
     corruption = corruption or MaskCorruption()
-    masks = f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}" if segmenter else "GT"
+    masks = (f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}"
+             f"{'' if arm_occlusion else ' (not cut behind the arm)'}" if segmenter else "GT")
     return (f"gate {'on' if gate else 'off'}, {width} px, "
             f"{weighting}{f' ({mode_radius_m:g} m)' if weighting == 'mode' else ''}"
             f"{', frame median' if frame_point == 'median' else ''}"

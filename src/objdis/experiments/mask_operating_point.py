@@ -8,7 +8,8 @@ on ObjDis task frames (the test tasks, or val), the expert driving.
 runs the privileged expert on a seeded sample of the task split (`data/tasks`; ``split=val`` to choose a
 threshold without looking at the test tasks; ``record=true`` then writes the threshold with the most detections
 per false alarm, both roles pooled, into the trained model file) and, every ``every``-th step, the
-segmenter's object probabilities for the source's and the destination's query on the gripper-free frame. At each
+segmenter's object probabilities for the source's and the destination's query on the gripper-free frame, cut
+where the arm hides the scene as the estimator reads them (perception.arm_occlusion). At each
 threshold a frame counts as a **false alarm** when its target is not visible (fewer than ``min_pixels`` GT
 pixels) and the mask has at least ``min_pixels`` pixels, and as a **detection** when its target is visible and
 the mask has at least ``min_pixels`` pixels overlapping it with IoU > 0.1. The estimator aggregates every mask
@@ -116,7 +117,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
     from objdis.experiments.locator_accuracy import task_sample, with_predicted_sensors
     from objdis.experiments.seg_eval import has_presence
     from objdis.perception.seg_model import open_segmenter
-    from objdis.perception.stage import scene_frame, target_map
+    from objdis.perception.stage import behind_arm, scene_frame, target_map
     from objdis.task.dataset import load_tasks
     from objdis.task.env import EnvConfig, ObjDisEnv
     from objdis.task.policies import make_policy
@@ -136,6 +137,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
             step = 0
             while True:
                 if step % every == 0:
+                    seen = ~behind_arm(obs)  # scored as the estimator reads them: cut where the arm hides the scene
                     for role in ROLES:
                         extra = {}
                         frame = scene_frame(seg, obs)[None]
@@ -146,7 +148,7 @@ def run(segmenter: str, episodes: int = 12, every: int = 2, thresholds: tuple[fl
                             p = seg.probabilities(frame, maps[role])[0]
                         rows.append({"task": i, "step": step, "role": role, "category": info[role],
                                      "picked_up": bool(info["picked_up"]), **extra,
-                                     **frame_rows(p, obs[f"{role}_mask"], thresholds)})
+                                     **frame_rows(p * seen, obs[f"{role}_mask"], thresholds)})
                 obs, _, term, trunc, info = env.step(policy.act(obs, info))
                 step += 1
                 if term or trunc:

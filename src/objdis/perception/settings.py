@@ -4,6 +4,7 @@ stage around an env.
 | key           | what                                                                                   |
 |---------------|----------------------------------------------------------------------------------------|
 | masks         | gt: the env's instance masks through the original's gate; predicted: the segmenter's    |
+| arm_occlusion | predicted masks cut where the arm hides the object (stage.behind_arm); false: whole   |
 | gate          | MaskGate (GT masks; predicted ones with gate.predicted, corrupted ones with             |
 |               | gate.corrupted): > 1.5 m or < 20 px -> no mask                                          |
 | locator       | LocatorConfig: weighting count / recency / mode, signed output, restart distance            |
@@ -27,16 +28,18 @@ from objdis.perception.corruption import MaskCorruption
 from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
 from objdis.perception.locator import LocatorConfig
-from objdis.perception.stage import LocationEstimates, predicted_masks, scene_sensors
+from objdis.perception.stage import SCENE_DEPTH, LocationEstimates, predicted_masks, scene_sensors
 
 MASKS = ("gt", "predicted")
 PREDICTED_SENSORS = ("rgb_gripper_free", "query_source", "query_destination")
+ARM_OCCLUSION_SENSORS = (SCENE_DEPTH,)  # what cutting the predicted masks behind the arm reads (stage.behind_arm)
 
 
-def segmenter_sensors(segmenter) -> tuple[str, ...]:
-    """The env sensors a segmenter's masks need: PREDICTED_SENSORS, and the frame's depth for one with a depth
-    input (objdis.perception.stage.scene_sensors)."""
-    return tuple(dict.fromkeys((*scene_sensors(segmenter), *PREDICTED_SENSORS)))
+def segmenter_sensors(segmenter, arm_occlusion: bool = True) -> tuple[str, ...]:
+    """The env sensors a segmenter's masks need: PREDICTED_SENSORS, the frame's depth for one with a depth
+    input (objdis.perception.stage.scene_sensors), and the gripper-free depth for ``arm_occlusion``."""
+    extra = ARM_OCCLUSION_SENSORS if arm_occlusion else ()
+    return tuple(dict.fromkeys((*scene_sensors(segmenter), *PREDICTED_SENSORS, *extra)))
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,9 @@ class DepthNoiseSettings:
 class PerceptionSettings:
     masks: str = "gt"  # gt: the env's instance masks through the gate | predicted: the trained segmenter's
     # (segmenter.checkpoint) on the gripper-free frame with the episode's query images (mask=gt|pred)
+    arm_occlusion: bool = True  # predicted masks lose the pixels where the arm hides the object, as the GT masks
+    # do (the camera's depth there is the arm's); false: the gripper-free frame's masks whole, the rows before
+    # 2026-12-25 (at the pickup their estimate landed on the arm: a median 18 cm off, not 5; docs/benchmarks.md)
     gate: MaskGate = field(default_factory=MaskGate)  # the original's gate on GT masks
     locator: LocatorConfig = field(default_factory=LocatorConfig)  # the object location estimator
     corruption: MaskCorruption = field(default_factory=MaskCorruption)  # the mask_corruption group's (kind, p)
@@ -63,6 +69,7 @@ class PerceptionSettings:
     def sensors(self) -> tuple[str, ...]:
         """The env sensors the stage needs beyond the defaults."""
         extra = PREDICTED_SENSORS if self.masks == "predicted" else ()
+        extra += ARM_OCCLUSION_SENSORS if self.masks == "predicted" and self.arm_occlusion else ()
         extra += ("arm_pointnav_signed",) if self.locator.signed else ()  # ArmPointNav's vector signed too
         return extra + (("segmentation",) if self.corruption.kind == "confusion" else ())
 
@@ -73,7 +80,7 @@ def wrap(env: gym.Env, s: PerceptionSettings, segmenter=None, seed: int = 0) -> 
     (gated, predicted, corrupted) are the policy's masks too."""
     if s.masks == "predicted" and segmenter is None:
         raise ValueError("perception.masks=predicted needs a trained segmenter (segmenter.checkpoint)")
-    source = predicted_masks(segmenter) if s.masks == "predicted" else None
+    source = predicted_masks(segmenter, s.arm_occlusion) if s.masks == "predicted" else None
     seen = s.gate if s.masks == "predicted" and s.gate.predicted else None
     corrupted = s.gate if s.gate.corrupted and s.corruption.kind != "none" else None
     return LocationEstimates(env, s.locator, s.gate, mask_source=source, corruption=s.corruption,

@@ -5,7 +5,8 @@ adds three observations: `source_location`, `destination_location` and `object_l
 source's before pickup, the destination's after, like `arm_pointnav`). Masks are the env's GT
 instance masks through the original's gate (`MaskGate`), or the trained segmenter's through
 `mask_source=predicted_masks(segmenter)` (needs the sensors `rgb_gripper_free`, `query_source` and
-`query_destination`). The estimator reads clean depth at the env's render
+`query_destination`, and `depth_gripper_free` to cut them where the arm hides the object: `behind_arm`).
+The estimator reads clean depth at the env's render
 size (the policy's own image input may be smaller and noisier).
 
 Needed from the env: obs `depth`, `source_mask`, `destination_mask`, `relative_agent_pose`,
@@ -58,6 +59,17 @@ def target_map(segmenter, obs: dict, info: dict, role: str):
 
 
 SCENE_DEPTH = "depth_gripper_free"  # the env sensor a segmenter with a depth input reads beside rgb_gripper_free
+ARM_DEPTH_MARGIN_M = 0.01  # a pixel whose depth with the arm is this much nearer than without it shows the arm
+
+
+def behind_arm(obs: dict) -> np.ndarray:
+    """(H, W) bool: the pixels where the arm lies in front of the scene (obs `depth` nearer than
+    `depth_gripper_free`). The segmenter reads the frame without the arm, so its mask covers an object the arm
+    hides; the camera's depth there is the arm's, and those pixels back-projected land on the arm."""
+    if SCENE_DEPTH not in obs:
+        raise ValueError(f"cutting predicted masks behind the arm needs the env sensor {SCENE_DEPTH} "
+                         "(perception.arm_occlusion adds it)")
+    return obs["depth"][..., 0] < obs[SCENE_DEPTH][..., 0] - ARM_DEPTH_MARGIN_M
 
 
 def scene_sensors(segmenter) -> tuple[str, ...]:
@@ -118,10 +130,14 @@ class PredictedMasks:
     The query trunk runs once per episode (at its step 0), the scene trunk once per step, the decoder once per
     role. `request` gives what a step asks for (the stage yields it: `step_together` answers the requests of
     several envs in one pass); calling it answers one at once. A segmenter with a depth input also reads the
-    frame's depth (obs `depth_gripper_free`: `scene_sensors`)."""
+    frame's depth (obs `depth_gripper_free`: `scene_sensors`). ``arm_occlusion`` (the default): the masks lose
+    the pixels where the arm hides the object (`behind_arm`), as the camera sees it and as the GT masks do;
+    False: the gripper-free frame's masks whole, so where the arm is in front the estimator back-projects the
+    arm's depth (what every predicted-mask row before 2026-12-25 read)."""
 
-    def __init__(self, segmenter):
+    def __init__(self, segmenter, arm_occlusion: bool = True):
         self.segmenter = segmenter
+        self.arm_occlusion = arm_occlusion
         self.maps: tuple = ()
 
     def request(self, obs: dict, info: dict) -> MaskRequest:
@@ -129,13 +145,20 @@ class PredictedMasks:
             self.maps = tuple(target_map(self.segmenter, obs, info, role) for role in ("source", "destination"))
         return MaskRequest(self.segmenter, scene_frame(self.segmenter, obs), self.maps)
 
+    def seen(self, masks: tuple[np.ndarray, np.ndarray], obs: dict) -> tuple[np.ndarray, np.ndarray]:
+        """The answered masks as the camera sees them: without the pixels behind the arm (``arm_occlusion``)."""
+        if not self.arm_occlusion or not any(m.any() for m in masks):
+            return masks
+        arm = behind_arm(obs)
+        return tuple(m & ~arm for m in masks)
+
     def __call__(self, obs: dict, info: dict) -> tuple[np.ndarray, np.ndarray]:
-        return resolve([self.request(obs, info)])[0]
+        return self.seen(resolve([self.request(obs, info)])[0], obs)
 
 
-def predicted_masks(segmenter) -> PredictedMasks:
+def predicted_masks(segmenter, arm_occlusion: bool = True) -> PredictedMasks:
     """The segmenter's masks as the stage's ``mask_source`` (:class:`PredictedMasks`)."""
-    return PredictedMasks(segmenter)
+    return PredictedMasks(segmenter, arm_occlusion)
 
 
 def run_alone(phases: Generator):
@@ -248,8 +271,9 @@ class LocationEstimates(gym.Wrapper):
     def estimate_phases(self, obs: dict, info: dict) -> Generator:
         """`add_estimates` as a generator: a predicted-mask source's request is yielded and answered."""
         if isinstance(self.masks, PredictedMasks):
-            masks = yield self.masks.request(obs, info)
+            answer = yield self.masks.request(obs, info)
             t0 = time.perf_counter()
+            masks = self.masks.seen(answer, obs)
         else:
             t0 = time.perf_counter()
             masks = self.masks(obs, info)

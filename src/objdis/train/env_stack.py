@@ -75,8 +75,9 @@ class EnvStack:
             torch.set_num_threads(1)
             seg = shared_segmenter(self.segmenter)
         ec = replace(self.env, expert_labels=self.expert_labels)
-        if seg is not None:  # a segmenter with a depth input reads the gripper-free depth too
-            ec = replace(ec, sensors=tuple(dict.fromkeys((*ec.sensors, *segmenter_sensors(seg)))))
+        if seg is not None:  # a depth input and the cut behind the arm read the gripper-free depth too
+            sensors = segmenter_sensors(seg, self.perception.arm_occlusion)
+            ec = replace(ec, sensors=tuple(dict.fromkeys((*ec.sensors, *sensors))))
         env = create_env(ec)
         return PolicyObservation(wrap(env, self.perception, seg, seed=index), self.image_size, self.mask_size)
 
