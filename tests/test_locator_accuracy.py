@@ -34,7 +34,7 @@ def test_the_command_writes_the_steps_and_a_line_a_role(tiny_tasks, tmp_path, ca
     assert main(["diagnose", "locator-accuracy", "episodes=1", "width=64", f"dataset={tiny_tasks}"]) == 0
     out = capsys.readouterr().out
     steps = list(tmp_path.glob("outputs/locator-accuracy/*/steps.csv"))
-    assert len(steps) == 1 and len(pd.read_csv(steps[0])) > 0
+    assert len(steps) == 1 and len(pd.read_csv(steps[0])) > 0 and "pickup_step" in pd.read_csv(steps[0])
     assert "source: " in out and "(gate on, 64 px, count, motion noise 0, restart None (source), masks GT)" in out
 
 
@@ -56,3 +56,20 @@ def test_split_val_drives_the_val_tasks(tiny_tasks, tmp_path, capsys, monkeypatc
     monkeypatch.setattr(la, "load_tasks", lambda d, split: asked.append(split) or real(d, split))
     assert main(["diagnose", "locator-accuracy", "episodes=1", "width=64", "split=val", f"dataset={tiny_tasks}"]) == 0
     assert asked == ["val"] and "masks GT, val tasks)" in capsys.readouterr().out
+
+
+def test_the_pickup_line_reads_the_last_source_steps_before_the_pickup():
+    """The source's last PICKUP_STEPS steps before its pickup (where the arm reaches for the estimate); an episode
+    that never picked up (pickup_step NaN) is left out."""
+    nan = float("nan")
+    rows = [{"task": 0, "step": k, "role": "source", "distance_m": 1.0 if k < 4 else 0.1, "moved_m": 0.0,
+             "pickup_step": 9} for k in range(9)]
+    rows += [{"task": 0, "step": 9, "role": "destination", "distance_m": 0.5, "moved_m": 0.0, "pickup_step": 9}]
+    rows += [{"task": 1, "step": k, "role": "source", "distance_m": 3.0, "moved_m": 0.0, "pickup_step": nan}
+             for k in range(6)]
+    steps = pd.DataFrame(rows)
+    near = la.before_pickup(steps)
+    assert list(near.step) == [4, 5, 6, 7, 8] and set(near.task) == {0}
+    line = la.summary_lines(steps, "x")[-1]
+    assert line == "source at the pickup (its last 5 steps, 1 episodes): median 10.0 cm, p90 10.0 cm"
+    assert la.before_pickup(steps.drop(columns="pickup_step")).empty  # a table written before the column

@@ -107,8 +107,10 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
             obs, info = env.reset(seed=seed + i, options={"task": tasks[i]})
             policy.reset(env, obs, info)
             start = {r: info[f"{r}_position"].copy() for r in ("source", "destination")}
-            step = 0
+            step, first, pickup = 0, len(rows), np.nan
             while True:
+                if info["picked_up"] and np.isnan(pickup):
+                    pickup = step
                 # moved_m: how far the target is from where the episode began (pushed, or carried)
                 rows += [{"task": i, "step": step, "role": r, "distance_m": d,
                           "moved_m": float(np.linalg.norm(info[f"{r}_position"] - start[r]))}
@@ -117,6 +119,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
                 step += 1
                 if term or trunc:
                     break
+            for row in rows[first:]:  # the step the source was first held (NaN: never picked up)
+                row["pickup_step"] = pickup
             if (n + 1) % 20 == 0:
                 print(f"{n + 1}/{len(idx)} episodes, {time.perf_counter() - t0:.0f} s", flush=True)
     finally:
@@ -142,9 +146,22 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
             f"{' (gated by their own depth)' if corrupt_gate else ''}{f', {split} tasks' if split != 'test' else ''}")
 
 
+PICKUP_STEPS = 5  # the source's last steps before its pickup: where the arm reaches for the estimate
+
+
+def before_pickup(steps: pd.DataFrame, last: int = PICKUP_STEPS) -> pd.DataFrame:
+    """The source's rows of the ``last`` steps before its pickup (``pickup_step``: the step it was first held), in
+    the episodes that picked it up."""
+    if "pickup_step" not in steps:
+        return steps.iloc[:0]
+    src = steps[(steps.role == "source") & steps.pickup_step.notna()]
+    return src[(src.step < src.pickup_step) & (src.step >= src.pickup_step - last)]
+
+
 def summary_lines(steps: pd.DataFrame, what: str) -> list[str]:
     """One line a role of the steps table: its steps and episodes, the distance's median and p90, and how often
-    (and how far off) the target had moved from where the episode began (``what``: :func:`description`)."""
+    (and how far off) the target had moved from where the episode began (``what``: :func:`description`); then
+    the source's distance over its last PICKUP_STEPS steps before the pickup (what the arm reaches for)."""
     lines = []
     for role, g in steps.groupby("role"):
         d = g.distance_m
@@ -153,4 +170,9 @@ def summary_lines(steps: pd.DataFrame, what: str) -> list[str]:
                      f"p90 {100 * d.quantile(0.9):.1f} cm; target moved > 2 cm on {100 * moved.mean():.0f}% of steps "
                      f"(p90 {100 * d[moved].quantile(0.9):.1f} cm there, "
                      f"{100 * d[~moved].quantile(0.9):.1f} cm elsewhere) ({what})")
+    near = before_pickup(steps)
+    if len(near):
+        d = near.distance_m
+        lines.append(f"source at the pickup (its last {PICKUP_STEPS} steps, {near.task.nunique()} episodes): "
+                     f"median {100 * d.median():.1f} cm, p90 {100 * d.quantile(0.9):.1f} cm")
     return lines
