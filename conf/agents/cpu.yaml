@@ -121,11 +121,12 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     label: "m-VOLE (predicted mask, false masks in training)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, 15% of its training frames' masks another object's in view (train_policy.false_masks); evaluated on clean predicted masks"
   mvole-pred-mode:            # beyond the paper: mvole-pred with the estimator's mode aggregate, in training and evaluation
-                              # (trained 2026-12-24: on 150 val tasks no better than mvole-pred, so not shipped; docs/benchmarks.md)
+                              # (trained 2026-12-24 on the uncut masks: on 150 val tasks no better than mvole-pred, so not
+                              # shipped; docs/benchmarks.md; again on the masks cut behind the arm from 2026-12-25)
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, perception.locator.weighting=mode,
-            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-mode"]
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-armcut-mix40k-mode"]
     label: "m-VOLE (predicted mask, mode aggregate)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the estimate the densest 0.3 m cluster of the masked points (perception.locator.weighting=mode) instead of their count-weighted mean, in training and in its evaluation"
   mdm-gt-ppo160k:             # issue 39, suspect 1 (the imitation gap): PPO after imitation, 4x the reward ablation's
