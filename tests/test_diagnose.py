@@ -19,6 +19,7 @@ BAD_INPUTS = [
     (["locator-accuracy", "frame_point=trimmed"], "frame_point: use mean or median, got 'trimmed'"),
     (["locator-accuracy", "restart=0"], "restart: must be > 0"),
     (["locator-accuracy", "arm_occlusion=yes"], "arm_occlusion: use off or on, got 'yes'"),
+    (["locator-accuracy", "forget=-1"], "forget: must be >= 0, got -1"),
     (["locator-accuracy", "noise=nan"], "noise: expected a finite number"),
     (["locator-accuracy", "threshold=1.5"], "threshold: must be 0..1, got 1.5"),
     (["locator-accuracy", "width=100000"], "width: must be 1..640, got 100000"),

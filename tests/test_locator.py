@@ -321,3 +321,85 @@ def test_in_the_env_the_seen_gate_agrees_with_the_gt_gate_on_gt_masks():
     assert (gt == seen).mean() >= 0.9
     assert not seen[d > 1.8].any() and seen[(d < 1.2) & (px >= 2 * gate.min_pixels_at(96, 96))].all()
     assert (d > 1.8).any() and ((d < 1.2) & (px >= 2 * gate.min_pixels_at(96, 96))).any()
+
+
+def test_forget_drops_a_place_looked_at_and_found_unmarked():
+    """Negative evidence (forget_after, beyond the paper): a false alarm at A kept by the count-weighted mean is
+    forgotten after forget_after steps in a row with A in clear view and no masked point near it; a step with A
+    out of view or marked again keeps it; the next marked frame starts the estimate anew."""
+    pose, a, b = (0.0, 0.0, 0.0), np.array([[0.0, 0.0, 1.0]]), np.array([[0.5, 0.0, 1.0]])
+    none = np.zeros((0, 3))
+    loc = ObjectLocator(LocatorConfig(forget_after=2, signed=True))
+    for _ in range(5):
+        loc.observe(a, pose)
+    loc.observe(none, pose, in_view=True)
+    loc.observe(none, pose, in_view=False)  # looked away: the run of misses starts again
+    loc.observe(none, pose, in_view=True)
+    loc.observe(a + [0.1, 0.0, 0.0], pose, in_view=True)  # marked near the estimate: not a miss
+    loc.observe(none, pose, in_view=True)
+    assert loc.seen and loc.forgotten == 0
+    loc.observe(b, pose, in_view=True)  # marked, but 0.5 m away: the second miss at A; B starts it anew
+    assert loc.forgotten == 1 and np.allclose(loc.estimate_start(), [0.5, 0.0, 1.0])
+    loc.observe(none, pose, in_view=True)
+    loc.observe(none, pose, in_view=True)
+    assert not loc.seen and loc.forgotten == 2
+    assert loc.output(np.zeros(3), pose)[3] == 0.0  # the policy's input as before a first sighting
+    never = ObjectLocator(LocatorConfig())  # 0, the original: the estimate stays whatever is seen
+    never.observe(a, pose)
+    for _ in range(10):
+        never.observe(none, pose, in_view=True)
+    assert never.seen
+    with pytest.raises(ValueError, match="forget_after"):
+        LocatorConfig(forget_after=-1)
+
+
+def test_clear_view_is_in_the_frame_in_range_and_not_hidden():
+    from objdis.perception.geometry import in_clear_view
+
+    K = camera_intrinsics(64, 64)
+    T = look_at([0.0, 0.0, 1.0], [2.0, 0.0, 1.0])  # the base at the origin facing world +x, the camera 1 m up
+    far, near = np.full((64, 64), 20.0), np.full((64, 64), 0.3)
+    pose = (0.0, 0.0, 0.0)
+    ahead = np.array([0.0, 1.0, 0.8])  # agent frame: right, up, forward
+    assert in_clear_view(ahead, pose, far, K, T, max_range_m=1.0)
+    assert not in_clear_view(ahead, pose, near, K, T, max_range_m=1.0)  # something nearer hides it
+    assert not in_clear_view(np.array([0.0, 1.0, 1.5]), pose, far, K, T, max_range_m=1.0)  # beyond the range
+    assert not in_clear_view(np.array([0.9, 1.0, 0.3]), pose, far, K, T, max_range_m=1.0)  # outside the frame
+    assert not in_clear_view(np.array([0.0, 1.0, -0.5]), pose, far, K, T, max_range_m=1.0)  # behind the camera
+    turned = (0.0, 0.0, math.pi / 2)  # the base turned left: the same agent-frame point is still ahead of it
+    assert in_clear_view(ahead, turned, far, K, look_at([0.0, 0.0, 1.0], [0.0, 2.0, 1.0]), max_range_m=1.0)
+
+
+def test_in_the_env_a_source_in_view_is_never_forgotten_and_a_vanished_mark_is():
+    """GT masks with forget_after=1: the source in view keeps being marked where the estimate is, so the clear view
+    (judged from the env's camera) never forgets it; a stand-in mask source that marks the source only at the
+    first step leaves its place in clear view unmarked, and the estimate is forgotten."""
+    from objdis.perception.stage import LocationEstimates
+    from objdis.task.env import EnvConfig, ObjDisEnv
+
+    cfg = LocatorConfig(forget_after=1, signed=True, forget_range_m=3.0)
+
+    def first_only(obs, info):
+        m = obs["source_mask"].astype(bool) if info["step"] == 0 else np.zeros(obs["source_mask"].shape, bool)
+        return m, np.zeros_like(m)
+
+    kept = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)), cfg,
+                             gate=MaskGate(enabled=False))
+    gone = LocationEstimates(ObjDisEnv(EnvConfig(kitchen_size="tiny", width=96, height=96)), cfg,
+                             gate=MaskGate(enabled=False), mask_source=first_only)
+    try:
+        for seed in range(40):
+            _, info = kept.reset(seed=seed)
+            if info["source_pixels"] >= 60:
+                break
+        else:
+            pytest.fail("no tiny task with the source well in view at the start")
+        gone.reset(seed=seed)
+        for _ in range(3):  # the arm raised: the view stays
+            kept.step(0)
+            obs, *_ = gone.step(0)
+        assert kept.locators[0].seen and kept.locators[0].forgotten == 0
+        assert gone.locators[0].forgotten == 1 and obs["source_location"][3] == 0.0
+    finally:
+        kept.close()
+        gone.close()

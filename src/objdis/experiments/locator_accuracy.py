@@ -2,7 +2,7 @@
 
     objdis diagnose locator-accuracy [episodes=200] [gate=on|off] [width=224]
         [weighting=count|recency|mode] [mode_radius=0.3] [noise=0] [restart=none|<m>] [restart_roles=source|both]
-        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [arm_occlusion=on|off]
+        [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] [arm_occlusion=on|off] [forget=0]
         [corruption=missing|partial|confusion p=<p>]
         [corrupt_gate=off|on] [split=test|val] [dataset=data/tasks]
 
@@ -77,7 +77,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
         corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-        frame_point: str = "mean", arm_occlusion: bool = True):
+        frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth; ``arm_occlusion``: cut
     where the arm hides the object, perception.arm_occlusion)."""
@@ -94,7 +94,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         masks = predicted_masks(seg, arm_occlusion)
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
                                                           restart_roles=restart_roles, mode_radius_m=mode_radius_m,
-                                                          frame_point=frame_point),
+                                                          frame_point=frame_point, forget_after=forget_after),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
                             corruption=corruption, seed=seed,
@@ -132,7 +132,7 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
                 threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
                 restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
                 corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-                frame_point: str = "mean", arm_occlusion: bool = True) -> str:
+                frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0) -> str:
     """What a run measured, in words (the summary lines' parenthesis)."""
     corruption = corruption or MaskCorruption()
     masks = (f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}"
@@ -140,6 +140,7 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
     return (f"gate {'on' if gate else 'off'}, {width} px, "
             f"{weighting}{f' ({mode_radius_m:g} m)' if weighting == 'mode' else ''}"
             f"{', frame median' if frame_point == 'median' else ''}"
+            f"{f', forgotten after {forget_after} clear looks' if forget_after else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
             f"motion noise {motion_noise:g}, restart {restart_m} ({restart_roles}), masks {masks}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"

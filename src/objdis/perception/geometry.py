@@ -50,3 +50,30 @@ def belief_of(relative_agent_pose: np.ndarray) -> tuple[float, float, float]:
     left is a negative Euler y, the original's convention)."""
     p = np.asarray(relative_agent_pose, dtype=np.float64)
     return float(p[0]), float(p[2]), -math.radians(float(p[4]))
+
+
+def in_clear_view(point_agent: np.ndarray, pose: tuple[float, float, float], depth: np.ndarray,
+                  intrinsics: np.ndarray, camera_pose: np.ndarray, max_range_m: float, margin_m: float = 0.1,
+                  border: float = 0.05) -> bool:
+    """Whether a point in the agent frame (right, up, forward) of a base at ``pose`` (world x, y, yaw) is in clear
+    view of the camera: within ``max_range_m`` horizontally of the agent, in front of the camera, inside the frame
+    (``border``: a share of each side left out) and not hidden (the frame's depth at its pixel is not nearer than
+    the point by more than ``margin_m``). The locator's negative evidence (LocatorConfig.forget_after) reads it."""
+    p = np.asarray(point_agent, dtype=np.float64)
+    if math.hypot(p[0], p[2]) > max_range_m:
+        return False
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    left, fwd = -p[0], p[2]  # the inverse of objdis.sim.robot.world_to_agent
+    world = np.array([x + fwd * c - left * s, y + fwd * s + left * c, p[1]])
+    pc = camera_pose[:3, :3].T @ (world - camera_pose[:3, 3])  # the OpenGL camera frame: looking along -z
+    z = -pc[2]
+    if z <= 0.05:
+        return False
+    depth = np.asarray(depth)
+    h, w = depth.shape[:2]
+    u = pc[0] / z * intrinsics[0, 0] + intrinsics[0, 2] - 0.5
+    v = -pc[1] / z * intrinsics[1, 1] + intrinsics[1, 2] - 0.5
+    if not (border * w <= u <= (1 - border) * w - 1 and border * h <= v <= (1 - border) * h - 1):
+        return False
+    return bool(depth.reshape(h, w)[int(round(v)), int(round(u))] >= z - margin_m)

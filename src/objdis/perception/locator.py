@@ -25,6 +25,13 @@ instead of averaging the old place in. By default only the source's estimate res
 moved and a close, partial view of a big one (a pot at the frame's edge) shifts its frame mean by more
 than 10 cm (measured on 200 expert test episodes: restart 0.1 m on both took the destination's p90 from
 6.0 to 8.1 cm and the source's from 9.9 to 7.5 cm).
+
+`forget_after` (not the original's; 0, never, by default) is negative evidence, for predicted masks' false
+alarms: a step on which the estimate's place is in clear view (`in_view`, judged by the stage from the camera:
+inside the frame, within `forget_range_m`, the frame's depth there not nearer than the estimate) while no
+masked point lies within `forget_radius_m` of it is a look that found nothing; after `forget_after` such steps
+in a row the estimate is forgotten (the policy's input as before the first sighting) and the next marked frame
+starts it anew. The count-weighted mean otherwise keeps a false alarm until enough true pixels outweigh it.
 """
 
 from __future__ import annotations
@@ -53,6 +60,10 @@ class LocatorConfig:
     mode_radius_m: float = 0.3  # weighting="mode": the frames whose means lie this close count as one place
     frame_point: str = "mean"  # a frame's observation: the mean of its points (the original) | median: per axis
     # (beyond the paper: a predicted mask spilling onto what lies behind its object moves the mean, not the median)
+    forget_after: int = 0  # steps in a row with the estimate's place in clear view and unmarked before it is
+    # forgotten (0: never, the original; beyond the paper: a false alarm looked at and not found again)
+    forget_range_m: float = 1.0  # in clear view: within this horizontal distance of the agent (a closer look)
+    forget_radius_m: float = 0.2  # unmarked: no masked point of the step this close to the estimate
 
     def __post_init__(self):
         if self.restart_roles not in RESTART_ROLES:
@@ -67,6 +78,11 @@ class LocatorConfig:
             raise ValueError(f"frame_point must be one of {FRAME_POINTS}, got {self.frame_point!r}")
         if self.min_points < 1:
             raise ValueError(f"min_points must be >= 1, got {self.min_points}")
+        if self.forget_after < 0:
+            raise ValueError(f"forget_after must be >= 0 (0: never), got {self.forget_after}")
+        if not (self.forget_range_m > 0 and self.forget_radius_m > 0):
+            raise ValueError(f"forget_range_m and forget_radius_m must be > 0, got {self.forget_range_m}, "
+                             f"{self.forget_radius_m}")
 
     @property
     def size(self) -> int:
@@ -87,31 +103,50 @@ class ObjectLocator:
         self.means: list[np.ndarray] = []  # weighting="mode": every observation's mean, its count, and the points
         self.counts: list[float] = []  # within mode_radius_m of it (itself included)
         self.support: list[float] = []
+        self.misses = 0  # forget_after: steps in a row its place was in clear view and unmarked
+        self.forgotten = 0  # estimates forgotten this episode
+
+    def _clear(self) -> None:
+        self.weighted_sum, self.weight = np.zeros(3), 0.0
+        self.means, self.counts, self.support = [], [], []
 
     @property
     def seen(self) -> bool:
         return self.weight > 0.0
 
-    def observe(self, points_agent: np.ndarray, belief: tuple[float, float, float]) -> None:
+    def observe(self, points_agent: np.ndarray, belief: tuple[float, float, float], in_view: bool = False) -> None:
         """This step's masked points (N, 3) in the agent frame (right, up, forward), and the believed
-        pose (x, z, yaw) in the start frame. An empty observation keeps the estimate (occlusion)."""
+        pose (x, z, yaw) in the start frame. An empty observation keeps the estimate (occlusion). ``in_view``:
+        whether the estimate's place (before this step) is in clear view of the camera (cfg.forget_after)."""
         i = self.frames
         self.frames += 1
         n = len(points_agent)
+        points = agent_to_start(belief, points_agent) if n else np.zeros((0, 3))
+        if self.cfg.forget_after and self.seen:
+            self._look(points, in_view)
         if n < self.cfg.min_points:
             return
-        points = agent_to_start(belief, points_agent)
         # the frame's observation: its points' mean (the original) or per-axis median (cfg.frame_point)
         point = points.mean(axis=0) if self.cfg.frame_point == "mean" else np.median(points, axis=0)
         if (self.cfg.restart_m is not None and self.seen
                 and np.linalg.norm(point - self.estimate_start()) > self.cfg.restart_m):
-            self.weighted_sum, self.weight = np.zeros(3), 0.0  # the object moved: forget where it was
-            self.means, self.counts, self.support = [], [], []
+            self._clear()  # the object moved: forget where it was
         if self.cfg.weighting == "mode":
             self._add_mode(point, float(n))
         w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)  # (mode: only `seen` reads it)
         self.weighted_sum += w * point
         self.weight += w
+
+    def _look(self, points_start: np.ndarray, in_view: bool) -> None:
+        """Negative evidence (cfg.forget_after): a step with the estimate's place in clear view and none of the
+        step's points near it is a miss; ``forget_after`` misses in a row forget the estimate."""
+        e = self.estimate_start()
+        marked = len(points_start) and np.min(np.linalg.norm(points_start - e, axis=1)) <= self.cfg.forget_radius_m
+        self.misses = self.misses + 1 if in_view and not marked else 0
+        if self.misses >= self.cfg.forget_after:
+            self._clear()
+            self.misses = 0
+            self.forgotten += 1
 
     def _add_mode(self, mean: np.ndarray, n: float) -> None:
         near = [j for j, m in enumerate(self.means) if np.linalg.norm(m - mean) <= self.cfg.mode_radius_m]

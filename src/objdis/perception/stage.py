@@ -29,7 +29,7 @@ from objdis import stage_clock
 from objdis.perception.corruption import MaskCorruption
 from objdis.perception.depth_noise import RedwoodDepthNoise
 from objdis.perception.gate import MaskGate
-from objdis.perception.geometry import backproject, belief_of
+from objdis.perception.geometry import backproject, belief_of, in_clear_view
 from objdis.perception.locator import LocatorConfig, ObjectLocator
 from objdis.perception.scene_input import rgbd
 from objdis.sim.robot import world_to_agent
@@ -305,8 +305,11 @@ class LocationEstimates(gym.Wrapper):
         info["source_mask_pixels"], info["destination_mask_pixels"] = (int(np.count_nonzero(m)) for m in masks)
         for loc, mask in zip(self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
+            # negative evidence (forget_after): is the estimate's place in clear view of the camera this step?
+            looked = bool(loc.cfg.forget_after) and loc.seen and in_clear_view(
+                loc.estimate_agent(belief), true_pose, depth, K, info["camera_pose"], loc.cfg.forget_range_m)
             # the camera's pose relative to the body is known exactly; only the body's pose is believed
-            loc.observe(world_to_agent(*true_pose, pts), belief)
+            loc.observe(world_to_agent(*true_pose, pts), belief, looked)
             outs.append(np.clip(loc.output(hand, belief), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
         out = dict(obs)
         if self.write_masks:
