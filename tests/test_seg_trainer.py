@@ -188,7 +188,7 @@ def test_the_predicted_mask_input_runs_the_query_trunk_once_per_episode(straight
     calls = []
     real = seg.query_map
     monkeypatch.setattr(seg, "query_map", lambda q: calls.append(1) or real(q))
-    masks = predicted_masks(seg)
+    masks = predicted_masks(seg, arm_occlusion=False)  # (no depth in these hand-made observations to cut by)
     rng = np.random.default_rng(2)
     obs = {"rgb_gripper_free": rng.integers(0, 255, (64, 64, 3), dtype=np.uint8),
            "query_source": rng.integers(0, 255, (64, 64, 3), dtype=np.uint8),
