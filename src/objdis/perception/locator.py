@@ -107,8 +107,10 @@ class ObjectLocator:
         self.forgotten = 0  # estimates forgotten this episode
 
     def _clear(self) -> None:
+        """No estimate: as before the first sighting (a restart, or one forgotten)."""
         self.weighted_sum, self.weight = np.zeros(3), 0.0
         self.means, self.counts, self.support = [], [], []
+        self.misses = 0
 
     @property
     def seen(self) -> bool:
@@ -145,7 +147,6 @@ class ObjectLocator:
         self.misses = self.misses + 1 if in_view and not marked else 0
         if self.misses >= self.cfg.forget_after:
             self._clear()
-            self.misses = 0
             self.forgotten += 1
 
     def _add_mode(self, mean: np.ndarray, n: float) -> None:
