@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from objdis.sim.robot import pose_to_world
 from objdis.task.odometry import heading_axes
 
 
@@ -62,10 +63,7 @@ def in_clear_view(point_agent: np.ndarray, pose: tuple[float, float, float], dep
     p = np.asarray(point_agent, dtype=np.float64)
     if math.hypot(p[0], p[2]) > max_range_m:
         return False
-    x, y, yaw = pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    left, fwd = -p[0], p[2]  # the inverse of objdis.sim.robot.world_to_agent
-    world = np.array([x + fwd * c - left * s, y + fwd * s + left * c, p[1]])
+    world = pose_to_world(*pose, p)
     pc = camera_pose[:3, :3].T @ (world - camera_pose[:3, 3])  # the OpenGL camera frame: looking along -z
     z = -pc[2]
     if z <= 0.05:

@@ -173,10 +173,15 @@ def hand_in_agent(state: RobotState) -> np.ndarray:
 
 def agent_to_world(state: RobotState, p_agent: np.ndarray) -> np.ndarray:
     """A point in the agent frame (x right, y up, z forward) to world coordinates."""
+    return pose_to_world(state.x, state.y, state.yaw, p_agent)
+
+
+def pose_to_world(x: float, y: float, yaw: float, p_agent: np.ndarray) -> np.ndarray:
+    """A point in the agent frame of a base at (x, y, yaw) to world coordinates (the inverse of world_to_agent)."""
     right, up, fwd = p_agent
-    c, s = math.cos(state.yaw), math.sin(state.yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     # forward = (c, s), left = (-s, c), right = (s, -c)
-    return np.array([state.x + fwd * c + right * s, state.y + fwd * s - right * c, up])
+    return np.array([x + fwd * c + right * s, y + fwd * s - right * c, up])
 
 
 def world_to_agent(x: float, y: float, yaw: float, p_world: np.ndarray) -> np.ndarray:
