@@ -78,6 +78,21 @@ def test_bare_diagnose_lists_the_measurements(capsys):
         assert name in captured.out
 
 
+@pytest.mark.parametrize("name,keys", [("locator-accuracy", "LOCATOR_KEYS"),
+                                       ("mask-operating-point", "OPERATING_POINT_KEYS"),
+                                       ("feature-probe", "FEATURE_PROBE_KEYS"), ("presence", "PRESENCE_KEYS"),
+                                       ("seg-curves", "SEG_CURVES_KEYS")])
+def test_every_key_a_measurement_takes_is_in_its_help_and_usage(name, keys):
+    from objdis.cli import diagnose
+    from objdis.cli import main as cli_main
+
+    command = next(c for c in cli_main.diagnose_app.registered_commands if c.name == name)
+    help_text = " ".join(command.callback.__doc__.split())
+    for key in getattr(diagnose, keys):
+        assert f"{key}=" in help_text, f"`objdis diagnose {name} --help` does not name {key}="
+        assert f"{key}=" in diagnose.USAGES[name], f"the usage line of {name} does not name {key}="
+
+
 def test_record_on_a_shipped_segmenter_is_refused_before_any_episode(tmp_path, capsys, monkeypatch):
     """mask-operating-point record=true writes the threshold into the trained model.pt: a shipped file (written
     once) is refused, one line, before the expert drives."""

@@ -56,6 +56,18 @@ def test_undelivered_episodes_split_by_how_near_they_came():
     assert "undelivered_near" not in failure_modes(table())  # an older table: no delivery columns, no split
 
 
+def test_episodes_not_picked_up_split_by_where_their_estimate_was():
+    t = pd.concat([table()] * 3, ignore_index=True)  # episodes 1, 6 and 11 are seen and not picked up
+    t["source_estimate_error_last"] = 0.05
+    t.loc[[1, 6, 11], "source_estimate_error_last"] = [0.1, 1.4, math.nan]  # right, a false lead, no estimate
+    t["source_false_lead_frac"] = 0.0
+    t.loc[[1, 6, 11], "source_false_lead_frac"] = [0.2, 0.8, math.nan]
+    f = failure_modes(t)
+    assert (f["not_picked_estimate_right"], f["not_picked_false_lead"]) == (50.0, 50.0)
+    assert f["not_picked_false_lead_steps"] == pytest.approx(50.0)
+    assert "not_picked_false_lead" not in failure_modes(table())  # an older table: no estimate columns
+
+
 def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
     with pytest.raises(ValueError, match="no episodes"):
         failure_modes(table().iloc[:0])

@@ -164,6 +164,9 @@ def test_in_the_env_the_estimate_matches_the_ground_truth_vector_and_survives_tu
             obs, *_ , info = env.step(rb.ACTION_INDEX["RotateLeft"])
         assert info["source_pixels"] == 0
         assert np.abs(obs["source_location"] - obs["arm_pointnav"]).max() < 0.08
+        # the info's error (the episode's estimate_error_* metrics): a few cm, the surface to the centre
+        assert 0.0 <= info["source_estimate_error"] < 0.12
+        assert math.isnan(info["destination_estimate_error"]) or info["destination_estimate_error"] >= 0.0
     finally:
         env.close()
 

@@ -155,6 +155,29 @@ def test_delivery_columns_are_nan_without_a_pickup_or_positions():
     assert run([{"action": "MoveArmZP", "picked": True}])["held_at_end"] == 1.0
 
 
+def test_estimate_errors_split_at_the_pickup():
+    info = reset_info()
+    rec = EpisodeRecorder(info)
+    nan = math.nan
+    # (source error, destination error, picked): before the pickup the source's, from it on the destination's
+    for src, dst, picked in ((nan, nan, False), (2.0, nan, False), (0.1, nan, False), (0.04, 3.0, False),
+                             (0.3, 1.0, True), (0.3, 0.2, True)):
+        info = step_info(info, picked=picked)
+        info.update(source_estimate_error=src, destination_estimate_error=dst)
+        rec.add(0.0, info)
+    r = rec.result()
+    assert r["source_estimate_error_median"] == pytest.approx(0.1)  # of 2.0, 0.1, 0.04 (the first step: none yet)
+    assert r["source_estimate_error_last"] == pytest.approx(0.04)  # the step before the pickup
+    assert r["source_false_lead_frac"] == pytest.approx(1 / 3)  # 2.0 of the three over 0.5 m
+    assert r["destination_estimate_error_median"] == pytest.approx(0.6)  # 1.0 and 0.2: not the 3.0 before
+
+
+def test_estimate_error_columns_are_nan_without_a_perception_stage():
+    r = run([{"action": "MoveAhead"}, {"action": "MoveArmZP", "picked": True}])
+    assert all(math.isnan(r[c]) for c in ("source_estimate_error_median", "source_estimate_error_last",
+                                          "source_false_lead_frac", "destination_estimate_error_median"))
+
+
 def test_never_picked_up():
     r = run([{"action": "RotateRight"}] * 3)
     assert (r["PU"], r["SR"], r["SRwD"]) == (0.0, 0.0, 0.0)

@@ -9,7 +9,9 @@ episode; the median step of the pickup; SR split by whether the source was in vi
 table has the delivery columns (evaluations from 2026-12-24 on), the undelivered episodes are split further: the
 median closest approach (the success criterion's max-axis gap), the share that came within 0.5 m, the share whose
 closest step missed on the height (|dz| the largest axis), the share that no longer held the source, and the
-share that had the destination in view from the pickup on. A row
+share that had the destination in view from the pickup on. Where it has the estimate columns (from 2026-12-25 on),
+the episodes in view and not picked up are split by where their source estimate was at the end: right (within
+0.2 m) or a false lead (over 0.5 m). A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
 Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
 arguments and calls :func:`failure_table`.
@@ -24,6 +26,7 @@ import pandas as pd
 
 from objdis.errors import UserError
 from objdis.experiments.agents import latest_eval_file
+from objdis.task.metrics import FALSE_LEAD_M
 
 ARM_PREFIX = "count_MoveArm"
 AGENTS_OUT = Path("outputs/agents/cpu")  # where a row name's evaluations are
@@ -50,6 +53,8 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
     }
     if "delivery_gap_min" in episodes:
         out.update(undelivered(episodes[picked & ~success]))
+    if "source_estimate_error_last" in episodes:
+        out.update(not_picked(episodes[seen & ~picked]))
     if "source_initially_visible" in episodes:
         initially = episodes["source_initially_visible"] > 0
         for name, rows in (("SR_source_in_view_at_start", initially), ("SR_source_not_in_view_at_start", ~initially)):
@@ -58,6 +63,7 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
 
 
 NEAR_M = 0.5  # "came near": the closest max-axis gap under this
+RIGHT_M = 0.2  # a source estimate within this of the source is right (the GT masks' estimate: a few cm)
 AFTER = "frames_destination_visible_after_pickup"
 
 
@@ -75,6 +81,20 @@ def undelivered(rows: pd.DataFrame) -> dict[str, float]:
         "undelivered_dropped": 100.0 * float((rows["held_at_end"][known] == 0).mean()),
         "undelivered_destination_seen": (100.0 * float((rows[AFTER][known] > 0).mean()) if AFTER in rows
                                          else math.nan),
+    }
+
+
+def not_picked(rows: pd.DataFrame) -> dict[str, float]:
+    """Of the episodes ``rows`` whose source was in view and never picked up: where their source estimate was
+    at the end (percent of those with one): within RIGHT_M of the source (the estimate was right: the approach
+    or the arm failed) or over FALSE_LEAD_M (the policy was led where the source is not), and the median share
+    of their steps on a false lead."""
+    last = rows["source_estimate_error_last"]
+    known = last.notna()
+    return {
+        "not_picked_estimate_right": 100.0 * float((last[known] <= RIGHT_M).mean()),
+        "not_picked_false_lead": 100.0 * float((last[known] > FALSE_LEAD_M).mean()),
+        "not_picked_false_lead_steps": 100.0 * float(rows["source_false_lead_frac"][known].median()),
     }
 
 

@@ -35,8 +35,7 @@ from objdis.perception.corruption import MaskCorruption
 from objdis.perception.gate import MaskGate
 from objdis.perception.geometry import belief_of
 from objdis.perception.locator import LocatorConfig
-from objdis.perception.stage import LocationEstimates
-from objdis.sim.robot import world_to_agent
+from objdis.perception.stage import LocationEstimates, estimate_error
 from objdis.task.dataset import load_tasks
 from objdis.task.env import EnvConfig, ObjDisEnv
 from objdis.task.policies import make_policy
@@ -47,15 +46,9 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
     x, y, yaw = (float(v) for v in info["agent_pose"][:3])
     pose = (x, y, math.radians(yaw))
     belief = belief_of(obs["relative_agent_pose"])
-    out = []
-    roles = [("destination", env.locators[1])] if info["picked_up"] else [("source", env.locators[0])]
-    for role, loc in roles:
-        est = loc.estimate_agent(belief)
-        if est is None:
-            continue
-        true = world_to_agent(*pose, info[f"{role}_position"])
-        out.append((role, float(np.linalg.norm(est - true))))
-    return out
+    role, loc = ("destination", env.locators[1]) if info["picked_up"] else ("source", env.locators[0])
+    error = estimate_error(loc, belief, pose, info[f"{role}_position"])
+    return [] if math.isnan(error) else [(role, error)]
 
 
 def task_sample(n_tasks: int, episodes: int, seed: int) -> list[int]:

@@ -203,6 +203,17 @@ def step_together(envs: Sequence[gym.Env], actions: Sequence, on_env: Callable[[
     return results
 
 
+def estimate_error(loc: ObjectLocator, belief: tuple[float, float, float], true_pose: tuple[float, float, float],
+                   position) -> float:
+    """How far ``loc``'s estimate is from the object at ``position`` (world, m), both in the agent's frame (the
+    estimate through the believed pose, the object through the true one: motion noise's drift counts); NaN when
+    there is no estimate yet or no position."""
+    est = loc.estimate_agent(belief)
+    if est is None or position is None:
+        return math.nan
+    return float(np.linalg.norm(est - world_to_agent(*true_pose, np.asarray(position, np.float64))))
+
+
 class LocationEstimates(gym.Wrapper):
     def __init__(self, env: gym.Env, config: LocatorConfig | None = None, gate: MaskGate | None = None,
                  mask_source: Callable[[dict, dict], tuple[np.ndarray, np.ndarray]] | None = None,
@@ -311,6 +322,8 @@ class LocationEstimates(gym.Wrapper):
             # the camera's pose relative to the body is known exactly; only the body's pose is believed
             loc.observe(world_to_agent(*true_pose, pts), belief, looked)
             outs.append(np.clip(loc.output(hand, belief), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
+        for role, loc in zip(ROLES, self.locators, strict=True):  # for the episode's metrics (estimate_error_*)
+            info[f"{role}_estimate_error"] = estimate_error(loc, belief, true_pose, info.get(f"{role}_position"))
         out = dict(obs)
         if self.write_masks:
             out["source_mask"], out["destination_mask"] = (m.astype(np.uint8) for m in masks)

@@ -48,6 +48,14 @@ Per-episode columns (`EpisodeRecorder.result()`):
 |                            |               | never picked up)                                                        |
 | held_at_end                |               | 1.0 if the source is in the hand at the last step, 0.0 if not; NaN if   |
 |                            |               | never picked up or the infos lack `held`                                |
+| source_estimate_error_median |             | before the pickup, the median over steps with a source estimate of its  |
+|                            |               | distance from the source (m; `info["source_estimate_error"]`, set by    |
+|                            |               | the perception stage); NaN without an estimate or a perception stage    |
+| source_estimate_error_last |               | the same on the last step before the pickup (the episode's last step    |
+|                            |               | when never picked up): where the arm was sent                           |
+| source_false_lead_frac     |               | of those steps, the share whose estimate was over FALSE_LEAD_M (0.5 m)  |
+|                            |               | from the source: the policy led to a place where the source is not      |
+| destination_estimate_error_median |        | the destination's, on the steps from the pickup on                      |
 | return                     |               | sum of the step rewards                                                 |
 | return_<term>              |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
 | count_<action>             |               | number of steps taking <action> (all 11 actions, 0 when unused)         |
@@ -67,7 +75,8 @@ Summary columns (`summarize`), one row per group (group keys as columns) or one 
 Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, failed_actions,
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
 source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, delivery_gap_min,
-delivery_gap_final, held_at_end, return. A metric missing from
+delivery_gap_final, held_at_end, source_estimate_error_median, source_estimate_error_last,
+source_false_lead_frac, destination_estimate_error_median, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -101,6 +110,10 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "delivery_gap_min",
     "delivery_gap_final",
     "held_at_end",
+    "source_estimate_error_median",
+    "source_estimate_error_last",
+    "source_false_lead_frac",
+    "destination_estimate_error_median",
     "return",
 )
 UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the pictures' axis labels)
@@ -109,8 +122,10 @@ UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the 
     "frac_source_missed": "share of visible steps", "frac_destination_missed": "share of visible steps",
     "source_initially_visible": "share", "belief_error_final": "m", "belief_error_mean": "m",
     "percent_room_visited": "%", "delivery_gap_min": "m", "delivery_gap_final": "m", "held_at_end": "share",
-    "return": "reward",
+    "source_estimate_error_median": "m", "source_estimate_error_last": "m", "source_false_lead_frac": "share",
+    "destination_estimate_error_median": "m", "return": "reward",
 }
+FALSE_LEAD_M = 0.5  # a source estimate this far from the source leads the policy where it is not
 
 _REWARD_PREFIX = "reward_"
 
@@ -143,6 +158,8 @@ class EpisodeRecorder:
         self._initially_visible = math.nan if seen is None else float(bool(seen))
         self._eplen_success = float(reset_info.get("step", 0)) if reset_info.get("success") else math.nan
         self._delivery = _Delivery()
+        self._estimate_errors: dict[str, list[float]] = {"source": [], "destination": []}
+        self._source_error_last = math.nan  # the source estimate's error on the last step before the pickup
 
     def add(self, reward: float, info: Mapping) -> None:
         """Record one env step: its reward and the info `step()` returned."""
@@ -175,6 +192,12 @@ class EpisodeRecorder:
             self._eplen_pickup = step
         if info.get("picked_up"):
             self._delivery.add(info)
+        role = "destination" if info.get("picked_up") else "source"
+        error = info.get(f"{role}_estimate_error", math.nan)
+        if not math.isnan(error):
+            self._estimate_errors[role].append(float(error))
+        if not info.get("picked_up") and "source_estimate_error" in info:
+            self._source_error_last = float(info["source_estimate_error"])
         if info.get("success") and math.isnan(self._eplen_success):
             self._eplen_success = step
         self._last = dict(info)
@@ -216,6 +239,7 @@ class EpisodeRecorder:
             "belief_error_mean": float(np.mean(self._belief_errors)) if self._belief_errors else math.nan,
             "percent_room_visited": room,
             **self._delivery.result(),
+            **self._estimates(),
             "return": self._return,
         }
         for term, total in self._terms.items():
@@ -225,6 +249,13 @@ class EpisodeRecorder:
         for action, count in self._counts.items():
             out[f"success_rate_{action}"] = self._succeeded[action] / count if count else math.nan
         return out
+
+    def _estimates(self) -> dict[str, float]:
+        src, dst = (np.asarray(self._estimate_errors[r]) for r in ("source", "destination"))
+        return {"source_estimate_error_median": float(np.median(src)) if len(src) else math.nan,
+                "source_estimate_error_last": self._source_error_last,
+                "source_false_lead_frac": float(np.mean(src > FALSE_LEAD_M)) if len(src) else math.nan,
+                "destination_estimate_error_median": float(np.median(dst)) if len(dst) else math.nan}
 
 
 class _Delivery:
