@@ -25,6 +25,21 @@ def test_presets_compose_with_each_other_and_with_key_overrides():
     assert plain.gate.enabled and plain.corruption.kind == "none" and not plain.depth_noise.enabled
 
 
+def test_per_role_thresholds_are_read_checked_and_reach_the_segmenter_ref():
+    from objdis.cli.settings import env_stack
+    from objdis.errors import UserError
+
+    base = ["mask=pred", "segmenter.checkpoint=docs/results/cpu/segmenter-lite0.pt"]
+    ref = env_stack(load_config([*base, "segmenter.source_thresholds=[0.7,0.98]"]), 64, False).segmenter
+    assert ref.role_thresholds == (("source", 0.7, 0.98),)  # the destination's: the file's
+    ref = env_stack(load_config([*base, "segmenter.destination_thresholds=[null,0.95]"]), 64, False).segmenter
+    assert ref.role_thresholds == (("destination", None, 0.95),)
+    assert env_stack(load_config(base), 64, False).segmenter.role_thresholds == ()
+    for bad in ("[1.5,0.9]", "[0.5]", "[0.5,null]"):
+        with pytest.raises(UserError, match="segmenter.source_thresholds"):
+            env_stack(load_config([*base, f"segmenter.source_thresholds={bad}"]), 64, False)
+
+
 def _env(**kw):
     return ObjDisEnv(EnvConfig(kitchen_size="tiny", width=64, height=64, **kw))
 

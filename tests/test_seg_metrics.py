@@ -173,3 +173,6 @@ def test_each_role_gets_the_pair_with_the_most_detections_above_the_target_ratio
     m = seg.predict(frame, q, q, roles=("source", "destination"))
     assert not m[0, 0].any() and m[0, 1].all()
     assert seg_model.Segmenter(path, threshold=0.6).role_thresholds == {}  # an explicit threshold: for every role
+    # segmenter.source_thresholds: one role's pair replaced, the other role's kept from the file
+    opened = seg_model.open_segmenter(path, role_thresholds=(("source", 0.7, 0.98),))
+    assert opened.thresholds_of("source") == (0.7, 0.98) and opened.thresholds_of("destination") == (0.9, 0.5)

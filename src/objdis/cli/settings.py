@@ -135,9 +135,25 @@ class EvalSettings:
 class SegmenterSettings:
     checkpoint: str  # model.pt of a train-seg run (conf: the segmenter_model group's)
     device: str = "cpu"  # cpu | cuda
+    source_thresholds: tuple[float | None, float] | None = None  # [presence, pixel] for the source's masks (None:
+    # the file's pair, chosen on val by mask-operating-point record=true; presence null: the model's own rule)
+    destination_thresholds: tuple[float | None, float] | None = None  # the same for the destination's
 
     def __post_init__(self):
         one_of(self, "device", ("cpu", "cuda"))
+        for name in ("source_thresholds", "destination_thresholds"):
+            pair = getattr(self, name)
+            if pair is None:
+                continue
+            if len(pair) != 2 or pair[1] is None or not all(v is None or 0 < v < 1 for v in pair):
+                raise FieldError(name, f"give [presence, pixel], each in (0, 1) (presence may be null), got "
+                                       f"{list(pair)}")
+
+    def role_thresholds(self) -> tuple[tuple[str, float | None, float], ...]:
+        """The roles whose (presence, pixel) thresholds this overrides, as (role, presence, pixel)."""
+        return tuple((role, None if p[0] is None else float(p[0]), float(p[1]))
+                     for role, p in (("source", self.source_thresholds), ("destination", self.destination_thresholds))
+                     if p is not None)
 
 
 @dataclass(frozen=True)
@@ -205,7 +221,7 @@ def segmenter_for(cfg: DictConfig, threshold: float | None = None):
         if not torch.cuda.is_available():
             raise UserError("segmenter.device=cuda but torch sees no CUDA device: use segmenter.device=cpu")
     try:
-        return open_segmenter(s.checkpoint, s.device, threshold=threshold)
+        return open_segmenter(s.checkpoint, s.device, threshold=threshold, role_thresholds=s.role_thresholds())
     except ValueError as e:
         raise UserError(f"segmenter.checkpoint: {e}") from None
 
@@ -315,7 +331,7 @@ def env_stack(cfg: DictConfig, image_size: int, expert_labels: bool, ec: EnvConf
             check_file(s.checkpoint)
         except ValueError as e:
             raise UserError(f"perception.masks=predicted needs a segmenter: {e}") from None
-        seg = SegmenterRef(s.checkpoint, s.device)
+        seg = SegmenterRef(s.checkpoint, s.device, role_thresholds=s.role_thresholds())
     if mask_size is not None:
         from objdis.policy.observation import check_mask_size
 

@@ -247,11 +247,20 @@ def check_file(path: str | Path) -> None:
         maskrcnn.detection_builder()
 
 
-def open_segmenter(path: str | Path, device: str = "cpu", threshold: float | None = None):
+def open_segmenter(path: str | Path, device: str = "cpu", threshold: float | None = None,
+                   role_thresholds: tuple[tuple[str, float | None, float], ...] = ()):
     """The segmenter of a model file: a Mask R-CNN (objdis.perception.maskrcnn) or a trained conditional or
-    category segmenter (:class:`Segmenter`); both give masks with the same interface."""
+    category segmenter (:class:`Segmenter`); both give masks with the same interface. ``role_thresholds``:
+    (role, presence, pixel) pairs that replace the file's for those roles (a trained segmenter only: ValueError
+    for a Mask R-CNN file, which has no per-role pairs)."""
     from objdis.perception import maskrcnn
 
     if Path(path).is_file() and maskrcnn.is_maskrcnn_file(path):
+        if role_thresholds:
+            raise ValueError(f"{path} is a Mask R-CNN file: it has no per-role thresholds to override (drop "
+                             "segmenter.source_thresholds / destination_thresholds)")
         return maskrcnn.MaskRCNNSegmenter(path, device, threshold)
-    return Segmenter(path, device, threshold=threshold)
+    seg = Segmenter(path, device, threshold=threshold)
+    for role, presence, pixel in role_thresholds:
+        seg.role_thresholds[role] = [presence, pixel]
+    return seg

@@ -32,6 +32,8 @@ class SegmenterRef:
     checkpoint: str
     device: str = "cpu"
     threshold: float | None = None
+    role_thresholds: tuple[tuple[str, float | None, float], ...] = ()  # (role, presence, pixel): the file's pairs
+    # overridden (segmenter.source_thresholds / destination_thresholds)
 
 
 _OPEN: dict[tuple, object] = {}  # this process's segmenters: (ref, file mtime, size) -> segmenter
@@ -45,7 +47,8 @@ def shared_segmenter(ref: SegmenterRef):
         from objdis.perception.seg_model import open_segmenter
 
         _OPEN.clear()
-        _OPEN[key] = open_segmenter(ref.checkpoint, ref.device, threshold=ref.threshold)
+        _OPEN[key] = open_segmenter(ref.checkpoint, ref.device, threshold=ref.threshold,
+                                    role_thresholds=ref.role_thresholds)
     return _OPEN[key]
 
 
