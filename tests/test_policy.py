@@ -183,6 +183,28 @@ def test_eval_keeps_the_policys_perception_but_takes_the_commands_noise(stand_in
     assert not plain.perception.depth_noise.enabled
 
 
+def test_eval_keeps_the_segmenter_thresholds_the_policy_was_trained_at(stand_in_queries):
+    from dataclasses import asdict
+
+    from objdis.cli.settings import trained_policy_stack
+    from objdis.perception.settings import PerceptionSettings
+
+    seg = "docs/results/cpu/segmenter-lite0.pt"
+    header = {"perception": asdict(PerceptionSettings(masks="predicted")), "render": [64, 64], "image_size": 64,
+              "spec": {"name": "mdm", "vector_size": 3},
+              "masks_segmenter": {"file": seg, "sha256": "-", "role_thresholds": [["source", 0.9, 0.95]]}}
+    base = ["profile=tiny", f"paths.queries={stand_in_queries}", f"segmenter.checkpoint={seg}"]
+    ec = EnvConfig(kitchen_size="tiny", width=64, height=64)
+    stack = trained_policy_stack(load_config(base), base, header, ec)
+    assert stack.segmenter.role_thresholds == (("source", 0.9, 0.95),)  # the training's, not the file's
+    given = [*base, "segmenter.source_thresholds=[0.5,0.9]"]
+    assert trained_policy_stack(load_config(given), given, header, ec).segmenter.role_thresholds == \
+        (("source", 0.5, 0.9),)  # the command's own
+    older = {k: v for k, v in header["masks_segmenter"].items() if k != "role_thresholds"}
+    assert trained_policy_stack(load_config(base), base, dict(header, masks_segmenter=older),
+                                ec).segmenter.role_thresholds == ()  # trained at the file's: the file's
+
+
 def test_the_query_features_come_from_policy_query_segmenter_when_set(stand_in_queries, tmp_path):
     from objdis.cli.settings import query_features
     from objdis.config import load_config

@@ -22,6 +22,7 @@ from gymnasium import spaces
 
 from objdis.cli.main import main
 from objdis.cli.train_policy import run_train_policy
+from objdis.errors import UserError
 from objdis.policy import checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -81,6 +82,9 @@ def test_predicted_masks_train_and_a_run_resumes_past_init_from(tiny_tasks, stan
     assert checkpoint.load(out / "policy.pt")[1]["frames"] == 32
     result = run_train_policy([*args, "train_policy.frames=64"], progress=False, in_process=True)
     assert result["frames"] == 64 and [int(x["update"]) for x in rows(out)] == [1, 2]
+    with pytest.raises(UserError, match="other segmenter thresholds settings"):  # masks at other thresholds
+        run_train_policy([*args, "train_policy.frames=96", "segmenter.source_thresholds=[0.9,0.95]"],
+                         progress=False, in_process=True)
     # the policy file names its masks' segmenter; an eval without that file says which one to give
     header = checkpoint.load(out / "policy.pt")[1]
     assert header["masks_segmenter"] == {"file": str(seg), "sha256": hashlib.sha256(seg.read_bytes()).hexdigest()}

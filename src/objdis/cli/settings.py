@@ -348,10 +348,11 @@ PERCEPTION_GROUPS = {"depth_noise": "depth_noise", "mask_corruption": "corruptio
 
 
 def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec: EnvConfig):
-    """The env a trained policy is evaluated in: its checkpoint's perception settings and render size,
-    except what this command's overrides set (``perception.<key>=...``, ``depth_noise=``,
-    ``mask_corruption=``, ``mask=``, ``env.width`` / ``env.height``): evaluation-time noise and corruption on a
-    policy trained without them."""
+    """The env a trained policy is evaluated in: its checkpoint's perception settings, render size and
+    segmenter thresholds (``segmenter.<role>_thresholds`` of its training), except what this command's overrides
+    set (``perception.<key>=...``, ``depth_noise=``, ``mask_corruption=``, ``mask=``, ``env.width`` /
+    ``env.height``, ``segmenter.<role>_thresholds``): evaluation-time noise and corruption on a policy trained
+    without them."""
     from dataclasses import replace
 
     from omegaconf import OmegaConf
@@ -369,7 +370,11 @@ def trained_policy_stack(cfg: DictConfig, overrides: list[str], header: dict, ec
     cfg = cfg.copy()
     OmegaConf.set_struct(cfg, False)
     cfg.perception = merged
-    keys = {o.split("=", 1)[0] for o in overrides}
+    keys = {o.split("=", 1)[0].lstrip("+~") for o in overrides}
+    trained = (header.get("masks_segmenter") or {}).get("role_thresholds") or []
+    for role, presence, pixel in trained:  # the thresholds the policy's masks were trained at, unless set here
+        if f"segmenter.{role}_thresholds" not in keys and "segmenter" in cfg:
+            cfg.segmenter[f"{role}_thresholds"] = [presence, pixel]
     w, h = header["render"]
     ec = replace(ec, width=ec.width if "env.width" in keys else w, height=ec.height if "env.height" in keys else h)
     if bool(perception_settings(cfg).locator.signed) != (header["spec"]["vector_size"] == 4) and \

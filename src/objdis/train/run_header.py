@@ -28,7 +28,10 @@ def masks_segmenter(stack: EnvStack) -> dict | None:
     if stack.segmenter is None:
         return None
     p = Path(stack.segmenter.checkpoint)
-    return {"file": str(p), "sha256": file_sha256(p)}  # (once per file version: written at every checkpoint)
+    out = {"file": str(p), "sha256": file_sha256(p)}  # (once per file version: written at every checkpoint)
+    if stack.segmenter.role_thresholds:  # the file's per-role pairs overridden (segmenter.<role>_thresholds)
+        out["role_thresholds"] = [list(r) for r in stack.segmenter.role_thresholds]
+    return out
 
 
 def run_header(spec: ModelSpec, stack: EnvStack, s: TrainPolicySettings, extractor: dict, state: dict) -> dict:
@@ -50,6 +53,8 @@ def differs_from(saved: dict, spec: ModelSpec, s: TrainPolicySettings, stack: En
               "imitation": (saved["settings"]["imitation"], asdict(s.imitation)),
               "num_envs": (saved["settings"]["num_envs"], s.num_envs),
               "false_masks": (saved["settings"].get("false_masks", 0.0), s.false_masks),
+              "segmenter thresholds": ((saved.get("masks_segmenter") or {}).get("role_thresholds"),
+                                       (masks_segmenter(stack) or {}).get("role_thresholds")),
               "perception": (with_defaults(saved["perception"], asdict(type(stack.perception)())),
                              asdict(stack.perception))}
     for name, (a, b) in checks.items():
