@@ -120,6 +120,17 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-mix40k-doubt"]
     label: "m-VOLE (predicted mask, false masks in training)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, 15% of its training frames' masks another object's in view (train_policy.false_masks); evaluated on clean predicted masks"
+  mvole-pred-strict:          # beyond the paper: mvole-pred with the source's masks at a strict operating point
+                              # (presence 0.9, pixel 0.95: on 24 val tasks, expert driving, 23% of visible frames
+                              # detected and no absent frame marked, against 81% and 9.7% at the file's 0.1 / 0.9):
+                              # a wrong mask costs m-VOLE far more than a missing one (the confusion and missing-masks
+                              # sweeps), and with the agent driving 54% of the unpicked episodes end on a false lead
+    after: mvole-gt
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, "segmenter.source_thresholds=[0.9,0.95]",
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-armcut-mix40k-strict"]
+    label: "m-VOLE (predicted mask, strict source masks)"
+    note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the source's masks at presence 0.9 / pixel 0.95 (segmenter.source_thresholds) instead of the file's 0.1 / 0.9, in training and in its evaluation"
   mvole-pred-mode:            # beyond the paper: mvole-pred with the estimator's mode aggregate, in training and evaluation
                               # (trained 2026-12-24 on the uncut masks: on 150 val tasks no better than mvole-pred, so not
                               # shipped; docs/benchmarks.md; again on the masks cut behind the arm from 2026-12-25)
