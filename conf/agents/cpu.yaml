@@ -124,7 +124,9 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
                               # (presence 0.9, pixel 0.95: on 24 val tasks, expert driving, 23% of visible frames
                               # detected and no absent frame marked, against 81% and 9.7% at the file's 0.1 / 0.9):
                               # a wrong mask costs m-VOLE far more than a missing one (the confusion and missing-masks
-                              # sweeps), and with the agent driving 54% of the unpicked episodes end on a false lead
+                              # sweeps), and with the agent driving 54% of the unpicked episodes end on a false lead.
+                              # Trained 2026-12-25: on 150 val tasks PU 14.0, SR 0.7 (mvole-pred 25.3 / 1.3): fewer
+                              # false leads, far fewer estimates; not shipped (docs/benchmarks.md)
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, "segmenter.source_thresholds=[0.9,0.95]",
