@@ -47,7 +47,7 @@ def distances(env: LocationEstimates, obs: dict, info: dict) -> list[tuple[str, 
     pose = (x, y, math.radians(yaw))
     belief = belief_of(obs["relative_agent_pose"])
     role, loc = ("destination", env.locators[1]) if info["picked_up"] else ("source", env.locators[0])
-    error = estimate_error(loc, belief, pose, info[f"{role}_position"])
+    error = estimate_error(loc.estimate_agent(belief), pose, info[f"{role}_position"])
     return [] if math.isnan(error) else [(role, error)]
 
 

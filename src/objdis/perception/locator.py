@@ -174,9 +174,12 @@ class ObjectLocator:
 
     def output(self, hand_agent: np.ndarray, belief: tuple[float, float, float]) -> np.ndarray:
         """The policy's input: per-axis |hand - estimate| (or signed + validity) in the believed agent frame."""
-        e = self.estimate_agent(belief)
-        if e is None:
+        return self.output_of(self.estimate_agent(belief), hand_agent)
+
+    def output_of(self, estimate_agent: np.ndarray | None, hand_agent: np.ndarray) -> np.ndarray:
+        """:meth:`output` from the estimate in the believed agent frame (:meth:`estimate_agent`, None: unseen)."""
+        if estimate_agent is None:
             out = np.zeros(4) if self.cfg.signed else np.full(3, UNSEEN)
             return out.astype(np.float32)
-        d = e - np.asarray(hand_agent, dtype=np.float64)
+        d = estimate_agent - np.asarray(hand_agent, dtype=np.float64)
         return (np.append(d, 1.0) if self.cfg.signed else np.abs(d)).astype(np.float32)

@@ -203,12 +203,10 @@ def step_together(envs: Sequence[gym.Env], actions: Sequence, on_env: Callable[[
     return results
 
 
-def estimate_error(loc: ObjectLocator, belief: tuple[float, float, float], true_pose: tuple[float, float, float],
-                   position) -> float:
-    """How far ``loc``'s estimate is from the object at ``position`` (world, m), both in the agent's frame (the
-    estimate through the believed pose, the object through the true one: motion noise's drift counts); NaN when
-    there is no estimate yet or no position."""
-    est = loc.estimate_agent(belief)
+def estimate_error(est: np.ndarray | None, true_pose: tuple[float, float, float], position) -> float:
+    """How far an estimate in the believed agent frame (`ObjectLocator.estimate_agent`) is from the object at
+    ``position`` (world, m), seen from the true pose (motion noise's drift counts); NaN when there is no estimate
+    yet or no position."""
     if est is None or position is None:
         return math.nan
     return float(np.linalg.norm(est - world_to_agent(*true_pose, np.asarray(position, np.float64))))
@@ -314,16 +312,16 @@ class LocationEstimates(gym.Wrapper):
                 masks = gated(self.corrupted_gate, masks)
         self.last_masks = masks  # what the estimator used this step (the demo draws it)
         info["source_mask_pixels"], info["destination_mask_pixels"] = (int(np.count_nonzero(m)) for m in masks)
-        for loc, mask in zip(self.locators, masks, strict=True):
+        for role, loc, mask in zip(ROLES, self.locators, masks, strict=True):
             pts = backproject(depth, mask, K, info["camera_pose"])
             # negative evidence (forget_after): is the estimate's place in clear view of the camera this step?
             looked = bool(loc.cfg.forget_after) and loc.seen and in_clear_view(
                 loc.estimate_agent(belief), true_pose, depth, K, info["camera_pose"], loc.cfg.forget_range_m)
             # the camera's pose relative to the body is known exactly; only the body's pose is believed
             loc.observe(world_to_agent(*true_pose, pts), belief, looked)
-            outs.append(np.clip(loc.output(hand, belief), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
-        for role, loc in zip(ROLES, self.locators, strict=True):  # for the episode's metrics (estimate_error_*)
-            info[f"{role}_estimate_error"] = estimate_error(loc, belief, true_pose, info.get(f"{role}_position"))
+            est = loc.estimate_agent(belief)  # once: the policy's input and the episode's estimate_error_* metrics
+            outs.append(np.clip(loc.output_of(est, hand), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
+            info[f"{role}_estimate_error"] = estimate_error(est, true_pose, info.get(f"{role}_position"))
         out = dict(obs)
         if self.write_masks:
             out["source_mask"], out["destination_mask"] = (m.astype(np.uint8) for m in masks)
