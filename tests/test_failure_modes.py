@@ -68,6 +68,20 @@ def test_episodes_not_picked_up_split_by_where_their_estimate_was():
     assert "not_picked_false_lead" not in failure_modes(table())  # an older table: no estimate columns
 
 
+def test_when_the_estimate_came_right():
+    t = pd.concat([table()] * 3, ignore_index=True)  # episodes 1, 6 and 11 are seen and not picked up
+    t["ep_length"] = 200
+    t["source_estimate_right_step"] = [math.nan, 50.0, 30.0, 10.0, 20.0] * 3
+    t.loc[11, "source_estimate_right_step"] = math.nan  # never came right
+    t.loc[6, "source_estimate_right_step"] = 150.0
+    f = failure_modes(t)
+    assert f["not_picked_ever_right"] == pytest.approx(200 / 3)
+    assert f["not_picked_steps_left_when_right"] == pytest.approx(100.0)  # 150 and 50 left
+    # the picked ones: pickup - right = 10, 10, 40 each of three times
+    assert f["picked_steps_right_to_pickup"] == pytest.approx(10.0)
+    assert "not_picked_ever_right" not in failure_modes(table())
+
+
 def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
     with pytest.raises(ValueError, match="no episodes"):
         failure_modes(table().iloc[:0])

@@ -170,12 +170,26 @@ def test_estimate_errors_split_at_the_pickup():
     assert r["source_estimate_error_last"] == pytest.approx(0.04)  # the step before the pickup
     assert r["source_false_lead_frac"] == pytest.approx(1 / 3)  # 2.0 of the three over 0.5 m
     assert r["destination_estimate_error_median"] == pytest.approx(0.6)  # 1.0 and 0.2: not the 3.0 before
+    assert r["source_estimate_first_step"] == 2.0  # the first step is 1 and had none
+    assert r["source_estimate_right_step"] == 3.0  # 0.1 m: within RIGHT_M; the 0.3 m after the pickup do not count
+
+
+def test_estimate_right_step_is_nan_when_it_never_came_right():
+    info = reset_info()
+    rec = EpisodeRecorder(info)
+    for src in (0.9, 0.25, 0.6):
+        info = step_info(info)
+        info.update(source_estimate_error=src)
+        rec.add(0.0, info)
+    r = rec.result()
+    assert r["source_estimate_first_step"] == 1.0 and math.isnan(r["source_estimate_right_step"])
 
 
 def test_estimate_error_columns_are_nan_without_a_perception_stage():
     r = run([{"action": "MoveAhead"}, {"action": "MoveArmZP", "picked": True}])
     assert all(math.isnan(r[c]) for c in ("source_estimate_error_median", "source_estimate_error_last",
-                                          "source_false_lead_frac", "destination_estimate_error_median"))
+                                          "source_false_lead_frac", "destination_estimate_error_median",
+                                          "source_estimate_first_step", "source_estimate_right_step"))
 
 
 def test_never_picked_up():

@@ -11,7 +11,9 @@ median closest approach (the success criterion's max-axis gap), the share that c
 closest step missed on the height (|dz| the largest axis), the share that no longer held the source, and the
 share that had the destination in view from the pickup on. Where it has the estimate columns (from 2026-12-25 on),
 the episodes in view and not picked up are split by where their source estimate was at the end: right (within
-0.2 m) or a false lead (over 0.5 m). A row
+0.2 m) or a false lead (over 0.5 m); with the estimate-step columns, the share of them whose estimate ever came
+right, the median steps they had left after it, and the median steps a picked-up episode took from it to the
+pickup. A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
 Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
 arguments and calls :func:`failure_table`.
@@ -26,7 +28,7 @@ import pandas as pd
 
 from objdis.errors import UserError
 from objdis.experiments.agents import latest_eval_file
-from objdis.task.metrics import FALSE_LEAD_M
+from objdis.task.metrics import FALSE_LEAD_M, RIGHT_M
 
 ARM_PREFIX = "count_MoveArm"
 AGENTS_OUT = Path("outputs/agents/cpu")  # where a row name's evaluations are
@@ -55,6 +57,8 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
         out.update(undelivered(episodes[picked & ~success]))
     if "source_estimate_error_last" in episodes:
         out.update(not_picked(episodes[seen & ~picked]))
+    if "source_estimate_right_step" in episodes:
+        out.update(when_right(episodes[seen & ~picked], episodes[picked]))
     if "source_initially_visible" in episodes:
         initially = episodes["source_initially_visible"] > 0
         for name, rows in (("SR_source_in_view_at_start", initially), ("SR_source_not_in_view_at_start", ~initially)):
@@ -63,7 +67,6 @@ def failure_modes(episodes: pd.DataFrame) -> dict[str, float]:
 
 
 NEAR_M = 0.5  # "came near": the closest max-axis gap under this
-RIGHT_M = 0.2  # a source estimate within this of the source is right (the GT masks' estimate: a few cm)
 AFTER = "frames_destination_visible_after_pickup"
 
 
@@ -95,6 +98,21 @@ def not_picked(rows: pd.DataFrame) -> dict[str, float]:
         "not_picked_estimate_right": 100.0 * float((last[known] <= RIGHT_M).mean()),
         "not_picked_false_lead": 100.0 * float((last[known] > FALSE_LEAD_M).mean()),
         "not_picked_false_lead_steps": 100.0 * float(rows["source_false_lead_frac"][known].median()),
+    }
+
+
+def when_right(unpicked: pd.DataFrame, picked: pd.DataFrame) -> dict[str, float]:
+    """When the source estimate first came within RIGHT_M of the source: the share (percent) of the in-view,
+    unpicked episodes ``unpicked`` where it ever did, the median steps they had left after it (episode length
+    minus that step), and the median steps the picked-up episodes ``picked`` took from it to the pickup. Many
+    steps left against a short way to the pickup says the time was there and the approach or the arm failed."""
+    right = unpicked["source_estimate_right_step"]
+    came = right.notna()
+    took = picked["eplen_pickup"] - picked["source_estimate_right_step"]
+    return {
+        "not_picked_ever_right": 100.0 * float(came.mean()) if len(unpicked) else math.nan,
+        "not_picked_steps_left_when_right": float((unpicked["ep_length"] - right)[came].median()),
+        "picked_steps_right_to_pickup": float(took.dropna().median()),
     }
 
 

@@ -55,6 +55,10 @@ Per-episode columns (`EpisodeRecorder.result()`):
 |                            |               | when never picked up): where the arm was sent                           |
 | source_false_lead_frac     |               | of those steps, the share whose estimate was over FALSE_LEAD_M (0.5 m)  |
 |                            |               | from the source: the policy led to a place where the source is not      |
+| source_estimate_first_step |               | step index of the first step before the pickup with a source estimate;  |
+|                            |               | NaN if none                                                             |
+| source_estimate_right_step |               | step index of the first step before the pickup whose source estimate    |
+|                            |               | was within RIGHT_M (0.2 m) of the source; NaN if never                  |
 | destination_estimate_error_median |        | the destination's, on the steps from the pickup on                      |
 | return                     |               | sum of the step rewards                                                 |
 | return_<term>              |               | sum of the step info's `reward_<term>` (e.g. `return_pickup`)           |
@@ -76,7 +80,8 @@ Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, 
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
 source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, delivery_gap_min,
 delivery_gap_final, held_at_end, source_estimate_error_median, source_estimate_error_last,
-source_false_lead_frac, destination_estimate_error_median, return. A metric missing from
+source_false_lead_frac, source_estimate_first_step, source_estimate_right_step,
+destination_estimate_error_median, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -113,6 +118,8 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "source_estimate_error_median",
     "source_estimate_error_last",
     "source_false_lead_frac",
+    "source_estimate_first_step",
+    "source_estimate_right_step",
     "destination_estimate_error_median",
     "return",
 )
@@ -123,9 +130,11 @@ UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the 
     "source_initially_visible": "share", "belief_error_final": "m", "belief_error_mean": "m",
     "percent_room_visited": "%", "delivery_gap_min": "m", "delivery_gap_final": "m", "held_at_end": "share",
     "source_estimate_error_median": "m", "source_estimate_error_last": "m", "source_false_lead_frac": "share",
+    "source_estimate_first_step": "steps", "source_estimate_right_step": "steps",
     "destination_estimate_error_median": "m", "return": "reward",
 }
 FALSE_LEAD_M = 0.5  # a source estimate this far from the source leads the policy where it is not
+RIGHT_M = 0.2  # a source estimate within this of the source is right (the GT masks' estimate: a few cm)
 
 _REWARD_PREFIX = "reward_"
 
@@ -160,6 +169,7 @@ class EpisodeRecorder:
         self._delivery = _Delivery()
         self._estimate_errors: dict[str, list[float]] = {"source": [], "destination": []}
         self._source_error_last = math.nan  # the source estimate's error on the last step before the pickup
+        self._source_first_step = self._source_right_step = math.nan  # when it first came, and first came right
 
     def add(self, reward: float, info: Mapping) -> None:
         """Record one env step: its reward and the info `step()` returned."""
@@ -198,6 +208,10 @@ class EpisodeRecorder:
             self._estimate_errors[role].append(float(error))
         if not info.get("picked_up") and "source_estimate_error" in info:
             self._source_error_last = float(info["source_estimate_error"])
+            if not math.isnan(error) and math.isnan(self._source_first_step):
+                self._source_first_step = step
+            if error <= RIGHT_M and math.isnan(self._source_right_step):
+                self._source_right_step = step
         if info.get("success") and math.isnan(self._eplen_success):
             self._eplen_success = step
         self._last = dict(info)
@@ -255,6 +269,8 @@ class EpisodeRecorder:
         return {"source_estimate_error_median": float(np.median(src)) if len(src) else math.nan,
                 "source_estimate_error_last": self._source_error_last,
                 "source_false_lead_frac": float(np.mean(src > FALSE_LEAD_M)) if len(src) else math.nan,
+                "source_estimate_first_step": self._source_first_step,
+                "source_estimate_right_step": self._source_right_step,
                 "destination_estimate_error_median": float(np.median(dst)) if len(dst) else math.nan}
 
 
