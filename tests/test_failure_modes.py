@@ -99,11 +99,13 @@ def test_empty_table_and_missing_row_are_clear_errors(tmp_path, capsys):
         assert err.startswith("objdis: error: ") and err.count("\n") == 1 and needle in err, err
 
 
-def test_main_writes_the_table(tmp_path):
+def test_main_writes_the_table(tmp_path, capsys):
     src = tmp_path / "episodes.csv"
     table().to_csv(src, index=False)
     out = tmp_path / "modes" / "modes.csv"
     assert main(["diagnose", "failure-modes", str(src), f"out={out}"]) == 0
+    printed = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()[1:]}
+    assert printed["delivered"] == ["40.0"] and printed["never_seen"] == ["20.0"]  # a measure a line
     written = pd.read_csv(out, index_col="agent")
     assert written.loc[str(src), "delivered"] == 40.0
 

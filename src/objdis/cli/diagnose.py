@@ -263,8 +263,8 @@ def run_failure_modes(argv: list[str]) -> None:
     if not agents:
         raise UserError(f"{name}: name an agent row or an episodes.csv; usage: {USAGES[name]}")
     table = failure_table(agents)
-    with pd.option_context("display.width", 200, "display.max_columns", 20):
-        typer.echo(table.round(1).to_string())
+    with pd.option_context("display.width", 200, "display.max_columns", None, "display.max_rows", None):
+        typer.echo(table.T.round(1).to_string())  # a measure a line, an agent a column: 20 measures stay readable
     if "out" in given:
         atomic_write_text(Path(given["out"]), table.to_csv())
 
