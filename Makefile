@@ -6,7 +6,7 @@ PIP := $(VENV)/bin/pip
 export MUJOCO_GL ?= egl
 
 .PHONY: help setup test test-slow lint quickstart datasets expert-test bench learning-signal agents-cpu seg-lite0 \
-	seg-lite0-scratch seg-lite0-sim seg-lite0-depth seg-curves \
+	seg-lite0-scratch seg-lite0-sim seg-lite0-depth seg-lite0-19k seg-curves \
 	reproduce-tiny reproduce-cpu reproduce-all clean
 
 help: ## list the targets
@@ -117,6 +117,16 @@ LITE0_DEPTH = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freez
 	train_seg.data_dir=$(SEG_DEPTH_DATA) train_seg.init_from=$(LITE0_START) train_seg.lr=3.0e-5 \
 	train_seg.lr_drop_epoch=0 train_seg.epochs=8 train_seg.out=outputs/train-seg/cpu-lite0-depth
 
+# beyond the cpu profile, issue "Perception the estimator can trust": the paper's data scale for the same segmenter:
+# 240 frames a train kitchen (19,200, the dataset's default; profile=cpu: 100, 8,000), the val and test frames the cpu
+# profile's 40 a kitchen (the same 800 + 800 frames, so the curves compare), the shipped epoch fine-tuned at 3e-5 (its
+# control again LITE0_SEG's epochs 22-30 at that rate on the 8,000: val IoU 0.465-0.487)
+SEG_FULL_DATA = data/seg-19k
+LITE0_FULL = $(LITE0_RECIPE) train_seg.imagenet_weights=package train_seg.freeze_query_trunk=true \
+	train_seg.frozen_bn=true train_seg.trunk_lr_scale=0.1 train_seg.data_dir=$(SEG_FULL_DATA) \
+	train_seg.init_from=$(LITE0_START) train_seg.lr=3.0e-5 train_seg.lr_drop_epoch=0 train_seg.epochs=8 \
+	train_seg.out=outputs/train-seg/cpu-lite0-19k
+
 seg-lite0: datasets ## hours, resumable: the ImageNet-pretrained Lite0 segmenter on profile=cpu, then its eval-seg
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_SEG)
 	$(VENV)/bin/objdis eval-seg profile=cpu segmenter.checkpoint=$(LITE0_MODEL)
@@ -130,6 +140,11 @@ seg-lite0-sim: datasets ## hours, resumable: the Lite0 recipe with the query-sce
 seg-lite0-depth: datasets ## hours, resumable: the Lite0 segmenter fine-tuned with depth as a 4th scene channel
 	$(VENV)/bin/objdis gen-dataset dataset=seg profile=cpu dataset.depth=true dataset.out=$(SEG_DEPTH_DATA)
 	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_DEPTH)
+
+seg-lite0-19k: datasets ## hours, resumable: the Lite0 segmenter fine-tuned on the paper's 19,200 training frames
+	$(VENV)/bin/objdis gen-dataset dataset=seg profile=cpu 'dataset.frames_per_kitchen=[240,40,40]' \
+		dataset.out=$(SEG_FULL_DATA)
+	$(VENV)/bin/objdis train-seg profile=cpu resume=true $(LITE0_FULL)
 
 seg-curves: setup ## seconds: both Lite0 runs' validation by epoch, into docs/results/cpu/segmenter-lite0/
 	$(VENV)/bin/objdis diagnose seg-curves out=docs/results/cpu/segmenter-lite0 \
