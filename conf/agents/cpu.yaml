@@ -104,7 +104,7 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     after: mdm-gt
     recipe: dagger-mix40k
     train: [model=mdm, mask=pred, "train_policy.out=${out_dir}/train-policy/cpu/mdm-pred-lite0-armcut-mix40k"]
-    note: "fine-tuned from mdm-gt with the Lite0 segmenter's masks: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch); the shipped record's masks are not yet cut behind the arm (2026-12-24: this row's run retrains it on the cut masks)"
+    note: "fine-tuned from mdm-gt with the Lite0 segmenter's masks, cut where the arm hides the object: DAgger at beta 0.5, 40k frames (cpu profile; the paper trains from scratch)"
   mvole-pred-gated:           # beyond the paper: mvole-pred with its predicted masks through the gate (their own depth)
     after: mvole-gt
     recipe: dagger-mix40k
