@@ -74,11 +74,19 @@ def test_when_the_estimate_came_right():
     t["source_estimate_right_step"] = [math.nan, 50.0, 30.0, 10.0, 20.0] * 3
     t.loc[11, "source_estimate_right_step"] = math.nan  # never came right
     t.loc[6, "source_estimate_right_step"] = 150.0
+    t["source_estimate_first_step"] = math.nan
     f = failure_modes(t)
     assert f["not_picked_ever_right"] == pytest.approx(200 / 3)
     assert f["not_picked_steps_left_when_right"] == pytest.approx(100.0)  # 150 and 50 left
     # the picked ones: pickup - right = 10, 10, 40 each of three times
     assert f["picked_steps_right_to_pickup"] == pytest.approx(10.0)
+    assert math.isnan(f["not_picked_first_wrong"])  # none had an estimate
+    t["source_estimate_first_step"] = t["source_estimate_right_step"]  # every estimate right from its first step
+    t.loc[[1, 2], "source_estimate_first_step"] = [20.0, 5.0]  # these two began elsewhere (6: right at once)
+    t.loc[11, "source_estimate_first_step"] = 40.0  # never right: its first was wrong
+    f = failure_modes(t)
+    assert f["not_picked_first_wrong"] == pytest.approx(200 / 3)  # 1 and 11 of 1, 6, 11
+    assert f["picked_first_wrong"] == pytest.approx(100 / 9)  # episode 2 of the nine picked up
     assert "not_picked_ever_right" not in failure_modes(table())
 
 

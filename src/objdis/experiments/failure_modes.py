@@ -12,8 +12,8 @@ closest step missed on the height (|dz| the largest axis), the share that no lon
 share that had the destination in view from the pickup on. Where it has the estimate columns (from 2026-12-25 on),
 the episodes in view and not picked up are split by where their source estimate was at the end: right (within
 0.2 m) or a false lead (over 0.5 m); with the estimate-step columns, the share of them whose estimate ever came
-right, the median steps they had left after it, and the median steps a picked-up episode took from it to the
-pickup. A row
+right, the median steps they had left after it, the median steps a picked-up episode took from it to the
+pickup, and for both the share whose first estimate was wrong (born on a false alarm). A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
 Reading of docs/results/cpu/README.md quotes these numbers. The command (objdis.cli.diagnose) reads its
 arguments and calls :func:`failure_table`.
@@ -105,7 +105,8 @@ def when_right(unpicked: pd.DataFrame, picked: pd.DataFrame) -> dict[str, float]
     """When the source estimate first came within RIGHT_M of the source: the share (percent) of the in-view,
     unpicked episodes ``unpicked`` where it ever did, the median steps they had left after it (episode length
     minus that step), and the median steps the picked-up episodes ``picked`` took from it to the pickup. Many
-    steps left against a short way to the pickup says the time was there and the approach or the arm failed."""
+    steps left against a short way to the pickup says the time was there and the approach or the arm failed.
+    Also, for both, the share whose first estimate was wrong (:func:`first_wrong`)."""
     right = unpicked["source_estimate_right_step"]
     came = right.notna()
     took = picked["eplen_pickup"] - picked["source_estimate_right_step"]
@@ -113,7 +114,19 @@ def when_right(unpicked: pd.DataFrame, picked: pd.DataFrame) -> dict[str, float]
         "not_picked_ever_right": 100.0 * float(came.mean()) if len(unpicked) else math.nan,
         "not_picked_steps_left_when_right": float((unpicked["ep_length"] - right)[came].median()),
         "picked_steps_right_to_pickup": float(took.dropna().median()),
+        "not_picked_first_wrong": first_wrong(unpicked),
+        "picked_first_wrong": first_wrong(picked),
     }
+
+
+def first_wrong(rows: pd.DataFrame) -> float:
+    """Of the episodes ``rows`` that had a source estimate, the share (percent) whose first one was not within
+    RIGHT_M of the source (the estimate was born on a false alarm, or too coarse); NaN when none had one."""
+    first = rows["source_estimate_first_step"]
+    had = first.notna()
+    if not had.any():
+        return math.nan
+    return 100.0 * float((first[had] != rows["source_estimate_right_step"][had]).mean())
 
 
 def episodes_path(arg: str, agents_out: Path = AGENTS_OUT) -> Path:
