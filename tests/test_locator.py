@@ -356,6 +356,31 @@ def test_forget_drops_a_place_looked_at_and_found_unmarked():
         LocatorConfig(forget_after=-1)
 
 
+def test_confirm_waits_for_agreeing_observations_before_an_estimate_is_born():
+    """confirm_frames (beyond the paper): a false alarm marked once at B does not start an estimate; two frames
+    marking A (within confirm_radius_m, steps apart) do, from those two only; after a forgetting the next one
+    needs confirming again. 1 (the default, the original): born on the first frame."""
+    pose, a, b = (0.0, 0.0, 0.0), np.array([[0.0, 0.0, 1.0], [0.1, 0.0, 1.0]]), np.array([[2.0, 0.0, 1.0]])
+    none = np.zeros((0, 3))
+    loc = ObjectLocator(LocatorConfig(confirm_frames=2, signed=True, forget_after=1))
+    loc.observe(b, pose)
+    assert not loc.seen and loc.output(np.zeros(3), pose)[3] == 0.0
+    loc.observe(a, pose)  # A once: B and A disagree
+    assert not loc.seen
+    loc.observe(none, pose)
+    loc.observe(a + [0.2, 0.0, 0.0], pose)  # A again, two steps later, 0.2 m off: confirmed
+    assert loc.seen and np.allclose(loc.estimate_start(), [0.15, 0.0, 1.0])  # B's point left out
+    loc.observe(none, pose, in_view=True)  # looked at, unmarked: forgotten
+    assert not loc.seen
+    loc.observe(b, pose)
+    assert not loc.seen  # confirming again, from nothing
+    first = ObjectLocator(LocatorConfig(signed=True))
+    first.observe(b, pose)
+    assert first.seen and np.allclose(first.estimate_start(), [2.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="confirm_frames"):
+        LocatorConfig(confirm_frames=0)
+
+
 def test_clear_view_is_in_the_frame_in_range_and_not_hidden():
     from objdis.perception.geometry import in_clear_view
 

@@ -32,6 +32,12 @@ inside the frame, within `forget_range_m`, the frame's depth there not nearer th
 masked point lies within `forget_radius_m` of it is a look that found nothing; after `forget_after` such steps
 in a row the estimate is forgotten (the policy's input as before the first sighting) and the next marked frame
 starts it anew. The count-weighted mean otherwise keeps a false alarm until enough true pixels outweigh it.
+
+`confirm_frames` (not the original's; 1, the first observation, by default) is for false alarms that come and
+go: an estimate is born only once that many observations (frames with a mask, any steps apart) lie within
+`confirm_radius_m` of one another, and from those; until then the policy's input is as before the first
+sighting. After a restart or a forgetting the next estimate needs the same confirmation. A false alarm marked
+on one frame then never leads the policy; one marked on the same wrong place frame after frame still does.
 """
 
 from __future__ import annotations
@@ -64,6 +70,9 @@ class LocatorConfig:
     # forgotten (0: never, the original; beyond the paper: a false alarm looked at and not found again)
     forget_range_m: float = 1.0  # in clear view: within this horizontal distance of the agent (a closer look)
     forget_radius_m: float = 0.2  # unmarked: no masked point of the step this close to the estimate
+    confirm_frames: int = 1  # observations that must agree (within confirm_radius_m) before an estimate is born
+    # (1: the first one, the original; beyond the paper: a false alarm marked once does not start an estimate)
+    confirm_radius_m: float = 0.3  # agree: their points' means this close
 
     def __post_init__(self):
         if self.restart_roles not in RESTART_ROLES:
@@ -80,6 +89,10 @@ class LocatorConfig:
             raise ValueError(f"min_points must be >= 1, got {self.min_points}")
         if self.forget_after < 0:
             raise ValueError(f"forget_after must be >= 0 (0: never), got {self.forget_after}")
+        if self.confirm_frames < 1:
+            raise ValueError(f"confirm_frames must be >= 1 (1: the first observation), got {self.confirm_frames}")
+        if not self.confirm_radius_m > 0:
+            raise ValueError(f"confirm_radius_m must be > 0, got {self.confirm_radius_m}")
         if not (self.forget_range_m > 0 and self.forget_radius_m > 0):
             raise ValueError(f"forget_range_m and forget_radius_m must be > 0, got {self.forget_range_m}, "
                              f"{self.forget_radius_m}")
@@ -105,12 +118,14 @@ class ObjectLocator:
         self.support: list[float] = []
         self.misses = 0  # forget_after: steps in a row its place was in clear view and unmarked
         self.forgotten = 0  # estimates forgotten this episode
+        self.pending: list[tuple[np.ndarray, float, int]] = []  # confirm_frames: observations before the birth
 
     def _clear(self) -> None:
         """No estimate: as before the first sighting (a restart, or one forgotten)."""
         self.weighted_sum, self.weight = np.zeros(3), 0.0
         self.means, self.counts, self.support = [], [], []
         self.misses = 0
+        self.pending = []
 
     @property
     def seen(self) -> bool:
@@ -133,9 +148,22 @@ class ObjectLocator:
         if (self.cfg.restart_m is not None and self.seen
                 and np.linalg.norm(point - self.estimate_start()) > self.cfg.restart_m):
             self._clear()  # the object moved: forget where it was
+        if self.seen or self.cfg.confirm_frames == 1:
+            self._add(point, float(n), i)
+            return
+        # before the birth (cfg.confirm_frames): born once that many observations agree, from those that do
+        self.pending.append((point, float(n), i))
+        agree = [o for o in self.pending if np.linalg.norm(o[0] - point) <= self.cfg.confirm_radius_m]
+        if len(agree) >= self.cfg.confirm_frames:
+            self.pending = []
+            for o in agree:
+                self._add(*o)
+
+    def _add(self, point: np.ndarray, n: float, i: int) -> None:
+        """One observation (its point, point count and frame index) into the aggregate."""
         if self.cfg.weighting == "mode":
-            self._add_mode(point, float(n))
-        w = float(n) if self.cfg.weighting == "count" else float((i + 1) * n)  # (mode: only `seen` reads it)
+            self._add_mode(point, n)
+        w = n if self.cfg.weighting == "count" else (i + 1) * n  # (mode: only `seen` reads it)
         self.weighted_sum += w * point
         self.weight += w
 
