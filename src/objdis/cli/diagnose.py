@@ -27,7 +27,7 @@ USAGES = {
                         "[weighting=count|recency|mode] [mode_radius=0.3] [frame_point=mean|median] [noise=0] "
                         "[restart=none|<m>] "
                         "[restart_roles=source|both] [segmenter=<model.pt>] [threshold=<p>] [pred_gate=off|on] "
-                        "[arm_occlusion=on|off] [forget=0] "
+                        "[arm_occlusion=on|off] [forget=0] [confirm=1] "
                         "[corruption=none|missing|partial|confusion p=<p>] [corrupt_gate=off|on] "
                         "[split=test|val] [dataset=data/tasks]",
     "mask-operating-point": "objdis diagnose mask-operating-point segmenter=<model.pt> [episodes=12] [every=2] "
@@ -156,7 +156,7 @@ LOCATOR_KEYS = {"episodes": integer(1), "gate": switch("off", "on"), "width": in
                 "noise": number(0.0, MOTION_NOISE_LIMIT), "restart": optional_positive,
                 "restart_roles": choice(*RESTART_ROLES),
                 "segmenter": text, "threshold": number(0.0, 1.0), "pred_gate": switch("off", "on"),
-                "arm_occlusion": switch("off", "on"), "forget": integer(0),
+                "arm_occlusion": switch("off", "on"), "forget": integer(0), "confirm": integer(1),
                 "corruption": choice(*CORRUPTIONS), "p": number(0.0, 1.0),
                 "corrupt_gate": switch("off", "on"), "split": choice("test", "val"), "dataset": text}
 
@@ -174,10 +174,12 @@ def run_locator_accuracy(argv: list[str]) -> None:
               pred_gate=a.get("pred_gate", False), threshold=a.get("threshold"),
               mode_radius_m=a.get("mode_radius", 0.3), corrupt_gate=a.get("corrupt_gate", False),
               split=a.get("split", "test"), frame_point=a.get("frame_point", "mean"),
-              arm_occlusion=a.get("arm_occlusion", True), forget_after=a.get("forget", 0))
+              arm_occlusion=a.get("arm_occlusion", True), forget_after=a.get("forget", 0),
+              confirm_frames=a.get("confirm", 1))
     try:  # every setting checked by the classes that take it, before any episode
         LocatorConfig(weighting=kw["weighting"], restart_m=kw["restart_m"], restart_roles=kw["restart_roles"],
-                      mode_radius_m=kw["mode_radius_m"], frame_point=kw["frame_point"], forget_after=kw["forget_after"])
+                      mode_radius_m=kw["mode_radius_m"], frame_point=kw["frame_point"], forget_after=kw["forget_after"],
+                      confirm_frames=kw["confirm_frames"])
         corruption = MaskCorruption(a.get("corruption", "none"), a.get("p", 1.0))
     except ValueError as e:
         raise UserError(f"{name}: {e}") from None

@@ -126,7 +126,7 @@ def diagnose_locator_accuracy(args: list[str] = ARGUMENTS):
 
     Arguments (defaults): episodes=200 gate=on|off width=224 weighting=count|recency|mode mode_radius=0.3
     frame_point=mean|median noise=0 (LoCoBot motion noise) restart=none|<m> restart_roles=source|both
-    segmenter=<model.pt> (predicted masks) threshold=<p> pred_gate=off|on arm_occlusion=on|off forget=0
+    segmenter=<model.pt> (predicted masks) threshold=<p> pred_gate=off|on arm_occlusion=on|off forget=0 confirm=1
     corruption=none|missing|partial|confusion p=<p> corrupt_gate=off|on split=test|val dataset=data/tasks.
     Writes outputs/locator-accuracy/<time>/steps.csv, prints a line a role."""
     from objdis.cli.diagnose import run_locator_accuracy

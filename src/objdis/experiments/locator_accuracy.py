@@ -70,7 +70,7 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         segmenter: str | None = None, queries: str = "data/queries", restart_roles: str = "source",
         pred_gate: bool = False, threshold: float | None = None, mode_radius_m: float = 0.3,
         corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-        frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0):
+        frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0, confirm_frames: int = 1):
     """The steps table; ``segmenter``: a model.pt whose predicted masks replace the GT masks (ungated, as the
     original's; ``pred_gate``: through the gate judged by their own pixels and depth; ``arm_occlusion``: cut
     where the arm hides the object, perception.arm_occlusion)."""
@@ -87,7 +87,8 @@ def run(episodes: int = 200, gate: bool = True, width: int = 224, seed: int = 0,
         masks = predicted_masks(seg, arm_occlusion)
     env = LocationEstimates(ObjDisEnv(ec), LocatorConfig(weighting=weighting, restart_m=restart_m,
                                                           restart_roles=restart_roles, mode_radius_m=mode_radius_m,
-                                                          frame_point=frame_point, forget_after=forget_after),
+                                                          frame_point=frame_point, forget_after=forget_after,
+                                                          confirm_frames=confirm_frames),
                             gate=MaskGate(enabled=gate), mask_source=masks,
                             seen_gate=MaskGate(enabled=gate, predicted=True) if masks and pred_gate else None,
                             corruption=corruption, seed=seed,
@@ -125,7 +126,8 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
                 threshold: float | None = None, motion_noise: float = 0.0, restart_m: float | None = None,
                 restart_roles: str = "source", segmenter: str | None = None, pred_gate: bool = False,
                 corruption: MaskCorruption | None = None, corrupt_gate: bool = False, split: str = "test",
-                frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0) -> str:
+                frame_point: str = "mean", arm_occlusion: bool = True, forget_after: int = 0,
+                confirm_frames: int = 1) -> str:
     """What a run measured, in words (the summary lines' parenthesis)."""
     corruption = corruption or MaskCorruption()
     masks = (f"predicted: {segmenter}{' (gated by their own depth)' if pred_gate else ''}"
@@ -134,6 +136,7 @@ def description(gate: bool = True, width: int = 224, weighting: str = "count", m
             f"{weighting}{f' ({mode_radius_m:g} m)' if weighting == 'mode' else ''}"
             f"{', frame median' if frame_point == 'median' else ''}"
             f"{f', forgotten after {forget_after} clear looks' if forget_after else ''}"
+            f"{f', born on {confirm_frames} agreeing frames' if confirm_frames > 1 else ''}"
             f"{f', threshold {threshold:g}' if threshold is not None else ''}, "
             f"motion noise {motion_noise:g}, restart {restart_m} ({restart_roles}), masks {masks}"
             f"{f', corruption {corruption.kind} p={corruption.p:g}' if corruption.kind != 'none' else ''}"
