@@ -333,9 +333,9 @@ def test_the_cpu_second_stages_share_one_recipe():
     s = agents_settings(load_config(["agents=cpu"]))
     second = [n for n, r in s.rows.items() if r.recipe == "dagger-mix40k"]
     # the 8 main rows (4 GT second stages, 3 predicted-mask rows, No-Mask), the improvement rows (mvole-gt-nogate,
-    # mvole-pred-gated, -doubt, -mode, -strict, -forget), the predicted-from-the-start route's second stage
+    # mvole-pred-gated, -doubt, -mode, -strict, -forget, -confirm), the predicted-from-the-start route's second stage
     # (mvole-pred-own) and the baselines' input ablation's (mdm-gt-mask3)
-    assert len(second) == 16 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
+    assert len(second) == 17 and "train_policy.imitation.beta_start=0.5" in s.recipes["dagger-mix40k"]
     assert all(not any(o.startswith("trainer=") for o in s.rows[n].train) for n in second)
     ppo = [n for n, r in s.rows.items() if r.recipe == "ppo-finetune160k"]
     assert sorted(ppo) == ["locmdm-gt-ppo160k", "mdm-gt-ppo160k", "mvole-gt-ppo160k"]  # issue 39's one rule

@@ -143,14 +143,24 @@ rows:                         # name -> paper_row (1-8, the paper's main table),
     label: "m-VOLE (predicted mask, mode aggregate)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, the estimate the densest 0.3 m cluster of the masked points (perception.locator.weighting=mode) instead of their count-weighted mean, in training and in its evaluation"
   mvole-pred-forget:          # beyond the paper: mvole-pred with the estimator's negative evidence, in training and
-                              # evaluation (at evaluation only, 2026-12-25: on 150 val tasks PU 27.3, SR 1.3, no gain;
-                              # the policy trained with it, this row, is what was left untried)
+                              # evaluation (at evaluation only, 2026-12-25: on 150 val tasks PU 27.3, SR 1.3, no gain).
+                              # Trained 2026-12-25: on 150 val tasks PU 26.0, SR 1.3: the false leads go (61% of the
+                              # unpicked end with the estimate right), the pickups do not come; not shipped
     after: mvole-gt
     recipe: dagger-mix40k
     train: [model=mvole, mask=pred, perception.locator.forget_after=3,
             "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-armcut-mix40k-forget"]
     label: "m-VOLE (predicted mask, forgetting unfound estimates)"
     note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, an estimate whose place is in clear view within 1 m and unmarked for 3 steps in a row forgotten (perception.locator.forget_after=3), in training and in its evaluation"
+  mvole-pred-confirm:         # beyond the paper: mvole-pred with an estimate born only on two agreeing frames, in
+                              # training and evaluation (at evaluation only, 2026-12-25: on 150 val tasks PU 26.0,
+                              # SR 4.0 [1.8, 8.5] against 1.3 [0.4, 4.7]); not trained yet
+    after: mvole-gt
+    recipe: dagger-mix40k
+    train: [model=mvole, mask=pred, perception.locator.confirm_frames=2,
+            "train_policy.out=${out_dir}/train-policy/cpu/mvole-pred-lite0-armcut-mix40k-confirm"]
+    label: "m-VOLE (predicted mask, estimates confirmed)"
+    note: "beyond the paper: fine-tuned from mvole-gt as mvole-pred is, an estimate born only once two masked frames agree within 0.3 m (perception.locator.confirm_frames=2), in training and in its evaluation"
   mdm-gt-ppo160k:             # issue 39, suspect 1 (the imitation gap): PPO after imitation, 4x the reward ablation's
     after: mdm-gt             # 40k, so the student may leave the expert's strategy for its own (the original's reward)
     recipe: ppo-finetune160k
