@@ -66,6 +66,10 @@ def test_episodes_not_picked_up_split_by_where_their_estimate_was():
     assert (f["not_picked_estimate_right"], f["not_picked_false_lead"]) == (50.0, 50.0)
     assert f["not_picked_false_lead_steps"] == pytest.approx(50.0)
     assert "not_picked_false_lead" not in failure_modes(table())  # an older table: no estimate columns
+    assert "not_picked_false_lead_at_destination" not in f  # (nor the destination column)
+    t["source_estimate_to_destination_last"] = 2.0
+    t.loc[[1, 6, 11], "source_estimate_to_destination_last"] = [0.1, 0.1, math.nan]  # 6, the false lead: there
+    assert failure_modes(t)["not_picked_false_lead_at_destination"] == 100.0
 
 
 def test_when_the_estimate_came_right():

@@ -167,6 +167,9 @@ def test_in_the_env_the_estimate_matches_the_ground_truth_vector_and_survives_tu
         # the info's error (the episode's estimate_error_* metrics): a few cm, the surface to the centre
         assert 0.0 <= info["source_estimate_error"] < 0.12
         assert math.isnan(info["destination_estimate_error"]) or info["destination_estimate_error"] >= 0.0
+        gap = np.linalg.norm(np.asarray(info["source_position"]) - np.asarray(info["destination_position"]))
+        # the source estimate from the destination: the objects' distance, give or take the estimate's error
+        assert abs(info["source_estimate_to_destination"] - gap) <= info["source_estimate_error"] + 1e-6
     finally:
         env.close()
 

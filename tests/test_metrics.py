@@ -163,9 +163,10 @@ def test_estimate_errors_split_at_the_pickup():
     for src, dst, picked in ((nan, nan, False), (2.0, nan, False), (0.1, nan, False), (0.04, 3.0, False),
                              (0.3, 1.0, True), (0.3, 0.2, True)):
         info = step_info(info, picked=picked)
-        info.update(source_estimate_error=src, destination_estimate_error=dst)
+        info.update(source_estimate_error=src, destination_estimate_error=dst, source_estimate_to_destination=src + 1)
         rec.add(0.0, info)
     r = rec.result()
+    assert r["source_estimate_to_destination_last"] == pytest.approx(1.04)  # the step before the pickup's
     assert r["source_estimate_error_median"] == pytest.approx(0.1)  # of 2.0, 0.1, 0.04 (the first step: none yet)
     assert r["source_estimate_error_last"] == pytest.approx(0.04)  # the step before the pickup
     assert r["source_false_lead_frac"] == pytest.approx(1 / 3)  # 2.0 of the three over 0.5 m
@@ -189,7 +190,8 @@ def test_estimate_error_columns_are_nan_without_a_perception_stage():
     r = run([{"action": "MoveAhead"}, {"action": "MoveArmZP", "picked": True}])
     assert all(math.isnan(r[c]) for c in ("source_estimate_error_median", "source_estimate_error_last",
                                           "source_false_lead_frac", "destination_estimate_error_median",
-                                          "source_estimate_first_step", "source_estimate_right_step"))
+                                          "source_estimate_first_step", "source_estimate_right_step",
+                                          "source_estimate_to_destination_last"))
 
 
 def test_never_picked_up():

@@ -11,7 +11,8 @@ median closest approach (the success criterion's max-axis gap), the share that c
 closest step missed on the height (|dz| the largest axis), the share that no longer held the source, and the
 share that had the destination in view from the pickup on. Where it has the estimate columns (from 2026-12-25 on),
 the episodes in view and not picked up are split by where their source estimate was at the end: right (within
-0.2 m) or a false lead (over 0.5 m); with the estimate-step columns, the share of them whose estimate ever came
+0.2 m) or a false lead (over 0.5 m), and the false leads by whether they were at the destination; with the
+estimate-step columns, the share of them whose estimate ever came
 right, the median steps they had left after it, the median steps a picked-up episode took from it to the
 pickup, and for both the share whose first estimate was wrong (born on a false alarm). A row
 name (e.g. ``mvole-gt``) stands for its latest test evaluation under ``outputs/agents/cpu/<row>/``. The
@@ -90,15 +91,21 @@ def undelivered(rows: pd.DataFrame) -> dict[str, float]:
 def not_picked(rows: pd.DataFrame) -> dict[str, float]:
     """Of the episodes ``rows`` whose source was in view and never picked up: where their source estimate was
     at the end (percent of those with one): within RIGHT_M of the source (the estimate was right: the approach
-    or the arm failed) or over FALSE_LEAD_M (the policy was led where the source is not), and the median share
-    of their steps on a false lead."""
+    or the arm failed) or over FALSE_LEAD_M (the policy was led where the source is not), the median share
+    of their steps on a false lead, and (newer tables) of the false leads the share within RIGHT_M of the
+    destination: the source query marking the destination object."""
     last = rows["source_estimate_error_last"]
     known = last.notna()
-    return {
+    out = {
         "not_picked_estimate_right": 100.0 * float((last[known] <= RIGHT_M).mean()),
         "not_picked_false_lead": 100.0 * float((last[known] > FALSE_LEAD_M).mean()),
         "not_picked_false_lead_steps": 100.0 * float(rows["source_false_lead_frac"][known].median()),
     }
+    if "source_estimate_to_destination_last" in rows:  # (evaluations from 2026-12-25 on)
+        lead = known & (last > FALSE_LEAD_M)
+        at = rows["source_estimate_to_destination_last"][lead] <= RIGHT_M
+        out["not_picked_false_lead_at_destination"] = 100.0 * float(at.mean()) if lead.any() else math.nan
+    return out
 
 
 def when_right(unpicked: pd.DataFrame, picked: pd.DataFrame) -> dict[str, float]:

@@ -322,6 +322,9 @@ class LocationEstimates(gym.Wrapper):
             est = loc.estimate_agent(belief)  # once: the policy's input and the episode's estimate_error_* metrics
             outs.append(np.clip(loc.output_of(est, hand), -OUTPUT_RANGE_M, OUTPUT_RANGE_M))
             info[f"{role}_estimate_error"] = estimate_error(est, true_pose, info.get(f"{role}_position"))
+            if role == "source":  # a false lead's place: is it the destination (the source query marking it)?
+                info["source_estimate_to_destination"] = estimate_error(est, true_pose,
+                                                                        info.get("destination_position"))
         out = dict(obs)
         if self.write_masks:
             out["source_mask"], out["destination_mask"] = (m.astype(np.uint8) for m in masks)

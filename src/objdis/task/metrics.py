@@ -55,6 +55,9 @@ Per-episode columns (`EpisodeRecorder.result()`):
 |                            |               | when never picked up): where the arm was sent                           |
 | source_false_lead_frac     |               | of those steps, the share whose estimate was over FALSE_LEAD_M (0.5 m)  |
 |                            |               | from the source: the policy led to a place where the source is not      |
+| source_estimate_to_destination_last |      | on that last step, the source estimate's distance from the destination  |
+|                            |               | (m; `info["source_estimate_to_destination"]`): a false lead at the      |
+|                            |               | destination is the source query marking the destination object          |
 | source_estimate_first_step |               | step index of the first step before the pickup with a source estimate;  |
 |                            |               | NaN if none                                                             |
 | source_estimate_right_step |               | step index of the first step before the pickup whose source estimate    |
@@ -80,8 +83,8 @@ Continuous metrics <m>: ep_length, eplen_pickup, eplen_success, unwanted_moved, 
 frac_source_visible, frac_destination_visible, frac_source_missed, frac_destination_missed,
 source_initially_visible, belief_error_final, belief_error_mean, percent_room_visited, delivery_gap_min,
 delivery_gap_final, held_at_end, source_estimate_error_median, source_estimate_error_last,
-source_false_lead_frac, source_estimate_first_step, source_estimate_right_step,
-destination_estimate_error_median, return. A metric missing from
+source_false_lead_frac, source_estimate_to_destination_last, source_estimate_first_step,
+source_estimate_right_step, destination_estimate_error_median, return. A metric missing from
 the input table gives NaN columns. Rates also ignore NaN values (n counts all episodes).
 """
 
@@ -118,6 +121,7 @@ CONTINUOUS_METRICS: tuple[str, ...] = (
     "source_estimate_error_median",
     "source_estimate_error_last",
     "source_false_lead_frac",
+    "source_estimate_to_destination_last",
     "source_estimate_first_step",
     "source_estimate_right_step",
     "destination_estimate_error_median",
@@ -131,6 +135,7 @@ UNITS: dict[str, str] = {  # what a continuous metric's mean is counted in (the 
     "percent_room_visited": "%", "delivery_gap_min": "m", "delivery_gap_final": "m", "held_at_end": "share",
     "source_estimate_error_median": "m", "source_estimate_error_last": "m", "source_false_lead_frac": "share",
     "source_estimate_first_step": "steps", "source_estimate_right_step": "steps",
+    "source_estimate_to_destination_last": "m",
     "destination_estimate_error_median": "m", "return": "reward",
 }
 FALSE_LEAD_M = 0.5  # a source estimate this far from the source leads the policy where it is not
@@ -170,6 +175,7 @@ class EpisodeRecorder:
         self._estimate_errors: dict[str, list[float]] = {"source": [], "destination": []}
         self._source_error_last = math.nan  # the source estimate's error on the last step before the pickup
         self._source_first_step = self._source_right_step = math.nan  # when it first came, and first came right
+        self._source_to_destination_last = math.nan  # that last step's source estimate from the destination
 
     def add(self, reward: float, info: Mapping) -> None:
         """Record one env step: its reward and the info `step()` returned."""
@@ -208,6 +214,7 @@ class EpisodeRecorder:
             self._estimate_errors[role].append(float(error))
         if not info.get("picked_up") and "source_estimate_error" in info:
             self._source_error_last = float(info["source_estimate_error"])
+            self._source_to_destination_last = float(info.get("source_estimate_to_destination", math.nan))
             if not math.isnan(error) and math.isnan(self._source_first_step):
                 self._source_first_step = step
             if error <= RIGHT_M and math.isnan(self._source_right_step):
@@ -269,6 +276,7 @@ class EpisodeRecorder:
         return {"source_estimate_error_median": float(np.median(src)) if len(src) else math.nan,
                 "source_estimate_error_last": self._source_error_last,
                 "source_false_lead_frac": float(np.mean(src > FALSE_LEAD_M)) if len(src) else math.nan,
+                "source_estimate_to_destination_last": self._source_to_destination_last,
                 "source_estimate_first_step": self._source_first_step,
                 "source_estimate_right_step": self._source_right_step,
                 "destination_estimate_error_median": float(np.median(dst)) if len(dst) else math.nan}
