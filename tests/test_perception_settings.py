@@ -277,3 +277,31 @@ def test_step_together_answers_every_envs_frame_in_one_pass_and_changes_nothing(
     finally:
         for env in alone + together:
             env.close()
+
+
+class _AskedSegmenter(_EverywhereSegmenter):
+    """The whole frame for both roles, recording whether each call asked for exclusive masks."""
+
+    def __init__(self):
+        super().__init__()
+        self.exclusive = []
+
+    def predict(self, frames, *maps, roles=None, exclusive=False):
+        self.exclusive.append(exclusive)
+        return super().predict(frames, *maps, roles=roles)
+
+
+def test_exclusive_masks_reach_the_segmenter_only_when_asked(stand_in_queries):
+    """perception.exclusive_masks=true (beyond the paper) asks the segmenter for masks whose queries compete for
+    the pixels (Segmenter.predict's exclusive, tested in test_seg_metrics); the default asks as before."""
+    on = perception_settings(load_config(["perception.masks=predicted", "perception.exclusive_masks=true"]))
+    assert on.exclusive_masks and not PerceptionSettings(masks="predicted").exclusive_masks
+    for s, asked in ((on, [True, True]), (PerceptionSettings(masks="predicted"), [False, False])):
+        seg = _AskedSegmenter()
+        env = wrap(_env(sensors=(*EnvConfig().sensors, *s.sensors()), queries_dir=str(stand_in_queries)), s, seg)
+        try:
+            env.reset(seed=0)
+            env.step(0)
+        finally:
+            env.close()
+        assert seg.exclusive == asked

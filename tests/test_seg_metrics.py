@@ -176,3 +176,30 @@ def test_each_role_gets_the_pair_with_the_most_detections_above_the_target_ratio
     # segmenter.source_thresholds: one role's pair replaced, the other role's kept from the file
     opened = seg_model.open_segmenter(path, role_thresholds=(("source", 0.7, 0.98),))
     assert opened.thresholds_of("source") == (0.7, 0.98) and opened.thresholds_of("destination") == (0.9, 0.5)
+
+
+def test_exclusive_masks_give_each_pixel_to_the_query_that_scores_it_higher(tmp_path):
+    """perception.exclusive_masks (beyond the paper): with every pixel marked for both queries, the exclusive
+    masks split the frame between them by their object probabilities (before presence), with no pixel in both
+    and none lost; the same query twice keeps both masks whole (a tie)."""
+    import torch
+
+    from objdis.perception import seg_model
+    from objdis.perception.segmenter import ConditionalSegmenter, object_probability
+
+    torch.manual_seed(0)
+    path = tmp_path / "m.pt"
+    seg_model.save(path, ConditionalSegmenter(query_fusion="gated", backbone="lite0", presence=True), 64, {})
+    seg = seg_model.Segmenter(path)
+    seg.role_thresholds = {"source": [0.0, 0.0], "destination": [0.0, 0.0]}  # everything marked for both
+    rng = np.random.default_rng(0)
+    q1, q2 = (seg.query_map(rng.integers(0, 255, (1, 64, 64, 3), dtype=np.uint8)) for _ in range(2))
+    frame = rng.integers(0, 255, (1, 64, 64, 3), dtype=np.uint8)
+    both = seg.predict(frame, q1, q2, roles=("source", "destination"))
+    assert both.all()
+    m = seg.predict(frame, q1, q2, roles=("source", "destination"), exclusive=True)
+    f = seg.model.scene_features(seg.scenes(frame, None))
+    p1, p2 = (object_probability(seg.model.decode_parts(f, q)[0])[0].detach().numpy() for q in (q1, q2))
+    assert np.array_equal(m[0, 0], p1 >= p2) and np.array_equal(m[0, 1], p2 >= p1)
+    assert (m[0, 0] | m[0, 1]).all() and 0 < m[0, 0].mean() < 1
+    assert seg.predict(frame, q1, q1, roles=("source", "destination"), exclusive=True).all()

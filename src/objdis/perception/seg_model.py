@@ -183,15 +183,34 @@ class Segmenter:
 
     @torch.no_grad()
     def predict(self, frames: np.ndarray, *query_maps: torch.Tensor, roles: tuple[str, ...] | None = None,
-                depth: np.ndarray | None = None) -> np.ndarray:
+                depth: np.ndarray | None = None, exclusive: bool = False) -> np.ndarray:
         """(B, R, H, W) bool masks for (B, H, W, 3) uint8 gripper-free frames and R query maps (B, ...)
         each (e.g. source and destination): the scene trunk runs once per frame, the decoder per query.
         ``roles``: the maps' roles, each map's masks at its role's thresholds where the file records them.
-        ``depth``: the frames' depth (m), for a segmenter with a depth input (:meth:`scenes`)."""
+        ``depth``: the frames' depth (m), for a segmenter with a depth input (:meth:`scenes`).
+        ``exclusive``: a pixel marked for a query is kept only where that query's object probability is the
+        highest of the queries' (:meth:`_exclusive`)."""
         f = self.model.scene_features(self.scenes(frames, depth))
         roles = roles or (None,) * len(query_maps)
-        return np.stack([self._masks(f, q.to(self.device), *self.thresholds_of(r))
-                         for q, r in zip(query_maps, roles, strict=True)], 1)
+        masks = np.stack([self._masks(f, q.to(self.device), *self.thresholds_of(r))
+                          for q, r in zip(query_maps, roles, strict=True)], 1)
+        return self._exclusive(f, query_maps, masks) if exclusive and len(query_maps) > 1 else masks
+
+    def _exclusive(self, f: dict, query_maps: tuple, masks: np.ndarray) -> np.ndarray:
+        """``masks`` (B, R, H, W) with each marked pixel kept only where its query scores it highest: the queries
+        compete for the pixels (beyond the paper: a source query that marks the destination object, as an Apple
+        query a Potato, loses it to the destination's own query). The probabilities are the decoder's before the
+        presence output, so a query judged absent still claims what it scores higher; only frames with a mark
+        are decoded again."""
+        busy = np.nonzero(masks.reshape(len(masks), -1).any(axis=1))[0]
+        if not len(busy):
+            return masks
+        idx = torch.as_tensor(busy, device=self.device)
+        sub = {k: v[idx] for k, v in f.items()}
+        probs = np.stack([object_probability(self.model.decode_parts(sub, q.to(self.device)[idx])[0]).cpu().numpy()
+                          for q in query_maps], 1)
+        masks[busy] &= probs >= probs.max(axis=1, keepdims=True)
+        return masks
 
     def thresholds_of(self, role: str | None) -> tuple[float | None, float]:
         """(presence threshold, mask threshold) for ``role``'s masks: the role's recorded pair, else the file's."""

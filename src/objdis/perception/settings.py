@@ -5,6 +5,7 @@ stage around an env.
 |---------------|----------------------------------------------------------------------------------------|
 | masks         | gt: the env's instance masks through the original's gate; predicted: the segmenter's    |
 | arm_occlusion | predicted masks cut where the arm hides the object (stage.behind_arm); false: whole   |
+| exclusive_masks | predicted masks: each pixel to the query that scores it higher (off: the original)   |
 | gate          | MaskGate (GT masks; predicted ones with gate.predicted, corrupted ones with             |
 |               | gate.corrupted): > 1.5 m or < 20 px -> no mask                                          |
 | locator       | LocatorConfig: weighting count / recency / mode, signed output, restart distance            |
@@ -58,6 +59,8 @@ class PerceptionSettings:
     arm_occlusion: bool = True  # predicted masks lose the pixels where the arm hides the object, as the GT masks
     # do (the camera's depth there is the arm's); false: the gripper-free frame's masks whole, the rows before
     # 2026-12-25 (at the pickup their estimate landed on the arm: a median 18 cm off, not 5; docs/benchmarks.md)
+    exclusive_masks: bool = False  # predicted masks: a pixel marked for both targets goes to the query that
+    # scores it higher (beyond the paper: a source query marking the destination object loses it); false: the original
     gate: MaskGate = field(default_factory=MaskGate)  # the original's gate on GT masks
     locator: LocatorConfig = field(default_factory=LocatorConfig)  # the object location estimator
     corruption: MaskCorruption = field(default_factory=MaskCorruption)  # the mask_corruption group's (kind, p)
@@ -80,7 +83,7 @@ def wrap(env: gym.Env, s: PerceptionSettings, segmenter=None, seed: int = 0) -> 
     (gated, predicted, corrupted) are the policy's masks too."""
     if s.masks == "predicted" and segmenter is None:
         raise ValueError("perception.masks=predicted needs a trained segmenter (segmenter.checkpoint)")
-    source = predicted_masks(segmenter, s.arm_occlusion) if s.masks == "predicted" else None
+    source = predicted_masks(segmenter, s.arm_occlusion, s.exclusive_masks) if s.masks == "predicted" else None
     seen = s.gate if s.masks == "predicted" and s.gate.predicted else None
     corrupted = s.gate if s.gate.corrupted and s.corruption.kind != "none" else None
     return LocationEstimates(env, s.locator, s.gate, mask_source=source, corruption=s.corruption,

@@ -94,6 +94,7 @@ class MaskRequest(NamedTuple):
     segmenter: object
     frame: np.ndarray  # (H, W, 3) uint8, (H, W, 4) RGB-D for a segmenter with a depth input (scene_input.rgbd)
     maps: tuple  # (source map, destination map), each with a batch dimension of 1
+    exclusive: bool = False  # the two queries compete for the pixels (perception.exclusive_masks)
 
 
 def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -103,12 +104,12 @@ def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarra
     out: list = [None] * len(requests)
     groups: dict[int, list[int]] = {}
     for k, r in enumerate(requests):
-        groups.setdefault(id(r.segmenter), []).append(k)
+        groups.setdefault((id(r.segmenter), r.exclusive), []).append(k)
     for ks in groups.values():
-        seg = requests[ks[0]].segmenter
+        seg, exclusive = requests[ks[0]].segmenter, requests[ks[0]].exclusive
         maps = [_concatenated([requests[k].maps[role] for k in ks]) for role in (0, 1)]
         frames = np.stack([requests[k].frame for k in ks])
-        m = seg.predict(frames, *maps, roles=ROLES)
+        m = seg.predict(frames, *maps, roles=ROLES, **({"exclusive": True} if exclusive else {}))
         for j, k in enumerate(ks):
             out[k] = (m[j, 0], m[j, 1])
     stage_clock.add("segmenter", time.perf_counter() - t0)
@@ -133,17 +134,19 @@ class PredictedMasks:
     frame's depth (obs `depth_gripper_free`: `scene_sensors`). ``arm_occlusion`` (the default): the masks lose
     the pixels where the arm hides the object (`behind_arm`), as the camera sees it and as the GT masks do;
     False: the gripper-free frame's masks whole, so where the arm is in front the estimator back-projects the
-    arm's depth (what every predicted-mask row before 2026-12-25 read)."""
+    arm's depth (what every predicted-mask row before 2026-12-25 read). ``exclusive``: the source's and the
+    destination's queries compete for the pixels (`Segmenter.predict`'s exclusive; perception.exclusive_masks)."""
 
-    def __init__(self, segmenter, arm_occlusion: bool = True):
+    def __init__(self, segmenter, arm_occlusion: bool = True, exclusive: bool = False):
         self.segmenter = segmenter
         self.arm_occlusion = arm_occlusion
+        self.exclusive = exclusive
         self.maps: tuple = ()
 
     def request(self, obs: dict, info: dict) -> MaskRequest:
         if int(info["step"]) == 0 or not self.maps:
             self.maps = tuple(target_map(self.segmenter, obs, info, role) for role in ("source", "destination"))
-        return MaskRequest(self.segmenter, scene_frame(self.segmenter, obs), self.maps)
+        return MaskRequest(self.segmenter, scene_frame(self.segmenter, obs), self.maps, self.exclusive)
 
     def seen(self, masks: tuple[np.ndarray, np.ndarray], obs: dict) -> tuple[np.ndarray, np.ndarray]:
         """The answered masks as the camera sees them: without the pixels behind the arm (``arm_occlusion``)."""
@@ -156,9 +159,9 @@ class PredictedMasks:
         return self.seen(resolve([self.request(obs, info)])[0], obs)
 
 
-def predicted_masks(segmenter, arm_occlusion: bool = True) -> PredictedMasks:
+def predicted_masks(segmenter, arm_occlusion: bool = True, exclusive: bool = False) -> PredictedMasks:
     """The segmenter's masks as the stage's ``mask_source`` (:class:`PredictedMasks`)."""
-    return PredictedMasks(segmenter, arm_occlusion)
+    return PredictedMasks(segmenter, arm_occlusion, exclusive)
 
 
 def run_alone(phases: Generator):
