@@ -102,7 +102,7 @@ def resolve(requests: Sequence[MaskRequest]) -> list[tuple[np.ndarray, np.ndarra
     that ask it (the frames of a worker's envs: `step_together`)."""
     t0 = time.perf_counter()
     out: list = [None] * len(requests)
-    groups: dict[int, list[int]] = {}
+    groups: dict[tuple[int, bool], list[int]] = {}  # (segmenter, exclusive) -> the requests it answers
     for k, r in enumerate(requests):
         groups.setdefault((id(r.segmenter), r.exclusive), []).append(k)
     for ks in groups.values():

@@ -55,7 +55,8 @@ Per-episode columns (`EpisodeRecorder.result()`):
 |                            |               | when never picked up): where the arm was sent                           |
 | source_false_lead_frac     |               | of those steps, the share whose estimate was over FALSE_LEAD_M (0.5 m)  |
 |                            |               | from the source: the policy led to a place where the source is not      |
-| source_estimate_to_destination_last |      | on that last step, the source estimate's distance from the destination  |
+| source_estimate_to_destination_last |      | on source_estimate_error_last's step, the source estimate's distance    |
+|                            |               | from the destination                                                    |
 |                            |               | (m; `info["source_estimate_to_destination"]`): a false lead at the      |
 |                            |               | destination is the source query marking the destination object          |
 | source_estimate_first_step |               | step index of the first step before the pickup with a source estimate;  |
